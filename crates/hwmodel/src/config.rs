@@ -1,0 +1,672 @@
+//! The TOML width config: parsing (unknown keys are errors), validation with the key and
+//! line of every problem, and resolution into the per-block parameters the datapath reads.
+
+use crate::datapath::{Probe, Quantizer, Table};
+use crate::fixed::{Format, Overflow, Quant, MAX_CONFIG_WIDTH};
+use crate::tables;
+use crate::units::{self, Unit};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::path::Path;
+use std::sync::Arc;
+
+/// Largest LUT address width accepted; larger tables are refused as unreasonable hardware.
+pub const MAX_LUT_BITS: u32 = 16;
+
+/// A config problem, located in its file where possible.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read config `{path}`: {source}")]
+    Read {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("config `{path}` is not UTF-8 text")]
+    NotUtf8 { path: String },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}:{}: key `{key}`: {message}", line.map(|l| l.to_string()).unwrap_or_else(|| "?".into()))]
+    Invalid {
+        path: String,
+        key: String,
+        line: Option<usize>,
+        message: String,
+    },
+    #[error("{path}: the {unit} datapath cannot be built with these widths:\n  {}", errors.join("\n  "))]
+    Datapath {
+        path: String,
+        unit: &'static str,
+        errors: Vec<String>,
+    },
+}
+
+/// A format as written in the config: `{ width = 12, frac = 10 }`, optionally with its own
+/// `quant` and `overflow`. Signedness follows from the node's role.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FormatSpec {
+    pub width: i64,
+    pub frac: i64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quant: Option<Quant>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub overflow: Option<Overflow>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Defaults {
+    pub quant: Quant,
+    pub overflow: Overflow,
+}
+
+impl Default for Defaults {
+    fn default() -> Self {
+        Defaults {
+            quant: Quant::Rnd,
+            overflow: Overflow::Sat,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnitsCfg {
+    #[serde(default)]
+    pub phong: bool,
+    #[serde(default)]
+    pub proposed: bool,
+    #[serde(default)]
+    pub classic: bool,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum Filter {
+    Nearest,
+    Bilinear,
+    Trilinear,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeaturesCfg {
+    /// Build the H path and the specular power block.
+    pub specular: bool,
+    /// Texture filter for normal-map (and gradient) texels.
+    pub filter: Filter,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct InterpolatorCfg {
+    /// Barycentric weight fraction bits; weights are u(weight_bits+1, weight_bits) so 1.0 fits.
+    pub weight_bits: i64,
+    /// Per-vertex N, L, H components (signed).
+    pub vertex: FormatSpec,
+    /// Interpolated N, L, H components (signed); also the normal mux's format.
+    pub output: FormatSpec,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TextureCfg {
+    /// Stored normal-map texel components (signed).
+    pub texel: FormatSpec,
+    /// Fraction bits of the bilinear and trilinear blend weights.
+    pub blend_bits: i64,
+    /// Format of each filter stage's result (signed).
+    pub filtered: FormatSpec,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum RsqrtMethod {
+    /// LUT seed refined by Newton-Raphson steps.
+    Newton,
+    /// Piecewise-linear interpolation between LUT entries.
+    Linear,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct NormalizerCfg {
+    pub method: RsqrtMethod,
+    /// LUT address bits taken from the range-reduced |v|².
+    pub lut_bits: i64,
+    #[serde(default)]
+    pub newton_steps: i64,
+    /// Bits below the address used to interpolate (linear method).
+    #[serde(default)]
+    pub interp_bits: i64,
+    /// rsqrt seed and Newton working format (unsigned, at least 2 integer bits).
+    pub rsqrt: FormatSpec,
+    /// Normalized vector components (signed).
+    pub output: FormatSpec,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DotCfg {
+    /// Clamped dot products N·L, N·H (unsigned, at least one integer bit so 1.0 fits).
+    pub format: FormatSpec,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum SpecularMethod {
+    /// x^(2^k) by k repeated squarings, k chosen per fragment.
+    Squaring,
+    /// exp2(n · log2 x) with piecewise-linear tables, any integer n.
+    Logexp,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpecularCfg {
+    pub method: SpecularMethod,
+    pub max_exponent: i64,
+    /// log/exp LUT address bits (logexp).
+    #[serde(default)]
+    pub lut_bits: i64,
+    /// Bits below the address used to interpolate (logexp).
+    #[serde(default)]
+    pub interp_bits: i64,
+    /// -log2(x) and n·(-log2 x) format (unsigned; logexp).
+    #[serde(default)]
+    pub log: Option<FormatSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CombineCfg {
+    /// ka, kd, ks per colour channel (unsigned).
+    pub coef: FormatSpec,
+    /// Output colour bits per channel.
+    pub output_bits: i64,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassicCfg {
+    /// Per-vertex Pu, Pv components (signed, wide: they are unbounded).
+    pub tangent_vertex: FormatSpec,
+    /// Interpolated Pu, Pv.
+    pub tangent: FormatSpec,
+    /// Stored gradient texels Fu, Fv (signed).
+    pub gradient: FormatSpec,
+    /// Filtered Fu, Fv.
+    pub gradient_filtered: FormatSpec,
+    /// N × Pv and Pu × N.
+    pub cross: FormatSpec,
+    /// N + Fu(N × Pv) + Fv(Pu × N), the perturbed normal's normalizer input.
+    pub perturbed: FormatSpec,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PipelineCfg {
+    /// Register stages inserted by rtlgen (0: combinational).
+    #[serde(default)]
+    pub stages: i64,
+    /// Alternatively, a target logic depth per stage; rtlgen derives the stage count.
+    #[serde(default)]
+    pub target_depth: Option<i64>,
+}
+
+/// The config file as written.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    #[serde(default)]
+    pub defaults: Defaults,
+    pub units: UnitsCfg,
+    pub features: FeaturesCfg,
+    pub interpolator: InterpolatorCfg,
+    pub texture: TextureCfg,
+    pub normalizer: NormalizerCfg,
+    pub dot: DotCfg,
+    #[serde(default)]
+    pub specular: Option<SpecularCfg>,
+    pub combine: CombineCfg,
+    #[serde(default)]
+    pub classic: Option<ClassicCfg>,
+    #[serde(default)]
+    pub pipeline: PipelineCfg,
+}
+
+// ---------------------------------------------------------------------------------------
+// Resolved parameters, as the blocks read them.
+
+#[derive(Debug, Clone, Serialize)]
+pub struct InterpParams {
+    pub weight: Format,
+    pub vertex: Format,
+    pub out: Quantizer,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TextureParams {
+    pub filter: Filter,
+    pub texel: Format,
+    pub blend: Format,
+    pub filtered: Quantizer,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct NormalizerParams {
+    pub method: RsqrtMethod,
+    pub lut_bits: u32,
+    pub newton_steps: u32,
+    pub interp_bits: u32,
+    pub rsqrt: Quantizer,
+    pub out: Quantizer,
+    /// Newton: the seed table. Linear: the base table.
+    #[serde(skip)]
+    pub table: Arc<Table>,
+    /// Linear: the per-segment drop table.
+    #[serde(skip)]
+    pub slope: Option<Arc<Table>>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SpecularParams {
+    pub method: SpecularMethod,
+    pub max_exponent: u32,
+    /// Format of the per-fragment exponent input (k for squaring, n for logexp).
+    pub exponent: Format,
+    pub lut_bits: u32,
+    pub interp_bits: u32,
+    pub log: Quantizer,
+    #[serde(skip)]
+    pub log_tables: Option<(Arc<Table>, Arc<Table>)>,
+    #[serde(skip)]
+    pub exp_tables: Option<(Arc<Table>, Arc<Table>)>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CombineParams {
+    pub coef: Format,
+    pub out: Quantizer,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ClassicParams {
+    pub tangent_vertex: Format,
+    pub tangent: Quantizer,
+    pub gradient: Format,
+    pub gradient_filtered: Quantizer,
+    pub cross: Quantizer,
+    pub perturbed: Quantizer,
+}
+
+/// A validated config: every block's parameters, with the tables built.
+#[derive(Debug, Clone, Serialize)]
+pub struct Resolved {
+    /// The file stem, e.g. `default`.
+    pub name: String,
+    pub units: Vec<Unit>,
+    pub specular: Option<SpecularParams>,
+    pub interp: InterpParams,
+    pub texture: TextureParams,
+    pub normalizer: NormalizerParams,
+    pub dot: Quantizer,
+    pub combine: CombineParams,
+    pub classic: Option<ClassicParams>,
+    pub pipeline_stages: u32,
+    pub pipeline_target_depth: Option<u32>,
+}
+
+impl Resolved {
+    /// A stable hash of everything that determines the hardware (not the file's comments).
+    pub fn hash(&self) -> String {
+        let mut canon = self.clone();
+        canon.name = String::new();
+        let json = serde_json::to_string(&canon).expect("resolved config serializes");
+        let digest = Sha256::digest(json.as_bytes());
+        digest.iter().take(8).map(|b| format!("{b:02x}")).collect()
+    }
+    pub fn has(&self, unit: Unit) -> bool {
+        self.units.contains(&unit)
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Loading and validation.
+
+pub fn load(path: &Path) -> Result<Resolved, ConfigError> {
+    let shown = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| ConfigError::Read {
+        path: shown.clone(),
+        source,
+    })?;
+    let text = String::from_utf8(bytes).map_err(|_| ConfigError::NotUtf8 { path: shown.clone() })?;
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    parse(&text, &shown, &name)
+}
+
+/// Parse and validate config text. `path` is used in messages, `name` names the config.
+pub fn parse(text: &str, path: &str, name: &str) -> Result<Resolved, ConfigError> {
+    if text.trim().is_empty() {
+        return Err(ConfigError::Parse {
+            path: path.into(),
+            message: "the file is empty; a config needs [units], [features], [interpolator], [texture], \
+                      [normalizer], [dot] and [combine]"
+                .into(),
+        });
+    }
+    let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        path: path.into(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+    let v = Validator { text, path };
+    v.resolve(&cfg, name)
+}
+
+struct Validator<'a> {
+    text: &'a str,
+    path: &'a str,
+}
+
+impl Validator<'_> {
+    fn err(&self, key: &str, message: impl Into<String>) -> ConfigError {
+        ConfigError::Invalid {
+            path: self.path.into(),
+            key: key.into(),
+            line: key_line(self.text, key),
+            message: message.into(),
+        }
+    }
+
+    fn int(&self, key: &str, v: i64, lo: i64, hi: i64) -> Result<u32, ConfigError> {
+        if v < lo || v > hi {
+            return Err(self.err(key, format!("{v} is outside {lo}..={hi}")));
+        }
+        Ok(v as u32)
+    }
+
+    fn format(&self, key: &str, spec: &FormatSpec, signed: bool) -> Result<Format, ConfigError> {
+        if spec.width < 1 || spec.width > MAX_CONFIG_WIDTH as i64 {
+            return Err(self.err(
+                &format!("{key}.width"),
+                format!("width {} is outside 1..={MAX_CONFIG_WIDTH} bits", spec.width),
+            ));
+        }
+        if spec.frac < 0 || spec.frac > spec.width {
+            return Err(self.err(
+                &format!("{key}.frac"),
+                format!("{} fraction bits do not fit a {}-bit width", spec.frac, spec.width),
+            ));
+        }
+        if signed && spec.width < 2 {
+            return Err(self.err(&format!("{key}.width"), "a signed format needs at least 2 bits"));
+        }
+        Ok(Format::new(signed, spec.width, spec.frac, "config").expect("range checked above"))
+    }
+
+    fn quantizer(&self, d: &Defaults, key: &str, spec: &FormatSpec, signed: bool) -> Result<Quantizer, ConfigError> {
+        Ok(Quantizer::new(
+            self.format(key, spec, signed)?,
+            spec.quant.unwrap_or(d.quant),
+            spec.overflow.unwrap_or(d.overflow),
+        ))
+    }
+
+    fn min_int_bits(&self, key: &str, f: Format, need: i32, why: &str) -> Result<(), ConfigError> {
+        if f.int_bits() < need {
+            return Err(self.err(
+                key,
+                format!("{f} has {} integer bits; {why} needs at least {need}", f.int_bits()),
+            ));
+        }
+        Ok(())
+    }
+
+    fn resolve(&self, cfg: &Config, name: &str) -> Result<Resolved, ConfigError> {
+        let d = &cfg.defaults;
+        let mut units = Vec::new();
+        if cfg.units.phong {
+            units.push(Unit::Phong);
+        }
+        if cfg.units.proposed {
+            units.push(Unit::Proposed);
+        }
+        if cfg.units.classic {
+            units.push(Unit::Classic);
+        }
+        if units.is_empty() {
+            return Err(self.err("units", "no unit is enabled; set phong, proposed or classic to true"));
+        }
+
+        let wb = self.int("interpolator.weight_bits", cfg.interpolator.weight_bits, 1, 32)?;
+        let interp = InterpParams {
+            weight: Format::unsigned(wb + 1, wb as i32),
+            vertex: self.format("interpolator.vertex", &cfg.interpolator.vertex, true)?,
+            out: self.quantizer(d, "interpolator.output", &cfg.interpolator.output, true)?,
+        };
+
+        let bb = self.int("texture.blend_bits", cfg.texture.blend_bits, 1, 24)?;
+        let texture = TextureParams {
+            filter: cfg.features.filter,
+            texel: self.format("texture.texel", &cfg.texture.texel, true)?,
+            blend: Format::unsigned(bb, bb as i32),
+            filtered: self.quantizer(d, "texture.filtered", &cfg.texture.filtered, true)?,
+        };
+
+        let normalizer = self.normalizer(cfg, &interp)?;
+
+        let dot = self.quantizer(d, "dot.format", &cfg.dot.format, false)?;
+        self.min_int_bits("dot.format", dot.fmt, 1, "holding a clamped dot product of 1.0")?;
+        if let Some(o) = cfg.dot.format.overflow {
+            if o != Overflow::Sat {
+                return Err(self.err(
+                    "dot.format.overflow",
+                    format!("{} cannot be chosen here: the dot product's clamp to [0, 1] is SAT by definition", o.name()),
+                ));
+            }
+        }
+        let dot = Quantizer::new(dot.fmt, dot.quant, Overflow::Sat);
+
+        let specular = if cfg.features.specular {
+            let Some(s) = &cfg.specular else {
+                return Err(self.err("features.specular", "specular is enabled but there is no [specular] section"));
+            };
+            Some(self.specular(d, s, dot.fmt)?)
+        } else {
+            None
+        };
+
+        let ob = self.int("combine.output_bits", cfg.combine.output_bits, 1, 16)?;
+        let combine = CombineParams {
+            coef: self.format("combine.coef", &cfg.combine.coef, false)?,
+            out: Quantizer::new(Format::unsigned(ob, ob as i32), d.quant, Overflow::Sat),
+        };
+
+        let classic = if cfg.units.classic {
+            let Some(c) = &cfg.classic else {
+                return Err(self.err("units.classic", "the classic unit is enabled but there is no [classic] section"));
+            };
+            Some(ClassicParams {
+                tangent_vertex: self.format("classic.tangent_vertex", &c.tangent_vertex, true)?,
+                tangent: self.quantizer(d, "classic.tangent", &c.tangent, true)?,
+                gradient: self.format("classic.gradient", &c.gradient, true)?,
+                gradient_filtered: self.quantizer(d, "classic.gradient_filtered", &c.gradient_filtered, true)?,
+                cross: self.quantizer(d, "classic.cross", &c.cross, true)?,
+                perturbed: self.quantizer(d, "classic.perturbed", &c.perturbed, true)?,
+            })
+        } else {
+            None
+        };
+
+        let stages = self.int("pipeline.stages", cfg.pipeline.stages, 0, 64)?;
+        let target_depth = match cfg.pipeline.target_depth {
+            Some(t) => Some(self.int("pipeline.target_depth", t, 1, 100_000)?),
+            None => None,
+        };
+        if stages > 0 && target_depth.is_some() {
+            return Err(self.err("pipeline.target_depth", "give either pipeline.stages or pipeline.target_depth, not both"));
+        }
+
+        let resolved = Resolved {
+            name: name.to_string(),
+            units,
+            specular,
+            interp,
+            texture,
+            normalizer,
+            dot,
+            combine,
+            classic,
+            pipeline_stages: stages,
+            pipeline_target_depth: target_depth,
+        };
+        // Build every enabled unit once with the probe: any format the core cannot hold is
+        // reported here, before a single vector is evaluated.
+        for &unit in &resolved.units {
+            let mut p = Probe::new();
+            units::shade(&mut p, &resolved, unit);
+            if !p.errors.is_empty() {
+                return Err(ConfigError::Datapath {
+                    path: self.path.into(),
+                    unit: unit.name(),
+                    errors: p.errors,
+                });
+            }
+        }
+        Ok(resolved)
+    }
+
+    fn normalizer(&self, cfg: &Config, interp: &InterpParams) -> Result<NormalizerParams, ConfigError> {
+        let d = &cfg.defaults;
+        let n = &cfg.normalizer;
+        let rsqrt = self.quantizer(d, "normalizer.rsqrt", &n.rsqrt, false)?;
+        self.min_int_bits("normalizer.rsqrt", rsqrt.fmt, 2, "rsqrt of a range-reduced |v|² (up to 2, Newton terms up to 3)")?;
+        let out = self.quantizer(d, "normalizer.output", &n.output, true)?;
+        self.min_int_bits("normalizer.output", out.fmt, 1, "a normalized component")?;
+        let lut_bits = self.int("normalizer.lut_bits", n.lut_bits, 2, MAX_LUT_BITS as i64)?;
+        // The smallest normalizer input is the interpolated vector; its |v|² has 2W bits.
+        let sumsq_bits = 2 * interp.out.fmt.width();
+        if lut_bits > sumsq_bits {
+            return Err(self.err(
+                "normalizer.lut_bits",
+                format!("{lut_bits} address bits exceed the {sumsq_bits} bits of |v|² for a {} vector", interp.out.fmt),
+            ));
+        }
+        let newton_steps = self.int("normalizer.newton_steps", n.newton_steps, 0, 4)?;
+        let interp_bits = self.int("normalizer.interp_bits", n.interp_bits, 0, 24)?;
+        if n.method == RsqrtMethod::Linear {
+            if interp_bits == 0 {
+                return Err(self.err("normalizer.interp_bits", "the linear method needs interp_bits >= 1"));
+            }
+            if lut_bits + interp_bits > sumsq_bits {
+                return Err(self.err(
+                    "normalizer.interp_bits",
+                    format!("lut_bits + interp_bits = {} exceed the {sumsq_bits} bits of |v|²", lut_bits + interp_bits),
+                ));
+            }
+            if newton_steps != 0 {
+                return Err(self.err("normalizer.newton_steps", "newton_steps applies to method = \"newton\" only"));
+            }
+        } else if interp_bits != 0 {
+            return Err(self.err("normalizer.interp_bits", "interp_bits applies to method = \"linear\" only"));
+        }
+        let (table, slope) = match n.method {
+            RsqrtMethod::Newton => (Arc::new(tables::rsqrt_seed(lut_bits, rsqrt)), None),
+            RsqrtMethod::Linear => {
+                let (b, s) = tables::rsqrt_linear(lut_bits, rsqrt);
+                (Arc::new(b), Some(Arc::new(s)))
+            }
+        };
+        Ok(NormalizerParams {
+            method: n.method,
+            lut_bits,
+            newton_steps,
+            interp_bits,
+            rsqrt,
+            out,
+            table,
+            slope,
+        })
+    }
+
+    fn specular(&self, d: &Defaults, s: &SpecularCfg, dot: Format) -> Result<SpecularParams, ConfigError> {
+        let max = self.int("specular.max_exponent", s.max_exponent, 1, 1 << 16)?;
+        match s.method {
+            SpecularMethod::Squaring => {
+                if !max.is_power_of_two() {
+                    return Err(self.err(
+                        "specular.max_exponent",
+                        format!("{max} is not a power of two, which repeated squaring needs (use method = \"logexp\")"),
+                    ));
+                }
+                if s.lut_bits != 0 || s.interp_bits != 0 || s.log.is_some() {
+                    return Err(self.err("specular.method", "lut_bits, interp_bits and log apply to method = \"logexp\" only"));
+                }
+                let k_max = max.trailing_zeros();
+                Ok(SpecularParams {
+                    method: s.method,
+                    max_exponent: max,
+                    exponent: Format::uint_for(k_max as u64),
+                    lut_bits: 0,
+                    interp_bits: 0,
+                    log: Quantizer::new(dot, d.quant, Overflow::Sat),
+                    log_tables: None,
+                    exp_tables: None,
+                })
+            }
+            SpecularMethod::Logexp => {
+                let lut_bits = self.int("specular.lut_bits", s.lut_bits, 1, MAX_LUT_BITS as i64)?;
+                let interp_bits = self.int("specular.interp_bits", s.interp_bits, 0, 24)?;
+                // The mantissa below the leading one has width(dot) - 1 bits.
+                let mant = dot.width() - 1;
+                if lut_bits + interp_bits > mant {
+                    return Err(self.err(
+                        "specular.lut_bits",
+                        format!(
+                            "lut_bits + interp_bits = {} exceed the {mant} mantissa bits of the {dot} dot product",
+                            lut_bits + interp_bits
+                        ),
+                    ));
+                }
+                let Some(log) = &s.log else {
+                    return Err(self.err("specular.log", "method = \"logexp\" needs a log = { width, frac } format"));
+                };
+                let log = self.quantizer(d, "specular.log", log, false)?;
+                let exponent = Format::uint_for(max as u64);
+                // -log2 x reaches width(dot) for the smallest non-zero x.
+                let need = crate::fixed::bits_for(dot.width() as u64) as i32;
+                self.min_int_bits("specular.log", log.fmt, need, "-log2 of the smallest dot product")?;
+                Ok(SpecularParams {
+                    method: s.method,
+                    max_exponent: max,
+                    exponent,
+                    lut_bits,
+                    interp_bits,
+                    log,
+                    log_tables: Some(tables::log2_linear(lut_bits, log)),
+                    exp_tables: Some(tables::exp2_linear(lut_bits, dot, log.quant)),
+                })
+            }
+        }
+    }
+}
+
+/// The 1-based line on which a dotted key (`normalizer.lut_bits`) is written, found from
+/// the parsed document's spans. Falls back to the nearest enclosing key that exists.
+pub fn key_line(text: &str, dotted: &str) -> Option<usize> {
+    let doc = toml_edit::ImDocument::parse(text.to_string()).ok()?;
+    let mut best: Option<usize> = None;
+    let mut table: &dyn toml_edit::TableLike = doc.as_table();
+    for part in dotted.split('.') {
+        let Some((key, item)) = table.get_key_value(part) else { break };
+        if let Some(span) = key.span().or_else(|| item.span()) {
+            best = Some(span.start);
+        }
+        match item.as_table_like() {
+            Some(t) => table = t,
+            None => break,
+        }
+    }
+    best.map(|off| text[..off].matches('\n').count() + 1)
+}

@@ -1,0 +1,492 @@
+//! The fixed-point core: formats carried at run time, the ac_fixed quantization and
+//! overflow modes, and exact arithmetic on raw two's-complement integers.
+//!
+//! A value is `raw · 2^-frac`, where `raw` lies in the range of a `width`-bit signed or
+//! unsigned integer. Every operation is exact and names its result format; only
+//! [`requantize`] loses information, and it does so by a named mode. This is the one
+//! place where formats and rounding are defined: the datapath blocks, the netlist
+//! emitter and the reference all defer to it.
+
+use serde::{Deserialize, Serialize};
+use std::cmp::Ordering;
+use std::fmt;
+
+/// The widest intermediate the core holds. Raw values live in an `i128`, and one bit of
+/// headroom keeps every alignment shift and rounding increment exact.
+pub const MAX_WIDTH: u32 = 126;
+
+/// Widths that configs may name for stored values, ports and tables.
+pub const MAX_CONFIG_WIDTH: u32 = 64;
+
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FormatError {
+    #[error("width {width} is outside 1..={MAX_WIDTH} bits (needed by {what})")]
+    Width { width: i64, what: &'static str },
+    #[error("fraction bits {frac} are out of range (needed by {what})")]
+    Frac { frac: i64, what: &'static str },
+    #[error("{what}: formats differ ({a} vs {b})")]
+    Mismatch {
+        what: &'static str,
+        a: Format,
+        b: Format,
+    },
+    #[error("{what}: operand must be {need}, got {got}")]
+    Operand {
+        what: &'static str,
+        need: &'static str,
+        got: Format,
+    },
+}
+
+/// A fixed-point format: signedness, total width and fraction bits. `frac` may be
+/// negative (the value has implicit trailing zeros) or exceed `width` (a small value);
+/// both arise from exact shifts. Configs restrict themselves to `0 <= frac <= width`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct Format {
+    pub signed: bool,
+    pub width: u8,
+    pub frac: i16,
+}
+
+impl Format {
+    pub fn new(signed: bool, width: i64, frac: i64, what: &'static str) -> Result<Self, FormatError> {
+        if !(1..=MAX_WIDTH as i64).contains(&width) {
+            return Err(FormatError::Width { width, what });
+        }
+        if !(-1024..=1024).contains(&frac) {
+            return Err(FormatError::Frac { frac, what });
+        }
+        Ok(Format {
+            signed,
+            width: width as u8,
+            frac: frac as i16,
+        })
+    }
+    pub fn signed(width: u32, frac: i32) -> Self {
+        Self::new(true, width as i64, frac as i64, "signed format").expect("valid signed format")
+    }
+    pub fn unsigned(width: u32, frac: i32) -> Self {
+        Self::new(false, width as i64, frac as i64, "unsigned format").expect("valid unsigned format")
+    }
+    /// An unsigned integer wide enough for values 0..=max.
+    pub fn uint_for(max: u64) -> Self {
+        Self::unsigned(bits_for(max), 0)
+    }
+    pub fn bool() -> Self {
+        Self::unsigned(1, 0)
+    }
+    pub fn width(self) -> u32 {
+        self.width as u32
+    }
+    pub fn frac(self) -> i32 {
+        self.frac as i32
+    }
+    /// Integer bits, counting the sign bit of a signed format (ac_fixed's `I`).
+    pub fn int_bits(self) -> i32 {
+        self.width as i32 - self.frac as i32
+    }
+    pub fn min_raw(self) -> i128 {
+        if self.signed {
+            -(1i128 << (self.width - 1))
+        } else {
+            0
+        }
+    }
+    pub fn max_raw(self) -> i128 {
+        if self.signed {
+            (1i128 << (self.width - 1)) - 1
+        } else {
+            (1i128 << self.width) - 1
+        }
+    }
+    pub fn contains_raw(self, raw: i128) -> bool {
+        raw >= self.min_raw() && raw <= self.max_raw()
+    }
+    /// The weight of one LSB.
+    pub fn lsb(self) -> f64 {
+        (-(self.frac as f64)).exp2()
+    }
+    pub fn to_f64(self, raw: i128) -> f64 {
+        raw as f64 * self.lsb()
+    }
+    pub fn max_value(self) -> f64 {
+        self.to_f64(self.max_raw())
+    }
+    pub fn min_value(self) -> f64 {
+        self.to_f64(self.min_raw())
+    }
+    /// Integer bits this format needs to sit inside a signed format.
+    fn int_bits_as_signed(self) -> i32 {
+        self.int_bits() + if self.signed { 0 } else { 1 }
+    }
+
+    /// Exact sum format. Mixed signedness gives a signed result.
+    pub fn add(a: Format, b: Format) -> Result<Format, FormatError> {
+        let frac = a.frac().max(b.frac());
+        let signed = a.signed || b.signed;
+        let ia = if signed { a.int_bits_as_signed() } else { a.int_bits() };
+        let ib = if signed { b.int_bits_as_signed() } else { b.int_bits() };
+        let int = ia.max(ib) + 1;
+        Format::new(signed, (int + frac) as i64, frac as i64, "add")
+    }
+    /// Exact difference format: always signed.
+    pub fn sub(a: Format, b: Format) -> Result<Format, FormatError> {
+        let frac = a.frac().max(b.frac());
+        let int = a.int_bits_as_signed().max(b.int_bits_as_signed()) + 1;
+        Format::new(true, (int + frac) as i64, frac as i64, "sub")
+    }
+    /// Exact product format.
+    pub fn mul(a: Format, b: Format) -> Result<Format, FormatError> {
+        Format::new(
+            a.signed || b.signed,
+            (a.width() + b.width()) as i64,
+            (a.frac() + b.frac()) as i64,
+            "mul",
+        )
+    }
+    /// Exact negation format: signed, one bit wider.
+    pub fn neg(a: Format) -> Result<Format, FormatError> {
+        Format::new(true, a.width() as i64 + 1, a.frac() as i64, "neg")
+    }
+    /// Format in which both operands are represented exactly (for compare and select).
+    pub fn common(a: Format, b: Format) -> Result<Format, FormatError> {
+        let frac = a.frac().max(b.frac());
+        let signed = a.signed || b.signed;
+        let ia = if signed { a.int_bits_as_signed() } else { a.int_bits() };
+        let ib = if signed { b.int_bits_as_signed() } else { b.int_bits() };
+        Format::new(signed, (ia.max(ib) + frac) as i64, frac as i64, "common")
+    }
+    /// Multiply the value by 2^k without touching the raw bits.
+    pub fn scaled(self, k: i32) -> Result<Format, FormatError> {
+        Format::new(self.signed, self.width() as i64, self.frac() as i64 - k as i64, "scale")
+    }
+}
+
+impl fmt::Display for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}{}.{}", if self.signed { "s" } else { "u" }, self.width, self.frac)
+    }
+}
+impl fmt::Debug for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(self, f)
+    }
+}
+
+/// Bits needed to hold the unsigned value `max` (at least 1).
+pub fn bits_for(max: u64) -> u32 {
+    (64 - max.leading_zeros()).max(1)
+}
+
+/// Quantization modes of Algorithmic C `ac_fixed`, applied when fraction bits are dropped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Quant {
+    /// Truncate: round toward minus infinity.
+    #[serde(rename = "TRN")]
+    Trn,
+    /// Truncate toward zero.
+    #[serde(rename = "TRN_ZERO")]
+    TrnZero,
+    /// Round half up (toward plus infinity).
+    #[serde(rename = "RND")]
+    Rnd,
+    /// Round half toward zero.
+    #[serde(rename = "RND_ZERO")]
+    RndZero,
+    /// Round half away from zero.
+    #[serde(rename = "RND_INF")]
+    RndInf,
+    /// Round half down (toward minus infinity).
+    #[serde(rename = "RND_MIN_INF")]
+    RndMinInf,
+    /// Round half to even (convergent).
+    #[serde(rename = "RND_CONV")]
+    RndConv,
+    /// Round half to odd.
+    #[serde(rename = "RND_CONV_ODD")]
+    RndConvOdd,
+}
+
+impl Quant {
+    pub const ALL: [Quant; 8] = [
+        Quant::Trn,
+        Quant::TrnZero,
+        Quant::Rnd,
+        Quant::RndZero,
+        Quant::RndInf,
+        Quant::RndMinInf,
+        Quant::RndConv,
+        Quant::RndConvOdd,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            Quant::Trn => "TRN",
+            Quant::TrnZero => "TRN_ZERO",
+            Quant::Rnd => "RND",
+            Quant::RndZero => "RND_ZERO",
+            Quant::RndInf => "RND_INF",
+            Quant::RndMinInf => "RND_MIN_INF",
+            Quant::RndConv => "RND_CONV",
+            Quant::RndConvOdd => "RND_CONV_ODD",
+        }
+    }
+}
+
+/// Overflow modes of `ac_fixed`, applied when the value leaves the target range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Overflow {
+    /// Keep the low bits.
+    #[serde(rename = "WRAP")]
+    Wrap,
+    /// Clamp to the format's minimum or maximum.
+    #[serde(rename = "SAT")]
+    Sat,
+    /// Replace an overflowing value by zero.
+    #[serde(rename = "SAT_ZERO")]
+    SatZero,
+    /// Clamp to ±max, so that the range is symmetric (the most negative code is never produced).
+    #[serde(rename = "SAT_SYM")]
+    SatSym,
+}
+
+impl Overflow {
+    pub const ALL: [Overflow; 4] = [Overflow::Wrap, Overflow::Sat, Overflow::SatZero, Overflow::SatSym];
+    pub fn name(self) -> &'static str {
+        match self {
+            Overflow::Wrap => "WRAP",
+            Overflow::Sat => "SAT",
+            Overflow::SatZero => "SAT_ZERO",
+            Overflow::SatSym => "SAT_SYM",
+        }
+    }
+}
+
+/// Where the dropped fraction bits lie relative to one half LSB of the result.
+#[derive(Debug, Clone, Copy)]
+struct Remainder {
+    nonzero: bool,
+    vs_half: Ordering,
+}
+
+/// Floor of `raw / 2^s` and the remainder's relation to a half, for any `s >= 1`.
+fn split(raw: i128, s: u32) -> (i128, Remainder) {
+    if s >= 127 {
+        // |raw| < 2^126 <= 2^(s-1): the quotient is 0 or -1 and the remainder is on one side.
+        return match raw.cmp(&0) {
+            Ordering::Equal => (0, Remainder { nonzero: false, vs_half: Ordering::Less }),
+            Ordering::Greater => (0, Remainder { nonzero: true, vs_half: Ordering::Less }),
+            Ordering::Less => (-1, Remainder { nonzero: true, vs_half: Ordering::Greater }),
+        };
+    }
+    let floor = raw >> s;
+    let rem = raw - (floor << s);
+    let half = 1i128 << (s - 1);
+    (floor, Remainder { nonzero: rem != 0, vs_half: rem.cmp(&half) })
+}
+
+/// `raw / 2^s` rounded by `q`.
+pub fn shift_round(raw: i128, s: u32, q: Quant) -> i128 {
+    if s == 0 {
+        return raw;
+    }
+    let (floor, r) = split(raw, s);
+    let up = match q {
+        Quant::Trn => false,
+        Quant::TrnZero => raw < 0 && r.nonzero,
+        Quant::Rnd => r.vs_half != Ordering::Less,
+        Quant::RndZero => r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && raw < 0),
+        Quant::RndInf => r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && raw >= 0),
+        Quant::RndMinInf => r.vs_half == Ordering::Greater,
+        Quant::RndConv => r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && floor & 1 == 1),
+        Quant::RndConvOdd => r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && floor & 1 == 0),
+    };
+    floor + up as i128
+}
+
+/// Fit an integer into `fmt`'s raw range by the overflow mode. `raw` must be below 2^126 in
+/// magnitude, which every caller guarantees by the width limits.
+pub fn overflow(raw: i128, fmt: Format, o: Overflow) -> i128 {
+    let (lo, hi) = (fmt.min_raw(), fmt.max_raw());
+    match o {
+        Overflow::Wrap => wrap(raw, fmt),
+        Overflow::Sat => raw.clamp(lo, hi),
+        Overflow::SatZero => {
+            if raw < lo || raw > hi {
+                0
+            } else {
+                raw
+            }
+        }
+        Overflow::SatSym => {
+            let lo = if fmt.signed { -hi } else { lo };
+            raw.clamp(lo, hi)
+        }
+    }
+}
+
+/// Two's-complement reinterpretation of the low `fmt.width` bits.
+pub fn wrap(raw: i128, fmt: Format) -> i128 {
+    let w = fmt.width();
+    let mask = (1i128 << w) - 1;
+    let low = raw & mask;
+    if fmt.signed && (low >> (w - 1)) & 1 == 1 {
+        low - (1i128 << w)
+    } else {
+        low
+    }
+}
+
+/// Convert `raw` in format `from` to format `to`: round the dropped fraction bits by `q`,
+/// then bring the result into range by `o`.
+pub fn requantize(raw: i128, from: Format, to: Format, q: Quant, o: Overflow) -> i128 {
+    let d = to.frac() - from.frac();
+    if d >= 0 {
+        let d = d as u32;
+        // Exact left shift; detect overflow before shifting so no bits are lost to i128.
+        if d >= 127 || raw.unsigned_abs() > (1u128 << 126) >> d {
+            if o == Overflow::Wrap {
+                return if d >= 127 { 0 } else { wrap(raw.wrapping_shl(d), to) };
+            }
+            let big = if raw < 0 { -(1i128 << 126) } else { 1i128 << 126 };
+            return if raw == 0 { 0 } else { overflow(big, to, o) };
+        }
+        overflow(raw << d, to, o)
+    } else {
+        overflow(shift_round(raw, (-d) as u32, q), to, o)
+    }
+}
+
+/// Compare two values of any formats exactly.
+pub fn compare(a: i128, fa: Format, b: i128, fb: Format) -> Ordering {
+    let f = fa.frac().max(fb.frac());
+    let (sa, sb) = ((f - fa.frac()) as u32, (f - fb.frac()) as u32);
+    // Widths are bounded by MAX_WIDTH and the aligned width by the common format check,
+    // but compare in a way that cannot overflow regardless.
+    let widen = |x: i128, s: u32| -> Option<i128> { x.checked_mul(1i128.checked_shl(s)?) };
+    match (widen(a, sa), widen(b, sb)) {
+        (Some(x), Some(y)) => x.cmp(&y),
+        _ => (fa.to_f64(a)).partial_cmp(&fb.to_f64(b)).unwrap_or(Ordering::Equal),
+    }
+}
+
+/// A value with its format.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Fx {
+    pub raw: i128,
+    pub fmt: Format,
+}
+
+impl fmt::Debug for Fx {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}({})", self.fmt, self.raw, self.to_f64())
+    }
+}
+
+impl Fx {
+    pub fn new(raw: i128, fmt: Format) -> Self {
+        debug_assert!(fmt.contains_raw(raw), "{raw} outside {fmt}");
+        Fx { raw, fmt }
+    }
+    /// Quantize a real number into `fmt` (used for inputs and table contents).
+    pub fn from_f64(x: f64, fmt: Format, q: Quant, o: Overflow) -> Self {
+        Fx::new(quantize_f64(x, fmt, q, o), fmt)
+    }
+    pub fn to_f64(self) -> f64 {
+        self.fmt.to_f64(self.raw)
+    }
+    pub fn add(self, b: Fx) -> Fx {
+        let f = Format::add(self.fmt, b.fmt).expect("format checked by the probe");
+        Fx::new(align(self, f) + align(b, f), f)
+    }
+    pub fn sub(self, b: Fx) -> Fx {
+        let f = Format::sub(self.fmt, b.fmt).expect("format checked by the probe");
+        Fx::new(align(self, f) - align(b, f), f)
+    }
+    pub fn mul(self, b: Fx) -> Fx {
+        let f = Format::mul(self.fmt, b.fmt).expect("format checked by the probe");
+        Fx::new(self.raw * b.raw, f)
+    }
+    pub fn neg(self) -> Fx {
+        let f = Format::neg(self.fmt).expect("format checked by the probe");
+        Fx::new(-self.raw, f)
+    }
+    pub fn requantize(self, to: Format, q: Quant, o: Overflow) -> Fx {
+        Fx::new(requantize(self.raw, self.fmt, to, q, o), to)
+    }
+    pub fn cmp_value(self, b: Fx) -> Ordering {
+        compare(self.raw, self.fmt, b.raw, b.fmt)
+    }
+}
+
+/// `x.raw` expressed with `f.frac` fraction bits (f.frac >= x.frac by construction).
+#[inline]
+fn align(x: Fx, f: Format) -> i128 {
+    x.raw << (f.frac() - x.fmt.frac()) as u32
+}
+
+/// Quantize a real number to a raw code of `fmt`. Exact for every binary fraction that the
+/// f64 holds; the rounding decision is made on the exact f64 value.
+pub fn quantize_f64(x: f64, fmt: Format, q: Quant, o: Overflow) -> i128 {
+    if x.is_nan() {
+        return 0;
+    }
+    let scaled = x * (fmt.frac() as f64).exp2();
+    let limit = 2f64.powi(125);
+    if scaled >= limit || scaled <= -limit {
+        let big = if scaled < 0.0 { -(1i128 << 125) } else { 1i128 << 125 };
+        return overflow(big, fmt, o);
+    }
+    // Split into an integer part and an exact binary remainder, then reuse the integer rounder
+    // with 60 extra fraction bits (more than an f64 mantissa can carry below the point).
+    let fl = scaled.floor();
+    let rem = scaled - fl; // exact in f64
+    let rem_raw = (rem * 2f64.powi(60)) as i128; // exact: rem has at most 53 significant bits
+    let raw60 = ((fl as i128) << 60) + rem_raw;
+    overflow(shift_round(raw60, 60, q), fmt, o)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats_compose_exactly() {
+        let a = Format::signed(8, 4);
+        let b = Format::unsigned(8, 6);
+        assert_eq!(Format::add(a, b).unwrap(), Format::signed(12, 6));
+        assert_eq!(Format::mul(a, b).unwrap(), Format::signed(16, 10));
+        assert_eq!(Format::sub(b, b).unwrap(), Format::signed(10, 6));
+        assert!(Format::mul(Format::signed(64, 0), Format::signed(64, 0)).is_err());
+    }
+
+    #[test]
+    fn rounding_modes_on_halves() {
+        // -2.5, -1.5, 1.5, 2.5 with one fraction bit dropped.
+        let cases: [(Quant, [i128; 4]); 8] = [
+            (Quant::Trn, [-3, -2, 1, 2]),
+            (Quant::TrnZero, [-2, -1, 1, 2]),
+            (Quant::Rnd, [-2, -1, 2, 3]),
+            (Quant::RndZero, [-2, -1, 1, 2]),
+            (Quant::RndInf, [-3, -2, 2, 3]),
+            (Quant::RndMinInf, [-3, -2, 1, 2]),
+            (Quant::RndConv, [-2, -2, 2, 2]),
+            (Quant::RndConvOdd, [-3, -1, 1, 3]),
+        ];
+        for (q, want) in cases {
+            let got: Vec<i128> = [-5, -3, 3, 5].iter().map(|&r| shift_round(r, 1, q)).collect();
+            assert_eq!(got, want, "{q:?}");
+        }
+    }
+
+    #[test]
+    fn quantize_f64_matches_integer_rounding() {
+        let f = Format::signed(10, 3);
+        for q in Quant::ALL {
+            for raw in -4000i128..4000 {
+                let x = raw as f64 / 64.0; // six fraction bits, three of them dropped
+                let want = overflow(shift_round(raw, 3, q), f, Overflow::Sat);
+                assert_eq!(quantize_f64(x, f, q, Overflow::Sat), want, "{q:?} {x}");
+            }
+        }
+    }
+}

@@ -1,0 +1,467 @@
+//! Test vectors: random fragments and the extremes set, their bit-true outputs, the hex
+//! files the Verilog testbench reads with `$readmemh`, and the error summary against the
+//! f64 reference.
+//!
+//! File format (one vector per line, `$readmemh`-compatible):
+//! * `inputs.hex`: all input ports of one vector concatenated as in Verilog's `{a, b, c}`,
+//!   the first port in the most significant bits; each field is the port's raw two's
+//!   complement code in its width. Written as hex digits, zero-padded to the full width.
+//! * `expected.hex`: the output ports `r`, `g`, `b` concatenated the same way.
+//! * `layout.json`: the ports in order with width, signedness, fraction bits and the bit
+//!   offset of each field's LSB; the unit, config name and hash; the extremes' labels.
+//! * `summary.json`: the error against the f64 reference per channel.
+
+use crate::config::{Resolved, SpecularMethod};
+use crate::datapath::Eval;
+use crate::fixed::{quantize_f64, Format, Overflow, Quant};
+use crate::reference;
+use crate::units::{shade, FragmentInputs, Ports, Unit};
+use glam::DVec3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+pub use crate::blocks::{Fetch, Level};
+
+/// A unit ready to evaluate: config, port list and a reusable evaluator.
+pub struct Model<'a> {
+    pub cfg: &'a Resolved,
+    pub unit: Unit,
+    pub ports: Ports,
+    eval: Eval,
+}
+
+impl<'a> Model<'a> {
+    pub fn new(cfg: &'a Resolved, unit: Unit) -> Self {
+        Model {
+            cfg,
+            unit,
+            ports: Ports::of(cfg, unit),
+            eval: Eval::new(),
+        }
+    }
+    /// The bit-true output codes for one vector of input codes.
+    pub fn eval(&mut self, raws: &[i128]) -> [i128; 3] {
+        self.eval.load(raws);
+        shade(&mut self.eval, self.cfg, self.unit);
+        let o = self.eval.outputs();
+        [o[0], o[1], o[2]]
+    }
+    /// Quantize real-valued inputs into codes, in port order (round to nearest, saturate).
+    pub fn quantize(&self, ins: &FragmentInputs<f64>) -> Vec<i128> {
+        let mut raws = Vec::with_capacity(self.ports.inputs.len());
+        let mut i = 0;
+        ins.each(|x| {
+            let fmt = self.ports.inputs[i].1;
+            raws.push(quantize_f64(*x, fmt, Quant::Rnd, Overflow::Sat));
+            i += 1;
+        });
+        debug_assert_eq!(raws.len(), self.ports.inputs.len());
+        raws
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Fragment generation.
+
+fn unit_vec(rng: &mut ChaCha8Rng) -> DVec3 {
+    loop {
+        let v = DVec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
+        let l = v.length_squared();
+        if l > 1e-4 && l <= 1.0 {
+            return v / l.sqrt();
+        }
+    }
+}
+
+fn upper(rng: &mut ChaCha8Rng, min_z: f64) -> DVec3 {
+    loop {
+        let v = unit_vec(rng);
+        if v.z >= min_z {
+            return v;
+        }
+    }
+}
+
+fn near(rng: &mut ChaCha8Rng, base: DVec3, spread: f64, len: (f64, f64)) -> [f64; 3] {
+    let v = (base + spread * unit_vec(rng)).normalize_or_zero();
+    (v * rng.gen_range(len.0..=len.1)).to_array()
+}
+
+fn fetch<const C: usize>(
+    rng: &mut ChaCha8Rng,
+    like: &Fetch<f64, C>,
+    mut texel: impl FnMut(&mut ChaCha8Rng) -> [f64; C],
+) -> Fetch<f64, C> {
+    Fetch {
+        levels: like
+            .levels
+            .iter()
+            .map(|lv| Level {
+                texels: lv.texels.iter().map(|_| texel(rng)).collect(),
+                fu: lv.fu.map(|_| rng.gen_range(0.0..1.0)),
+                fv: lv.fv.map(|_| rng.gen_range(0.0..1.0)),
+            })
+            .collect(),
+        lod: like.lod.map(|_| rng.gen_range(0.0..1.0)),
+    }
+}
+
+/// The shape of a unit's inputs (which optional parts exist), with zeros.
+pub fn zero_fragment(cfg: &Resolved, unit: Unit) -> FragmentInputs<f64> {
+    let mut zeros = ZeroSource;
+    crate::units::read_inputs(&mut zeros, cfg, unit)
+}
+
+struct ZeroSource;
+impl crate::datapath::InputSource for ZeroSource {
+    type Sig = f64;
+    fn input(&mut self, _name: &str, _fmt: Format) -> f64 {
+        0.0
+    }
+}
+
+/// A random fragment as a scene would produce it: unit-ish vertex normals around a common
+/// direction, light and half-way vectors mostly facing it, weights inside the triangle.
+pub fn random_fragment(cfg: &Resolved, unit: Unit, rng: &mut ChaCha8Rng) -> FragmentInputs<f64> {
+    let mut f = zero_fragment(cfg, unit);
+    let mut w1: f64 = rng.gen_range(0.0..1.0);
+    let mut w2: f64 = rng.gen_range(0.0..1.0);
+    if w1 + w2 > 1.0 {
+        (w1, w2) = (1.0 - w1, 1.0 - w2);
+    }
+    f.w1 = w1;
+    f.w2 = w2;
+    let nb = upper(rng, 0.0);
+    f.n = std::array::from_fn(|_| near(rng, nb, 0.3, (0.6, 1.0)));
+    let lb = if rng.gen_bool(0.85) { (nb + unit_vec(rng)).normalize_or_zero() } else { unit_vec(rng) };
+    let lb = if lb == DVec3::ZERO { nb } else { lb };
+    f.l = std::array::from_fn(|_| near(rng, lb, 0.1, (0.7, 1.0)));
+    if f.h.is_some() {
+        let view = upper(rng, 0.5);
+        let hb = (lb + view).normalize_or_zero();
+        let hb = if hb == DVec3::ZERO { nb } else { hb };
+        f.h = Some(std::array::from_fn(|_| near(rng, hb, 0.05, (0.7, 1.0))));
+    }
+    f.ka = std::array::from_fn(|_| rng.gen_range(0.0..0.25));
+    f.kd = std::array::from_fn(|_| rng.gen_range(0.2..0.9));
+    if f.ks.is_some() {
+        f.ks = Some(std::array::from_fn(|_| rng.gen_range(0.0..0.6)));
+    }
+    if let Some(sp) = &cfg.specular {
+        f.exponent = Some(match sp.method {
+            SpecularMethod::Squaring => rng.gen_range(0..=sp.max_exponent.trailing_zeros()) as f64,
+            SpecularMethod::Logexp => {
+                // Log-uniform over 1..=max, so high exponents are as common as low ones.
+                let max = sp.max_exponent as f64;
+                (rng.gen_range(0.0..=max.log2())).exp2().round().clamp(1.0, max)
+            }
+        });
+    }
+    if let Some(like) = &f.normal_map {
+        f.bump = Some(rng.gen_bool(0.5) as u8 as f64);
+        let axis = upper(rng, 0.3);
+        f.normal_map = Some(fetch(rng, like, |r| near(r, axis, 0.15, (0.9, 1.0))));
+    }
+    if f.pu.is_some() {
+        // Pu, Pv roughly in the tangent plane of N, unbounded in length.
+        let t = nb.any_orthonormal_vector();
+        let b = nb.cross(t);
+        let ku: f64 = rng.gen_range(0.25..4.0);
+        let kv: f64 = rng.gen_range(0.25..4.0);
+        f.pu = Some(std::array::from_fn(|_| near(rng, t, 0.05, (ku * 0.95, ku))));
+        f.pv = Some(std::array::from_fn(|_| near(rng, b, 0.05, (kv * 0.95, kv))));
+        let like = f.gradient.clone().expect("classic has a gradient fetch");
+        let g = rng.gen_range(0.0..0.5) / ku.max(kv);
+        f.gradient = Some(fetch(rng, &like, |r| [r.gen_range(-g..=g), r.gen_range(-g..=g)]));
+    }
+    f
+}
+
+/// One labelled extreme vector.
+#[derive(Debug, Clone)]
+pub struct Extreme {
+    pub label: String,
+    pub raws: Vec<i128>,
+}
+
+/// The extremes set: zero-length and near-zero interpolated vectors, grazing light,
+/// N·H → 1 at the largest exponent, texels at ±1, and every input at the end of its range.
+pub fn extremes(model: &Model) -> Vec<Extreme> {
+    let cfg = model.cfg;
+    let unit = model.unit;
+    let mut out = Vec::new();
+    let z = DVec3::Z.to_array();
+    let x = DVec3::X.to_array();
+    let base = |bump: f64| {
+        let mut f = zero_fragment(cfg, unit);
+        f.n = [z; 3];
+        f.l = [z; 3];
+        if f.h.is_some() {
+            f.h = Some([z; 3]);
+        }
+        f.ka = [0.1; 3];
+        f.kd = [0.7; 3];
+        if f.ks.is_some() {
+            f.ks = Some([0.3; 3]);
+        }
+        if let Some(sp) = &cfg.specular {
+            f.exponent = Some(match sp.method {
+                SpecularMethod::Squaring => sp.max_exponent.trailing_zeros() as f64,
+                SpecularMethod::Logexp => sp.max_exponent as f64,
+            });
+        }
+        if f.bump.is_some() {
+            f.bump = Some(bump);
+            if let Some(nm) = &mut f.normal_map {
+                for lv in &mut nm.levels {
+                    lv.texels.iter_mut().for_each(|t| *t = z);
+                }
+            }
+        }
+        if f.pu.is_some() {
+            f.pu = Some([x; 3]);
+            f.pv = Some([DVec3::Y.to_array(); 3]);
+        }
+        f
+    };
+    let bumps: &[f64] = if unit == Unit::Proposed { &[0.0, 1.0] } else { &[0.0] };
+    let vfmt = cfg.interp.vertex;
+    let ulp = vfmt.lsb();
+    for &bump in bumps {
+        let tag = |s: &str| if unit == Unit::Proposed { format!("{s}/bump={bump}") } else { s.to_string() };
+        let mut push = |label: String, f: FragmentInputs<f64>| {
+            out.push(Extreme {
+                label,
+                raws: model.quantize(&f),
+            })
+        };
+        // Opposite vertex vectors cancel at w1 = 1/2: a zero-length interpolated vector.
+        let v = [0.6, -0.48, 0.64];
+        let nv = [-0.6, 0.48, -0.64];
+        let nv_eps = [-0.6 + ulp, 0.48, -0.64];
+        for (which, name) in [(0, "n"), (1, "l"), (2, "h")] {
+            for (opp, kind) in [(nv, "zero_length"), (nv_eps, "near_zero")] {
+                let mut f = base(bump);
+                f.w1 = 0.5;
+                let tri = [v, opp, v];
+                match which {
+                    0 => f.n = tri,
+                    1 => f.l = tri,
+                    _ if f.h.is_some() => f.h = Some(tri),
+                    _ => continue,
+                }
+                push(tag(&format!("{kind}_{name}")), f);
+            }
+        }
+        // Grazing light: N·L = 0 exactly, and one LSB either side.
+        for (dz, name) in [(0.0, "grazing_light"), (ulp, "grazing_light_above"), (-ulp, "grazing_light_below")] {
+            let mut f = base(bump);
+            f.l = [[1.0 - ulp, 0.0, dz]; 3];
+            push(tag(name), f);
+        }
+        // N·H = 1 at the largest exponent, and just below it.
+        for (hx, name) in [(0.0, "nh_one_max_exponent"), (4.0 * ulp, "nh_near_one_max_exponent")] {
+            let mut f = base(bump);
+            if f.h.is_some() {
+                f.h = Some([[hx, 0.0, 1.0 - ulp]; 3]);
+                push(tag(name), f);
+            }
+        }
+        // Weights at the triangle's corners and outside it (saturating interpolation).
+        for (w1, w2, name) in [(1.0, 0.0, "weight_w1_one"), (0.0, 1.0, "weight_w2_one"), (1.0, 1.0, "weights_sum_two")] {
+            let mut f = base(bump);
+            f.w1 = w1;
+            f.w2 = w2;
+            f.n = [z, x, DVec3::Y.to_array()];
+            push(tag(name), f);
+        }
+        // Texels at +1 and -1.
+        if let Some(nm) = base(bump).normal_map {
+            let tfmt = cfg.texture.texel;
+            for (val, name) in [(tfmt.max_value(), "texels_plus_one"), (tfmt.min_value(), "texels_minus_one")] {
+                let mut f = base(bump);
+                let mut m = nm.clone();
+                for lv in &mut m.levels {
+                    lv.texels.iter_mut().for_each(|t| *t = [val; 3]);
+                    lv.fu = lv.fu.map(|_| 0.5);
+                    lv.fv = lv.fv.map(|_| 0.5);
+                }
+                f.normal_map = Some(m);
+                push(tag(name), f);
+            }
+        }
+    }
+    // Every input at its largest, its smallest, and zero; alternating ends.
+    let n = model.ports.inputs.len();
+    let pick = |k: usize| -> Vec<i128> {
+        model
+            .ports
+            .inputs
+            .iter()
+            .enumerate()
+            .map(|(i, (_, f))| match k {
+                0 => f.max_raw(),
+                1 => f.min_raw(),
+                2 => 0,
+                3 => if i % 2 == 0 { f.max_raw() } else { f.min_raw() },
+                _ => if i % 2 == 1 { f.max_raw() } else { f.min_raw() },
+            })
+            .collect()
+    };
+    for (k, label) in ["all_inputs_max", "all_inputs_min", "all_inputs_zero", "alternating_max_min", "alternating_min_max"]
+        .iter()
+        .enumerate()
+    {
+        let raws = pick(k);
+        debug_assert_eq!(raws.len(), n);
+        out.push(Extreme {
+            label: label.to_string(),
+            raws,
+        });
+    }
+    out
+}
+
+/// A reproducible random stream: vector `i` depends only on the seed and `i / CHUNK`.
+pub const CHUNK: usize = 4096;
+
+pub fn chunk_rng(seed: u64, chunk: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(chunk);
+    r
+}
+
+/// Random vectors `[chunk·CHUNK, chunk·CHUNK + len)` for a seed.
+pub fn random_chunk(model: &Model, seed: u64, chunk: u64, len: usize) -> Vec<Vec<i128>> {
+    let mut rng = chunk_rng(seed, chunk);
+    (0..len)
+        .map(|_| model.quantize(&random_fragment(model.cfg, model.unit, &mut rng)))
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------
+// Hex packing.
+
+/// Pack fields MSB-first (first field in the top bits) as zero-padded hex.
+pub fn pack_hex(fields: impl IntoIterator<Item = (i128, u32)>, total_bits: u32, out: &mut String) {
+    let words = (total_bits as usize).div_ceil(64);
+    let mut acc = vec![0u64; words];
+    let mut pos = total_bits;
+    for (raw, w) in fields {
+        pos -= w;
+        let bits = (raw as u128) & if w >= 128 { u128::MAX } else { (1u128 << w) - 1 };
+        for b in 0..w {
+            if (bits >> b) & 1 == 1 {
+                let p = (pos + b) as usize;
+                acc[p / 64] |= 1 << (p % 64);
+            }
+        }
+    }
+    let digits = (total_bits as usize).div_ceil(4);
+    for d in (0..digits).rev() {
+        let nib = (acc[d * 4 / 64] >> ((d * 4) % 64)) & 0xf;
+        out.push(char::from_digit(nib as u32, 16).expect("nibble"));
+    }
+}
+
+/// Unpack a line written by [`pack_hex`] into raw codes for the given formats.
+pub fn unpack_hex(line: &str, fmts: &[Format]) -> Option<Vec<i128>> {
+    let total: u32 = fmts.iter().map(|f| f.width()).sum();
+    let line = line.trim();
+    if line.len() != (total as usize).div_ceil(4) {
+        return None;
+    }
+    let mut bits = Vec::with_capacity(line.len() * 4);
+    for ch in line.chars().rev() {
+        let v = ch.to_digit(16)?;
+        for b in 0..4 {
+            bits.push((v >> b) & 1 == 1);
+        }
+    }
+    let mut pos = total;
+    let mut out = Vec::with_capacity(fmts.len());
+    for f in fmts {
+        pos -= f.width();
+        let mut raw: i128 = 0;
+        for b in (0..f.width()).rev() {
+            raw = (raw << 1) | bits[(pos + b) as usize] as i128;
+        }
+        out.push(crate::fixed::wrap(raw, Format { signed: f.signed, ..*f }));
+    }
+    Some(out)
+}
+
+// ---------------------------------------------------------------------------------------
+// Error statistics against the reference.
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ChannelStats {
+    pub max_err_lsb: u64,
+    pub mean_err_lsb: f64,
+    pub exact_pct: f64,
+    #[serde(skip)]
+    sum: u128,
+    #[serde(skip)]
+    exact: u64,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Stats {
+    pub vectors: u64,
+    pub channels: [ChannelStats; 3],
+    /// Largest error over all channels, in output LSBs.
+    pub max_err_lsb: u64,
+    pub exact_pct: f64,
+}
+
+impl Stats {
+    pub fn add(&mut self, got: &[i128; 3], want: &[i128; 3]) {
+        self.vectors += 1;
+        for c in 0..3 {
+            let e = (got[c] - want[c]).unsigned_abs() as u64;
+            let ch = &mut self.channels[c];
+            ch.max_err_lsb = ch.max_err_lsb.max(e);
+            ch.sum += e as u128;
+            ch.exact += (e == 0) as u64;
+        }
+    }
+    pub fn merge(&mut self, o: &Stats) {
+        self.vectors += o.vectors;
+        for c in 0..3 {
+            let (a, b) = (&mut self.channels[c], &o.channels[c]);
+            a.max_err_lsb = a.max_err_lsb.max(b.max_err_lsb);
+            a.sum += b.sum;
+            a.exact += b.exact;
+        }
+    }
+    /// Fill in the derived figures.
+    pub fn finish(&mut self) {
+        let n = self.vectors.max(1) as f64;
+        let mut exact = 0;
+        for ch in &mut self.channels {
+            ch.mean_err_lsb = ch.sum as f64 / n;
+            ch.exact_pct = 100.0 * ch.exact as f64 / n;
+            exact += ch.exact;
+        }
+        self.max_err_lsb = self.channels.iter().map(|c| c.max_err_lsb).max().unwrap_or(0);
+        self.exact_pct = 100.0 * exact as f64 / (3.0 * n);
+    }
+}
+
+/// The error of one extreme vector.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExtremeResult {
+    pub index: usize,
+    pub label: String,
+    pub got: [i128; 3],
+    pub reference: [i128; 3],
+    pub err_lsb: u64,
+}
+
+/// Evaluate a vector against the reference.
+pub fn evaluate(model: &mut Model, raws: &[i128]) -> ([i128; 3], [i128; 3]) {
+    let got = model.eval(raws);
+    let want = reference::output_codes(model.cfg, &reference::shade(model.cfg, model.unit, raws));
+    (got, want)
+}

@@ -1,0 +1,1 @@
+//! rtlgen: netlist IR, Verilog emitter, testbench emitter and EDA tool drivers.
