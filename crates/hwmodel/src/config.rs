@@ -637,6 +637,16 @@ impl Validator<'_> {
                 // -log2 x reaches width(dot) for the smallest non-zero x.
                 let need = crate::fixed::bits_for(dot.width() as u64) as i32;
                 self.min_int_bits("specular.log", log.fmt, need, "-log2 of the smallest dot product")?;
+                if log.fmt.frac() < (lut_bits + interp_bits) as i32 {
+                    return Err(self.err(
+                        "specular.log.frac",
+                        format!(
+                            "{} fraction bits cannot address the exp2 table: lut_bits + interp_bits = {}",
+                            log.fmt.frac(),
+                            lut_bits + interp_bits
+                        ),
+                    ));
+                }
                 Ok(SpecularParams {
                     method: s.method,
                     max_exponent: max,

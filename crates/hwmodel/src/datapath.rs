@@ -81,7 +81,7 @@ impl Table {
 /// so the order is written in exactly one place (the unit's input reader).
 pub trait InputSource {
     type Sig: Clone;
-    fn input(&mut self, name: &str, fmt: Format) -> Self::Sig;
+    fn input(&mut self, name: std::fmt::Arguments, fmt: Format) -> Self::Sig;
 }
 
 /// The operations a datapath is written in.
@@ -167,7 +167,7 @@ fn shift_amount(amt: &Fx) -> u32 {
 
 impl InputSource for Eval {
     type Sig = Fx;
-    fn input(&mut self, _name: &str, fmt: Format) -> Fx {
+    fn input(&mut self, _name: std::fmt::Arguments, fmt: Format) -> Fx {
         let raw = self.inputs.get(self.next_input).copied().unwrap_or(0);
         self.next_input += 1;
         Fx::new(fixed::wrap(raw, fmt), fmt)
@@ -327,7 +327,8 @@ impl Probe {
 
 impl InputSource for Probe {
     type Sig = ProbeSig;
-    fn input(&mut self, name: &str, fmt: Format) -> ProbeSig {
+    fn input(&mut self, name: std::fmt::Arguments, fmt: Format) -> ProbeSig {
+        let name = name.to_string();
         if fmt.width() > fixed::MAX_CONFIG_WIDTH {
             self.fail("input", format!("port `{name}` is {fmt}, wider than {} bits", fixed::MAX_CONFIG_WIDTH));
         }

@@ -23,7 +23,7 @@ impl<'a> RealSource<'a> {
 
 impl InputSource for RealSource<'_> {
     type Sig = f64;
-    fn input(&mut self, _name: &str, fmt: Format) -> f64 {
+    fn input(&mut self, _name: std::fmt::Arguments, fmt: Format) -> f64 {
         let raw = self.raws.get(self.next).copied().unwrap_or(0);
         self.next += 1;
         fmt.to_f64(raw)

@@ -76,11 +76,11 @@ const RGB: [&str; 3] = ["r", "g", "b"];
 const CORNERS: [&str; 4] = ["00", "10", "01", "11"];
 
 fn tri<S: InputSource>(src: &mut S, name: &str, fmt: Format) -> Tri<S::Sig> {
-    std::array::from_fn(|v| std::array::from_fn(|c| src.input(&format!("{name}{v}_{}", AXES[c]), fmt)))
+    std::array::from_fn(|v| std::array::from_fn(|c| src.input(format_args!("{name}{v}_{}", AXES[c]), fmt)))
 }
 
 fn rgb<S: InputSource>(src: &mut S, name: &str, fmt: Format) -> [S::Sig; 3] {
-    std::array::from_fn(|c| src.input(&format!("{name}_{}", RGB[c]), fmt))
+    std::array::from_fn(|c| src.input(format_args!("{name}_{}", RGB[c]), fmt))
 }
 
 fn fetch<S: InputSource, const C: usize>(
@@ -99,25 +99,25 @@ fn fetch<S: InputSource, const C: usize>(
     let levels = (0..levels)
         .map(|l| {
             let texels = (0..corners)
-                .map(|t| std::array::from_fn(|c| src.input(&format!("{prefix}{l}_{}_{}", CORNERS[t], comps[c]), texel)))
+                .map(|t| std::array::from_fn(|c| src.input(format_args!("{prefix}{l}_{}_{}", CORNERS[t], comps[c]), texel)))
                 .collect();
             let (fu, fv) = if corners == 4 {
-                (Some(src.input(&format!("fu{l}"), blend)), Some(src.input(&format!("fv{l}"), blend)))
+                (Some(src.input(format_args!("fu{l}"), blend)), Some(src.input(format_args!("fv{l}"), blend)))
             } else {
                 (None, None)
             };
             Level { texels, fu, fv }
         })
         .collect();
-    let lod = (filter == Filter::Trilinear).then(|| src.input("lod", blend));
+    let lod = (filter == Filter::Trilinear).then(|| src.input(format_args!("lod"), blend));
     Fetch { levels, lod }
 }
 
 /// Read a unit's inputs in port order. This defines the port list of the unit.
 pub fn read_inputs<S: InputSource>(src: &mut S, cfg: &Resolved, unit: Unit) -> FragmentInputs<S::Sig> {
     let ip = &cfg.interp;
-    let w1 = src.input("w1", ip.weight);
-    let w2 = src.input("w2", ip.weight);
+    let w1 = src.input(format_args!("w1"), ip.weight);
+    let w2 = src.input(format_args!("w2"), ip.weight);
     let n = tri(src, "n", ip.vertex);
     let l = tri(src, "l", ip.vertex);
     let h = cfg.specular.as_ref().map(|_| tri(src, "h", ip.vertex));
@@ -125,10 +125,10 @@ pub fn read_inputs<S: InputSource>(src: &mut S, cfg: &Resolved, unit: Unit) -> F
     let ka = rgb(src, "ka", coef);
     let kd = rgb(src, "kd", coef);
     let ks = cfg.specular.as_ref().map(|_| rgb(src, "ks", coef));
-    let exponent = cfg.specular.as_ref().map(|s| src.input("exponent", s.exponent));
+    let exponent = cfg.specular.as_ref().map(|s| src.input(format_args!("exponent"), s.exponent));
     let tex = &cfg.texture;
     let (bump, normal_map) = if unit == Unit::Proposed {
-        let bump = src.input("bump", Format::bool());
+        let bump = src.input(format_args!("bump"), Format::bool());
         (Some(bump), Some(fetch(src, "t", AXES, tex.filter, tex.texel, tex.blend)))
     } else {
         (None, None)

@@ -116,7 +116,7 @@ pub fn zero_fragment(cfg: &Resolved, unit: Unit) -> FragmentInputs<f64> {
 struct ZeroSource;
 impl crate::datapath::InputSource for ZeroSource {
     type Sig = f64;
-    fn input(&mut self, _name: &str, _fmt: Format) -> f64 {
+    fn input(&mut self, _name: std::fmt::Arguments, _fmt: Format) -> f64 {
         0.0
     }
 }

@@ -23,7 +23,7 @@ pub fn normalizer<D: Datapath>(d: &mut D, v: &[D::Sig; 3], p: &NormalizerParams)
         let w = fv.width();
         let e = fv.int_bits();
         // |v|² < 3 · 2^(2W-2) raw, so it fits 2W unsigned bits exactly.
-        let sq: Vec<D::Sig> = v.iter().map(|c| d.mul(c, c)).collect();
+        let sq: [D::Sig; 3] = std::array::from_fn(|c| d.mul(&v[c], &v[c]));
         let s = d.add(&sq[0], &sq[1]);
         let s = d.add(&s, &sq[2]);
         let sumsq = Format::unsigned(2 * w, 2 * fv.frac());
