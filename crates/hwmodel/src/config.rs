@@ -16,7 +16,7 @@ pub const MAX_LUT_BITS: u32 = 16;
 /// A config problem, located in its file where possible.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    #[error("cannot read config `{path}`: {source}")]
+    #[error("cannot read config `{path}`")]
     Read {
         path: String,
         #[source]

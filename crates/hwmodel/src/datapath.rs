@@ -276,7 +276,9 @@ pub struct ProbeSig {
 /// Resolves every node's format without values; records the first problems it meets.
 #[derive(Debug, Default, Clone)]
 pub struct Probe {
-    path: Vec<&'static str>,
+    /// The open blocks, each numbered among its siblings: `proposed/normalizer#2`.
+    path: Vec<String>,
+    siblings: Vec<std::collections::BTreeMap<&'static str, usize>>,
     pub nodes: Vec<ProbeNode>,
     pub inputs: Vec<(String, Format)>,
     pub outputs: Vec<(String, Format)>,
@@ -422,9 +424,17 @@ impl Datapath for Probe {
         s
     }
     fn enter(&mut self, block: &'static str) {
-        self.path.push(block);
+        if self.siblings.is_empty() {
+            self.siblings.push(Default::default());
+        }
+        let n = self.siblings.last_mut().expect("root scope").entry(block).or_insert(0);
+        let name = if *n == 0 { block.to_string() } else { format!("{block}#{n}") };
+        *n += 1;
+        self.path.push(name);
+        self.siblings.push(Default::default());
     }
     fn leave(&mut self) {
         self.path.pop();
+        self.siblings.pop();
     }
 }

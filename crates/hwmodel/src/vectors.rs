@@ -465,3 +465,225 @@ pub fn evaluate(model: &mut Model, raws: &[i128]) -> ([i128; 3], [i128; 3]) {
     let want = reference::output_codes(model.cfg, &reference::shade(model.cfg, model.unit, raws));
     (got, want)
 }
+
+// ---------------------------------------------------------------------------------------
+// Writing a vector set.
+
+#[derive(Debug, thiserror::Error)]
+pub enum VectorsError {
+    #[error("the {unit} unit is not enabled in config `{config}` (its [units] section)")]
+    UnitNotEnabled { unit: Unit, config: String },
+    #[error("cannot write `{path}`")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// One port in `layout.json`.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct PortLayout {
+    pub name: String,
+    pub width: u32,
+    pub signed: bool,
+    pub frac: i32,
+    /// Bit offset of the field's LSB within the line.
+    pub lsb: u32,
+}
+
+/// `layout.json`: how to read `inputs.hex` and `expected.hex`.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct Layout {
+    pub unit: String,
+    pub config: String,
+    pub config_hash: String,
+    pub seed: u64,
+    pub vectors: u64,
+    pub extremes: u64,
+    pub input_bits: u32,
+    pub output_bits: u32,
+    pub inputs: Vec<PortLayout>,
+    pub outputs: Vec<PortLayout>,
+    /// Labels of the extremes, which come first in the files.
+    pub extreme_labels: Vec<String>,
+}
+
+impl Layout {
+    pub fn new(model: &Model, seed: u64, vectors: u64, labels: Vec<String>) -> Layout {
+        let place = |ports: &[(String, Format)]| {
+            let total: u32 = ports.iter().map(|(_, f)| f.width()).sum();
+            let mut pos = total;
+            ports
+                .iter()
+                .map(|(name, f)| {
+                    pos -= f.width();
+                    PortLayout {
+                        name: name.clone(),
+                        width: f.width(),
+                        signed: f.signed,
+                        frac: f.frac(),
+                        lsb: pos,
+                    }
+                })
+                .collect::<Vec<_>>()
+        };
+        Layout {
+            unit: model.unit.name().into(),
+            config: model.cfg.name.clone(),
+            config_hash: model.cfg.hash(),
+            seed,
+            vectors,
+            extremes: labels.len() as u64,
+            input_bits: model.ports.input_bits(),
+            output_bits: model.ports.output_bits(),
+            inputs: place(&model.ports.inputs),
+            outputs: place(&model.ports.outputs),
+            extreme_labels: labels,
+        }
+    }
+}
+
+/// `summary.json`: the error of the bit-true unit against the f64 reference.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub unit: String,
+    pub config: String,
+    pub config_hash: String,
+    pub seed: u64,
+    pub output_bits: u32,
+    /// All vectors, extremes included.
+    pub all: Stats,
+    pub random: Stats,
+    pub extremes: Stats,
+    /// Each extreme with its error, so that an out-of-bound one is named.
+    pub extreme_results: Vec<ExtremeResult>,
+}
+
+/// Generate, evaluate and write `count` random vectors after the extremes set, streaming
+/// in chunks so memory stays flat for any count. `progress` is told how many vectors are
+/// done. Vector `i` depends only on the config, unit, seed and `i`, not on thread count.
+pub fn write_set(
+    cfg: &Resolved,
+    unit: Unit,
+    count: u64,
+    seed: u64,
+    dir: &std::path::Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Layout, Summary), VectorsError> {
+    use rayon::prelude::*;
+    use std::io::Write;
+    if !cfg.has(unit) {
+        return Err(VectorsError::UnitNotEnabled {
+            unit,
+            config: cfg.name.clone(),
+        });
+    }
+    let io = |path: &std::path::Path| {
+        let path = path.display().to_string();
+        move |source| VectorsError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let mut model = Model::new(cfg, unit);
+    let ext = extremes(&model);
+    let in_bits = model.ports.input_bits();
+    let out_bits = model.ports.output_bits();
+    let out_w: Vec<u32> = model.ports.outputs.iter().map(|(_, f)| f.width()).collect();
+    let in_w: Vec<u32> = model.ports.inputs.iter().map(|(_, f)| f.width()).collect();
+
+    let in_path = dir.join("inputs.hex");
+    let exp_path = dir.join("expected.hex");
+    let mut fin = crate::outfile::AtomicFile::create(&in_path).map_err(io(&in_path))?;
+    let mut fexp = crate::outfile::AtomicFile::create(&exp_path).map_err(io(&exp_path))?;
+    let mut line = String::new();
+    let mut emit = |raws: &[i128], got: &[i128; 3], fin: &mut crate::outfile::AtomicFile, fexp: &mut crate::outfile::AtomicFile| {
+        line.clear();
+        pack_hex(raws.iter().copied().zip(in_w.iter().copied()), in_bits, &mut line);
+        line.push('\n');
+        fin.write_all(line.as_bytes())?;
+        line.clear();
+        pack_hex(got.iter().copied().zip(out_w.iter().copied()), out_bits, &mut line);
+        line.push('\n');
+        fexp.write_all(line.as_bytes())
+    };
+
+    let mut ext_stats = Stats::default();
+    let mut ext_results = Vec::new();
+    for (i, e) in ext.iter().enumerate() {
+        let (got, want) = evaluate(&mut model, &e.raws);
+        ext_stats.add(&got, &want);
+        ext_results.push(ExtremeResult {
+            index: i,
+            label: e.label.clone(),
+            got,
+            reference: want,
+            err_lsb: (0..3).map(|c| (got[c] - want[c]).unsigned_abs() as u64).max().unwrap_or(0),
+        });
+        emit(&e.raws, &got, &mut fin, &mut fexp).map_err(io(&in_path))?;
+    }
+
+    // Random vectors: batches of chunks evaluated in parallel, written in order.
+    let mut rand_stats = Stats::default();
+    let chunks = count.div_ceil(CHUNK as u64);
+    let batch = (rayon::current_num_threads() as u64 * 4).max(1);
+    let mut done = 0u64;
+    let mut c0 = 0u64;
+    while c0 < chunks {
+        let c1 = (c0 + batch).min(chunks);
+        let results: Vec<(Vec<(Vec<i128>, [i128; 3])>, Stats)> = (c0..c1)
+            .into_par_iter()
+            .map_init(
+                || Model::new(cfg, unit),
+                |m, c| {
+                    let len = (count - c * CHUNK as u64).min(CHUNK as u64) as usize;
+                    let mut st = Stats::default();
+                    let rows = random_chunk(m, seed, c, len)
+                        .into_iter()
+                        .map(|raws| {
+                            let (got, want) = evaluate(m, &raws);
+                            st.add(&got, &want);
+                            (raws, got)
+                        })
+                        .collect();
+                    (rows, st)
+                },
+            )
+            .collect();
+        for (rows, st) in results {
+            for (raws, got) in &rows {
+                emit(raws, got, &mut fin, &mut fexp).map_err(io(&in_path))?;
+            }
+            done += rows.len() as u64;
+            rand_stats.merge(&st);
+        }
+        progress(done);
+        c0 = c1;
+    }
+    let mut all = ext_stats.clone();
+    all.merge(&rand_stats);
+    for s in [&mut all, &mut rand_stats, &mut ext_stats] {
+        s.finish();
+    }
+    let labels = ext.iter().map(|e| e.label.clone()).collect();
+    let layout = Layout::new(&model, seed, ext.len() as u64 + count, labels);
+    let summary = Summary {
+        unit: unit.name().into(),
+        config: cfg.name.clone(),
+        config_hash: cfg.hash(),
+        seed,
+        output_bits: cfg.combine.out.fmt.width(),
+        all,
+        random: rand_stats,
+        extremes: ext_stats,
+        extreme_results: ext_results,
+    };
+    fin.commit().map_err(io(&in_path))?;
+    fexp.commit().map_err(io(&exp_path))?;
+    let lp = dir.join("layout.json");
+    let json = serde_json::to_string_pretty(&layout).expect("layout serializes") + "\n";
+    crate::outfile::write_atomic(&lp, json.as_bytes()).map_err(io(&lp))?;
+    let sp = dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary).expect("summary serializes") + "\n";
+    crate::outfile::write_atomic(&sp, json.as_bytes()).map_err(io(&sp))?;
+    Ok((layout, summary))
+}
