@@ -7,6 +7,7 @@ use hwmodel::{config, Resolved, Unit};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
+mod bench;
 mod check_config;
 
 #[derive(Parser)]
@@ -52,6 +53,22 @@ enum Cmd {
         #[arg(long, short, default_value = "out/vectors")]
         out: PathBuf,
     },
+    /// Measure fragments per second of the model's readings against an f32 shader.
+    ///
+    /// All readings run on the same random fragments, interleaved round by round in one
+    /// process; figures are medians and ratios against the f32 glam shader.
+    Bench {
+        /// Width config (TOML).
+        #[arg(long, short, default_value = "configs/default.toml")]
+        config: PathBuf,
+        #[arg(long, short, default_value = "proposed")]
+        unit: Unit,
+        /// Fragments per round.
+        #[arg(long, default_value_t = 20_000)]
+        fragments: usize,
+        #[arg(long, default_value_t = 7)]
+        rounds: usize,
+    },
     /// Validate a config and print the resolved format of every node of each unit.
     CheckConfig {
         /// Width config (TOML).
@@ -84,7 +101,8 @@ fn cmd_vectors(config: &Path, unit: Unit, count: u64, seed: u64, out: &Path) -> 
     let cfg = load(config)?;
     let pb = progress(count, "vectors");
     let start = std::time::Instant::now();
-    let (layout, summary) = hwmodel::vectors::write_set(&cfg, unit, count, seed, out, &|n| pb.set_position(n))?;
+    let (layout, summary) =
+        hwmodel::vectors::write_set(&cfg, unit, count, seed, out, &|n| pb.set_position(n))?;
     pb.finish_and_clear();
     let s = &summary.all;
     println!(
@@ -124,7 +142,19 @@ fn main() {
             seed,
             out,
         } => cmd_vectors(config, *unit, *count, *seed, out),
-        Cmd::CheckConfig { config, all } => load(config).and_then(|cfg| check_config::run(&cfg, *all)),
+        Cmd::Bench {
+            config,
+            unit,
+            fragments,
+            rounds,
+        } => load(config).and_then(|cfg| {
+            let r = bench::run(&cfg, *unit, *fragments, *rounds)?;
+            bench::print(&cfg, *unit, &r);
+            Ok(())
+        }),
+        Cmd::CheckConfig { config, all } => {
+            load(config).and_then(|cfg| check_config::run(&cfg, *all))
+        }
     };
     if let Err(e) = r {
         eprintln!("error: {e:#}");

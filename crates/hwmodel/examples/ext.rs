@@ -8,6 +8,9 @@ fn main() {
     for e in extremes(&m) {
         let (g, w) = evaluate(&mut m, &e.raws);
         let s = reference::shade(&cfg, unit, &e.raws);
-        println!("{:32} got {:?} ref {:?} diff {:.4} spec {:.4} n {:?}", e.label, g, w, s.diffuse, s.specular, s.normal);
+        println!(
+            "{:32} got {:?} ref {:?} diff {:.4} spec {:.4} n {:?}",
+            e.label, g, w, s.diffuse, s.specular, s.normal
+        );
     }
 }

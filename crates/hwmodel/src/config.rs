@@ -341,8 +341,13 @@ pub fn load(path: &Path) -> Result<Resolved, ConfigError> {
         path: shown.clone(),
         source,
     })?;
-    let text = String::from_utf8(bytes).map_err(|_| ConfigError::NotUtf8 { path: shown.clone() })?;
-    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let text = String::from_utf8(bytes).map_err(|_| ConfigError::NotUtf8 {
+        path: shown.clone(),
+    })?;
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     parse(&text, &shown, &name)
 }
 
@@ -351,9 +356,10 @@ pub fn parse(text: &str, path: &str, name: &str) -> Result<Resolved, ConfigError
     if text.trim().is_empty() {
         return Err(ConfigError::Parse {
             path: path.into(),
-            message: "the file is empty; a config needs [units], [features], [interpolator], [texture], \
+            message:
+                "the file is empty; a config needs [units], [features], [interpolator], [texture], \
                       [normalizer], [dot] and [combine]"
-                .into(),
+                    .into(),
         });
     }
     let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
@@ -390,22 +396,37 @@ impl Validator<'_> {
         if spec.width < 1 || spec.width > MAX_CONFIG_WIDTH as i64 {
             return Err(self.err(
                 &format!("{key}.width"),
-                format!("width {} is outside 1..={MAX_CONFIG_WIDTH} bits", spec.width),
+                format!(
+                    "width {} is outside 1..={MAX_CONFIG_WIDTH} bits",
+                    spec.width
+                ),
             ));
         }
         if spec.frac < 0 || spec.frac > spec.width {
             return Err(self.err(
                 &format!("{key}.frac"),
-                format!("{} fraction bits do not fit a {}-bit width", spec.frac, spec.width),
+                format!(
+                    "{} fraction bits do not fit a {}-bit width",
+                    spec.frac, spec.width
+                ),
             ));
         }
         if signed && spec.width < 2 {
-            return Err(self.err(&format!("{key}.width"), "a signed format needs at least 2 bits"));
+            return Err(self.err(
+                &format!("{key}.width"),
+                "a signed format needs at least 2 bits",
+            ));
         }
         Ok(Format::new(signed, spec.width, spec.frac, "config").expect("range checked above"))
     }
 
-    fn quantizer(&self, d: &Defaults, key: &str, spec: &FormatSpec, signed: bool) -> Result<Quantizer, ConfigError> {
+    fn quantizer(
+        &self,
+        d: &Defaults,
+        key: &str,
+        spec: &FormatSpec,
+        signed: bool,
+    ) -> Result<Quantizer, ConfigError> {
         Ok(Quantizer::new(
             self.format(key, spec, signed)?,
             spec.quant.unwrap_or(d.quant),
@@ -417,7 +438,10 @@ impl Validator<'_> {
         if f.int_bits() < need {
             return Err(self.err(
                 key,
-                format!("{f} has {} integer bits; {why} needs at least {need}", f.int_bits()),
+                format!(
+                    "{f} has {} integer bits; {why} needs at least {need}",
+                    f.int_bits()
+                ),
             ));
         }
         Ok(())
@@ -436,10 +460,18 @@ impl Validator<'_> {
             units.push(Unit::Classic);
         }
         if units.is_empty() {
-            return Err(self.err("units", "no unit is enabled; set phong, proposed or classic to true"));
+            return Err(self.err(
+                "units",
+                "no unit is enabled; set phong, proposed or classic to true",
+            ));
         }
 
-        let wb = self.int("interpolator.weight_bits", cfg.interpolator.weight_bits, 1, 32)?;
+        let wb = self.int(
+            "interpolator.weight_bits",
+            cfg.interpolator.weight_bits,
+            1,
+            32,
+        )?;
         let interp = InterpParams {
             weight: Format::unsigned(wb + 1, wb as i32),
             vertex: self.format("interpolator.vertex", &cfg.interpolator.vertex, true)?,
@@ -457,7 +489,12 @@ impl Validator<'_> {
         let normalizer = self.normalizer(cfg, &interp)?;
 
         let dot = self.quantizer(d, "dot.format", &cfg.dot.format, false)?;
-        self.min_int_bits("dot.format", dot.fmt, 1, "holding a clamped dot product of 1.0")?;
+        self.min_int_bits(
+            "dot.format",
+            dot.fmt,
+            1,
+            "holding a clamped dot product of 1.0",
+        )?;
         if let Some(o) = cfg.dot.format.overflow {
             if o != Overflow::Sat {
                 return Err(self.err(
@@ -470,7 +507,10 @@ impl Validator<'_> {
 
         let specular = if cfg.features.specular {
             let Some(s) = &cfg.specular else {
-                return Err(self.err("features.specular", "specular is enabled but there is no [specular] section"));
+                return Err(self.err(
+                    "features.specular",
+                    "specular is enabled but there is no [specular] section",
+                ));
             };
             Some(self.specular(d, s, dot.fmt)?)
         } else {
@@ -485,13 +525,21 @@ impl Validator<'_> {
 
         let classic = if cfg.units.classic {
             let Some(c) = &cfg.classic else {
-                return Err(self.err("units.classic", "the classic unit is enabled but there is no [classic] section"));
+                return Err(self.err(
+                    "units.classic",
+                    "the classic unit is enabled but there is no [classic] section",
+                ));
             };
             Some(ClassicParams {
                 tangent_vertex: self.format("classic.tangent_vertex", &c.tangent_vertex, true)?,
                 tangent: self.quantizer(d, "classic.tangent", &c.tangent, true)?,
                 gradient: self.format("classic.gradient", &c.gradient, true)?,
-                gradient_filtered: self.quantizer(d, "classic.gradient_filtered", &c.gradient_filtered, true)?,
+                gradient_filtered: self.quantizer(
+                    d,
+                    "classic.gradient_filtered",
+                    &c.gradient_filtered,
+                    true,
+                )?,
                 cross: self.quantizer(d, "classic.cross", &c.cross, true)?,
                 perturbed: self.quantizer(d, "classic.perturbed", &c.perturbed, true)?,
             })
@@ -505,7 +553,10 @@ impl Validator<'_> {
             None => None,
         };
         if stages > 0 && target_depth.is_some() {
-            return Err(self.err("pipeline.target_depth", "give either pipeline.stages or pipeline.target_depth, not both"));
+            return Err(self.err(
+                "pipeline.target_depth",
+                "give either pipeline.stages or pipeline.target_depth, not both",
+            ));
         }
 
         let resolved = Resolved {
@@ -537,11 +588,20 @@ impl Validator<'_> {
         Ok(resolved)
     }
 
-    fn normalizer(&self, cfg: &Config, interp: &InterpParams) -> Result<NormalizerParams, ConfigError> {
+    fn normalizer(
+        &self,
+        cfg: &Config,
+        interp: &InterpParams,
+    ) -> Result<NormalizerParams, ConfigError> {
         let d = &cfg.defaults;
         let n = &cfg.normalizer;
         let rsqrt = self.quantizer(d, "normalizer.rsqrt", &n.rsqrt, false)?;
-        self.min_int_bits("normalizer.rsqrt", rsqrt.fmt, 2, "rsqrt of a range-reduced |v|² (up to 2, Newton terms up to 3)")?;
+        self.min_int_bits(
+            "normalizer.rsqrt",
+            rsqrt.fmt,
+            2,
+            "rsqrt of a range-reduced |v|² (up to 2, Newton terms up to 3)",
+        )?;
         let out = self.quantizer(d, "normalizer.output", &n.output, true)?;
         self.min_int_bits("normalizer.output", out.fmt, 1, "a normalized component")?;
         let lut_bits = self.int("normalizer.lut_bits", n.lut_bits, 2, MAX_LUT_BITS as i64)?;
@@ -550,26 +610,41 @@ impl Validator<'_> {
         if lut_bits > sumsq_bits {
             return Err(self.err(
                 "normalizer.lut_bits",
-                format!("{lut_bits} address bits exceed the {sumsq_bits} bits of |v|² for a {} vector", interp.out.fmt),
+                format!(
+                    "{lut_bits} address bits exceed the {sumsq_bits} bits of |v|² for a {} vector",
+                    interp.out.fmt
+                ),
             ));
         }
         let newton_steps = self.int("normalizer.newton_steps", n.newton_steps, 0, 4)?;
         let interp_bits = self.int("normalizer.interp_bits", n.interp_bits, 0, 24)?;
         if n.method == RsqrtMethod::Linear {
             if interp_bits == 0 {
-                return Err(self.err("normalizer.interp_bits", "the linear method needs interp_bits >= 1"));
+                return Err(self.err(
+                    "normalizer.interp_bits",
+                    "the linear method needs interp_bits >= 1",
+                ));
             }
             if lut_bits + interp_bits > sumsq_bits {
                 return Err(self.err(
                     "normalizer.interp_bits",
-                    format!("lut_bits + interp_bits = {} exceed the {sumsq_bits} bits of |v|²", lut_bits + interp_bits),
+                    format!(
+                        "lut_bits + interp_bits = {} exceed the {sumsq_bits} bits of |v|²",
+                        lut_bits + interp_bits
+                    ),
                 ));
             }
             if newton_steps != 0 {
-                return Err(self.err("normalizer.newton_steps", "newton_steps applies to method = \"newton\" only"));
+                return Err(self.err(
+                    "normalizer.newton_steps",
+                    "newton_steps applies to method = \"newton\" only",
+                ));
             }
         } else if interp_bits != 0 {
-            return Err(self.err("normalizer.interp_bits", "interp_bits applies to method = \"linear\" only"));
+            return Err(self.err(
+                "normalizer.interp_bits",
+                "interp_bits applies to method = \"linear\" only",
+            ));
         }
         let (table, slope) = match n.method {
             RsqrtMethod::Newton => (Arc::new(tables::rsqrt_seed(lut_bits, rsqrt)), None),
@@ -590,7 +665,12 @@ impl Validator<'_> {
         })
     }
 
-    fn specular(&self, d: &Defaults, s: &SpecularCfg, dot: Format) -> Result<SpecularParams, ConfigError> {
+    fn specular(
+        &self,
+        d: &Defaults,
+        s: &SpecularCfg,
+        dot: Format,
+    ) -> Result<SpecularParams, ConfigError> {
         let max = self.int("specular.max_exponent", s.max_exponent, 1, 1 << 16)?;
         match s.method {
             SpecularMethod::Squaring => {
@@ -601,7 +681,10 @@ impl Validator<'_> {
                     ));
                 }
                 if s.lut_bits != 0 || s.interp_bits != 0 || s.log.is_some() {
-                    return Err(self.err("specular.method", "lut_bits, interp_bits and log apply to method = \"logexp\" only"));
+                    return Err(self.err(
+                        "specular.method",
+                        "lut_bits, interp_bits and log apply to method = \"logexp\" only",
+                    ));
                 }
                 let k_max = max.trailing_zeros();
                 Ok(SpecularParams {
@@ -630,13 +713,21 @@ impl Validator<'_> {
                     ));
                 }
                 let Some(log) = &s.log else {
-                    return Err(self.err("specular.log", "method = \"logexp\" needs a log = { width, frac } format"));
+                    return Err(self.err(
+                        "specular.log",
+                        "method = \"logexp\" needs a log = { width, frac } format",
+                    ));
                 };
                 let log = self.quantizer(d, "specular.log", log, false)?;
                 let exponent = Format::uint_for(max as u64);
                 // -log2 x reaches width(dot) for the smallest non-zero x.
                 let need = crate::fixed::bits_for(dot.width() as u64) as i32;
-                self.min_int_bits("specular.log", log.fmt, need, "-log2 of the smallest dot product")?;
+                self.min_int_bits(
+                    "specular.log",
+                    log.fmt,
+                    need,
+                    "-log2 of the smallest dot product",
+                )?;
                 if log.fmt.frac() < (lut_bits + interp_bits) as i32 {
                     return Err(self.err(
                         "specular.log.frac",
@@ -669,7 +760,9 @@ pub fn key_line(text: &str, dotted: &str) -> Option<usize> {
     let mut best: Option<usize> = None;
     let mut table: &dyn toml_edit::TableLike = doc.as_table();
     for part in dotted.split('.') {
-        let Some((key, item)) = table.get_key_value(part) else { break };
+        let Some((key, item)) = table.get_key_value(part) else {
+            break;
+        };
         if let Some(span) = key.span().or_else(|| item.span()) {
             best = Some(span.start);
         }

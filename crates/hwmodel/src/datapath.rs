@@ -23,7 +23,11 @@ pub struct Quantizer {
 
 impl Quantizer {
     pub fn new(fmt: Format, quant: Quant, overflow: Overflow) -> Self {
-        Quantizer { fmt, quant, overflow }
+        Quantizer {
+            fmt,
+            quant,
+            overflow,
+        }
     }
 }
 
@@ -58,7 +62,13 @@ pub struct Table {
 impl Table {
     /// Build a table by quantizing `f(addr)`; the format is the narrowest unsigned format
     /// with `frac` fraction bits that holds every entry, so no entry ever saturates.
-    pub fn from_fn(name: &str, addr_bits: u32, frac: i32, q: Quant, f: impl Fn(u64) -> f64) -> Self {
+    pub fn from_fn(
+        name: &str,
+        addr_bits: u32,
+        frac: i32,
+        q: Quant,
+        f: impl Fn(u64) -> f64,
+    ) -> Self {
         let wide = Format::unsigned(fixed::MAX_CONFIG_WIDTH, frac);
         let values: Vec<i128> = (0..1u64 << addr_bits)
             .map(|a| fixed::quantize_f64(f(a).max(0.0), wide, q, Overflow::Sat))
@@ -188,19 +198,19 @@ impl Datapath for Eval {
     }
     #[inline]
     fn add(&mut self, a: &Fx, b: &Fx) -> Fx {
-        a.add(*b)
+        *a + *b
     }
     #[inline]
     fn sub(&mut self, a: &Fx, b: &Fx) -> Fx {
-        a.sub(*b)
+        *a - *b
     }
     #[inline]
     fn mul(&mut self, a: &Fx, b: &Fx) -> Fx {
-        a.mul(*b)
+        *a * *b
     }
     #[inline]
     fn neg(&mut self, a: &Fx) -> Fx {
-        a.neg()
+        -*a
     }
     #[inline]
     fn requant(&mut self, a: &Fx, to: Quantizer) -> Fx {
@@ -214,13 +224,21 @@ impl Datapath for Eval {
     fn lzc(&mut self, a: &Fx) -> Fx {
         let w = a.fmt.width();
         let raw = a.raw as u128;
-        let n = if raw == 0 { w } else { raw.leading_zeros() - (128 - w) };
+        let n = if raw == 0 {
+            w
+        } else {
+            raw.leading_zeros() - (128 - w)
+        };
         Fx::new(n as i128, Format::uint_for(w as u64))
     }
     #[inline]
     fn shl(&mut self, a: &Fx, amt: &Fx) -> Fx {
         let s = shift_amount(amt);
-        let raw = if s >= a.fmt.width() { 0 } else { fixed::wrap(a.raw << s, a.fmt) };
+        let raw = if s >= a.fmt.width() {
+            0
+        } else {
+            fixed::wrap(a.raw << s, a.fmt)
+        };
         Fx::new(raw, a.fmt)
     }
     #[inline]
@@ -318,7 +336,8 @@ impl Probe {
     }
     fn fail(&mut self, op: &str, msg: String) {
         if self.errors.len() < 32 {
-            self.errors.push(format!("in block `{}`, {op}: {msg}", self.block_path()));
+            self.errors
+                .push(format!("in block `{}`, {op}: {msg}", self.block_path()));
         }
     }
     /// Total ROM bits of the tables seen.
@@ -332,7 +351,13 @@ impl InputSource for Probe {
     fn input(&mut self, name: std::fmt::Arguments, fmt: Format) -> ProbeSig {
         let name = name.to_string();
         if fmt.width() > fixed::MAX_CONFIG_WIDTH {
-            self.fail("input", format!("port `{name}` is {fmt}, wider than {} bits", fixed::MAX_CONFIG_WIDTH));
+            self.fail(
+                "input",
+                format!(
+                    "port `{name}` is {fmt}, wider than {} bits",
+                    fixed::MAX_CONFIG_WIDTH
+                ),
+            );
         }
         self.inputs.push((name.to_string(), fmt));
         ProbeSig { fmt, node: None }
@@ -353,16 +378,16 @@ impl Datapath for Probe {
         self.node("const", Ok(fmt))
     }
     fn add(&mut self, a: &ProbeSig, b: &ProbeSig) -> ProbeSig {
-        self.node("add", Format::add(a.fmt, b.fmt))
+        self.node("add", Format::of_sum(a.fmt, b.fmt))
     }
     fn sub(&mut self, a: &ProbeSig, b: &ProbeSig) -> ProbeSig {
-        self.node("sub", Format::sub(a.fmt, b.fmt))
+        self.node("sub", Format::of_difference(a.fmt, b.fmt))
     }
     fn mul(&mut self, a: &ProbeSig, b: &ProbeSig) -> ProbeSig {
-        self.node("mul", Format::mul(a.fmt, b.fmt))
+        self.node("mul", Format::of_product(a.fmt, b.fmt))
     }
     fn neg(&mut self, a: &ProbeSig) -> ProbeSig {
-        self.node("neg", Format::neg(a.fmt))
+        self.node("neg", Format::of_negation(a.fmt))
     }
     fn requant(&mut self, a: &ProbeSig, to: Quantizer) -> ProbeSig {
         // Alignment shifts must stay inside the i128 the core computes in.
@@ -401,7 +426,11 @@ impl Datapath for Probe {
     }
     fn select(&mut self, _c: &ProbeSig, t: &ProbeSig, f: &ProbeSig) -> ProbeSig {
         if t.fmt != f.fmt {
-            let e = FormatError::Mismatch { what: "select", a: t.fmt, b: f.fmt };
+            let e = FormatError::Mismatch {
+                what: "select",
+                a: t.fmt,
+                b: f.fmt,
+            };
             self.fail("select", e.to_string());
         }
         self.node("select", Ok(t.fmt))
@@ -410,7 +439,10 @@ impl Datapath for Probe {
         if addr.fmt.width() != table.addr_bits || addr.fmt.signed {
             self.fail(
                 "lut",
-                format!("table `{}` wants a u{} address, got {}", table.name, table.addr_bits, addr.fmt),
+                format!(
+                    "table `{}` wants a u{} address, got {}",
+                    table.name, table.addr_bits, addr.fmt
+                ),
             );
         }
         let path = self.block_path();
@@ -427,8 +459,17 @@ impl Datapath for Probe {
         if self.siblings.is_empty() {
             self.siblings.push(Default::default());
         }
-        let n = self.siblings.last_mut().expect("root scope").entry(block).or_insert(0);
-        let name = if *n == 0 { block.to_string() } else { format!("{block}#{n}") };
+        let n = self
+            .siblings
+            .last_mut()
+            .expect("root scope")
+            .entry(block)
+            .or_insert(0);
+        let name = if *n == 0 {
+            block.to_string()
+        } else {
+            format!("{block}#{n}")
+        };
         *n += 1;
         self.path.push(name);
         self.siblings.push(Default::default());

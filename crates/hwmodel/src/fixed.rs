@@ -49,7 +49,12 @@ pub struct Format {
 }
 
 impl Format {
-    pub fn new(signed: bool, width: i64, frac: i64, what: &'static str) -> Result<Self, FormatError> {
+    pub fn new(
+        signed: bool,
+        width: i64,
+        frac: i64,
+        what: &'static str,
+    ) -> Result<Self, FormatError> {
         if !(1..=MAX_WIDTH as i64).contains(&width) {
             return Err(FormatError::Width { width, what });
         }
@@ -66,7 +71,8 @@ impl Format {
         Self::new(true, width as i64, frac as i64, "signed format").expect("valid signed format")
     }
     pub fn unsigned(width: u32, frac: i32) -> Self {
-        Self::new(false, width as i64, frac as i64, "unsigned format").expect("valid unsigned format")
+        Self::new(false, width as i64, frac as i64, "unsigned format")
+            .expect("valid unsigned format")
     }
     /// An unsigned integer wide enough for values 0..=max.
     pub fn uint_for(max: u64) -> Self {
@@ -121,22 +127,30 @@ impl Format {
     }
 
     /// Exact sum format. Mixed signedness gives a signed result.
-    pub fn add(a: Format, b: Format) -> Result<Format, FormatError> {
+    pub fn of_sum(a: Format, b: Format) -> Result<Format, FormatError> {
         let frac = a.frac().max(b.frac());
         let signed = a.signed || b.signed;
-        let ia = if signed { a.int_bits_as_signed() } else { a.int_bits() };
-        let ib = if signed { b.int_bits_as_signed() } else { b.int_bits() };
+        let ia = if signed {
+            a.int_bits_as_signed()
+        } else {
+            a.int_bits()
+        };
+        let ib = if signed {
+            b.int_bits_as_signed()
+        } else {
+            b.int_bits()
+        };
         let int = ia.max(ib) + 1;
         Format::new(signed, (int + frac) as i64, frac as i64, "add")
     }
     /// Exact difference format: always signed.
-    pub fn sub(a: Format, b: Format) -> Result<Format, FormatError> {
+    pub fn of_difference(a: Format, b: Format) -> Result<Format, FormatError> {
         let frac = a.frac().max(b.frac());
         let int = a.int_bits_as_signed().max(b.int_bits_as_signed()) + 1;
         Format::new(true, (int + frac) as i64, frac as i64, "sub")
     }
     /// Exact product format.
-    pub fn mul(a: Format, b: Format) -> Result<Format, FormatError> {
+    pub fn of_product(a: Format, b: Format) -> Result<Format, FormatError> {
         Format::new(
             a.signed || b.signed,
             (a.width() + b.width()) as i64,
@@ -145,26 +159,45 @@ impl Format {
         )
     }
     /// Exact negation format: signed, one bit wider.
-    pub fn neg(a: Format) -> Result<Format, FormatError> {
+    pub fn of_negation(a: Format) -> Result<Format, FormatError> {
         Format::new(true, a.width() as i64 + 1, a.frac() as i64, "neg")
     }
     /// Format in which both operands are represented exactly (for compare and select).
     pub fn common(a: Format, b: Format) -> Result<Format, FormatError> {
         let frac = a.frac().max(b.frac());
         let signed = a.signed || b.signed;
-        let ia = if signed { a.int_bits_as_signed() } else { a.int_bits() };
-        let ib = if signed { b.int_bits_as_signed() } else { b.int_bits() };
+        let ia = if signed {
+            a.int_bits_as_signed()
+        } else {
+            a.int_bits()
+        };
+        let ib = if signed {
+            b.int_bits_as_signed()
+        } else {
+            b.int_bits()
+        };
         Format::new(signed, (ia.max(ib) + frac) as i64, frac as i64, "common")
     }
     /// Multiply the value by 2^k without touching the raw bits.
     pub fn scaled(self, k: i32) -> Result<Format, FormatError> {
-        Format::new(self.signed, self.width() as i64, self.frac() as i64 - k as i64, "scale")
+        Format::new(
+            self.signed,
+            self.width() as i64,
+            self.frac() as i64 - k as i64,
+            "scale",
+        )
     }
 }
 
 impl fmt::Display for Format {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}{}.{}", if self.signed { "s" } else { "u" }, self.width, self.frac)
+        write!(
+            f,
+            "{}{}.{}",
+            if self.signed { "s" } else { "u" },
+            self.width,
+            self.frac
+        )
     }
 }
 impl fmt::Debug for Format {
@@ -250,7 +283,12 @@ pub enum Overflow {
 }
 
 impl Overflow {
-    pub const ALL: [Overflow; 4] = [Overflow::Wrap, Overflow::Sat, Overflow::SatZero, Overflow::SatSym];
+    pub const ALL: [Overflow; 4] = [
+        Overflow::Wrap,
+        Overflow::Sat,
+        Overflow::SatZero,
+        Overflow::SatSym,
+    ];
     pub fn name(self) -> &'static str {
         match self {
             Overflow::Wrap => "WRAP",
@@ -273,15 +311,39 @@ fn split(raw: i128, s: u32) -> (i128, Remainder) {
     if s >= 127 {
         // |raw| < 2^126 <= 2^(s-1): the quotient is 0 or -1 and the remainder is on one side.
         return match raw.cmp(&0) {
-            Ordering::Equal => (0, Remainder { nonzero: false, vs_half: Ordering::Less }),
-            Ordering::Greater => (0, Remainder { nonzero: true, vs_half: Ordering::Less }),
-            Ordering::Less => (-1, Remainder { nonzero: true, vs_half: Ordering::Greater }),
+            Ordering::Equal => (
+                0,
+                Remainder {
+                    nonzero: false,
+                    vs_half: Ordering::Less,
+                },
+            ),
+            Ordering::Greater => (
+                0,
+                Remainder {
+                    nonzero: true,
+                    vs_half: Ordering::Less,
+                },
+            ),
+            Ordering::Less => (
+                -1,
+                Remainder {
+                    nonzero: true,
+                    vs_half: Ordering::Greater,
+                },
+            ),
         };
     }
     let floor = raw >> s;
     let rem = raw - (floor << s);
     let half = 1i128 << (s - 1);
-    (floor, Remainder { nonzero: rem != 0, vs_half: rem.cmp(&half) })
+    (
+        floor,
+        Remainder {
+            nonzero: rem != 0,
+            vs_half: rem.cmp(&half),
+        },
+    )
 }
 
 /// `raw / 2^s` rounded by `q`.
@@ -294,11 +356,19 @@ pub fn shift_round(raw: i128, s: u32, q: Quant) -> i128 {
         Quant::Trn => false,
         Quant::TrnZero => raw < 0 && r.nonzero,
         Quant::Rnd => r.vs_half != Ordering::Less,
-        Quant::RndZero => r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && raw < 0),
-        Quant::RndInf => r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && raw >= 0),
+        Quant::RndZero => {
+            r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && raw < 0)
+        }
+        Quant::RndInf => {
+            r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && raw >= 0)
+        }
         Quant::RndMinInf => r.vs_half == Ordering::Greater,
-        Quant::RndConv => r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && floor & 1 == 1),
-        Quant::RndConvOdd => r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && floor & 1 == 0),
+        Quant::RndConv => {
+            r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && floor & 1 == 1)
+        }
+        Quant::RndConvOdd => {
+            r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && floor & 1 == 0)
+        }
     };
     floor + up as i128
 }
@@ -345,9 +415,17 @@ pub fn requantize(raw: i128, from: Format, to: Format, q: Quant, o: Overflow) ->
         // Exact left shift; detect overflow before shifting so no bits are lost to i128.
         if d >= 127 || raw.unsigned_abs() > (1u128 << 126) >> d {
             if o == Overflow::Wrap {
-                return if d >= 127 { 0 } else { wrap(raw.wrapping_shl(d), to) };
+                return if d >= 127 {
+                    0
+                } else {
+                    wrap(raw.wrapping_shl(d), to)
+                };
             }
-            let big = if raw < 0 { -(1i128 << 126) } else { 1i128 << 126 };
+            let big = if raw < 0 {
+                -(1i128 << 126)
+            } else {
+                1i128 << 126
+            };
             return if raw == 0 { 0 } else { overflow(big, to, o) };
         }
         overflow(raw << d, to, o)
@@ -365,7 +443,9 @@ pub fn compare(a: i128, fa: Format, b: i128, fb: Format) -> Ordering {
     let widen = |x: i128, s: u32| -> Option<i128> { x.checked_mul(1i128.checked_shl(s)?) };
     match (widen(a, sa), widen(b, sb)) {
         (Some(x), Some(y)) => x.cmp(&y),
-        _ => (fa.to_f64(a)).partial_cmp(&fb.to_f64(b)).unwrap_or(Ordering::Equal),
+        _ => (fa.to_f64(a))
+            .partial_cmp(&fb.to_f64(b))
+            .unwrap_or(Ordering::Equal),
     }
 }
 
@@ -394,27 +474,46 @@ impl Fx {
     pub fn to_f64(self) -> f64 {
         self.fmt.to_f64(self.raw)
     }
-    pub fn add(self, b: Fx) -> Fx {
-        let f = Format::add(self.fmt, b.fmt).expect("format checked by the probe");
-        Fx::new(align(self, f) + align(b, f), f)
-    }
-    pub fn sub(self, b: Fx) -> Fx {
-        let f = Format::sub(self.fmt, b.fmt).expect("format checked by the probe");
-        Fx::new(align(self, f) - align(b, f), f)
-    }
-    pub fn mul(self, b: Fx) -> Fx {
-        let f = Format::mul(self.fmt, b.fmt).expect("format checked by the probe");
-        Fx::new(self.raw * b.raw, f)
-    }
-    pub fn neg(self) -> Fx {
-        let f = Format::neg(self.fmt).expect("format checked by the probe");
-        Fx::new(-self.raw, f)
-    }
     pub fn requantize(self, to: Format, q: Quant, o: Overflow) -> Fx {
         Fx::new(requantize(self.raw, self.fmt, to, q, o), to)
     }
     pub fn cmp_value(self, b: Fx) -> Ordering {
         compare(self.raw, self.fmt, b.raw, b.fmt)
+    }
+}
+
+impl std::ops::Add for Fx {
+    type Output = Fx;
+    /// Exact sum in [`Format::of_sum`].
+    fn add(self, b: Fx) -> Fx {
+        let f = Format::of_sum(self.fmt, b.fmt).expect("format checked by the probe");
+        Fx::new(align(self, f) + align(b, f), f)
+    }
+}
+
+impl std::ops::Sub for Fx {
+    type Output = Fx;
+    /// Exact difference in [`Format::of_difference`].
+    fn sub(self, b: Fx) -> Fx {
+        let f = Format::of_difference(self.fmt, b.fmt).expect("format checked by the probe");
+        Fx::new(align(self, f) - align(b, f), f)
+    }
+}
+
+impl std::ops::Mul for Fx {
+    type Output = Fx;
+    /// Exact product in [`Format::of_product`].
+    fn mul(self, b: Fx) -> Fx {
+        let f = Format::of_product(self.fmt, b.fmt).expect("format checked by the probe");
+        Fx::new(self.raw * b.raw, f)
+    }
+}
+
+impl std::ops::Neg for Fx {
+    type Output = Fx;
+    fn neg(self) -> Fx {
+        let f = Format::of_negation(self.fmt).expect("format checked by the probe");
+        Fx::new(-self.raw, f)
     }
 }
 
@@ -433,7 +532,11 @@ pub fn quantize_f64(x: f64, fmt: Format, q: Quant, o: Overflow) -> i128 {
     let scaled = x * (fmt.frac() as f64).exp2();
     let limit = 2f64.powi(125);
     if scaled >= limit || scaled <= -limit {
-        let big = if scaled < 0.0 { -(1i128 << 125) } else { 1i128 << 125 };
+        let big = if scaled < 0.0 {
+            -(1i128 << 125)
+        } else {
+            1i128 << 125
+        };
         return overflow(big, fmt, o);
     }
     // Split into an integer part and an exact binary remainder, then reuse the integer rounder
@@ -453,10 +556,11 @@ mod tests {
     fn formats_compose_exactly() {
         let a = Format::signed(8, 4);
         let b = Format::unsigned(8, 6);
-        assert_eq!(Format::add(a, b).unwrap(), Format::signed(12, 6));
-        assert_eq!(Format::mul(a, b).unwrap(), Format::signed(16, 10));
-        assert_eq!(Format::sub(b, b).unwrap(), Format::signed(10, 6));
-        assert!(Format::mul(Format::signed(64, 0), Format::signed(64, 0)).is_err());
+        // [-8, 8) + [0, 4) = [-8, 12): five integer bits.
+        assert_eq!(Format::of_sum(a, b).unwrap(), Format::signed(11, 6));
+        assert_eq!(Format::of_product(a, b).unwrap(), Format::signed(16, 10));
+        assert_eq!(Format::of_difference(b, b).unwrap(), Format::signed(10, 6));
+        assert!(Format::of_product(Format::signed(64, 0), Format::signed(64, 0)).is_err());
     }
 
     #[test]
@@ -473,7 +577,10 @@ mod tests {
             (Quant::RndConvOdd, [-3, -1, 1, 3]),
         ];
         for (q, want) in cases {
-            let got: Vec<i128> = [-5, -3, 3, 5].iter().map(|&r| shift_round(r, 1, q)).collect();
+            let got: Vec<i128> = [-5, -3, 3, 5]
+                .iter()
+                .map(|&r| shift_round(r, 1, q))
+                .collect();
             assert_eq!(got, want, "{q:?}");
         }
     }

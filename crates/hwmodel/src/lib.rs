@@ -15,6 +15,7 @@ pub mod blocks;
 pub mod config;
 pub mod datapath;
 pub mod fixed;
+pub mod float_shader;
 pub mod outfile;
 pub mod reference;
 pub mod tables;

@@ -84,7 +84,10 @@ pub fn shade_inputs(cfg: &Resolved, unit: Unit, ins: &FragmentInputs<f64>) -> Sh
         Unit::Phong => {}
         Unit::Proposed => {
             if ins.bump.unwrap_or(0.0) != 0.0 {
-                let t = filter(ins.normal_map.as_ref().expect("normal map"), cfg.texture.filter);
+                let t = filter(
+                    ins.normal_map.as_ref().expect("normal map"),
+                    cfg.texture.filter,
+                );
                 n = DVec3::from_array(t);
             }
         }

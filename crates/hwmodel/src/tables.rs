@@ -40,10 +40,21 @@ pub fn rsqrt_seed(lut_bits: u32, rsqrt: Quantizer) -> Table {
 pub fn rsqrt_linear(lut_bits: u32, rsqrt: Quantizer) -> (Table, Table) {
     let n = 1u64 << lut_bits;
     let quarter = n / 4;
-    let pts = quantized(|m| if m < 0.25 { 2.0 } else { 1.0 / m.sqrt() }, n, rsqrt.fmt.frac(), rsqrt.quant);
+    let pts = quantized(
+        |m| if m < 0.25 { 2.0 } else { 1.0 / m.sqrt() },
+        n,
+        rsqrt.fmt.frac(),
+        rsqrt.quant,
+    );
     let base: Vec<i128> = pts[..n as usize].to_vec();
     let drop: Vec<i128> = (0..n as usize)
-        .map(|a| if (a as u64) < quarter { 0 } else { pts[a] - pts[a + 1] })
+        .map(|a| {
+            if (a as u64) < quarter {
+                0
+            } else {
+                pts[a] - pts[a + 1]
+            }
+        })
         .collect();
     (
         from_raw("rsqrt_base", lut_bits, rsqrt.fmt.frac(), base),
@@ -52,7 +63,10 @@ pub fn rsqrt_linear(lut_bits: u32, rsqrt: Quantizer) -> (Table, Table) {
 }
 
 /// Piecewise-linear log2(1 + f), f in [0, 1): `g = base[a] + rise[a] · d`.
-pub fn log2_linear(lut_bits: u32, log: Quantizer) -> (std::sync::Arc<Table>, std::sync::Arc<Table>) {
+pub fn log2_linear(
+    lut_bits: u32,
+    log: Quantizer,
+) -> (std::sync::Arc<Table>, std::sync::Arc<Table>) {
     let n = 1u64 << lut_bits;
     let pts = quantized(|f| (1.0 + f).log2(), n, log.fmt.frac(), log.quant);
     let base = pts[..n as usize].to_vec();
@@ -64,7 +78,11 @@ pub fn log2_linear(lut_bits: u32, log: Quantizer) -> (std::sync::Arc<Table>, std
 }
 
 /// Piecewise-linear exp2(-f), f in [0, 1): `e = base[a] - drop[a] · d`, in the dot format.
-pub fn exp2_linear(lut_bits: u32, dot: Format, q: Quant) -> (std::sync::Arc<Table>, std::sync::Arc<Table>) {
+pub fn exp2_linear(
+    lut_bits: u32,
+    dot: Format,
+    q: Quant,
+) -> (std::sync::Arc<Table>, std::sync::Arc<Table>) {
     let n = 1u64 << lut_bits;
     let pts = quantized(|f| (-f).exp2(), n, dot.frac(), q);
     let base = pts[..n as usize].to_vec();

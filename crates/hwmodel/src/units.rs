@@ -35,7 +35,8 @@ impl Unit {
 impl std::str::FromStr for Unit {
     type Err = String;
     fn from_str(s: &str) -> Result<Unit, String> {
-        Unit::parse(s).ok_or_else(|| format!("unknown unit `{s}`; expected phong, proposed or classic"))
+        Unit::parse(s)
+            .ok_or_else(|| format!("unknown unit `{s}`; expected phong, proposed or classic"))
     }
 }
 
@@ -76,7 +77,9 @@ const RGB: [&str; 3] = ["r", "g", "b"];
 const CORNERS: [&str; 4] = ["00", "10", "01", "11"];
 
 fn tri<S: InputSource>(src: &mut S, name: &str, fmt: Format) -> Tri<S::Sig> {
-    std::array::from_fn(|v| std::array::from_fn(|c| src.input(format_args!("{name}{v}_{}", AXES[c]), fmt)))
+    std::array::from_fn(|v| {
+        std::array::from_fn(|c| src.input(format_args!("{name}{v}_{}", AXES[c]), fmt))
+    })
 }
 
 fn rgb<S: InputSource>(src: &mut S, name: &str, fmt: Format) -> [S::Sig; 3] {
@@ -99,10 +102,20 @@ fn fetch<S: InputSource, const C: usize>(
     let levels = (0..levels)
         .map(|l| {
             let texels = (0..corners)
-                .map(|t| std::array::from_fn(|c| src.input(format_args!("{prefix}{l}_{}_{}", CORNERS[t], comps[c]), texel)))
+                .map(|t| {
+                    std::array::from_fn(|c| {
+                        src.input(
+                            format_args!("{prefix}{l}_{}_{}", CORNERS[t], comps[c]),
+                            texel,
+                        )
+                    })
+                })
                 .collect();
             let (fu, fv) = if corners == 4 {
-                (Some(src.input(format_args!("fu{l}"), blend)), Some(src.input(format_args!("fv{l}"), blend)))
+                (
+                    Some(src.input(format_args!("fu{l}"), blend)),
+                    Some(src.input(format_args!("fv{l}"), blend)),
+                )
             } else {
                 (None, None)
             };
@@ -114,7 +127,11 @@ fn fetch<S: InputSource, const C: usize>(
 }
 
 /// Read a unit's inputs in port order. This defines the port list of the unit.
-pub fn read_inputs<S: InputSource>(src: &mut S, cfg: &Resolved, unit: Unit) -> FragmentInputs<S::Sig> {
+pub fn read_inputs<S: InputSource>(
+    src: &mut S,
+    cfg: &Resolved,
+    unit: Unit,
+) -> FragmentInputs<S::Sig> {
     let ip = &cfg.interp;
     let w1 = src.input(format_args!("w1"), ip.weight);
     let w2 = src.input(format_args!("w2"), ip.weight);
@@ -125,11 +142,17 @@ pub fn read_inputs<S: InputSource>(src: &mut S, cfg: &Resolved, unit: Unit) -> F
     let ka = rgb(src, "ka", coef);
     let kd = rgb(src, "kd", coef);
     let ks = cfg.specular.as_ref().map(|_| rgb(src, "ks", coef));
-    let exponent = cfg.specular.as_ref().map(|s| src.input(format_args!("exponent"), s.exponent));
+    let exponent = cfg
+        .specular
+        .as_ref()
+        .map(|s| src.input(format_args!("exponent"), s.exponent));
     let tex = &cfg.texture;
     let (bump, normal_map) = if unit == Unit::Proposed {
         let bump = src.input(format_args!("bump"), Format::bool());
-        (Some(bump), Some(fetch(src, "t", AXES, tex.filter, tex.texel, tex.blend)))
+        (
+            Some(bump),
+            Some(fetch(src, "t", AXES, tex.filter, tex.texel, tex.blend)),
+        )
     } else {
         (None, None)
     };
@@ -137,7 +160,14 @@ pub fn read_inputs<S: InputSource>(src: &mut S, cfg: &Resolved, unit: Unit) -> F
         (Unit::Classic, Some(c)) => (
             Some(tri(src, "pu", c.tangent_vertex)),
             Some(tri(src, "pv", c.tangent_vertex)),
-            Some(fetch(src, "g", ["u", "v"], tex.filter, c.gradient, tex.blend)),
+            Some(fetch(
+                src,
+                "g",
+                ["u", "v"],
+                tex.filter,
+                c.gradient,
+                tex.blend,
+            )),
         ),
         _ => (None, None, None),
     };
@@ -209,23 +239,40 @@ pub fn shade<D: Datapath>(d: &mut D, cfg: &Resolved, unit: Unit) {
     }
 }
 
-fn shade_inputs<D: Datapath>(d: &mut D, cfg: &Resolved, unit: Unit, ins: &FragmentInputs<D::Sig>) -> [D::Sig; 3] {
+fn shade_inputs<D: Datapath>(
+    d: &mut D,
+    cfg: &Resolved,
+    unit: Unit,
+    ins: &FragmentInputs<D::Sig>,
+) -> [D::Sig; 3] {
     let ip = &cfg.interp;
     let n_interp = blocks::interpolator(d, &ins.n, &ins.w1, &ins.w2, ip.out);
     let n_src = match unit {
         Unit::Phong => n_interp,
         Unit::Proposed => {
-            let fetch = ins.normal_map.as_ref().expect("proposed reads a normal map");
-            let n_tex = blocks::texture_filter(d, fetch, cfg.texture.filter, cfg.texture.filtered, ip.out);
+            let fetch = ins
+                .normal_map
+                .as_ref()
+                .expect("proposed reads a normal map");
+            let n_tex =
+                blocks::texture_filter(d, fetch, cfg.texture.filter, cfg.texture.filtered, ip.out);
             let bump = ins.bump.as_ref().expect("proposed reads bump");
             blocks::normal_mux(d, bump, &n_tex, &n_interp)
         }
         Unit::Classic => {
             let c = cfg.classic.as_ref().expect("classic config validated");
-            let pu = blocks::interpolator(d, ins.pu.as_ref().expect("pu"), &ins.w1, &ins.w2, c.tangent);
-            let pv = blocks::interpolator(d, ins.pv.as_ref().expect("pv"), &ins.w1, &ins.w2, c.tangent);
+            let pu =
+                blocks::interpolator(d, ins.pu.as_ref().expect("pu"), &ins.w1, &ins.w2, c.tangent);
+            let pv =
+                blocks::interpolator(d, ins.pv.as_ref().expect("pv"), &ins.w1, &ins.w2, c.tangent);
             let fetch = ins.gradient.as_ref().expect("classic reads a gradient map");
-            let g = blocks::texture_filter(d, fetch, cfg.texture.filter, c.gradient_filtered, c.gradient_filtered);
+            let g = blocks::texture_filter(
+                d,
+                fetch,
+                cfg.texture.filter,
+                c.gradient_filtered,
+                c.gradient_filtered,
+            );
             blocks::classic_perturb(d, &n_interp, &pu, &pv, &g[0], &g[1], c)
         }
     };

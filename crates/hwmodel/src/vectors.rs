@@ -66,7 +66,11 @@ impl<'a> Model<'a> {
 
 fn unit_vec(rng: &mut ChaCha8Rng) -> DVec3 {
     loop {
-        let v = DVec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
+        let v = DVec3::new(
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-1.0..1.0),
+        );
         let l = v.length_squared();
         if l > 1e-4 && l <= 1.0 {
             return v / l.sqrt();
@@ -134,7 +138,11 @@ pub fn random_fragment(cfg: &Resolved, unit: Unit, rng: &mut ChaCha8Rng) -> Frag
     f.w2 = w2;
     let nb = upper(rng, 0.0);
     f.n = std::array::from_fn(|_| near(rng, nb, 0.3, (0.6, 1.0)));
-    let lb = if rng.gen_bool(0.85) { (nb + unit_vec(rng)).normalize_or_zero() } else { unit_vec(rng) };
+    let lb = if rng.gen_bool(0.85) {
+        (nb + unit_vec(rng)).normalize_or_zero()
+    } else {
+        unit_vec(rng)
+    };
     let lb = if lb == DVec3::ZERO { nb } else { lb };
     f.l = std::array::from_fn(|_| near(rng, lb, 0.1, (0.7, 1.0)));
     if f.h.is_some() {
@@ -154,7 +162,10 @@ pub fn random_fragment(cfg: &Resolved, unit: Unit, rng: &mut ChaCha8Rng) -> Frag
             SpecularMethod::Logexp => {
                 // Log-uniform over 1..=max, so high exponents are as common as low ones.
                 let max = sp.max_exponent as f64;
-                (rng.gen_range(0.0..=max.log2())).exp2().round().clamp(1.0, max)
+                (rng.gen_range(0.0..=max.log2()))
+                    .exp2()
+                    .round()
+                    .clamp(1.0, max)
             }
         });
     }
@@ -173,7 +184,9 @@ pub fn random_fragment(cfg: &Resolved, unit: Unit, rng: &mut ChaCha8Rng) -> Frag
         f.pv = Some(std::array::from_fn(|_| near(rng, b, 0.05, (kv * 0.95, kv))));
         let like = f.gradient.clone().expect("classic has a gradient fetch");
         let g = rng.gen_range(0.0..0.5) / ku.max(kv);
-        f.gradient = Some(fetch(rng, &like, |r| [r.gen_range(-g..=g), r.gen_range(-g..=g)]));
+        f.gradient = Some(fetch(rng, &like, |r| {
+            [r.gen_range(-g..=g), r.gen_range(-g..=g)]
+        }));
     }
     f
 }
@@ -225,11 +238,21 @@ pub fn extremes(model: &Model) -> Vec<Extreme> {
         }
         f
     };
-    let bumps: &[f64] = if unit == Unit::Proposed { &[0.0, 1.0] } else { &[0.0] };
+    let bumps: &[f64] = if unit == Unit::Proposed {
+        &[0.0, 1.0]
+    } else {
+        &[0.0]
+    };
     let vfmt = cfg.interp.vertex;
     let ulp = vfmt.lsb();
     for &bump in bumps {
-        let tag = |s: &str| if unit == Unit::Proposed { format!("{s}/bump={bump}") } else { s.to_string() };
+        let tag = |s: &str| {
+            if unit == Unit::Proposed {
+                format!("{s}/bump={bump}")
+            } else {
+                s.to_string()
+            }
+        };
         let mut push = |label: String, f: FragmentInputs<f64>| {
             out.push(Extreme {
                 label,
@@ -255,13 +278,20 @@ pub fn extremes(model: &Model) -> Vec<Extreme> {
             }
         }
         // Grazing light: N·L = 0 exactly, and one LSB either side.
-        for (dz, name) in [(0.0, "grazing_light"), (ulp, "grazing_light_above"), (-ulp, "grazing_light_below")] {
+        for (dz, name) in [
+            (0.0, "grazing_light"),
+            (ulp, "grazing_light_above"),
+            (-ulp, "grazing_light_below"),
+        ] {
             let mut f = base(bump);
             f.l = [[1.0 - ulp, 0.0, dz]; 3];
             push(tag(name), f);
         }
         // N·H = 1 at the largest exponent, and just below it.
-        for (hx, name) in [(0.0, "nh_one_max_exponent"), (4.0 * ulp, "nh_near_one_max_exponent")] {
+        for (hx, name) in [
+            (0.0, "nh_one_max_exponent"),
+            (4.0 * ulp, "nh_near_one_max_exponent"),
+        ] {
             let mut f = base(bump);
             if f.h.is_some() {
                 f.h = Some([[hx, 0.0, 1.0 - ulp]; 3]);
@@ -269,7 +299,11 @@ pub fn extremes(model: &Model) -> Vec<Extreme> {
             }
         }
         // Weights at the triangle's corners and outside it (saturating interpolation).
-        for (w1, w2, name) in [(1.0, 0.0, "weight_w1_one"), (0.0, 1.0, "weight_w2_one"), (1.0, 1.0, "weights_sum_two")] {
+        for (w1, w2, name) in [
+            (1.0, 0.0, "weight_w1_one"),
+            (0.0, 1.0, "weight_w2_one"),
+            (1.0, 1.0, "weights_sum_two"),
+        ] {
             let mut f = base(bump);
             f.w1 = w1;
             f.w2 = w2;
@@ -279,7 +313,10 @@ pub fn extremes(model: &Model) -> Vec<Extreme> {
         // Texels at +1 and -1.
         if let Some(nm) = base(bump).normal_map {
             let tfmt = cfg.texture.texel;
-            for (val, name) in [(tfmt.max_value(), "texels_plus_one"), (tfmt.min_value(), "texels_minus_one")] {
+            for (val, name) in [
+                (tfmt.max_value(), "texels_plus_one"),
+                (tfmt.min_value(), "texels_minus_one"),
+            ] {
                 let mut f = base(bump);
                 let mut m = nm.clone();
                 for lv in &mut m.levels {
@@ -304,14 +341,32 @@ pub fn extremes(model: &Model) -> Vec<Extreme> {
                 0 => f.max_raw(),
                 1 => f.min_raw(),
                 2 => 0,
-                3 => if i % 2 == 0 { f.max_raw() } else { f.min_raw() },
-                _ => if i % 2 == 1 { f.max_raw() } else { f.min_raw() },
+                3 => {
+                    if i % 2 == 0 {
+                        f.max_raw()
+                    } else {
+                        f.min_raw()
+                    }
+                }
+                _ => {
+                    if i % 2 == 1 {
+                        f.max_raw()
+                    } else {
+                        f.min_raw()
+                    }
+                }
             })
             .collect()
     };
-    for (k, label) in ["all_inputs_max", "all_inputs_min", "all_inputs_zero", "alternating_max_min", "alternating_min_max"]
-        .iter()
-        .enumerate()
+    for (k, label) in [
+        "all_inputs_max",
+        "all_inputs_min",
+        "all_inputs_zero",
+        "alternating_max_min",
+        "alternating_min_max",
+    ]
+    .iter()
+    .enumerate()
     {
         let raws = pick(k);
         debug_assert_eq!(raws.len(), n);
@@ -350,7 +405,12 @@ pub fn pack_hex(fields: impl IntoIterator<Item = (i128, u32)>, total_bits: u32, 
     let mut pos = total_bits;
     for (raw, w) in fields {
         pos -= w;
-        let bits = (raw as u128) & if w >= 128 { u128::MAX } else { (1u128 << w) - 1 };
+        let bits = (raw as u128)
+            & if w >= 128 {
+                u128::MAX
+            } else {
+                (1u128 << w) - 1
+            };
         for b in 0..w {
             if (bits >> b) & 1 == 1 {
                 let p = (pos + b) as usize;
@@ -387,7 +447,13 @@ pub fn unpack_hex(line: &str, fmts: &[Format]) -> Option<Vec<i128>> {
         for b in (0..f.width()).rev() {
             raw = (raw << 1) | bits[(pos + b) as usize] as i128;
         }
-        out.push(crate::fixed::wrap(raw, Format { signed: f.signed, ..*f }));
+        out.push(crate::fixed::wrap(
+            raw,
+            Format {
+                signed: f.signed,
+                ..*f
+            },
+        ));
     }
     Some(out)
 }
@@ -444,7 +510,12 @@ impl Stats {
             ch.exact_pct = 100.0 * ch.exact as f64 / n;
             exact += ch.exact;
         }
-        self.max_err_lsb = self.channels.iter().map(|c| c.max_err_lsb).max().unwrap_or(0);
+        self.max_err_lsb = self
+            .channels
+            .iter()
+            .map(|c| c.max_err_lsb)
+            .max()
+            .unwrap_or(0);
         self.exact_pct = 100.0 * exact as f64 / (3.0 * n);
     }
 }
@@ -560,6 +631,9 @@ pub struct Summary {
     pub extreme_results: Vec<ExtremeResult>,
 }
 
+/// One chunk of random vectors with their bit-true outputs, and its error statistics.
+type EvaluatedChunk = (Vec<(Vec<i128>, [i128; 3])>, Stats);
+
 /// Generate, evaluate and write `count` random vectors after the extremes set, streaming
 /// in chunks so memory stays flat for any count. `progress` is told how many vectors are
 /// done. Vector `i` depends only on the config, unit, seed and `i`, not on thread count.
@@ -596,13 +670,24 @@ pub fn write_set(
     let mut fin = crate::outfile::AtomicFile::create(&in_path).map_err(io(&in_path))?;
     let mut fexp = crate::outfile::AtomicFile::create(&exp_path).map_err(io(&exp_path))?;
     let mut line = String::new();
-    let mut emit = |raws: &[i128], got: &[i128; 3], fin: &mut crate::outfile::AtomicFile, fexp: &mut crate::outfile::AtomicFile| {
+    let mut emit = |raws: &[i128],
+                    got: &[i128; 3],
+                    fin: &mut crate::outfile::AtomicFile,
+                    fexp: &mut crate::outfile::AtomicFile| {
         line.clear();
-        pack_hex(raws.iter().copied().zip(in_w.iter().copied()), in_bits, &mut line);
+        pack_hex(
+            raws.iter().copied().zip(in_w.iter().copied()),
+            in_bits,
+            &mut line,
+        );
         line.push('\n');
         fin.write_all(line.as_bytes())?;
         line.clear();
-        pack_hex(got.iter().copied().zip(out_w.iter().copied()), out_bits, &mut line);
+        pack_hex(
+            got.iter().copied().zip(out_w.iter().copied()),
+            out_bits,
+            &mut line,
+        );
         line.push('\n');
         fexp.write_all(line.as_bytes())
     };
@@ -617,7 +702,10 @@ pub fn write_set(
             label: e.label.clone(),
             got,
             reference: want,
-            err_lsb: (0..3).map(|c| (got[c] - want[c]).unsigned_abs() as u64).max().unwrap_or(0),
+            err_lsb: (0..3)
+                .map(|c| (got[c] - want[c]).unsigned_abs() as u64)
+                .max()
+                .unwrap_or(0),
         });
         emit(&e.raws, &got, &mut fin, &mut fexp).map_err(io(&in_path))?;
     }
@@ -630,7 +718,7 @@ pub fn write_set(
     let mut c0 = 0u64;
     while c0 < chunks {
         let c1 = (c0 + batch).min(chunks);
-        let results: Vec<(Vec<(Vec<i128>, [i128; 3])>, Stats)> = (c0..c1)
+        let results: Vec<EvaluatedChunk> = (c0..c1)
             .into_par_iter()
             .map_init(
                 || Model::new(cfg, unit),

@@ -99,7 +99,11 @@ fn overflow_oracle(v: i128, f: Format, o: Overflow) -> i128 {
 fn requantize_oracle(raw: i128, from: Format, to: Format, q: Quant, o: Overflow) -> i128 {
     // value · 2^to.frac = raw · 2^(to.frac - from.frac) = p / den
     let d = to.frac() - from.frac();
-    let (p, den) = if d >= 0 { (raw << d, 1) } else { (raw, 1i128 << (-d)) };
+    let (p, den) = if d >= 0 {
+        (raw << d, 1)
+    } else {
+        (raw, 1i128 << (-d))
+    };
     overflow_oracle(round_rational(p, den, q), to, o)
 }
 
@@ -116,7 +120,8 @@ fn requantize_every_value_every_format_every_mode() {
                         let got = requantize(raw, from, to, q, o);
                         let want = requantize_oracle(raw, from, to, q, o);
                         assert_eq!(
-                            got, want,
+                            got,
+                            want,
                             "requantize {raw} ({from}) -> {to} {} {}: got {got}, want {want}",
                             q.name(),
                             o.name()
@@ -143,20 +148,38 @@ fn arithmetic_every_pair_of_small_formats() {
                     let f = fa.frac().max(fb.frac());
                     let va = a << (f - fa.frac());
                     let vb = b << (f - fb.frac());
-                    let s = x.add(y);
-                    assert!(s.fmt.contains_raw(s.raw), "add {x:?}+{y:?} escapes {}", s.fmt);
-                    assert_eq!(s.raw << (f - s.fmt.frac()).max(0), (va + vb) << (s.fmt.frac() - f).max(0));
-                    let d = x.sub(y);
-                    assert!(d.fmt.contains_raw(d.raw), "sub {x:?}-{y:?} escapes {}", d.fmt);
-                    assert_eq!(d.raw << (f - d.fmt.frac()).max(0), (va - vb) << (d.fmt.frac() - f).max(0));
-                    let m = x.mul(y);
-                    assert!(m.fmt.contains_raw(m.raw), "mul {x:?}*{y:?} escapes {}", m.fmt);
+                    let s = x + y;
+                    assert!(
+                        s.fmt.contains_raw(s.raw),
+                        "add {x:?}+{y:?} escapes {}",
+                        s.fmt
+                    );
+                    assert_eq!(
+                        s.raw << (f - s.fmt.frac()).max(0),
+                        (va + vb) << (s.fmt.frac() - f).max(0)
+                    );
+                    let d = x - y;
+                    assert!(
+                        d.fmt.contains_raw(d.raw),
+                        "sub {x:?}-{y:?} escapes {}",
+                        d.fmt
+                    );
+                    assert_eq!(
+                        d.raw << (f - d.fmt.frac()).max(0),
+                        (va - vb) << (d.fmt.frac() - f).max(0)
+                    );
+                    let m = x * y;
+                    assert!(
+                        m.fmt.contains_raw(m.raw),
+                        "mul {x:?}*{y:?} escapes {}",
+                        m.fmt
+                    );
                     assert_eq!(m.raw, a * b);
                     assert_eq!(m.fmt.frac(), fa.frac() + fb.frac());
                     assert_eq!(x.cmp_value(y), va.cmp(&vb), "compare {x:?} {y:?}");
                 }
             }
-            let n = Fx::new(fa.min_raw(), fa).neg();
+            let n = -Fx::new(fa.min_raw(), fa);
             assert!(n.fmt.contains_raw(n.raw));
         }
     }
@@ -183,8 +206,11 @@ fn quantize_f64_agrees_with_rational_rounding() {
 fn unrepresentable_formats_are_errors() {
     assert!(Format::new(true, 0, 0, "t").is_err());
     assert!(Format::new(true, 127, 0, "t").is_err());
-    assert!(Format::mul(Format::signed(64, 0), Format::signed(63, 0)).is_err());
-    assert!(Format::add(Format::signed(126, 0), Format::signed(2, 0)).is_err());
+    assert!(Format::of_product(Format::signed(64, 0), Format::signed(63, 0)).is_err());
+    assert!(Format::of_sum(Format::signed(126, 0), Format::signed(2, 0)).is_err());
     assert_eq!(Format::signed(8, 4).int_bits(), 4);
-    assert_eq!(Fx::new(-3, Format::signed(4, 1)).cmp_value(Fx::new(-1, Format::signed(4, 0))), Ordering::Less);
+    assert_eq!(
+        Fx::new(-3, Format::signed(4, 1)).cmp_value(Fx::new(-1, Format::signed(4, 0))),
+        Ordering::Less
+    );
 }

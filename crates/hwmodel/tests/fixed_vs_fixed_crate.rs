@@ -18,17 +18,17 @@ proptest! {
     #[test]
     fn add_wrapping_and_saturating(a: i32, b: i32) {
         let (x, y) = (I16F16::from_bits(a), I16F16::from_bits(b));
-        let s = fx(a).add(fx(b));
+        let s = fx(a) + fx(b);
         prop_assert_eq!(s.requantize(Q16(), Quant::Trn, Overflow::Wrap).raw, x.wrapping_add(y).to_bits() as i128);
         prop_assert_eq!(s.requantize(Q16(), Quant::Trn, Overflow::Sat).raw, x.saturating_add(y).to_bits() as i128);
-        let d = fx(a).sub(fx(b));
+        let d = fx(a) - fx(b);
         prop_assert_eq!(d.requantize(Q16(), Quant::Trn, Overflow::Wrap).raw, x.wrapping_sub(y).to_bits() as i128);
     }
 
     #[test]
     fn mul_wrapping_and_saturating(a: i32, b: i32) {
         let (x, y) = (I16F16::from_bits(a), I16F16::from_bits(b));
-        let p = fx(a).mul(fx(b));
+        let p = fx(a) * fx(b);
         prop_assert_eq!(p.requantize(Q16(), Quant::Trn, Overflow::Wrap).raw, x.wrapping_mul(y).to_bits() as i128);
         prop_assert_eq!(p.requantize(Q16(), Quant::Trn, Overflow::Sat).raw, x.saturating_mul(y).to_bits() as i128);
     }

@@ -7,7 +7,7 @@
 
 use hwmodel::blocks;
 use hwmodel::config::{self, Resolved};
-use hwmodel::datapath::{Datapath, Eval, Quantizer};
+use hwmodel::datapath::{Eval, Quantizer};
 use hwmodel::fixed::{quantize_f64, Format, Fx, Quant};
 use hwmodel::units::{read_inputs, Unit};
 use hwmodel::vectors::{self, Model, Stats};
@@ -16,8 +16,11 @@ use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 
 fn cfg(name: &str) -> Resolved {
-    config::load(Path::new(&format!("{}/../../configs/{name}.toml", env!("CARGO_MANIFEST_DIR"))))
-        .unwrap_or_else(|e| panic!("{e}"))
+    config::load(Path::new(&format!(
+        "{}/../../configs/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    )))
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn rand_fx(rng: &mut ChaCha8Rng, f: Format) -> Fx {
@@ -41,7 +44,11 @@ fn interpolator_is_one_rounding_of_the_exact_sum() {
             let got = blocks::interpolator(&mut d, &a, &w1, &w2, out)[0];
             let v = |i: usize| a[i][0].to_f64();
             let exact = v(0) + w1.to_f64() * (v(1) - v(0)) + w2.to_f64() * (v(2) - v(0));
-            assert_eq!(got.raw, quantized(exact, out), "{name}: {a:?} {w1:?} {w2:?}");
+            assert_eq!(
+                got.raw,
+                quantized(exact, out),
+                "{name}: {a:?} {w1:?} {w2:?}"
+            );
         }
     }
 }
@@ -70,11 +77,22 @@ fn combine_is_one_rounding() {
     let c = cfg("default");
     let mut d = Eval::new();
     for _ in 0..50_000 {
-        let k: [[Fx; 3]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| rand_fx(&mut rng, c.combine.coef)));
+        let k: [[Fx; 3]; 3] =
+            std::array::from_fn(|_| std::array::from_fn(|_| rand_fx(&mut rng, c.combine.coef)));
         let (df, sp) = (rand_fx(&mut rng, c.dot.fmt), rand_fx(&mut rng, c.dot.fmt));
-        let got = blocks::combine(&mut d, &k[0], &k[1], Some(&k[2]), &df, Some(&sp), c.combine.out);
+        let got = blocks::combine(
+            &mut d,
+            &k[0],
+            &k[1],
+            Some(&k[2]),
+            &df,
+            Some(&sp),
+            c.combine.out,
+        );
         for ch in 0..3 {
-            let exact = k[0][ch].to_f64() + k[1][ch].to_f64() * df.to_f64() + k[2][ch].to_f64() * sp.to_f64();
+            let exact = k[0][ch].to_f64()
+                + k[1][ch].to_f64() * df.to_f64()
+                + k[2][ch].to_f64() * sp.to_f64();
             assert_eq!(got[ch].raw, quantized(exact, c.combine.out));
         }
     }
@@ -97,10 +115,18 @@ fn classic_perturb_cross_products_are_exact_before_rounding() {
         let pu = [Fx::new(0, p.tangent.fmt); 3];
         // Fu = 1, Fv = 0 isolates N + N × Pv.
         let got = blocks::classic_perturb(&mut d, &n, &pu, &pv, &one, &zero, &p);
-        let (nv, vv): (Vec<f64>, Vec<f64>) = (n.iter().map(|x| x.to_f64()).collect(), pv.iter().map(|x| x.to_f64()).collect());
+        let (nv, vv): (Vec<f64>, Vec<f64>) = (
+            n.iter().map(|x| x.to_f64()).collect(),
+            pv.iter().map(|x| x.to_f64()).collect(),
+        );
         for i in 0..3 {
             let (j, k) = ((i + 1) % 3, (i + 2) % 3);
-            let cross = quantize_f64(nv[j] * vv[k] - nv[k] * vv[j], p.cross.fmt, p.cross.quant, p.cross.overflow);
+            let cross = quantize_f64(
+                nv[j] * vv[k] - nv[k] * vv[j],
+                p.cross.fmt,
+                p.cross.quant,
+                p.cross.overflow,
+            );
             let want = quantized(nv[i] + p.cross.fmt.to_f64(cross), p.perturbed);
             assert_eq!(got[i].raw, want);
         }
@@ -113,14 +139,20 @@ fn rsqrt_bound(c: &Resolved) -> f64 {
     let p = &c.normalizer;
     let n = 1u64 << p.lut_bits;
     let lsb = p.rsqrt.fmt.lsb();
-    let round = if matches!(p.rsqrt.quant, Quant::Trn | Quant::TrnZero) { 1.0 } else { 0.5 };
+    let round = if matches!(p.rsqrt.quant, Quant::Trn | Quant::TrnZero) {
+        1.0
+    } else {
+        0.5
+    };
     let mut e: f64 = 0.0;
     for a in n / 4..n {
         let (lo, hi) = (a as f64 / n as f64, (a + 1) as f64 / n as f64);
         match &p.slope {
             None => {
                 let y = p.table.fmt.to_f64(p.table.values[a as usize]);
-                e = e.max((y * lo.sqrt() - 1.0).abs()).max((y * hi.sqrt() - 1.0).abs());
+                e = e
+                    .max((y * lo.sqrt() - 1.0).abs())
+                    .max((y * hi.sqrt() - 1.0).abs());
             }
             Some(drop) => {
                 // Sample the chord densely; add the truncation of d to interp_bits.
@@ -152,7 +184,10 @@ fn check_normalizer(c: &Resolved, v: [Fx; 3], bound_lsb: f64, worst: &mut f64) {
     let lsb = c.normalizer.out.fmt.lsb();
     for i in 0..3 {
         let want = if len == 0.0 { 0.0 } else { x[i] / len };
-        let want = want.clamp(c.normalizer.out.fmt.min_value(), c.normalizer.out.fmt.max_value());
+        let want = want.clamp(
+            c.normalizer.out.fmt.min_value(),
+            c.normalizer.out.fmt.max_value(),
+        );
         let err = (got[i].to_f64() - want).abs() / lsb;
         *worst = worst.max(err);
         assert!(
@@ -167,7 +202,11 @@ fn check_normalizer(c: &Resolved, v: [Fx; 3], bound_lsb: f64, worst: &mut f64) {
 }
 
 fn normalizer_bound_lsb(c: &Resolved) -> f64 {
-    let round = if matches!(c.normalizer.out.quant, Quant::Trn | Quant::TrnZero) { 1.0 } else { 0.5 };
+    let round = if matches!(c.normalizer.out.quant, Quant::Trn | Quant::TrnZero) {
+        1.0
+    } else {
+        0.5
+    };
     rsqrt_bound(c) / c.normalizer.out.fmt.lsb() + round
 }
 
@@ -181,7 +220,12 @@ fn normalizer_exhaustive_on_minimal() {
     for a in f.min_raw()..=f.max_raw() {
         for b in f.min_raw()..=f.max_raw() {
             for z in f.min_raw()..=f.max_raw() {
-                check_normalizer(&c, [Fx::new(a, f), Fx::new(b, f), Fx::new(z, f)], bound, &mut worst);
+                check_normalizer(
+                    &c,
+                    [Fx::new(a, f), Fx::new(b, f), Fx::new(z, f)],
+                    bound,
+                    &mut worst,
+                );
             }
         }
     }
@@ -190,16 +234,19 @@ fn normalizer_exhaustive_on_minimal() {
 
 #[test]
 fn normalizer_random_on_default_wide_and_linear() {
-    let mut linear = cfg("default");
-    let text = std::fs::read_to_string(format!("{}/../../configs/default.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
-    let text = text.replace("method = \"newton\"              # newton | linear", "method = \"linear\"")
+    let text = std::fs::read_to_string(format!(
+        "{}/../../configs/default.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let text = text
+        .replace(
+            "method = \"newton\"              # newton | linear",
+            "method = \"linear\"",
+        )
         .replace("newton_steps = 1", "interp_bits = 8")
         .replace("lut_bits = 7", "lut_bits = 6");
-    if let Ok(l) = config::parse(&text, "linear", "linear") {
-        linear = l;
-    } else {
-        panic!("linear variant must parse");
-    }
+    let linear = config::parse(&text, "linear", "linear").expect("linear variant parses");
     assert!(linear.normalizer.slope.is_some());
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     for c in [cfg("default"), cfg("wide"), linear] {
@@ -208,14 +255,21 @@ fn normalizer_random_on_default_wide_and_linear() {
         let mut worst = 0.0;
         for i in 0..200_000 {
             // Mix full-range vectors with short ones, which exercise the range reduction.
-            let shift = if i % 2 == 0 { 0 } else { rng.gen_range(0..f.width() - 1) };
+            let shift = if i % 2 == 0 {
+                0
+            } else {
+                rng.gen_range(0..f.width() - 1)
+            };
             let v = std::array::from_fn(|_| {
                 let r = rand_fx(&mut rng, f);
                 Fx::new(r.raw >> shift, f)
             });
             check_normalizer(&c, v, bound, &mut worst);
         }
-        eprintln!("{} normalizer: worst {worst:.3} LSB, bound {bound:.3} LSB", c.name);
+        eprintln!(
+            "{} normalizer: worst {worst:.3} LSB, bound {bound:.3} LSB",
+            c.name
+        );
     }
 }
 
@@ -237,7 +291,12 @@ fn specular_squaring_error_grows_as_derived() {
                 // Each squaring adds 1/2 LSB and at most doubles the error before it.
                 let bound = ((1u64 << j) - 1) as f64 * 0.5 + 1e-9;
                 let err = (got.to_f64() - want).abs() / f.lsb();
-                assert!(err <= bound, "{name}: {}^(2^{j}) = {} vs {want}: {err} LSB > {bound}", x.to_f64(), got.to_f64());
+                assert!(
+                    err <= bound,
+                    "{name}: {}^(2^{j}) = {} vs {want}: {err} LSB > {bound}",
+                    x.to_f64(),
+                    got.to_f64()
+                );
             }
         }
     }
@@ -252,7 +311,8 @@ fn specular_logexp_error_within_derived_bound() {
     let h = (-(sp.lut_bits as f64)).exp2();
     let dtrunc = (-((sp.lut_bits + sp.interp_bits) as f64)).exp2();
     // log2(1+f): chord sag h²/(8 ln 2), truncation of d, table and product roundings.
-    let dlog = h * h / (8.0 * std::f64::consts::LN_2) + dtrunc / std::f64::consts::LN_2 + 3.0 * lsb_log;
+    let dlog =
+        h * h / (8.0 * std::f64::consts::LN_2) + dtrunc / std::f64::consts::LN_2 + 3.0 * lsb_log;
     let mut rng = ChaCha8Rng::seed_from_u64(12);
     let mut d = Eval::new();
     for _ in 0..200_000 {
@@ -264,7 +324,12 @@ fn specular_logexp_error_within_derived_bound() {
         // exp2: sag, truncation and roundings in the dot format.
         let bound = want * std::f64::consts::LN_2 * dt * 1.01 + 3.0 * f.lsb() + h * h * want / 8.0;
         let err = (got.to_f64() - want).abs();
-        assert!(err <= bound, "{}^{n} = {} vs {want}: error {err:e} > {bound:e}", x.to_f64(), got.to_f64());
+        assert!(
+            err <= bound,
+            "{}^{n} = {} vs {want}: error {err:e} > {bound:e}",
+            x.to_f64(),
+            got.to_f64()
+        );
     }
 }
 
@@ -281,8 +346,17 @@ fn bilinear_filter_within_three_roundings() {
             fu: Some(rand_fx(&mut rng, t.blend)),
             fv: Some(rand_fx(&mut rng, t.blend)),
         };
-        let fetch = blocks::Fetch { levels: vec![lv.clone()], lod: None };
-        let got = blocks::texture_filter(&mut d, &fetch, config::Filter::Bilinear, t.filtered, t.filtered)[0];
+        let fetch = blocks::Fetch {
+            levels: vec![lv.clone()],
+            lod: None,
+        };
+        let got = blocks::texture_filter(
+            &mut d,
+            &fetch,
+            config::Filter::Bilinear,
+            t.filtered,
+            t.filtered,
+        )[0];
         let v = |i: usize| lv.texels[i][0].to_f64();
         let (fu, fv) = (lv.fu.unwrap().to_f64(), lv.fv.unwrap().to_f64());
         let lerp = |a: f64, b: f64, f: f64| a + f * (b - a);
@@ -312,7 +386,11 @@ fn port_order_is_defined_once() {
             let idx = read_inputs(&mut Indexer(0), &c, unit);
             let mut seen = Vec::new();
             idx.each(|i| seen.push(*i));
-            assert_eq!(seen, (0..seen.len()).collect::<Vec<_>>(), "{name} {unit}: each() order differs");
+            assert_eq!(
+                seen,
+                (0..seen.len()).collect::<Vec<_>>(),
+                "{name} {unit}: each() order differs"
+            );
             assert_eq!(seen.len(), hwmodel::units::Ports::of(&c, unit).inputs.len());
         }
     }
@@ -326,8 +404,12 @@ fn proposed_without_bump_is_phong_bit_for_bit() {
         let mut prop = Model::new(&c, Unit::Proposed);
         let names: Vec<&str> = prop.ports.inputs.iter().map(|(n, _)| n.as_str()).collect();
         let bump = names.iter().position(|n| *n == "bump").unwrap();
-        let map: Vec<usize> =
-            phong.ports.inputs.iter().map(|(n, _)| names.iter().position(|m| m == n).unwrap()).collect();
+        let map: Vec<usize> = phong
+            .ports
+            .inputs
+            .iter()
+            .map(|(n, _)| names.iter().position(|m| m == n).unwrap())
+            .collect();
         for chunk in 0..5 {
             for mut v in vectors::random_chunk(&prop, 3, chunk, vectors::CHUNK) {
                 v[bump] = 0;
@@ -362,14 +444,33 @@ fn unit_stats(c: &Resolved, unit: Unit, count: usize) -> (Stats, Stats) {
 /// minimal at most 9 LSB). A change that loses accuracy fails here.
 #[test]
 fn shipped_configs_meet_their_accuracy() {
-    for (name, max_lsb, min_exact) in [("default", 4, 95.0), ("wide", 4, 90.0), ("minimal", 12, 50.0)] {
+    for (name, max_lsb, min_exact) in [
+        ("default", 4, 95.0),
+        ("wide", 4, 90.0),
+        ("minimal", 12, 50.0),
+    ] {
         let c = cfg(name);
         for unit in Unit::ALL {
             let (st, ext) = unit_stats(&c, unit, 40_000);
-            eprintln!("{name} {unit}: max {} LSB, {:.2}% exact; extremes max {}", st.max_err_lsb, st.exact_pct, ext.max_err_lsb);
-            assert!(st.max_err_lsb <= max_lsb, "{name} {unit}: max error {} > {max_lsb} LSB", st.max_err_lsb);
-            assert!(st.exact_pct >= min_exact, "{name} {unit}: {:.2}% exact < {min_exact}%", st.exact_pct);
-            assert!(ext.max_err_lsb <= max_lsb.max(3), "{name} {unit}: an extreme errs by {} LSB", ext.max_err_lsb);
+            eprintln!(
+                "{name} {unit}: max {} LSB, {:.2}% exact; extremes max {}",
+                st.max_err_lsb, st.exact_pct, ext.max_err_lsb
+            );
+            assert!(
+                st.max_err_lsb <= max_lsb,
+                "{name} {unit}: max error {} > {max_lsb} LSB",
+                st.max_err_lsb
+            );
+            assert!(
+                st.exact_pct >= min_exact,
+                "{name} {unit}: {:.2}% exact < {min_exact}%",
+                st.exact_pct
+            );
+            assert!(
+                ext.max_err_lsb <= max_lsb.max(3),
+                "{name} {unit}: an extreme errs by {} LSB",
+                ext.max_err_lsb
+            );
         }
     }
 }
@@ -379,8 +480,13 @@ fn vector_files_are_deterministic_across_thread_counts() {
     let c = cfg("default");
     let dirs: Vec<tempfile::TempDir> = (0..2).map(|_| tempfile::tempdir().unwrap()).collect();
     for (threads, dir) in [1, 2].iter().zip(&dirs) {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(*threads).build().unwrap();
-        pool.install(|| vectors::write_set(&c, Unit::Proposed, 20_000, 5, dir.path(), &|_| {}).unwrap());
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(*threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            vectors::write_set(&c, Unit::Proposed, 20_000, 5, dir.path(), &|_| {}).unwrap()
+        });
     }
     for f in ["inputs.hex", "expected.hex", "layout.json", "summary.json"] {
         let a = std::fs::read(dirs[0].path().join(f)).unwrap();
@@ -388,7 +494,10 @@ fn vector_files_are_deterministic_across_thread_counts() {
         assert!(a == b, "{f} differs between 1 and 2 threads");
     }
     // No temporary files are left behind.
-    let names: Vec<String> = std::fs::read_dir(dirs[0].path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let names: Vec<String> = std::fs::read_dir(dirs[0].path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     assert_eq!(names.len(), 4, "{names:?}");
 }
 
@@ -398,9 +507,17 @@ fn hex_lines_round_trip() {
     let m = Model::new(&c, Unit::Classic);
     let fmts: Vec<Format> = m.ports.inputs.iter().map(|(_, f)| *f).collect();
     let widths: Vec<u32> = fmts.iter().map(|f| f.width()).collect();
-    for e in vectors::extremes(&m).iter().map(|e| e.raws.clone()).chain(vectors::random_chunk(&m, 9, 0, 500)) {
+    for e in vectors::extremes(&m)
+        .iter()
+        .map(|e| e.raws.clone())
+        .chain(vectors::random_chunk(&m, 9, 0, 500))
+    {
         let mut s = String::new();
-        vectors::pack_hex(e.iter().copied().zip(widths.iter().copied()), m.ports.input_bits(), &mut s);
+        vectors::pack_hex(
+            e.iter().copied().zip(widths.iter().copied()),
+            m.ports.input_bits(),
+            &mut s,
+        );
         assert_eq!(vectors::unpack_hex(&s, &fmts).unwrap(), e);
     }
 }

@@ -3,7 +3,12 @@
 
 use crate::datapath::Datapath;
 
-pub fn normal_mux<D: Datapath>(d: &mut D, bump: &D::Sig, n_tex: &[D::Sig; 3], n_interp: &[D::Sig; 3]) -> [D::Sig; 3] {
+pub fn normal_mux<D: Datapath>(
+    d: &mut D,
+    bump: &D::Sig,
+    n_tex: &[D::Sig; 3],
+    n_interp: &[D::Sig; 3],
+) -> [D::Sig; 3] {
     d.block("normal_mux", |d| {
         std::array::from_fn(|c| {
             let s = d.select(bump, &n_tex[c], &n_interp[c]);

@@ -36,7 +36,10 @@ pub fn normalizer<D: Datapath>(d: &mut D, v: &[D::Sig; 3], p: &NormalizerParams)
         let k = d.label(k, "half_shift");
         let kw = d.fmt(&k).width();
         let two_k = d.scale(&k, 1);
-        let two_k = d.requant(&two_k, Quantizer::new(Format::unsigned(kw + 1, 0), Quant::Trn, Overflow::Wrap));
+        let two_k = d.requant(
+            &two_k,
+            Quantizer::new(Format::unsigned(kw + 1, 0), Quant::Trn, Overflow::Wrap),
+        );
         let sn = d.shl(&s, &two_k);
         let m = d.scale(&sn, -2 * e);
         let m = d.label(m, "reduced_sumsq");
@@ -53,7 +56,10 @@ pub fn normalizer<D: Datapath>(d: &mut D, v: &[D::Sig; 3], p: &NormalizerParams)
             }
             RsqrtMethod::Linear => {
                 let base = d.lut(&addr, &p.table);
-                let drop = d.lut(&addr, p.slope.as_ref().expect("linear method has a slope table"));
+                let drop = d.lut(
+                    &addr,
+                    p.slope.as_ref().expect("linear method has a slope table"),
+                );
                 let lo = top + 1 - p.lut_bits - p.interp_bits;
                 let bits = d.slice(&sn, top - p.lut_bits, lo);
                 let frac = d.scale(&bits, -(p.interp_bits as i32));

@@ -13,7 +13,12 @@ use crate::datapath::{CmpOp, Datapath, Quantizer, Table};
 use crate::fixed::Format;
 use std::sync::Arc;
 
-pub fn specular_power<D: Datapath>(d: &mut D, x: &D::Sig, exponent: &D::Sig, p: &SpecularParams) -> D::Sig {
+pub fn specular_power<D: Datapath>(
+    d: &mut D,
+    x: &D::Sig,
+    exponent: &D::Sig,
+    p: &SpecularParams,
+) -> D::Sig {
     d.block("specular_power", |d| match p.method {
         SpecularMethod::Squaring => squaring(d, x, exponent, p),
         SpecularMethod::Logexp => logexp(d, x, exponent, p),
@@ -39,17 +44,25 @@ fn squaring<D: Datapath>(d: &mut D, x: &D::Sig, k: &D::Sig, p: &SpecularParams) 
     d.label(r, "specular")
 }
 
-/// `base[a] ± delta[a] · d` over the bits of `x` below bit `hi` (address, then fraction).
-fn piecewise_linear<D: Datapath>(
-    d: &mut D,
-    x: &D::Sig,
+/// A piecewise-linear table lookup: the address is the `lut_bits` bits of the operand from
+/// bit `hi` down, the interpolation fraction the `interp_bits` below them.
+struct Pwl<'a> {
     hi: u32,
     lut_bits: u32,
     interp_bits: u32,
-    tables: &(Arc<Table>, Arc<Table>),
+    tables: &'a (Arc<Table>, Arc<Table>),
     rising: bool,
-    q: Quantizer,
-) -> D::Sig {
+}
+
+/// `base[a] ± delta[a] · d`, requantized by `q`.
+fn piecewise_linear<D: Datapath>(d: &mut D, x: &D::Sig, p: Pwl, q: Quantizer) -> D::Sig {
+    let Pwl {
+        hi,
+        lut_bits,
+        interp_bits,
+        tables,
+        rising,
+    } = p;
     let addr = d.slice(x, hi, hi + 1 - lut_bits);
     let base = d.lut(&addr, &tables.0);
     if interp_bits == 0 {
@@ -59,7 +72,11 @@ fn piecewise_linear<D: Datapath>(
     let bits = d.slice(x, hi - lut_bits, hi + 1 - lut_bits - interp_bits);
     let frac = d.scale(&bits, -(interp_bits as i32));
     let t = d.mul(&delta, &frac);
-    let y = if rising { d.add(&base, &t) } else { d.sub(&base, &t) };
+    let y = if rising {
+        d.add(&base, &t)
+    } else {
+        d.sub(&base, &t)
+    };
     d.requant(&y, q)
 }
 
@@ -73,20 +90,20 @@ fn logexp<D: Datapath>(d: &mut D, x: &D::Sig, n: &D::Sig, p: &SpecularParams) ->
     let g = piecewise_linear(
         d,
         &xn,
-        w - 2,
-        p.lut_bits,
-        p.interp_bits,
-        p.log_tables.as_ref().expect("logexp log tables"),
-        true,
+        Pwl {
+            hi: w - 2,
+            lut_bits: p.lut_bits,
+            interp_bits: p.interp_bits,
+            tables: p.log_tables.as_ref().expect("logexp log tables"),
+            rising: true,
+        },
         p.log,
     );
     let c0 = (w as i32 - 1 - fx.frac()) as i128;
-    let zf = d.fmt(&z);
     let z_less = if c0 > 0 {
         let c = d.constant(c0, Format::uint_for(c0 as u64));
         d.sub(&z, &c)
     } else {
-        let _ = zf;
         z.clone()
     };
     let neg_log = d.sub(&z_less, &g);
@@ -100,11 +117,13 @@ fn logexp<D: Datapath>(d: &mut D, x: &D::Sig, n: &D::Sig, p: &SpecularParams) ->
     let e = piecewise_linear(
         d,
         &t,
-        lf.frac() as u32 - 1,
-        p.lut_bits,
-        p.interp_bits,
-        p.exp_tables.as_ref().expect("logexp exp tables"),
-        false,
+        Pwl {
+            hi: lf.frac() as u32 - 1,
+            lut_bits: p.lut_bits,
+            interp_bits: p.interp_bits,
+            tables: p.exp_tables.as_ref().expect("logexp exp tables"),
+            rising: false,
+        },
         q_dot,
     );
     let r = d.shr(&e, &int_part);

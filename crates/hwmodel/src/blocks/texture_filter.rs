@@ -32,8 +32,15 @@ fn lerp<D: Datapath>(d: &mut D, a: &D::Sig, b: &D::Sig, f: &D::Sig, q: Quantizer
     d.requant(&s, q)
 }
 
-fn bilinear<D: Datapath, const C: usize>(d: &mut D, lv: &Level<D::Sig, C>, stage: Quantizer) -> [D::Sig; C] {
-    let (fu, fv) = (lv.fu.as_ref().expect("bilinear fu"), lv.fv.as_ref().expect("bilinear fv"));
+fn bilinear<D: Datapath, const C: usize>(
+    d: &mut D,
+    lv: &Level<D::Sig, C>,
+    stage: Quantizer,
+) -> [D::Sig; C] {
+    let (fu, fv) = (
+        lv.fu.as_ref().expect("bilinear fu"),
+        lv.fv.as_ref().expect("bilinear fv"),
+    );
     let t = &lv.texels;
     std::array::from_fn(|c| {
         let top = lerp(d, &t[0][c], &t[1][c], fu, stage);
@@ -51,7 +58,9 @@ pub fn texture_filter<D: Datapath, const C: usize>(
 ) -> [D::Sig; C] {
     d.block("texture_filter", |d| {
         let blended: [D::Sig; C] = match filter {
-            Filter::Nearest => std::array::from_fn(|c| d.requant(&fetch.levels[0].texels[0][c], stage)),
+            Filter::Nearest => {
+                std::array::from_fn(|c| d.requant(&fetch.levels[0].texels[0][c], stage))
+            }
             Filter::Bilinear => bilinear(d, &fetch.levels[0], stage),
             Filter::Trilinear => {
                 let fine = bilinear(d, &fetch.levels[0], stage);

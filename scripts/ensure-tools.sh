@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Install the EDA tools bumpmux drives (Icarus Verilog, Verilator, Yosys) when any is missing.
+set -euo pipefail
+missing=()
+for t in iverilog verilator yosys; do
+  command -v "$t" >/dev/null 2>&1 || missing+=("$t")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "installing missing tools: ${missing[*]}" >&2
+  if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq iverilog verilator yosys >/dev/null
+fi
+for t in iverilog verilator yosys; do
+  command -v "$t" >/dev/null 2>&1 || { echo "error: $t is still missing after install" >&2; exit 1; }
+done

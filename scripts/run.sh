@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# The main job on the default config: build, validate the config, write 100,000 bit-true
+# test vectors for the proposed unit with their error against the f64 reference.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/ensure-tools.sh
+cargo build --release --quiet
+B=target/release/bumpmux
+C=configs/default.toml
+$B check-config "$C" | head -n 2
+$B vectors --config "$C" --unit proposed --count 100000 --out out/vectors/proposed

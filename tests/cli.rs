@@ -1,0 +1,138 @@
+//! The `bumpmux` command as a user runs it.
+
+use std::path::Path;
+use std::process::Command;
+
+fn bumpmux() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_bumpmux"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+#[test]
+fn vectors_default_proposed_100k_meets_its_bounds() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bumpmux()
+        .args([
+            "vectors",
+            "--config",
+            "configs/default.toml",
+            "--unit",
+            "proposed",
+            "--count",
+            "100000",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let layout: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("layout.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("summary.json")).unwrap()).unwrap();
+    let total = layout["vectors"].as_u64().unwrap();
+    assert_eq!(total, 100_000 + layout["extremes"].as_u64().unwrap());
+    let inputs = std::fs::read_to_string(dir.path().join("inputs.hex")).unwrap();
+    let expected = std::fs::read_to_string(dir.path().join("expected.hex")).unwrap();
+    assert_eq!(inputs.lines().count() as u64, total);
+    assert_eq!(expected.lines().count() as u64, total);
+    let digits = (layout["input_bits"].as_u64().unwrap() as usize).div_ceil(4);
+    assert!(inputs
+        .lines()
+        .all(|l| l.len() == digits && l.chars().all(|c| c.is_ascii_hexdigit())));
+    // The accuracy figures of the default config (measured: max 2 LSB, 97.2 % exact).
+    let all = &summary["all"];
+    assert!(all["max_err_lsb"].as_u64().unwrap() <= 3, "{all}");
+    assert!(all["exact_pct"].as_f64().unwrap() >= 95.0, "{all}");
+    for ch in all["channels"].as_array().unwrap() {
+        assert!(ch["mean_err_lsb"].as_f64().unwrap() < 0.1, "{ch}");
+    }
+    assert_eq!(
+        summary["extremes"]["max_err_lsb"].as_u64().unwrap(),
+        0,
+        "extremes are exact at default widths"
+    );
+    assert_eq!(
+        summary["extreme_results"].as_array().unwrap().len() as u64,
+        layout["extremes"].as_u64().unwrap()
+    );
+}
+
+#[test]
+fn misspelt_key_names_key_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/default.toml"))
+            .unwrap();
+    let bad = dir.path().join("typo.toml");
+    std::fs::write(&bad, text.replace("newton_steps = 1", "newton_stpes = 1")).unwrap();
+    let out = bumpmux().args(["check-config"]).arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = text
+        .lines()
+        .position(|l| l.contains("newton_steps"))
+        .unwrap()
+        + 1;
+    assert!(
+        err.contains("newton_stpes") && err.contains(&format!("line {line}")),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    // vectors refuses it too and writes nothing.
+    let outdir = dir.path().join("v");
+    let out = bumpmux()
+        .args(["vectors", "-u", "phong", "-o"])
+        .arg(&outdir)
+        .arg("--config")
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(!outdir.exists());
+}
+
+#[test]
+fn a_unit_the_config_leaves_out_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/default.toml"))
+            .unwrap();
+    let cfg = dir.path().join("noclassic.toml");
+    std::fs::write(&cfg, text.replace("classic = true", "classic = false")).unwrap();
+    let out = bumpmux()
+        .args(["vectors", "-u", "classic", "-n", "10", "-o"])
+        .arg(dir.path().join("v"))
+        .arg("--config")
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("classic unit is not enabled"), "{err}");
+}
+
+#[test]
+fn check_config_lists_every_unit_and_lut() {
+    let out = bumpmux()
+        .args(["check-config", "configs/default.toml"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let s = String::from_utf8_lossy(&out.stdout);
+    for want in [
+        "== phong",
+        "== proposed",
+        "== classic",
+        "proposed/normal_mux",
+        "rsqrt_seed",
+        "`sumsq`",
+    ] {
+        assert!(s.contains(want), "missing {want}");
+    }
+}
