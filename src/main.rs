@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 mod bench;
 mod check_config;
+mod rtl;
 
 #[derive(Parser)]
 #[command(
@@ -53,6 +54,55 @@ enum Cmd {
         #[arg(long, short, default_value = "out/vectors")]
         out: PathBuf,
     },
+    /// Generate Verilog for the config's units (or one unit), with testbenches.
+    ///
+    /// Writes DIR/<unit>/<module>.v (one module per file), tb_<unit>.v and files.f (the
+    /// RTL files in order). The output is byte-identical for the same config; each file's
+    /// header names the generator version and the config's hash.
+    Gen {
+        /// Width config (TOML); may also be given with --config.
+        #[arg(value_name = "CONFIG", required_unless_present = "config")]
+        config_pos: Option<PathBuf>,
+        #[arg(long, short)]
+        config: Option<PathBuf>,
+        /// Only this unit (default: every unit the config enables).
+        #[arg(long, short)]
+        unit: Option<Unit>,
+        #[arg(long, short, default_value = "out/rtl")]
+        out: PathBuf,
+    },
+    /// Run bit-true vectors through the RTL in Icarus Verilog and/or Verilator.
+    ///
+    /// Writes vectors (extremes + COUNT random), checks the IR interpreter against the
+    /// model on every vector, lints the RTL with `verilator --lint-only -Wall`, simulates,
+    /// and compares every output bit for bit. Exits non-zero on any mismatch, printing the
+    /// first one with its inputs and the command that reproduces it.
+    Verify {
+        /// Width config (TOML); may also be given with --config.
+        #[arg(value_name = "CONFIG", required_unless_present = "config")]
+        config_pos: Option<PathBuf>,
+        #[arg(long, short)]
+        config: Option<PathBuf>,
+        /// Unit to verify (default: every unit the config enables).
+        #[arg(long, short)]
+        unit: Option<Unit>,
+        #[arg(long, short = 'n', default_value_t = 100_000)]
+        count: u64,
+        #[arg(long, short, default_value_t = 1)]
+        seed: u64,
+        /// Simulator: icarus, verilator or both.
+        #[arg(long, default_value = "both", value_parser = ["icarus", "verilator", "both"])]
+        sim: String,
+        /// Work directory (kept, for reproduction).
+        #[arg(long, default_value = "out/verify")]
+        work: PathBuf,
+        /// On a mismatch, dump a VCD around the first failure (Icarus).
+        #[arg(long)]
+        vcd: bool,
+        /// Skip the IR-interpreter reading.
+        #[arg(long)]
+        no_interp: bool,
+    },
     /// Measure fragments per second of the model's readings against an f32 shader.
     ///
     /// All readings run on the same random fragments, interleaved round by round in one
@@ -83,7 +133,15 @@ fn load(path: &Path) -> Result<Resolved> {
     Ok(config::load(path)?)
 }
 
-fn progress(total: u64, what: &str) -> ProgressBar {
+fn config_arg(pos: &Option<PathBuf>, flag: &Option<PathBuf>) -> Result<PathBuf> {
+    match (pos, flag) {
+        (Some(p), None) | (None, Some(p)) => Ok(p.clone()),
+        (Some(_), Some(_)) => anyhow::bail!("give the config once, either as an argument or with --config"),
+        (None, None) => anyhow::bail!("a config is required"),
+    }
+}
+
+pub fn progress(total: u64, what: &str) -> ProgressBar {
     if total < 200_000 {
         return ProgressBar::hidden();
     }
@@ -150,6 +208,52 @@ fn main() {
         } => load(config).and_then(|cfg| {
             let r = bench::run(&cfg, *unit, *fragments, *rounds)?;
             bench::print(&cfg, *unit, &r);
+            Ok(())
+        }),
+        Cmd::Gen {
+            config_pos,
+            config,
+            unit,
+            out,
+        } => config_arg(config_pos, config).and_then(|c| {
+            let cfg = load(&c)?;
+            let units = unit.map(|u| vec![u]).unwrap_or_else(|| cfg.units.clone());
+            rtl::cmd_gen(&cfg, &units, out)
+        }),
+        Cmd::Verify {
+            config_pos,
+            config,
+            unit,
+            count,
+            seed,
+            sim,
+            work,
+            vcd,
+            no_interp,
+        } => config_arg(config_pos, config).and_then(|c| {
+            let cfg = load(&c)?;
+            let sims: Vec<rtlgen::sim::Simulator> = match sim.as_str() {
+                "icarus" => vec![rtlgen::sim::Simulator::Icarus],
+                "verilator" => vec![rtlgen::sim::Simulator::Verilator],
+                _ => vec![rtlgen::sim::Simulator::Icarus, rtlgen::sim::Simulator::Verilator],
+            };
+            let units = unit.map(|u| vec![u]).unwrap_or_else(|| cfg.units.clone());
+            let mut ok = true;
+            for u in units {
+                let w = work.join(&cfg.name).join(u.name());
+                let o = rtl::VerifyOptions {
+                    count: *count,
+                    seed: *seed,
+                    sims: &sims,
+                    work: &w,
+                    vcd: *vcd,
+                    interp: !*no_interp,
+                };
+                ok &= rtl::cmd_verify(&cfg, u, &o)?;
+            }
+            if !ok {
+                anyhow::bail!("verification failed: the RTL disagrees with the model");
+            }
             Ok(())
         }),
         Cmd::CheckConfig { config, all } => {

@@ -171,10 +171,6 @@ impl Eval {
     }
 }
 
-fn shift_amount(amt: &Fx) -> u32 {
-    amt.raw.clamp(0, 1 << 16) as u32
-}
-
 impl InputSource for Eval {
     type Sig = Fx;
     fn input(&mut self, _name: std::fmt::Arguments, fmt: Format) -> Fx {
@@ -223,28 +219,15 @@ impl Datapath for Eval {
     #[inline]
     fn lzc(&mut self, a: &Fx) -> Fx {
         let w = a.fmt.width();
-        let raw = a.raw as u128;
-        let n = if raw == 0 {
-            w
-        } else {
-            raw.leading_zeros() - (128 - w)
-        };
-        Fx::new(n as i128, Format::uint_for(w as u64))
+        Fx::new(fixed::lzc(a.raw, w), Format::uint_for(w as u64))
     }
     #[inline]
     fn shl(&mut self, a: &Fx, amt: &Fx) -> Fx {
-        let s = shift_amount(amt);
-        let raw = if s >= a.fmt.width() {
-            0
-        } else {
-            fixed::wrap(a.raw << s, a.fmt)
-        };
-        Fx::new(raw, a.fmt)
+        Fx::new(fixed::shl(a.raw, amt.raw, a.fmt), a.fmt)
     }
     #[inline]
     fn shr(&mut self, a: &Fx, amt: &Fx) -> Fx {
-        let s = shift_amount(amt).min(127);
-        Fx::new(a.raw >> s, a.fmt)
+        Fx::new(fixed::shr(a.raw, amt.raw), a.fmt)
     }
     #[inline]
     fn slice(&mut self, a: &Fx, hi: u32, lo: u32) -> Fx {

@@ -434,6 +434,29 @@ pub fn requantize(raw: i128, from: Format, to: Format, q: Quant, o: Overflow) ->
     }
 }
 
+/// Leading zeros of an unsigned `width`-bit code (`width` for zero).
+#[inline]
+pub fn lzc(raw: i128, width: u32) -> i128 {
+    let raw = raw as u128;
+    (if raw == 0 { width } else { raw.leading_zeros() - (128 - width) }) as i128
+}
+
+/// `raw << s` within `fmt` (bits shifted out are dropped; 0 once `s >= width`).
+#[inline]
+pub fn shl(raw: i128, s: i128, fmt: Format) -> i128 {
+    if s >= fmt.width() as i128 || s < 0 {
+        0
+    } else {
+        wrap(raw << s, fmt)
+    }
+}
+
+/// `raw >> s`, arithmetic (for signed codes), saturating the shift amount.
+#[inline]
+pub fn shr(raw: i128, s: i128) -> i128 {
+    raw >> s.clamp(0, 127)
+}
+
 /// Compare two values of any formats exactly.
 pub fn compare(a: i128, fa: Format, b: i128, fb: Format) -> Ordering {
     let f = fa.frac().max(fb.frac());

@@ -1,1 +1,12 @@
-//! rtlgen: netlist IR, Verilog emitter, testbench emitter and EDA tool drivers.
+//! rtlgen: the netlist IR traced from hwmodel's datapath, its interpreter, the Verilog and
+//! testbench emitters, and the drivers for Icarus Verilog, Verilator and Yosys.
+//!
+//! Flow: `ir::Netlist::build` (trace the model's datapath) -> `verilog::emit` (modules,
+//! pipelining, ROMs) -> `testbench::emit` -> `sim::simulate` (Icarus or Verilator).
+
+pub mod interp;
+pub mod ir;
+pub mod sim;
+pub mod testbench;
+pub mod tools;
+pub mod verilog;

@@ -1,0 +1,186 @@
+//! Writing a unit's RTL to disk, linting it, and simulating it against vector files in
+//! Icarus Verilog or Verilator.
+
+use crate::tools::{self, Found, Tool, ToolError};
+use crate::verilog::{Rtl, RtlFile};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Simulator {
+    Icarus,
+    Verilator,
+}
+
+impl Simulator {
+    pub fn name(self) -> &'static str {
+        match self {
+            Simulator::Icarus => "icarus",
+            Simulator::Verilator => "verilator",
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error(transparent)]
+    Tool(#[from] ToolError),
+    #[error("cannot write `{path}`")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{sim}: the testbench did not print its `N passed, N failed` line; output was:\n{output}")]
+    NoVerdict { sim: &'static str, output: String },
+}
+
+/// Result of one simulation run.
+#[derive(Debug, Clone)]
+pub struct SimResult {
+    pub sim: Simulator,
+    pub version: String,
+    pub passed: u64,
+    pub failed: u64,
+    /// The testbench's line for the first mismatch, if any.
+    pub first_mismatch: Option<String>,
+    pub build_secs: f64,
+    pub run_secs: f64,
+    /// Reproduction: the command that reruns the simulation.
+    pub command: String,
+}
+
+/// Write files into `dir` (each through a temporary name), returning their paths in order.
+pub fn write_files(files: &[RtlFile], dir: &Path) -> Result<Vec<PathBuf>, SimError> {
+    let io = |p: &Path| {
+        let path = p.display().to_string();
+        move |source| SimError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let mut paths = Vec::new();
+    for f in files {
+        let p = dir.join(format!("{}.v", f.module));
+        hwmodel::outfile::write_atomic(&p, f.text.as_bytes()).map_err(io(&p))?;
+        paths.push(p);
+    }
+    Ok(paths)
+}
+
+/// `verilator --lint-only -Wall` on a unit's RTL (no waivers).
+pub fn lint(rtl: &Rtl, dir: &Path) -> Result<(), SimError> {
+    let v = tools::find(Tool::Verilator)?;
+    let paths = write_files(&rtl.files, dir)?;
+    let mut args = vec!["--lint-only", "-Wall", "--top-module", rtl.top.as_str()];
+    let names: Vec<String> = paths.iter().map(|p| p.file_name().expect("file").to_string_lossy().into_owned()).collect();
+    args.extend(names.iter().map(String::as_str));
+    tools::run(&v, &args, dir, "lint.log")?;
+    Ok(())
+}
+
+fn verdict(sim: Simulator, text: &str) -> Result<(u64, u64, Option<String>), SimError> {
+    let mismatch = text.lines().find(|l| l.starts_with("MISMATCH")).map(str::to_string);
+    for line in text.lines().rev() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        if let [p, "passed,", f, "failed"] = words.as_slice() {
+            if let (Ok(p), Ok(f)) = (p.parse(), f.parse()) {
+                return Ok((p, f, mismatch));
+            }
+        }
+    }
+    Err(SimError::NoVerdict {
+        sim: sim.name(),
+        output: text.lines().rev().take(20).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join("\n"),
+    })
+}
+
+/// Simulation inputs: the RTL and testbench files, the vector files and the count.
+pub struct SimJob<'a> {
+    pub rtl: &'a Rtl,
+    pub testbench: &'a RtlFile,
+    pub inputs_hex: &'a Path,
+    pub expected_hex: &'a Path,
+    pub vectors: u64,
+    /// Working directory; kept for reproduction.
+    pub work: &'a Path,
+    /// Dump `wave.vcd` over this window of cycles (Icarus).
+    pub vcd: Option<(u64, u64)>,
+}
+
+pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
+    let dir = job.work.join(sim.name());
+    let mut files = job.rtl.files.clone();
+    files.push(job.testbench.clone());
+    let paths = write_files(&files, &dir)?;
+    let names: Vec<String> = paths.iter().map(|p| p.file_name().expect("file").to_string_lossy().into_owned()).collect();
+    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string();
+    let vec_arg = format!("+VEC={}", abs(job.inputs_hex));
+    let exp_arg = format!("+EXP={}", abs(job.expected_hex));
+    let tb = job.testbench.module.as_str();
+    let t0 = Instant::now();
+    let (version, out, command, build_secs) = match sim {
+        Simulator::Icarus => {
+            let iv = tools::find(Tool::Iverilog)?;
+            let vvp = tools::find(Tool::Vvp)?;
+            let param = format!("-P{tb}.N={}", job.vectors);
+            let mut args = vec!["-g2005", "-Wall", "-s", tb, "-o", "sim.vvp", param.as_str()];
+            if job.vcd.is_some() {
+                args.push("-DBUMPMUX_VCD");
+            }
+            args.extend(names.iter().map(String::as_str));
+            tools::run(&iv, &args, &dir, "iverilog.log")?;
+            let build = t0.elapsed().as_secs_f64();
+            let mut run_args = vec!["-n".to_string(), "sim.vvp".into(), vec_arg.clone(), exp_arg.clone()];
+            if let Some((from, to)) = job.vcd {
+                run_args.push(format!("+VCD_FROM={from}"));
+                run_args.push(format!("+VCD_TO={to}"));
+            }
+            let ra: Vec<&str> = run_args.iter().map(String::as_str).collect();
+            let out = tools::run(&vvp, &ra, &dir, "vvp.log")?;
+            let cmd = format!("cd {} && vvp {}", dir.display(), run_args.join(" "));
+            (iv.version, out, cmd, build)
+        }
+        Simulator::Verilator => {
+            let v = tools::find(Tool::Verilator)?;
+            let param = format!("-GN={}", job.vectors);
+            let mut args = vec![
+                "--binary",
+                "-j",
+                "2",
+                "--top-module",
+                tb,
+                "-Mdir",
+                "obj",
+                "-o",
+                "sim",
+                "-Wno-fatal",
+                "-O1",
+                param.as_str(),
+            ];
+            args.extend(names.iter().map(String::as_str));
+            tools::run(&v, &args, &dir, "verilator.log")?;
+            let build = t0.elapsed().as_secs_f64();
+            let sim_bin = dir.join("obj").join("sim");
+            let bin = Found {
+                tool: Tool::Verilator,
+                path: sim_bin.clone(),
+                version: v.version.clone(),
+            };
+            let out = tools::run(&bin, &[vec_arg.as_str(), exp_arg.as_str()], &dir, "run.log")?;
+            let cmd = format!("cd {} && obj/sim {vec_arg} {exp_arg}", dir.display());
+            (v.version, out, cmd, build)
+        }
+    };
+    let run_secs = t0.elapsed().as_secs_f64() - build_secs;
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let (passed, failed, first_mismatch) = verdict(sim, &text)?;
+    Ok(SimResult {
+        sim,
+        version,
+        passed,
+        failed,
+        first_mismatch,
+        build_secs,
+        run_secs,
+        command,
+    })
+}

@@ -1,0 +1,143 @@
+//! Every external tool bumpmux runs, in one place: finding it (with an environment
+//! override), reading its version, running it with every exit code checked, and errors
+//! that name the package to install or show the tail of the tool's log.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tool {
+    Iverilog,
+    Vvp,
+    Verilator,
+    Yosys,
+}
+
+impl Tool {
+    pub fn program(self) -> &'static str {
+        match self {
+            Tool::Iverilog => "iverilog",
+            Tool::Vvp => "vvp",
+            Tool::Verilator => "verilator",
+            Tool::Yosys => "yosys",
+        }
+    }
+    /// Environment variable that overrides the program's path.
+    pub fn env_var(self) -> &'static str {
+        match self {
+            Tool::Iverilog => "BUMPMUX_IVERILOG",
+            Tool::Vvp => "BUMPMUX_VVP",
+            Tool::Verilator => "BUMPMUX_VERILATOR",
+            Tool::Yosys => "BUMPMUX_YOSYS",
+        }
+    }
+    /// The Debian package that provides it.
+    pub fn package(self) -> &'static str {
+        match self {
+            Tool::Iverilog | Tool::Vvp => "iverilog",
+            Tool::Verilator => "verilator",
+            Tool::Yosys => "yosys",
+        }
+    }
+    fn version_args(self) -> &'static [&'static str] {
+        match self {
+            Tool::Iverilog => &["-V"],
+            Tool::Vvp => &["-V"],
+            Tool::Verilator => &["--version"],
+            Tool::Yosys => &["-V"],
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ToolError {
+    #[error("`{program}` was not found (set {env} to its path, or install it: `apt-get install -y {package}`)")]
+    Missing {
+        program: &'static str,
+        env: &'static str,
+        package: &'static str,
+    },
+    #[error("{program} failed ({status}) in {workdir}\n  command: {command}\n  last lines of its output:\n{tail}")]
+    Failed {
+        program: &'static str,
+        status: String,
+        command: String,
+        workdir: String,
+        tail: String,
+    },
+    #[error("cannot run {program}: {source}")]
+    Spawn {
+        program: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// A tool found on this machine.
+#[derive(Debug, Clone)]
+pub struct Found {
+    pub tool: Tool,
+    pub path: PathBuf,
+    /// First line of its version output, e.g. `Icarus Verilog version 11.0 (stable) ()`.
+    pub version: String,
+}
+
+pub fn find(tool: Tool) -> Result<Found, ToolError> {
+    let path = std::env::var_os(tool.env_var()).map(PathBuf::from).unwrap_or_else(|| PathBuf::from(tool.program()));
+    let missing = || ToolError::Missing {
+        program: tool.program(),
+        env: tool.env_var(),
+        package: tool.package(),
+    };
+    let out = Command::new(&path).args(tool.version_args()).output().map_err(|_| missing())?;
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    // iverilog -V exits non-zero after printing its version when given no input file.
+    let version = text.lines().map(str::trim).find(|l| !l.is_empty()).unwrap_or("unknown version").to_string();
+    if !out.status.success() && tool != Tool::Iverilog {
+        return Err(missing());
+    }
+    Ok(Found { tool, path, version })
+}
+
+/// Shell-quoted form of a command, for reproduction.
+pub fn describe(cmd: &Command) -> String {
+    let q = |s: &str| {
+        if s.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=+:,".contains(c)) {
+            s.to_string()
+        } else {
+            format!("'{}'", s.replace('\'', "'\\''"))
+        }
+    };
+    let mut parts = vec![q(&cmd.get_program().to_string_lossy())];
+    parts.extend(cmd.get_args().map(|a| q(&a.to_string_lossy())));
+    let dir = cmd.get_current_dir().map(|d| format!("cd {} && ", q(&d.to_string_lossy()))).unwrap_or_default();
+    format!("{dir}{}", parts.join(" "))
+}
+
+fn tail(text: &str, n: usize) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    lines[lines.len().saturating_sub(n)..].iter().map(|l| format!("    {l}")).collect::<Vec<_>>().join("\n")
+}
+
+/// Run a tool in `workdir`, saving its output to `log`; a non-zero exit is an error that
+/// shows the command and the tail of the output.
+pub fn run(found: &Found, args: &[&str], workdir: &Path, log: &str) -> Result<Output, ToolError> {
+    let mut cmd = Command::new(&found.path);
+    cmd.args(args).current_dir(workdir);
+    let out = cmd.output().map_err(|source| ToolError::Spawn {
+        program: found.tool.program(),
+        source,
+    })?;
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let _ = std::fs::write(workdir.join(log), &text);
+    if !out.status.success() {
+        return Err(ToolError::Failed {
+            program: found.tool.program(),
+            status: out.status.to_string(),
+            command: describe(&cmd),
+            workdir: workdir.display().to_string(),
+            tail: tail(&text, 25),
+        });
+    }
+    Ok(out)
+}
