@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The main job on the default config: build, validate the config, write 100,000 bit-true
-# test vectors for the proposed unit with their error against the f64 reference.
+# The main job on the default config: build; validate the config; write 100,000 bit-true
+# test vectors for the proposed unit with their error against the f64 reference; generate
+# the Verilog of all three units; verify each in Icarus Verilog and Verilator.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/ensure-tools.sh
@@ -9,3 +10,5 @@ B=target/release/bumpmux
 C=configs/default.toml
 $B check-config "$C" | head -n 2
 $B vectors --config "$C" --unit proposed --count 100000 --out out/vectors/proposed
+$B gen "$C" --out out/rtl/default
+$B verify "$C" --count 20000 --sim both --work out/verify

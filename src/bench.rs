@@ -10,6 +10,7 @@ use std::time::Instant;
 pub struct Reading {
     pub name: &'static str,
     pub per_sec: f64,
+    pub note: String,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -17,7 +18,13 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-pub fn run(cfg: &Resolved, unit: Unit, fragments: usize, rounds: usize) -> Result<Vec<Reading>> {
+pub fn run(
+    cfg: &Resolved,
+    unit: Unit,
+    fragments: usize,
+    rounds: usize,
+    sims: Option<u64>,
+) -> Result<Vec<Reading>> {
     let mut model = vectors::Model::new(cfg, unit);
     let frags: Vec<Vec<i128>> = (0..fragments.div_ceil(vectors::CHUNK))
         .flat_map(|c| vectors::random_chunk(&model, 1, c as u64, vectors::CHUNK))
@@ -27,7 +34,9 @@ pub fn run(cfg: &Resolved, unit: Unit, fragments: usize, rounds: usize) -> Resul
         .iter()
         .map(|r| float_shader::prepare(cfg, unit, r))
         .collect();
-    let (mut t_float, mut t_model) = (Vec::new(), Vec::new());
+    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
+    let mut interp = rtlgen::interp::Interpreter::new(&net);
+    let (mut t_float, mut t_model, mut t_interp) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..rounds {
         let t = Instant::now();
         for f in &floats {
@@ -39,31 +48,86 @@ pub fn run(cfg: &Resolved, unit: Unit, fragments: usize, rounds: usize) -> Resul
             black_box(model.eval(black_box(r)));
         }
         t_model.push(frags.len() as f64 / t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        for batch in frags.chunks(256) {
+            black_box(interp.eval(black_box(batch)));
+        }
+        t_interp.push(frags.len() as f64 / t.elapsed().as_secs_f64());
     }
-    Ok(vec![
+    let mut r = vec![
         Reading {
             name: "f32 glam shader",
             per_sec: median(t_float),
+            note: "baseline".into(),
         },
         Reading {
             name: "bit-true model",
             per_sec: median(t_model),
+            note: "hwmodel Eval".into(),
         },
-    ])
+        Reading {
+            name: "IR interpreter",
+            per_sec: median(t_interp),
+            note: "rtlgen, batches of 256".into(),
+        },
+    ];
+    if let Some(n) = sims {
+        let work = tempfile_dir()?;
+        let u = rtlgen::flow::build(cfg, unit)?;
+        let vec_dir = work.join("vectors");
+        let (layout, _) = vectors::write_set(cfg, unit, n, 1, &vec_dir, &|_| {})?;
+        for s in [
+            rtlgen::sim::Simulator::Verilator,
+            rtlgen::sim::Simulator::Icarus,
+        ] {
+            let job = rtlgen::sim::SimJob {
+                rtl: &u.rtl,
+                testbench: &u.testbench,
+                inputs_hex: &vec_dir.join("inputs.hex"),
+                expected_hex: &vec_dir.join("expected.hex"),
+                vectors: layout.vectors,
+                work: &work,
+                vcd: None,
+            };
+            let res = rtlgen::sim::simulate(s, &job)?;
+            anyhow::ensure!(res.failed == 0, "{} disagrees with the model", s.name());
+            r.push(Reading {
+                name: if s == rtlgen::sim::Simulator::Verilator {
+                    "Verilator"
+                } else {
+                    "Icarus Verilog"
+                },
+                per_sec: layout.vectors as f64 / res.run_secs,
+                note: format!(
+                    "{} vectors; run {:.1} s, build {:.1} s",
+                    layout.vectors, res.run_secs, res.build_secs
+                ),
+            });
+        }
+        let _ = std::fs::remove_dir_all(&work);
+    }
+    Ok(r)
+}
+
+fn tempfile_dir() -> Result<std::path::PathBuf> {
+    let d = std::env::temp_dir().join(format!("bumpmux-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&d)?;
+    Ok(d)
 }
 
 pub fn print(cfg: &Resolved, unit: Unit, readings: &[Reading]) {
     let base = readings[0].per_sec;
     let mut s = format!(
-        "{} {unit}: fragments per second, one thread, median of interleaved rounds\n",
+        "{} {unit}: fragments per second, one thread (in-process readings: median of interleaved rounds)\n",
         cfg.name
     );
     for r in readings {
         s += &format!(
-            "  {:<20} {:>12.0} /s   ratio {:.4}\n",
+            "  {:<18} {:>12.0} /s   ratio {:>8.4}   {}\n",
             r.name,
             r.per_sec,
-            r.per_sec / base
+            r.per_sec / base,
+            r.note
         );
     }
     crate::print_out(&s);

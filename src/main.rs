@@ -118,6 +118,9 @@ enum Cmd {
         fragments: usize,
         #[arg(long, default_value_t = 7)]
         rounds: usize,
+        /// Also time Verilator and Icarus on this many vectors (run phase; build reported).
+        #[arg(long)]
+        sims: Option<u64>,
     },
     /// Validate a config and print the resolved format of every node of each unit.
     CheckConfig {
@@ -136,7 +139,9 @@ fn load(path: &Path) -> Result<Resolved> {
 fn config_arg(pos: &Option<PathBuf>, flag: &Option<PathBuf>) -> Result<PathBuf> {
     match (pos, flag) {
         (Some(p), None) | (None, Some(p)) => Ok(p.clone()),
-        (Some(_), Some(_)) => anyhow::bail!("give the config once, either as an argument or with --config"),
+        (Some(_), Some(_)) => {
+            anyhow::bail!("give the config once, either as an argument or with --config")
+        }
         (None, None) => anyhow::bail!("a config is required"),
     }
 }
@@ -205,8 +210,9 @@ fn main() {
             unit,
             fragments,
             rounds,
+            sims,
         } => load(config).and_then(|cfg| {
-            let r = bench::run(&cfg, *unit, *fragments, *rounds)?;
+            let r = bench::run(&cfg, *unit, *fragments, *rounds, *sims)?;
             bench::print(&cfg, *unit, &r);
             Ok(())
         }),
@@ -235,7 +241,10 @@ fn main() {
             let sims: Vec<rtlgen::sim::Simulator> = match sim.as_str() {
                 "icarus" => vec![rtlgen::sim::Simulator::Icarus],
                 "verilator" => vec![rtlgen::sim::Simulator::Verilator],
-                _ => vec![rtlgen::sim::Simulator::Icarus, rtlgen::sim::Simulator::Verilator],
+                _ => vec![
+                    rtlgen::sim::Simulator::Icarus,
+                    rtlgen::sim::Simulator::Verilator,
+                ],
             };
             let units = unit.map(|u| vec![u]).unwrap_or_else(|| cfg.units.clone());
             let mut ok = true;

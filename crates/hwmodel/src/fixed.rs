@@ -438,7 +438,11 @@ pub fn requantize(raw: i128, from: Format, to: Format, q: Quant, o: Overflow) ->
 #[inline]
 pub fn lzc(raw: i128, width: u32) -> i128 {
     let raw = raw as u128;
-    (if raw == 0 { width } else { raw.leading_zeros() - (128 - width) }) as i128
+    (if raw == 0 {
+        width
+    } else {
+        raw.leading_zeros() - (128 - width)
+    }) as i128
 }
 
 /// `raw << s` within `fmt` (bits shifted out are dropped; 0 once `s >= width`).

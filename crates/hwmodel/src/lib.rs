@@ -17,6 +17,7 @@ pub mod datapath;
 pub mod fixed;
 pub mod float_shader;
 pub mod outfile;
+pub mod random_config;
 pub mod reference;
 pub mod tables;
 pub mod units;

@@ -45,7 +45,11 @@ impl<'a> Interpreter<'a> {
                     let (sx, sy) = (shift(fa(x), node.fmt), shift(fa(y), node.fmt));
                     let sub = matches!(node.op, Op::Sub(..));
                     for ((o, a), c) in out.iter_mut().zip(col(x)).zip(col(y)) {
-                        *o = if sub { (a << sx) - (c << sy) } else { (a << sx) + (c << sy) };
+                        *o = if sub {
+                            (a << sx) - (c << sy)
+                        } else {
+                            (a << sx) + (c << sy)
+                        };
                     }
                 }
                 Op::Mul(x, y) => {
@@ -58,12 +62,7 @@ impl<'a> Interpreter<'a> {
                         *o = -a;
                     }
                 }
-                Op::Requant(x, q) => {
-                    let from = fa(x);
-                    for (o, a) in out.iter_mut().zip(col(x)) {
-                        *o = fixed::requantize(*a, from, q.fmt, q.quant, q.overflow);
-                    }
-                }
+                Op::Requant(x, q) => requant_column(out, col(x), fa(x), q),
                 Op::Scale(x) => out.copy_from_slice(col(x)),
                 Op::Lzc(x) => {
                     let w = fa(x).width();
@@ -107,8 +106,64 @@ impl<'a> Interpreter<'a> {
             }
         }
         (0..b)
-            .map(|lane| self.net.outputs.iter().map(|&(_, id)| self.vals[id * b + lane]).collect())
+            .map(|lane| {
+                self.net
+                    .outputs
+                    .iter()
+                    .map(|&(_, id)| self.vals[id * b + lane])
+                    .collect()
+            })
             .collect()
+    }
+}
+
+/// Requantize a column with the shift direction, rounding mode and overflow mode decided
+/// once for the column. Same results as `fixed::requantize`, element by element.
+fn requant_column(out: &mut [i128], inp: &[i128], from: Format, q: hwmodel::datapath::Quantizer) {
+    use hwmodel::fixed::{Overflow, Quant};
+    let d = q.fmt.frac() - from.frac();
+    // Only right shifts of in-range codes take the fast path; the rest go through the core.
+    if d >= 0 || -d >= 120 || from.width() > 120 {
+        for (o, a) in out.iter_mut().zip(inp) {
+            *o = fixed::requantize(*a, from, q.fmt, q.quant, q.overflow);
+        }
+        return;
+    }
+    let s = (-d) as u32;
+    let half = 1i128 << (s - 1);
+    let mask = (1i128 << s) - 1;
+    let round = |a: i128| -> i128 {
+        let floor = a >> s;
+        let rem = a & mask;
+        let up = match q.quant {
+            Quant::Trn => false,
+            Quant::TrnZero => a < 0 && rem != 0,
+            Quant::Rnd => rem >= half,
+            Quant::RndZero => rem > half || (rem == half && a < 0),
+            Quant::RndInf => rem > half || (rem == half && a >= 0),
+            Quant::RndMinInf => rem > half,
+            Quant::RndConv => rem > half || (rem == half && floor & 1 == 1),
+            Quant::RndConvOdd => rem > half || (rem == half && floor & 1 == 0),
+        };
+        floor + up as i128
+    };
+    let (lo, hi) = (q.fmt.min_raw(), q.fmt.max_raw());
+    match (q.quant, q.overflow) {
+        (Quant::Rnd, Overflow::Sat) => {
+            for (o, a) in out.iter_mut().zip(inp) {
+                *o = ((a + half) >> s).clamp(lo, hi);
+            }
+        }
+        (Quant::Trn, Overflow::Wrap) => {
+            for (o, a) in out.iter_mut().zip(inp) {
+                *o = fixed::wrap(a >> s, q.fmt);
+            }
+        }
+        (_, ov) => {
+            for (o, a) in out.iter_mut().zip(inp) {
+                *o = fixed::overflow(round(*a), q.fmt, ov);
+            }
+        }
     }
 }
 

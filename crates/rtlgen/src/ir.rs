@@ -36,8 +36,18 @@ impl Op {
     pub fn operands(&self) -> Vec<NodeId> {
         match *self {
             Op::Input(_) | Op::Const(_) => vec![],
-            Op::Neg(a) | Op::Requant(a, _) | Op::Scale(a) | Op::Lzc(a) | Op::Slice(a, _, _) | Op::Lut(a, _) => vec![a],
-            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Shl(a, b) | Op::Shr(a, b) | Op::Cmp(_, a, b) => {
+            Op::Neg(a)
+            | Op::Requant(a, _)
+            | Op::Scale(a)
+            | Op::Lzc(a)
+            | Op::Slice(a, _, _)
+            | Op::Lut(a, _) => vec![a],
+            Op::Add(a, b)
+            | Op::Sub(a, b)
+            | Op::Mul(a, b)
+            | Op::Shl(a, b)
+            | Op::Shr(a, b)
+            | Op::Cmp(_, a, b) => {
                 vec![a, b]
             }
             Op::Select(c, t, f) => vec![c, t, f],
@@ -127,7 +137,9 @@ impl Netlist {
     }
     /// Children of a block, in creation order.
     pub fn children(&self, b: usize) -> Vec<usize> {
-        (0..self.blocks.len()).filter(|&c| self.blocks[c].parent == Some(b)).collect()
+        (0..self.blocks.len())
+            .filter(|&c| self.blocks[c].parent == Some(b))
+            .collect()
     }
 }
 
@@ -238,7 +250,10 @@ impl Datapath for Trace {
         self.push(Op::Shr(a.id, amt.id), Ok(a.fmt))
     }
     fn slice(&mut self, a: &TraceSig, hi: u32, lo: u32) -> TraceSig {
-        self.push(Op::Slice(a.id, hi, lo), Ok(Format::unsigned(hi - lo + 1, 0)))
+        self.push(
+            Op::Slice(a.id, hi, lo),
+            Ok(Format::unsigned(hi - lo + 1, 0)),
+        )
     }
     fn cmp(&mut self, op: CmpOp, a: &TraceSig, b: &TraceSig) -> TraceSig {
         self.push(Op::Cmp(op, a.id, b.id), Ok(Format::bool()))
@@ -265,8 +280,17 @@ impl Datapath for Trace {
     }
     fn enter(&mut self, kind: &'static str) {
         let parent = *self.scope.last().expect("root scope");
-        let n = self.siblings.last_mut().expect("sibling map").entry(kind).or_insert(0);
-        let name = if *n == 0 { kind.to_string() } else { format!("{kind}_{n}") };
+        let n = self
+            .siblings
+            .last_mut()
+            .expect("sibling map")
+            .entry(kind)
+            .or_insert(0);
+        let name = if *n == 0 {
+            kind.to_string()
+        } else {
+            format!("{kind}_{n}")
+        };
         *n += 1;
         self.net.blocks.push(Block {
             kind,

@@ -4,6 +4,7 @@
 //! Flow: `ir::Netlist::build` (trace the model's datapath) -> `verilog::emit` (modules,
 //! pipelining, ROMs) -> `testbench::emit` -> `sim::simulate` (Icarus or Verilator).
 
+pub mod flow;
 pub mod interp;
 pub mod ir;
 pub mod sim;

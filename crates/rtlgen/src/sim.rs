@@ -31,7 +31,9 @@ pub enum SimError {
         #[source]
         source: std::io::Error,
     },
-    #[error("{sim}: the testbench did not print its `N passed, N failed` line; output was:\n{output}")]
+    #[error(
+        "{sim}: the testbench did not print its `N passed, N failed` line; output was:\n{output}"
+    )]
     NoVerdict { sim: &'static str, output: String },
 }
 
@@ -71,14 +73,20 @@ pub fn lint(rtl: &Rtl, dir: &Path) -> Result<(), SimError> {
     let v = tools::find(Tool::Verilator)?;
     let paths = write_files(&rtl.files, dir)?;
     let mut args = vec!["--lint-only", "-Wall", "--top-module", rtl.top.as_str()];
-    let names: Vec<String> = paths.iter().map(|p| p.file_name().expect("file").to_string_lossy().into_owned()).collect();
+    let names: Vec<String> = paths
+        .iter()
+        .map(|p| p.file_name().expect("file").to_string_lossy().into_owned())
+        .collect();
     args.extend(names.iter().map(String::as_str));
     tools::run(&v, &args, dir, "lint.log")?;
     Ok(())
 }
 
 fn verdict(sim: Simulator, text: &str) -> Result<(u64, u64, Option<String>), SimError> {
-    let mismatch = text.lines().find(|l| l.starts_with("MISMATCH")).map(str::to_string);
+    let mismatch = text
+        .lines()
+        .find(|l| l.starts_with("MISMATCH"))
+        .map(str::to_string);
     for line in text.lines().rev() {
         let words: Vec<&str> = line.split_whitespace().collect();
         if let [p, "passed,", f, "failed"] = words.as_slice() {
@@ -89,7 +97,15 @@ fn verdict(sim: Simulator, text: &str) -> Result<(u64, u64, Option<String>), Sim
     }
     Err(SimError::NoVerdict {
         sim: sim.name(),
-        output: text.lines().rev().take(20).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join("\n"),
+        output: text
+            .lines()
+            .rev()
+            .take(20)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect::<Vec<_>>()
+            .join("\n"),
     })
 }
 
@@ -111,8 +127,16 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
     let mut files = job.rtl.files.clone();
     files.push(job.testbench.clone());
     let paths = write_files(&files, &dir)?;
-    let names: Vec<String> = paths.iter().map(|p| p.file_name().expect("file").to_string_lossy().into_owned()).collect();
-    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string();
+    let names: Vec<String> = paths
+        .iter()
+        .map(|p| p.file_name().expect("file").to_string_lossy().into_owned())
+        .collect();
+    let abs = |p: &Path| {
+        std::fs::canonicalize(p)
+            .unwrap_or_else(|_| p.to_path_buf())
+            .display()
+            .to_string()
+    };
     let vec_arg = format!("+VEC={}", abs(job.inputs_hex));
     let exp_arg = format!("+EXP={}", abs(job.expected_hex));
     let tb = job.testbench.module.as_str();
@@ -129,7 +153,12 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
             args.extend(names.iter().map(String::as_str));
             tools::run(&iv, &args, &dir, "iverilog.log")?;
             let build = t0.elapsed().as_secs_f64();
-            let mut run_args = vec!["-n".to_string(), "sim.vvp".into(), vec_arg.clone(), exp_arg.clone()];
+            let mut run_args = vec![
+                "-n".to_string(),
+                "sim.vvp".into(),
+                vec_arg.clone(),
+                exp_arg.clone(),
+            ];
             if let Some((from, to)) = job.vcd {
                 run_args.push(format!("+VCD_FROM={from}"));
                 run_args.push(format!("+VCD_TO={to}"));
@@ -171,7 +200,8 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
         }
     };
     let run_secs = t0.elapsed().as_secs_f64() - build_secs;
-    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     let (passed, failed, first_mismatch) = verdict(sim, &text)?;
     Ok(SimResult {
         sim,

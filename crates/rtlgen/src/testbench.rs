@@ -22,15 +22,33 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
     t += "    reg [IW-1:0] vin [0:N-1];\n    reg [OW-1:0] vexp [0:N-1];\n    reg [IW-1:0] cur;\n    wire [OW-1:0] got;\n    wire out_valid;\n";
     t += "    reg [8*1024-1:0] vec_file;\n    reg [8*1024-1:0] exp_file;\n";
     t += "    integer sent, seen, passed, failed, first_fail, cycle, vcd_from, vcd_to;\n";
-    let mut conns = vec![".clk(clk)".to_string(), ".rst(rst)".into(), ".in_valid(in_valid)".into()];
+    let mut conns = vec![
+        ".clk(clk)".to_string(),
+        ".rst(rst)".into(),
+        ".in_valid(in_valid)".into(),
+    ];
     for p in &layout.inputs {
-        conns.push(format!(".{}(cur[{}:{}])", escape(&p.name), p.lsb + p.width - 1, p.lsb));
+        conns.push(format!(
+            ".{}(cur[{}:{}])",
+            escape(&p.name),
+            p.lsb + p.width - 1,
+            p.lsb
+        ));
     }
     conns.push(".out_valid(out_valid)".into());
     for p in &layout.outputs {
-        conns.push(format!(".{}(got[{}:{}])", escape(&p.name), p.lsb + p.width - 1, p.lsb));
+        conns.push(format!(
+            ".{}(got[{}:{}])",
+            escape(&p.name),
+            p.lsb + p.width - 1,
+            p.lsb
+        ));
     }
-    let _ = writeln!(t, "    {top} dut (\n        {}\n    );", conns.join(",\n        "));
+    let _ = writeln!(
+        t,
+        "    {top} dut (\n        {}\n    );",
+        conns.join(",\n        ")
+    );
     t += r#"    initial begin
         sent = 0; seen = 0; passed = 0; failed = 0; first_fail = -1; cycle = 0;
         vcd_from = -1; vcd_to = -1;
@@ -92,5 +110,8 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
     end
 endmodule
 "#;
-    RtlFile { module: tb, text: t }
+    RtlFile {
+        module: tb,
+        text: t,
+    }
 }

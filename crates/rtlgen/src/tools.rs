@@ -83,26 +83,43 @@ pub struct Found {
 }
 
 pub fn find(tool: Tool) -> Result<Found, ToolError> {
-    let path = std::env::var_os(tool.env_var()).map(PathBuf::from).unwrap_or_else(|| PathBuf::from(tool.program()));
+    let path = std::env::var_os(tool.env_var())
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(tool.program()));
     let missing = || ToolError::Missing {
         program: tool.program(),
         env: tool.env_var(),
         package: tool.package(),
     };
-    let out = Command::new(&path).args(tool.version_args()).output().map_err(|_| missing())?;
-    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let out = Command::new(&path)
+        .args(tool.version_args())
+        .output()
+        .map_err(|_| missing())?;
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     // iverilog -V exits non-zero after printing its version when given no input file.
-    let version = text.lines().map(str::trim).find(|l| !l.is_empty()).unwrap_or("unknown version").to_string();
+    let version = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty())
+        .unwrap_or("unknown version")
+        .to_string();
     if !out.status.success() && tool != Tool::Iverilog {
         return Err(missing());
     }
-    Ok(Found { tool, path, version })
+    Ok(Found {
+        tool,
+        path,
+        version,
+    })
 }
 
 /// Shell-quoted form of a command, for reproduction.
 pub fn describe(cmd: &Command) -> String {
     let q = |s: &str| {
-        if s.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=+:,".contains(c)) {
+        if s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=+:,".contains(c))
+        {
             s.to_string()
         } else {
             format!("'{}'", s.replace('\'', "'\\''"))
@@ -110,13 +127,20 @@ pub fn describe(cmd: &Command) -> String {
     };
     let mut parts = vec![q(&cmd.get_program().to_string_lossy())];
     parts.extend(cmd.get_args().map(|a| q(&a.to_string_lossy())));
-    let dir = cmd.get_current_dir().map(|d| format!("cd {} && ", q(&d.to_string_lossy()))).unwrap_or_default();
+    let dir = cmd
+        .get_current_dir()
+        .map(|d| format!("cd {} && ", q(&d.to_string_lossy())))
+        .unwrap_or_default();
     format!("{dir}{}", parts.join(" "))
 }
 
 fn tail(text: &str, n: usize) -> String {
     let lines: Vec<&str> = text.lines().collect();
-    lines[lines.len().saturating_sub(n)..].iter().map(|l| format!("    {l}")).collect::<Vec<_>>().join("\n")
+    lines[lines.len().saturating_sub(n)..]
+        .iter()
+        .map(|l| format!("    {l}"))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// Run a tool in `workdir`, saving its output to `log`; a non-zero exit is an error that
@@ -128,7 +152,8 @@ pub fn run(found: &Found, args: &[&str], workdir: &Path, log: &str) -> Result<Ou
         program: found.tool.program(),
         source,
     })?;
-    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     let _ = std::fs::write(workdir.join(log), &text);
     if !out.status.success() {
         return Err(ToolError::Failed {

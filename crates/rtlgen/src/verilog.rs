@@ -43,24 +43,148 @@ pub struct Rtl {
 }
 
 const KEYWORDS: &[&str] = &[
-    "always", "and", "assign", "automatic", "begin", "buf", "case", "casex", "casez", "cell", "cmos", "config",
-    "deassign", "default", "defparam", "design", "disable", "edge", "else", "end", "endcase", "endconfig",
-    "endfunction", "endgenerate", "endmodule", "endprimitive", "endspecify", "endtable", "endtask", "event", "for",
-    "force", "forever", "fork", "function", "generate", "genvar", "highz0", "highz1", "if", "ifnone", "incdir",
-    "include", "initial", "inout", "input", "instance", "integer", "join", "large", "liblist", "library",
-    "localparam", "macromodule", "medium", "module", "nand", "negedge", "nmos", "nor", "noshowcancelled", "not",
-    "notif0", "notif1", "or", "output", "parameter", "pmos", "posedge", "primitive", "pull0", "pull1", "pulldown",
-    "pullup", "pulsestyle_ondetect", "pulsestyle_onevent", "rcmos", "real", "realtime", "reg", "release",
-    "repeat", "rnmos", "rpmos", "rtran", "rtranif0", "rtranif1", "scalared", "showcancelled", "signed", "small",
-    "specify", "specparam", "strong0", "strong1", "supply0", "supply1", "table", "task", "time", "tran",
-    "tranif0", "tranif1", "tri", "tri0", "tri1", "triand", "trior", "trireg", "unsigned", "use", "uwire",
-    "vectored", "wait", "wand", "weak0", "weak1", "while", "wire", "wor", "xnor", "xor", "logic", "bit", "byte",
-    "int", "clk", "rst",
+    "always",
+    "and",
+    "assign",
+    "automatic",
+    "begin",
+    "buf",
+    "case",
+    "casex",
+    "casez",
+    "cell",
+    "cmos",
+    "config",
+    "deassign",
+    "default",
+    "defparam",
+    "design",
+    "disable",
+    "edge",
+    "else",
+    "end",
+    "endcase",
+    "endconfig",
+    "endfunction",
+    "endgenerate",
+    "endmodule",
+    "endprimitive",
+    "endspecify",
+    "endtable",
+    "endtask",
+    "event",
+    "for",
+    "force",
+    "forever",
+    "fork",
+    "function",
+    "generate",
+    "genvar",
+    "highz0",
+    "highz1",
+    "if",
+    "ifnone",
+    "incdir",
+    "include",
+    "initial",
+    "inout",
+    "input",
+    "instance",
+    "integer",
+    "join",
+    "large",
+    "liblist",
+    "library",
+    "localparam",
+    "macromodule",
+    "medium",
+    "module",
+    "nand",
+    "negedge",
+    "nmos",
+    "nor",
+    "noshowcancelled",
+    "not",
+    "notif0",
+    "notif1",
+    "or",
+    "output",
+    "parameter",
+    "pmos",
+    "posedge",
+    "primitive",
+    "pull0",
+    "pull1",
+    "pulldown",
+    "pullup",
+    "pulsestyle_ondetect",
+    "pulsestyle_onevent",
+    "rcmos",
+    "real",
+    "realtime",
+    "reg",
+    "release",
+    "repeat",
+    "rnmos",
+    "rpmos",
+    "rtran",
+    "rtranif0",
+    "rtranif1",
+    "scalared",
+    "showcancelled",
+    "signed",
+    "small",
+    "specify",
+    "specparam",
+    "strong0",
+    "strong1",
+    "supply0",
+    "supply1",
+    "table",
+    "task",
+    "time",
+    "tran",
+    "tranif0",
+    "tranif1",
+    "tri",
+    "tri0",
+    "tri1",
+    "triand",
+    "trior",
+    "trireg",
+    "unsigned",
+    "use",
+    "uwire",
+    "vectored",
+    "wait",
+    "wand",
+    "weak0",
+    "weak1",
+    "while",
+    "wire",
+    "wor",
+    "xnor",
+    "xor",
+    "logic",
+    "bit",
+    "byte",
+    "int",
+    "clk",
+    "rst",
 ];
 
 /// A legal, non-reserved Verilog identifier for a user-visible name.
 pub fn escape(name: &str) -> String {
-    let mut s: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect();
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
     if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
         s.insert(0, 'p');
     }
@@ -75,7 +199,11 @@ fn range(w: u32) -> String {
 }
 
 fn hex(raw: i128, w: u32) -> String {
-    let mask = if w >= 128 { u128::MAX } else { (1u128 << w) - 1 };
+    let mask = if w >= 128 {
+        u128::MAX
+    } else {
+        (1u128 << w) - 1
+    };
     format!("{w}'h{:x}", (raw as u128) & mask)
 }
 
@@ -87,8 +215,16 @@ fn ext(a: &str, f: Format, to: u32, shl: u32) -> String {
     let k = to - w - shl;
     let mut parts = Vec::new();
     if k > 0 {
-        let bit = if f.signed { format!("{a}[{}]", w - 1) } else { "1'b0".to_string() };
-        parts.push(if k == 1 { bit } else { format!("{{{k}{{{bit}}}}}") });
+        let bit = if f.signed {
+            format!("{a}[{}]", w - 1)
+        } else {
+            "1'b0".to_string()
+        };
+        parts.push(if k == 1 {
+            bit
+        } else {
+            format!("{{{k}{{{bit}}}}}")
+        });
     }
     parts.push(a.to_string());
     if shl > 0 {
@@ -126,7 +262,13 @@ fn node_depth(net: &Netlist, id: NodeId) -> u32 {
 fn arrivals(net: &Netlist) -> Vec<u32> {
     let mut at = vec![0u32; net.nodes.len()];
     for id in 0..net.nodes.len() {
-        let start = net.nodes[id].op.operands().iter().map(|&o| at[o]).max().unwrap_or(0);
+        let start = net.nodes[id]
+            .op
+            .operands()
+            .iter()
+            .map(|&o| at[o])
+            .max()
+            .unwrap_or(0);
         at[id] = start + node_depth(net, id);
     }
     at
@@ -180,13 +322,29 @@ impl Emitter<'_> {
         let table = &self.net.tables[t];
         let (a, w) = (table.addr_bits, table.fmt.width());
         let mut b = String::new();
-        let _ = writeln!(b, "// ROM `{}`: {} entries of {} ({} bits).", table.name, table.values.len(), table.fmt, table.bits());
-        let _ = writeln!(b, "module {{NAME}} (\n    input  wire {} addr,\n    output reg  {} data\n);", range(a), range(w));
+        let _ = writeln!(
+            b,
+            "// ROM `{}`: {} entries of {} ({} bits).",
+            table.name,
+            table.values.len(),
+            table.fmt,
+            table.bits()
+        );
+        let _ = writeln!(
+            b,
+            "module {{NAME}} (\n    input  wire {} addr,\n    output reg  {} data\n);",
+            range(a),
+            range(w)
+        );
         let _ = writeln!(b, "    always @(*) begin\n        case (addr)");
         for (i, v) in table.values.iter().enumerate() {
             let _ = writeln!(b, "            {a}'d{i}: data = {};", hex(*v, w));
         }
-        let _ = writeln!(b, "            default: data = {};\n        endcase\n    end\nendmodule", hex(0, w));
+        let _ = writeln!(
+            b,
+            "            default: data = {};\n        endcase\n    end\nendmodule",
+            hex(0, w)
+        );
         let kind = format!("rom_{}", table.name);
         self.module(&kind, b)
     }
@@ -221,11 +379,17 @@ impl Emitter<'_> {
         let mut ports = Vec::new();
         for (k, &i) in ins.iter().enumerate() {
             let f = net.nodes[i].fmt;
-            ports.push((format!("input  wire {} i{k}", range(f.width())), fmt_comment(f)));
+            ports.push((
+                format!("input  wire {} i{k}", range(f.width())),
+                fmt_comment(f),
+            ));
         }
         for (k, &o) in outs.iter().enumerate() {
             let f = net.nodes[o].fmt;
-            ports.push((format!("output wire {} o{k}", range(f.width())), fmt_comment(f)));
+            ports.push((
+                format!("output wire {} o{k}", range(f.width())),
+                fmt_comment(f),
+            ));
         }
         body += "module {NAME} ";
         body += &port_list(&ports);
@@ -236,7 +400,11 @@ impl Emitter<'_> {
             let _ = writeln!(body, "    assign o{k} = {};", names[&o]);
         }
         if !unused.is_empty() {
-            let _ = writeln!(body, "    wire unused_ok = &{{1'b0, {}}};", unused.join(", "));
+            let _ = writeln!(
+                body,
+                "    wire unused_ok = &{{1'b0, {}}};",
+                unused.join(", ")
+            );
         }
         body += "endmodule\n";
         let name = self.module(kind, body);
@@ -261,7 +429,11 @@ impl Emitter<'_> {
             })
             .collect();
         // Wires here: this block's own nodes and its children's outputs, named in id order.
-        let mut here: BTreeSet<NodeId> = members.iter().copied().filter(|&id| net.nodes[id].block == b).collect();
+        let mut here: BTreeSet<NodeId> = members
+            .iter()
+            .copied()
+            .filter(|&id| net.nodes[id].block == b)
+            .collect();
         for (_, _, _, couts) in &built {
             here.extend(couts.iter().copied());
         }
@@ -269,14 +441,23 @@ impl Emitter<'_> {
         let mut logic = String::new();
         let mut unused = Vec::new();
         for (local, &id) in here.iter().enumerate() {
-            let label = net.nodes[id].label.as_deref().map(|l| format!("_{}", escape(l))).unwrap_or_default();
+            let label = net.nodes[id]
+                .label
+                .as_deref()
+                .map(|l| format!("_{}", escape(l)))
+                .unwrap_or_default();
             let name = format!("v_{local}{label}");
             let f = net.nodes[id].fmt;
             // Own logic is evaluated in one `always @(*)` in topological order, so an
             // event-driven simulator computes each node once per input change.
             let own = net.nodes[id].block == b && !matches!(net.nodes[id].op, Op::Lut(..));
             let kind = if own { "reg " } else { "wire" };
-            let _ = writeln!(decl, "    {kind} {} {name};{}", range(f.width()), fmt_comment(f));
+            let _ = writeln!(
+                decl,
+                "    {kind} {} {name};{}",
+                range(f.width()),
+                fmt_comment(f)
+            );
             names.insert(id, name);
         }
         for (c, module, cins, couts) in &built {
@@ -287,7 +468,12 @@ impl Emitter<'_> {
             for (k, o) in couts.iter().enumerate() {
                 conns.push(format!(".o{k}({})", names[o]));
             }
-            let _ = writeln!(logic, "    {module} u_{} ({});", escape(&net.blocks[*c].name), conns.join(", "));
+            let _ = writeln!(
+                logic,
+                "    {module} u_{} ({});",
+                escape(&net.blocks[*c].name),
+                conns.join(", ")
+            );
         }
         // Level = instance crossings (ROMs, child blocks) on the way to a node. One
         // `always @(*)` per level keeps each block free of a loop through an instance.
@@ -296,10 +482,18 @@ impl Emitter<'_> {
         for &id in &here {
             let n = &net.nodes[id];
             let l = if n.block == b {
-                let base = n.op.operands().iter().map(|&o| lv(&level, o)).max().unwrap_or(0);
+                let base =
+                    n.op.operands()
+                        .iter()
+                        .map(|&o| lv(&level, o))
+                        .max()
+                        .unwrap_or(0);
                 base + matches!(n.op, Op::Lut(..)) as usize
             } else {
-                let (_, _, cins, _) = built.iter().find(|(_, _, _, o)| o.contains(&id)).expect("child output");
+                let (_, _, cins, _) = built
+                    .iter()
+                    .find(|(_, _, _, o)| o.contains(&id))
+                    .expect("child output");
                 1 + cins.iter().map(|&i| lv(&level, i)).max().unwrap_or(0)
             };
             level.insert(id, l);
@@ -315,7 +509,10 @@ impl Emitter<'_> {
         }
         // Signals some of whose bits are dropped on purpose (read only through slices) go to
         // the `unused_ok` sink; a sink of everything would slow event-driven simulation.
-        let child_inputs: BTreeSet<NodeId> = built.iter().flat_map(|(_, _, i, _)| i.iter().copied()).collect();
+        let child_inputs: BTreeSet<NodeId> = built
+            .iter()
+            .flat_map(|(_, _, i, _)| i.iter().copied())
+            .collect();
         let candidates: Vec<NodeId> = names.keys().copied().collect();
         for id in candidates {
             let full = child_inputs.contains(&id)
@@ -354,7 +551,11 @@ impl Emitter<'_> {
             Op::Add(a, b) | Op::Sub(a, b) => {
                 let ax = ext(&nm(a), fa(a), w, (f.frac() - fa(a).frac()) as u32);
                 let bx = ext(&nm(b), fa(b), w, (f.frac() - fa(b).frac()) as u32);
-                let op = if matches!(n.op, Op::Add(..)) { "+" } else { "-" };
+                let op = if matches!(n.op, Op::Add(..)) {
+                    "+"
+                } else {
+                    "-"
+                };
                 format!("{ax} {op} {bx}")
             }
             Op::Mul(a, b) => {
@@ -374,7 +575,11 @@ impl Emitter<'_> {
                 let mut e = hex(wa as i128, w);
                 for bit in 0..wa {
                     // Built inside out: the most significant set bit wins.
-                    e = format!("{}[{bit}] ? {} : ({e})", nm(a), hex((wa - 1 - bit) as i128, w));
+                    e = format!(
+                        "{}[{bit}] ? {} : ({e})",
+                        nm(a),
+                        hex((wa - 1 - bit) as i128, w)
+                    );
                 }
                 e
             }
@@ -458,8 +663,16 @@ fn requant(
         let ae = wire("e", we, ext(a, fa, we, 0));
         let wf = we - s;
         let half = format!("{ae}[{}]", s - 1);
-        let sticky = if s >= 2 { format!("(|{ae}[{}:0])", s - 2) } else { "1'b0".into() };
-        let neg = if fa.signed { format!("{ae}[{}]", we - 1) } else { "1'b0".into() };
+        let sticky = if s >= 2 {
+            format!("(|{ae}[{}:0])", s - 2)
+        } else {
+            "1'b0".into()
+        };
+        let neg = if fa.signed {
+            format!("{ae}[{}]", we - 1)
+        } else {
+            "1'b0".into()
+        };
         let lsb = format!("{ae}[{s}]");
         let inc = match q.quant {
             Quant::Trn => "1'b0".to_string(),
@@ -483,7 +696,18 @@ fn requant(
         };
         let fl = wire("f", wf, format!("{ae}[{}:{s}]", we - 1));
         let wr = wf + 1;
-        (wire("r", wr, format!("{} + {}", ext(&fl, floor_f, wr, 0), ext(&inc, Format::bool(), wr, 0))), wr)
+        (
+            wire(
+                "r",
+                wr,
+                format!(
+                    "{} + {}",
+                    ext(&fl, floor_f, wr, 0),
+                    ext(&inc, Format::bool(), wr, 0)
+                ),
+            ),
+            wr,
+        )
     };
     // Step 2: overflow. If the rounded range always fits, the low bits are the result.
     let rf = Format {
@@ -497,17 +721,28 @@ fn requant(
         if wr > w {
             unused.push(r.clone());
         }
-        return if wr >= w { format!("{r}[{}:0]", w - 1) } else { ext(&r, rf, w, 0) };
+        return if wr >= w {
+            format!("{r}[{}:0]", w - 1)
+        } else {
+            ext(&r, rf, w, 0)
+        };
     }
     let wx = wr.max(w + 2);
-    let rx = if wx > wr { wire("x", wx, ext(&r, rf, wx, 0)) } else { r };
+    let rx = if wx > wr {
+        wire("x", wx, ext(&r, rf, wx, 0))
+    } else {
+        r
+    };
     let low = format!("{rx}[{}:0]", w - 1);
     let (hi, lo) = match (fa.signed, to.signed) {
         (true, true) => (
             format!("~{rx}[{}] & (|{rx}[{}:{}])", wx - 1, wx - 2, w - 1),
             format!("{rx}[{}] & ~(&{rx}[{}:{}])", wx - 1, wx - 2, w - 1),
         ),
-        (true, false) => (format!("~{rx}[{}] & (|{rx}[{}:{w}])", wx - 1, wx - 2), format!("{rx}[{}]", wx - 1)),
+        (true, false) => (
+            format!("~{rx}[{}] & (|{rx}[{}:{w}])", wx - 1, wx - 2),
+            format!("{rx}[{}]", wx - 1),
+        ),
         (false, true) => (format!("|{rx}[{}:{}]", wx - 1, w - 1), "1'b0".to_string()),
         (false, false) => (format!("|{rx}[{}:{w}]", wx - 1), "1'b0".to_string()),
     };
@@ -530,9 +765,19 @@ fn requant(
 }
 
 /// Pipeline stage of each of the unit's top-level blocks, and the stage count.
-fn place_stages(net: &Netlist, cfg: &Resolved, scope: usize) -> (BTreeMap<usize, u32>, u32, u32, u32) {
+fn place_stages(
+    net: &Netlist,
+    cfg: &Resolved,
+    scope: usize,
+) -> (BTreeMap<usize, u32>, u32, u32, u32) {
     let at = arrivals(net);
-    let total = net.outputs.iter().map(|&(_, id)| at[id]).max().unwrap_or(0).max(1);
+    let total = net
+        .outputs
+        .iter()
+        .map(|&(_, id)| at[id])
+        .max()
+        .unwrap_or(0)
+        .max(1);
     let stages = match cfg.pipeline_target_depth {
         Some(t) => total.div_ceil(t).saturating_sub(1),
         None => cfg.pipeline_stages,
@@ -608,7 +853,10 @@ pub fn emit(cfg: &Resolved, net: &Netlist) -> Rtl {
     );
     let (place, stages, stage_depth, total_depth) = place_stages(net, cfg, scope);
     let mut top = String::new();
-    let _ = writeln!(top, "{header}// module: {unit} (top)\n`default_nettype none\n");
+    let _ = writeln!(
+        top,
+        "{header}// module: {unit} (top)\n`default_nettype none\n"
+    );
     let _ = writeln!(
         top,
         "// Unit `{unit}`: latency {stages} cycle(s); one vector per clock. Data registers have no\n// reset; `rst` clears the valid pipeline."
@@ -622,7 +870,10 @@ pub fn emit(cfg: &Resolved, net: &Netlist) -> Rtl {
     for (id, n) in net.nodes.iter().enumerate() {
         if let Op::Input(i) = n.op {
             let pname = escape(&net.inputs[i].0);
-            ports.push((format!("input  wire {} {pname}", range(n.fmt.width())), fmt_comment(n.fmt)));
+            ports.push((
+                format!("input  wire {} {pname}", range(n.fmt.width())),
+                fmt_comment(n.fmt),
+            ));
             names.insert(id, pname);
             stage_of.insert(id, 0);
         }
@@ -630,7 +881,10 @@ pub fn emit(cfg: &Resolved, net: &Netlist) -> Rtl {
     ports.push(("output wire out_valid".into(), String::new()));
     for (oname, id) in &net.outputs {
         let f = net.nodes[*id].fmt;
-        ports.push((format!("output wire {} {}", range(f.width()), escape(oname)), fmt_comment(f)));
+        ports.push((
+            format!("output wire {} {}", range(f.width()), escape(oname)),
+            fmt_comment(f),
+        ));
     }
     top += &format!("module {unit} ");
     top += &port_list(&ports);
@@ -640,28 +894,34 @@ pub fn emit(cfg: &Resolved, net: &Netlist) -> Rtl {
     let mut regs: BTreeMap<(NodeId, u32), String> = BTreeMap::new();
     let mut reg_logic = String::new();
     // Delayed copy of node `id` by `k` stages (a shared chain per node).
-    let mut delayed = |id: NodeId, k: u32, names: &BTreeMap<NodeId, String>, decl: &mut String| -> String {
-        let mut cur = names[&id].clone();
-        for j in 1..=k {
-            let key = (id, j);
-            if let Some(r) = regs.get(&key) {
-                cur = r.clone();
-                continue;
+    let mut delayed =
+        |id: NodeId, k: u32, names: &BTreeMap<NodeId, String>, decl: &mut String| -> String {
+            let mut cur = names[&id].clone();
+            for j in 1..=k {
+                let key = (id, j);
+                if let Some(r) = regs.get(&key) {
+                    cur = r.clone();
+                    continue;
+                }
+                let r = format!("v_{}_d{j}", escape(&names[&id]));
+                let wdt = net.nodes[id].fmt.width();
+                let _ = writeln!(decl, "    reg  {} {r};", range(wdt));
+                let _ = writeln!(reg_logic, "        {r} <= {cur};");
+                regs.insert(key, r.clone());
+                cur = r;
             }
-            let r = format!("v_{}_d{j}", escape(&names[&id]));
-            let wdt = net.nodes[id].fmt.width();
-            let _ = writeln!(decl, "    reg  {} {r};", range(wdt));
-            let _ = writeln!(reg_logic, "        {r} <= {cur};");
-            regs.insert(key, r.clone());
-            cur = r;
-        }
-        cur
-    };
+            cur
+        };
     let mut local = 0;
     for c in net.children(scope) {
         let (module, cins, couts) = em.block(c);
         // A block never runs before its producers, whatever the depth estimate says.
-        let st = cins.iter().map(|i| stage_of[i]).max().unwrap_or(0).max(place[&c]);
+        let st = cins
+            .iter()
+            .map(|i| stage_of[i])
+            .max()
+            .unwrap_or(0)
+            .max(place[&c]);
         let mut conns = Vec::new();
         for (k, i) in cins.iter().enumerate() {
             let k_del = st - stage_of[i];
@@ -672,12 +932,22 @@ pub fn emit(cfg: &Resolved, net: &Netlist) -> Rtl {
             let f = net.nodes[*o].fmt;
             let nm = format!("v_{local}");
             local += 1;
-            let _ = writeln!(decl, "    wire {} {nm};{}", range(f.width()), fmt_comment(f));
+            let _ = writeln!(
+                decl,
+                "    wire {} {nm};{}",
+                range(f.width()),
+                fmt_comment(f)
+            );
             names.insert(*o, nm.clone());
             stage_of.insert(*o, st);
             conns.push(format!(".o{k}({nm})"));
         }
-        let _ = writeln!(logic, "    {module} u_{} ({});", escape(&net.blocks[c].name), conns.join(", "));
+        let _ = writeln!(
+            logic,
+            "    {module} u_{} ({});",
+            escape(&net.blocks[c].name),
+            conns.join(", ")
+        );
     }
     for (oname, id) in &net.outputs {
         let src = delayed(*id, stages - stage_of[id], &names, &mut decl);
@@ -688,7 +958,11 @@ pub fn emit(cfg: &Resolved, net: &Netlist) -> Rtl {
         let _ = writeln!(logic, "    assign out_valid = in_valid;");
     } else {
         let _ = writeln!(decl, "    reg  {} valid_pipe;", range(stages));
-        let shift = if stages == 1 { "in_valid".to_string() } else { format!("{{valid_pipe[{}:0], in_valid}}", stages - 2) };
+        let shift = if stages == 1 {
+            "in_valid".to_string()
+        } else {
+            format!("{{valid_pipe[{}:0], in_valid}}", stages - 2)
+        };
         let _ = writeln!(
             logic,
             "    always @(posedge clk) begin\n        if (rst) valid_pipe <= {};\n        else valid_pipe <= {shift};\n    end",
@@ -699,6 +973,12 @@ pub fn emit(cfg: &Resolved, net: &Netlist) -> Rtl {
     if !reg_logic.is_empty() {
         let _ = writeln!(logic, "    always @(posedge clk) begin\n{reg_logic}    end");
     }
+    for (id, n) in net.nodes.iter().enumerate() {
+        // An input no block reads (the exponent when max_exponent = 1) is kept as a port.
+        if matches!(n.op, Op::Input(_)) && em.users[id].is_empty() {
+            unused.push(names[&id].clone());
+        }
+    }
     if stages == 0 {
         // A combinational unit keeps the clock and reset ports for a uniform interface.
         unused.extend(["clk".to_string(), "rst".to_string()]);
@@ -706,7 +986,11 @@ pub fn emit(cfg: &Resolved, net: &Netlist) -> Rtl {
     top += &decl;
     top += &logic;
     if !unused.is_empty() {
-        let _ = writeln!(top, "    wire unused_ok = &{{1'b0, {}}};", unused.join(", "));
+        let _ = writeln!(
+            top,
+            "    wire unused_ok = &{{1'b0, {}}};",
+            unused.join(", ")
+        );
     }
     top += "endmodule\n\n`default_nettype wire\n";
     em.files.push(RtlFile {

@@ -1,0 +1,155 @@
+//! The whole flow for one unit: trace, emit RTL and testbench, write them, and check the
+//! IR interpreter against the model's vector files.
+
+use crate::interp::Interpreter;
+use crate::ir::Netlist;
+use crate::{sim, testbench, verilog};
+use hwmodel::fixed::Format;
+use hwmodel::vectors::{self, Layout, Model};
+use hwmodel::{Resolved, Unit};
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum FlowError {
+    #[error("the {unit} unit is not enabled in config `{config}` (its [units] section)")]
+    UnitNotEnabled { unit: Unit, config: String },
+    #[error("tracing the {unit} datapath: {source}")]
+    Trace {
+        unit: Unit,
+        #[source]
+        source: hwmodel::fixed::FormatError,
+    },
+    #[error(transparent)]
+    Sim(#[from] sim::SimError),
+    #[error("`{path}`")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("`{path}` line {line} is not a vector of this layout")]
+    Malformed { path: String, line: u64 },
+}
+
+fn io(p: &Path) -> impl FnOnce(std::io::Error) -> FlowError {
+    let path = p.display().to_string();
+    move |source| FlowError::Io { path, source }
+}
+
+/// A unit's RTL and the layout its testbench reads.
+pub struct UnitRtl {
+    pub net: Netlist,
+    pub rtl: verilog::Rtl,
+    pub testbench: verilog::RtlFile,
+}
+
+pub fn build(cfg: &Resolved, unit: Unit) -> Result<UnitRtl, FlowError> {
+    if !cfg.has(unit) {
+        return Err(FlowError::UnitNotEnabled {
+            unit,
+            config: cfg.name.clone(),
+        });
+    }
+    let net = Netlist::build(cfg, unit).map_err(|source| FlowError::Trace { unit, source })?;
+    let rtl = verilog::emit(cfg, &net);
+    let layout = Layout::new(&Model::new(cfg, unit), 0, 0, Vec::new());
+    let testbench = testbench::emit(&layout, rtl.latency, &rtl.top);
+    Ok(UnitRtl {
+        net,
+        rtl,
+        testbench,
+    })
+}
+
+/// Write a unit's RTL, testbench and file list into `dir`; returns the files written.
+pub fn write_unit(u: &UnitRtl, dir: &Path) -> Result<Vec<PathBuf>, FlowError> {
+    let mut files = u.rtl.files.clone();
+    files.push(u.testbench.clone());
+    let mut paths = sim::write_files(&files, dir)?;
+    let list: String = u
+        .rtl
+        .files
+        .iter()
+        .map(|f| format!("{}.v\n", f.module))
+        .collect();
+    let fl = dir.join("files.f");
+    hwmodel::outfile::write_atomic(&fl, list.as_bytes()).map_err(io(&fl))?;
+    paths.push(fl);
+    // Remove stale modules from an earlier config of the same unit.
+    let keep: std::collections::BTreeSet<_> = paths.iter().cloned().collect();
+    for e in std::fs::read_dir(dir).map_err(io(dir))? {
+        let p = e.map_err(io(dir))?.path();
+        if p.extension().is_some_and(|x| x == "v") && !keep.contains(&p) {
+            std::fs::remove_file(&p).map_err(io(&p))?;
+        }
+    }
+    Ok(paths)
+}
+
+/// The formats of a layout's ports.
+pub fn port_formats(ports: &[vectors::PortLayout]) -> Vec<Format> {
+    ports
+        .iter()
+        .map(|p| {
+            Format::new(p.signed, p.width as i64, p.frac as i64, "port")
+                .expect("layout formats are valid")
+        })
+        .collect()
+}
+
+/// Model vs IR interpreter over every vector of a set; returns (checked, first mismatch).
+pub fn check_interpreter(
+    net: &Netlist,
+    dir: &Path,
+    layout: &Layout,
+) -> Result<(u64, Option<String>), FlowError> {
+    let fmts = port_formats(&layout.inputs);
+    let ofmts = port_formats(&layout.outputs);
+    let open = |f: &str| -> Result<std::io::BufReader<std::fs::File>, FlowError> {
+        let p = dir.join(f);
+        Ok(std::io::BufReader::new(
+            std::fs::File::open(&p).map_err(io(&p))?,
+        ))
+    };
+    let (ins, exp) = (open("inputs.hex")?, open("expected.hex")?);
+    let mut interp = Interpreter::new(net);
+    let mut batch = Vec::with_capacity(256);
+    let mut want = Vec::with_capacity(256);
+    let mut n = 0u64;
+    let mut lines = ins.lines().zip(exp.lines());
+    loop {
+        batch.clear();
+        want.clear();
+        for (i, e) in lines.by_ref().take(256) {
+            let line = n + batch.len() as u64 + 1;
+            let bad = |f: &str| FlowError::Malformed {
+                path: dir.join(f).display().to_string(),
+                line,
+            };
+            let i = i.map_err(io(dir))?;
+            let e = e.map_err(io(dir))?;
+            batch.push(vectors::unpack_hex(&i, &fmts).ok_or_else(|| bad("inputs.hex"))?);
+            want.push(vectors::unpack_hex(&e, &ofmts).ok_or_else(|| bad("expected.hex"))?);
+        }
+        if batch.is_empty() {
+            return Ok((n, None));
+        }
+        let got = interp.eval(&batch);
+        for k in 0..batch.len() {
+            if got[k] != want[k] {
+                return Ok((
+                    n + k as u64,
+                    Some(format!(
+                        "vector {}: inputs {:?} model {:?} interpreter {:?}",
+                        n + k as u64,
+                        batch[k],
+                        want[k],
+                        got[k]
+                    )),
+                ));
+            }
+        }
+        n += batch.len() as u64;
+    }
+}

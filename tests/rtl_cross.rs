@@ -1,0 +1,327 @@
+//! Cross-checks of the RTL against the model in real simulators: the shipped configs with
+//! 100,000 random vectors plus the extremes in Icarus Verilog and Verilator, 20 seeded
+//! random configs in Verilator (and a subset in Icarus), lint of every emitted module, the
+//! committed `rtl_out/`, determinism, and a deliberate 1-LSB error that must be caught.
+//!
+//! Under CI=true a missing simulator fails these tests; elsewhere they are skipped with a
+//! message naming the package.
+
+use hwmodel::random_config::random_valid;
+use hwmodel::{config, vectors, Resolved, Unit};
+use rand::{Rng, SeedableRng};
+use rtlgen::flow::{self, build, check_interpreter};
+use rtlgen::sim::{self, SimJob, Simulator};
+use rtlgen::tools::{self, Tool};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Are the simulators here? Under CI their absence is a failure, never a skip.
+fn simulators() -> bool {
+    for t in [Tool::Iverilog, Tool::Vvp, Tool::Verilator] {
+        if let Err(e) = tools::find(t) {
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("CI=true and a simulator is missing: {e}");
+            }
+            eprintln!("SKIPPED (not under CI): {e}");
+            return false;
+        }
+    }
+    true
+}
+
+fn load(name: &str) -> Resolved {
+    config::load(&root().join(format!("configs/{name}.toml"))).unwrap()
+}
+
+/// A job: one config and unit, its vectors, and which simulators to run.
+struct Job {
+    cfg: Resolved,
+    unit: Unit,
+    count: u64,
+    sims: Vec<Simulator>,
+    text: Option<String>,
+}
+
+/// Run jobs two at a time (this machine has two cores); returns failure reports.
+fn run_jobs(jobs: Vec<Job>, work: &Path) -> Vec<String> {
+    let queue = Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>());
+    let failures = Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| loop {
+                let Some((k, job)) = queue.lock().unwrap().pop() else {
+                    break;
+                };
+                let dir = work.join(format!("{k:02}_{}_{}", job.cfg.name, job.unit));
+                if let Err(e) = run_job(&job, &dir) {
+                    let cfg = job
+                        .text
+                        .as_ref()
+                        .map(|t| format!("\nconfig:\n{t}"))
+                        .unwrap_or_default();
+                    failures.lock().unwrap().push(format!(
+                        "{} {}: {e}\n(work directory kept: {}){cfg}",
+                        job.cfg.name,
+                        job.unit,
+                        dir.display()
+                    ));
+                }
+            });
+        }
+    });
+    failures.into_inner().unwrap()
+}
+
+fn run_job(job: &Job, dir: &Path) -> Result<(), String> {
+    let u = build(&job.cfg, job.unit).map_err(|e| e.to_string())?;
+    let vec_dir = dir.join("vectors");
+    let (layout, _) = vectors::write_set(&job.cfg, job.unit, job.count, 11, &vec_dir, &|_| {})
+        .map_err(|e| e.to_string())?;
+    // Third reading: the IR interpreter on every vector.
+    let (n, bad) = check_interpreter(&u.net, &vec_dir, &layout).map_err(|e| e.to_string())?;
+    if let Some(m) = bad {
+        return Err(format!("IR interpreter disagrees with the model at {m}"));
+    }
+    assert_eq!(n, layout.vectors);
+    sim::lint(&u.rtl, &dir.join("lint")).map_err(|e| format!("lint: {e}"))?;
+    for &s in &job.sims {
+        let j = SimJob {
+            rtl: &u.rtl,
+            testbench: &u.testbench,
+            inputs_hex: &vec_dir.join("inputs.hex"),
+            expected_hex: &vec_dir.join("expected.hex"),
+            vectors: layout.vectors,
+            work: dir,
+            vcd: None,
+        };
+        let r = sim::simulate(s, &j).map_err(|e| e.to_string())?;
+        eprintln!(
+            "{} {} {}: {} passed, {} failed (build {:.1} s, run {:.1} s)",
+            job.cfg.name,
+            job.unit,
+            s.name(),
+            r.passed,
+            r.failed,
+            r.build_secs,
+            r.run_secs
+        );
+        if r.failed != 0 || r.passed != layout.vectors {
+            return Err(format!(
+                "{}: {} passed, {} failed of {}; first mismatch: {}\nreproduce: {}",
+                s.name(),
+                r.passed,
+                r.failed,
+                layout.vectors,
+                r.first_mismatch.unwrap_or_default(),
+                r.command
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn shipped_configs_are_bit_exact_in_icarus_and_verilator() {
+    if !simulators() {
+        return;
+    }
+    let work = tempfile::tempdir().unwrap();
+    let mut jobs = Vec::new();
+    for name in ["default", "minimal", "wide"] {
+        let cfg = load(name);
+        for unit in cfg.units.clone() {
+            jobs.push(Job {
+                cfg: cfg.clone(),
+                unit,
+                count: 100_000,
+                sims: vec![Simulator::Icarus, Simulator::Verilator],
+                text: None,
+            });
+        }
+    }
+    assert_eq!(jobs.len(), 9);
+    let failures = run_jobs(jobs, work.path());
+    if !failures.is_empty() {
+        let _ = work.keep();
+        panic!("{}", failures.join("\n\n"));
+    }
+}
+
+#[test]
+fn random_configs_are_bit_exact() {
+    if !simulators() {
+        return;
+    }
+    let seed: u64 = std::env::var("BUMPMUX_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20261214);
+    eprintln!("random configs: seed {seed} (set BUMPMUX_SEED={seed} to reproduce)");
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut jobs = Vec::new();
+    for k in 0..20 {
+        let (text, cfg) = random_valid(&mut rng, &format!("random{k:02}"));
+        // Every unit of every config through the interpreter; one unit each in the simulators.
+        for &u in &cfg.units {
+            let m = vectors::Model::new(&cfg, u);
+            let net = rtlgen::ir::Netlist::build(&cfg, u).unwrap();
+            let mut interp = rtlgen::interp::Interpreter::new(&net);
+            let vs = vectors::random_chunk(&m, seed, k, 2048);
+            let got = interp.eval(&vs);
+            let mut m = m;
+            for (v, g) in vs.iter().zip(got) {
+                assert_eq!(
+                    m.eval(v).to_vec(),
+                    g,
+                    "config {k} (seed {seed}) {u}: interpreter differs on {v:?}\n{text}"
+                );
+            }
+        }
+        let unit = cfg.units[rng.gen_range(0..cfg.units.len())];
+        let sims = if k % 4 == 0 {
+            vec![Simulator::Verilator, Simulator::Icarus]
+        } else {
+            vec![Simulator::Verilator]
+        };
+        jobs.push(Job {
+            cfg,
+            unit,
+            count: 2_000,
+            sims,
+            text: Some(text),
+        });
+    }
+    let work = tempfile::tempdir().unwrap();
+    let failures = run_jobs(jobs, work.path());
+    if !failures.is_empty() {
+        let _ = work.keep();
+        panic!("seed {seed}:\n{}", failures.join("\n\n"));
+    }
+}
+
+#[test]
+fn testbench_catches_a_one_lsb_error() {
+    if !simulators() {
+        return;
+    }
+    let cfg = load("minimal");
+    let u = build(&cfg, Unit::Proposed).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let vec_dir = dir.path().join("vectors");
+    let (layout, _) = vectors::write_set(&cfg, Unit::Proposed, 200, 3, &vec_dir, &|_| {}).unwrap();
+    // Flip the LSB of vector 45's expected blue code.
+    let exp = vec_dir.join("expected.hex");
+    let text = std::fs::read_to_string(&exp).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let last = lines[45].pop().unwrap();
+    let flipped = char::from_digit(last.to_digit(16).unwrap() ^ 1, 16).unwrap();
+    lines[45].push(flipped);
+    std::fs::write(&exp, lines.join("\n") + "\n").unwrap();
+    for s in [Simulator::Icarus, Simulator::Verilator] {
+        let j = SimJob {
+            rtl: &u.rtl,
+            testbench: &u.testbench,
+            inputs_hex: &vec_dir.join("inputs.hex"),
+            expected_hex: &exp,
+            vectors: layout.vectors,
+            work: dir.path(),
+            vcd: None,
+        };
+        let r = sim::simulate(s, &j).unwrap();
+        assert_eq!(
+            (r.passed, r.failed),
+            (layout.vectors - 1, 1),
+            "{}",
+            s.name()
+        );
+        let m = r.first_mismatch.expect("mismatch line");
+        assert!(m.starts_with("MISMATCH vector 45 "), "{m}");
+    }
+}
+
+#[test]
+fn emitted_rtl_is_deterministic_and_carries_the_config_hash() {
+    let cfg = load("default");
+    for unit in Unit::ALL {
+        let a = build(&cfg, unit).unwrap();
+        let b = build(&cfg, unit).unwrap();
+        assert_eq!(a.rtl.files, b.rtl.files);
+        for f in &a.rtl.files {
+            assert!(
+                f.text.contains(&format!("(hash {})", cfg.hash())),
+                "{}",
+                f.module
+            );
+            assert!(
+                f.text.contains(&format!("module {}", f.module)),
+                "{}",
+                f.module
+            );
+        }
+    }
+}
+
+/// Regenerate rtl_out/ for every config in configs/ and compare byte for byte.
+#[test]
+fn rtl_out_is_current() {
+    let mut stale = Vec::new();
+    let configs: Vec<PathBuf> = {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("configs"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        v.sort();
+        v
+    };
+    assert!(configs.len() >= 3);
+    for path in configs {
+        let cfg = config::load(&path).unwrap();
+        for &unit in &cfg.units {
+            let u = build(&cfg, unit).unwrap();
+            let dir = root().join("rtl_out").join(&cfg.name).join(unit.name());
+            let mut want: Vec<(String, String)> = u
+                .rtl
+                .files
+                .iter()
+                .chain([&u.testbench])
+                .map(|f| (format!("{}.v", f.module), f.text.clone()))
+                .collect();
+            want.push((
+                "files.f".into(),
+                u.rtl
+                    .files
+                    .iter()
+                    .map(|f| format!("{}.v\n", f.module))
+                    .collect(),
+            ));
+            for (name, text) in &want {
+                match std::fs::read_to_string(dir.join(name)) {
+                    Ok(t) if &t == text => {}
+                    _ => stale.push(dir.join(name).display().to_string()),
+                }
+            }
+            if let Ok(rd) = std::fs::read_dir(&dir) {
+                for e in rd {
+                    let n = e.unwrap().file_name().to_string_lossy().into_owned();
+                    if !want.iter().any(|(w, _)| *w == n) {
+                        stale.push(format!(
+                            "{} (not generated any more)",
+                            dir.join(n).display()
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        stale.is_empty(),
+        "rtl_out/ is stale; run `scripts/gen-rtl-out.sh`:\n  {}",
+        stale.join("\n  ")
+    );
+    let _ = flow::port_formats;
+}
