@@ -241,6 +241,23 @@ fn testbench_catches_a_one_lsb_error() {
         let m = r.first_mismatch.expect("mismatch line");
         assert!(m.starts_with("MISMATCH vector 45 "), "{m}");
     }
+    // The waveform window around the failure (what `verify --vcd` dumps).
+    let vcd_dir = dir.path().join("vcd");
+    let j = SimJob {
+        rtl: &u.rtl,
+        testbench: &u.testbench,
+        inputs_hex: &vec_dir.join("inputs.hex"),
+        expected_hex: &exp,
+        vectors: layout.vectors,
+        work: &vcd_dir,
+        vcd: Some((40, 60)),
+    };
+    sim::simulate(Simulator::Icarus, &j).unwrap();
+    let wave = std::fs::read_to_string(vcd_dir.join("icarus/wave.vcd")).unwrap();
+    assert!(
+        wave.contains("$enddefinitions") && wave.contains("#"),
+        "wave.vcd has no samples"
+    );
 }
 
 #[test]
@@ -324,4 +341,68 @@ fn rtl_out_is_current() {
         stale.join("\n  ")
     );
     let _ = flow::port_formats;
+}
+
+/// Yosys reads every emitted unit of the shipped configs and elaborates its hierarchy.
+#[test]
+fn yosys_reads_the_emitted_rtl() {
+    let yosys = match tools::find(Tool::Yosys) {
+        Ok(y) => y,
+        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!("CI=true and yosys is missing: {e}")
+        }
+        Err(e) => {
+            eprintln!("SKIPPED (not under CI): {e}");
+            return;
+        }
+    };
+    let work = tempfile::tempdir().unwrap();
+    for name in ["default", "minimal", "wide"] {
+        let cfg = load(name);
+        for &unit in &cfg.units {
+            let u = build(&cfg, unit).unwrap();
+            let dir = work.path().join(format!("{name}_{unit}"));
+            let paths = sim::write_files(&u.rtl.files, &dir).unwrap();
+            let files: Vec<String> = paths
+                .iter()
+                .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+                .collect();
+            let script = format!(
+                "read_verilog {}; hierarchy -check -top {}; proc; check -assert",
+                files.join(" "),
+                u.rtl.top
+            );
+            let out = tools::run(&yosys, &["-q", "-p", &script], &dir, "yosys.log");
+            assert!(out.is_ok(), "{name} {unit}: {}", out.unwrap_err());
+        }
+    }
+}
+
+/// A simulator that is not there gets a message naming the package to install.
+#[test]
+fn missing_simulator_names_its_package() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
+        .current_dir(root())
+        .env("BUMPMUX_VERILATOR", "/nonexistent/verilator")
+        .args([
+            "verify",
+            "configs/minimal.toml",
+            "--unit",
+            "phong",
+            "--count",
+            "10",
+            "--sim",
+            "verilator",
+            "--no-interp",
+        ])
+        .arg("--work")
+        .arg(tempfile::tempdir().unwrap().path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("apt-get install -y verilator") && err.contains("BUMPMUX_VERILATOR"),
+        "{err}"
+    );
 }
