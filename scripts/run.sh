@@ -12,3 +12,4 @@ $B check-config "$C" | head -n 2
 $B vectors --config "$C" --unit proposed --count 100000 --out out/vectors/proposed
 $B gen "$C" --out out/rtl/default
 $B verify "$C" --count 20000 --sim both --work out/verify
+$B area "$C" --work out/area

@@ -7,6 +7,7 @@ use hwmodel::{config, Resolved, Unit};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
+mod area;
 mod bench;
 mod check_config;
 mod rtl;
@@ -102,6 +103,28 @@ enum Cmd {
         /// Skip the IR-interpreter reading.
         #[arg(long)]
         no_interp: bool,
+    },
+    /// Synthesize the units with Yosys and report cells, GE, transistors and depth.
+    ///
+    /// Each distinct block module is synthesized once to lib/bumpmux_ge.lib (NAND2 gate
+    /// equivalents), so proposed − phong is exactly the blocks that differ. The headline
+    /// compares it with classic − phong, with the texture filter shared with colour
+    /// texturing (the paper's assumption) and counted in full.
+    Area {
+        /// Width config (TOML); may also be given with --config.
+        #[arg(value_name = "CONFIG", required_unless_present = "config")]
+        config_pos: Option<PathBuf>,
+        #[arg(long, short)]
+        config: Option<PathBuf>,
+        /// Units, comma-separated (default: every unit the config enables).
+        #[arg(long, value_delimiter = ',')]
+        units: Vec<Unit>,
+        /// md, json or csv.
+        #[arg(long, default_value = "md", value_parser = ["md", "json", "csv"])]
+        format: String,
+        /// Work directory for Yosys runs.
+        #[arg(long, default_value = "out/area")]
+        work: PathBuf,
     },
     /// Measure fragments per second of the model's readings against an f32 shader.
     ///
@@ -264,6 +287,21 @@ fn main() {
                 anyhow::bail!("verification failed: the RTL disagrees with the model");
             }
             Ok(())
+        }),
+        Cmd::Area {
+            config_pos,
+            config,
+            units,
+            format,
+            work,
+        } => config_arg(config_pos, config).and_then(|c| {
+            let cfg = load(&c)?;
+            let units = if units.is_empty() {
+                cfg.units.clone()
+            } else {
+                units.clone()
+            };
+            area::cmd_area(&cfg, &units, format, &work.join(&cfg.name))
         }),
         Cmd::CheckConfig { config, all } => {
             load(config).and_then(|cfg| check_config::run(&cfg, *all))

@@ -4,10 +4,12 @@
 //! Flow: `ir::Netlist::build` (trace the model's datapath) -> `verilog::emit` (modules,
 //! pipelining, ROMs) -> `testbench::emit` -> `sim::simulate` (Icarus or Verilator).
 
+pub mod area;
 pub mod flow;
 pub mod interp;
 pub mod ir;
 pub mod sim;
+pub mod synth;
 pub mod testbench;
 pub mod tools;
 pub mod verilog;

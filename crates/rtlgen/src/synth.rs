@@ -1,0 +1,229 @@
+//! Yosys synthesis of emitted modules to the shipped cell library (`lib/bumpmux_ge.lib`),
+//! one distinct module body at a time, so that block areas are exact and the difference
+//! between two units is exactly the blocks that differ.
+//!
+//! Per module: `synth -flatten -noabc`, then (1) generic gates through ABC and
+//! `stat -tech cmos` for a transistor estimate, and (2) `dfflibmap` + ABC mapping to the
+//! library with a script that leaves out `&fraig -x` (it ran for more than ten minutes
+//! on a normalizer), `stat -liberty` for cells and area, ABC's `stime` for the critical
+//! path, and `ltp -noff` for logic depth.
+
+use crate::tools::{self, Tool, ToolError};
+use crate::verilog::{Rtl, RtlFile};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The library's path in the repository.
+pub fn default_liberty() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../lib/bumpmux_ge.lib")
+}
+
+const ABC_SCRIPT: &str = "strash\ndc2\n&get -n\n&dch -f\n&nf\n&put\ntopo\nstime -p\nprint_stats\n";
+/// Generic-gate mapping for the transistor estimate, also without `&fraig -x`.
+const ABC_GENERIC: &str = "strash\ndc2\nmap\n";
+
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct ModuleCost {
+    pub module: String,
+    pub cells: u64,
+    /// Area in NAND2 gate equivalents, from `stat -liberty`.
+    pub area_ge: f64,
+    /// `stat -tech cmos` on generic gates; flip-flops are not counted.
+    pub transistors: u64,
+    pub flip_flops: u64,
+    /// ABC `stime` critical path (ps), from the library's scalar delays.
+    pub delay_ps: f64,
+    /// `ltp -noff` longest path, in cells.
+    pub depth: u64,
+    pub seconds: f64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    #[error(transparent)]
+    Tool(#[from] ToolError),
+    #[error("cannot write `{path}`")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("yosys output for `{module}` lacks {what}; see {log}")]
+    Parse {
+        module: String,
+        what: &'static str,
+        log: String,
+    },
+}
+
+fn number_after<'a>(text: &'a str, key: &str) -> Option<&'a str> {
+    text.lines()
+        .rev()
+        .find_map(|l| l.find(key).map(|i| l[i + key.len()..].trim()))
+}
+
+/// Synthesize module `top` (with the files it instantiates) in `dir`.
+pub fn synthesize(
+    files: &[RtlFile],
+    top: &str,
+    liberty: &Path,
+    dir: &Path,
+) -> Result<ModuleCost, SynthError> {
+    let yosys = tools::find(Tool::Yosys)?;
+    let io = |p: &Path| {
+        let path = p.display().to_string();
+        move |source| SynthError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let paths = crate::sim::write_files(files, dir).map_err(|e| SynthError::Io {
+        path: dir.display().to_string(),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+    let abc = dir.join("map.abc");
+    std::fs::write(&abc, ABC_SCRIPT).map_err(io(&abc))?;
+    let gen = dir.join("generic.abc");
+    std::fs::write(&gen, ABC_GENERIC).map_err(io(&gen))?;
+    let lib = std::fs::canonicalize(liberty)
+        .map_err(io(liberty))?
+        .display()
+        .to_string();
+    let names: Vec<String> = paths
+        .iter()
+        .map(|p| p.file_name().expect("file").to_string_lossy().into_owned())
+        .collect();
+    let script = format!(
+        "read_liberty -lib {lib}\n\
+         read_verilog {files}\n\
+         synth -flatten -noabc -top {top}\n\
+         design -save rtl\n\
+         abc -g AND,NAND,OR,NOR,XOR,XNOR,MUX -script generic.abc\n\
+         opt_clean\n\
+         tee -q -o cmos.txt stat -tech cmos\n\
+         design -load rtl\n\
+         dfflibmap -liberty {lib}\n\
+         abc -liberty {lib} -script map.abc\n\
+         opt_clean\n\
+         tee -q -o area.txt stat -liberty {lib}\n\
+         tee -q -o ltp.txt ltp -noff\n",
+        files = names.join(" ")
+    );
+    let ys = dir.join("synth.ys");
+    std::fs::write(&ys, script).map_err(io(&ys))?;
+    let t = std::time::Instant::now();
+    let out = tools::run(
+        &yosys,
+        &["-q", "-l", "yosys.log", "-s", "synth.ys"],
+        dir,
+        "yosys.out",
+    )?;
+    let seconds = t.elapsed().as_secs_f64();
+    let _ = out;
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
+    let (area, cmos, ltp, log) = (
+        read("area.txt"),
+        read("cmos.txt"),
+        read("ltp.txt"),
+        read("yosys.log"),
+    );
+    let parse = |what: &'static str| SynthError::Parse {
+        module: top.to_string(),
+        what,
+        log: dir.join("yosys.log").display().to_string(),
+    };
+    let area_ge: f64 = number_after(&area, "Chip area for module")
+        .and_then(|s| s.rsplit(':').next())
+        .and_then(|s| s.trim().parse().ok())
+        .ok_or_else(|| parse("a chip area"))?;
+    let cells: u64 = number_after(&area, "Number of cells:")
+        .and_then(|s| s.parse().ok())
+        .ok_or_else(|| parse("a cell count"))?;
+    let transistors: u64 = number_after(&cmos, "Estimated number of transistors:")
+        .map(|s| s.trim_end_matches('+'))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    let flip_flops: u64 = area
+        .lines()
+        .filter_map(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            match w.as_slice() {
+                [name, n] if name.starts_with("DFF") => n.parse::<u64>().ok(),
+                _ => None,
+            }
+        })
+        .sum();
+    let delay_ps: f64 = log
+        .lines()
+        .rev()
+        .find_map(|l| {
+            l.find("Delay =").map(|i| {
+                l[i + 7..]
+                    .split_whitespace()
+                    .next()
+                    .unwrap_or("")
+                    .to_string()
+            })
+        })
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0);
+    // `ltp -noff` prints "Longest topological path in <module> (length=N):".
+    let depth: u64 = ltp
+        .lines()
+        .find_map(|l| {
+            l.find("length=")
+                .map(|i| l[i + 7..].trim_end_matches([')', ':']).to_string())
+        })
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    Ok(ModuleCost {
+        module: top.to_string(),
+        cells,
+        area_ge,
+        transistors,
+        flip_flops,
+        delay_ps,
+        depth,
+        seconds,
+    })
+}
+
+/// The files a module needs: itself and every module it instantiates, transitively.
+pub fn closure(rtl: &Rtl, module: &str) -> Vec<RtlFile> {
+    let by_name: BTreeMap<&str, &RtlFile> =
+        rtl.files.iter().map(|f| (f.module.as_str(), f)).collect();
+    let mut need = vec![module.to_string()];
+    let mut out: BTreeMap<String, RtlFile> = BTreeMap::new();
+    while let Some(m) = need.pop() {
+        if out.contains_key(&m) {
+            continue;
+        }
+        let Some(f) = by_name.get(m.as_str()) else {
+            continue;
+        };
+        for other in by_name.keys() {
+            if *other != m && f.text.contains(&format!("    {other} u_")) {
+                need.push(other.to_string());
+            }
+        }
+        out.insert(m, (*f).clone());
+    }
+    out.into_values().collect()
+}
+
+/// A module's body without its name and header: equal bodies have equal cost.
+pub fn body_key(rtl: &Rtl, module: &str) -> String {
+    let mut key = String::new();
+    for f in closure(rtl, module) {
+        let body: String = f
+            .text
+            .lines()
+            .filter(|l| !l.starts_with("//"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        // Module names carry the unit's prefix; equal blocks of different units are equal.
+        key += &body
+            .replace(&f.module, "M")
+            .replace(&format!("{}_", rtl.top), "U_");
+        key.push('\n');
+    }
+    key
+}
