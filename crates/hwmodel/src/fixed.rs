@@ -126,22 +126,10 @@ impl Format {
         self.int_bits() + if self.signed { 0 } else { 1 }
     }
 
-    /// Exact sum format. Mixed signedness gives a signed result.
+    /// Exact sum format: the common format with one more integer bit. Mixed signedness
+    /// gives a signed result.
     pub fn of_sum(a: Format, b: Format) -> Result<Format, FormatError> {
-        let frac = a.frac().max(b.frac());
-        let signed = a.signed || b.signed;
-        let ia = if signed {
-            a.int_bits_as_signed()
-        } else {
-            a.int_bits()
-        };
-        let ib = if signed {
-            b.int_bits_as_signed()
-        } else {
-            b.int_bits()
-        };
-        let int = ia.max(ib) + 1;
-        Format::new(signed, (int + frac) as i64, frac as i64, "add")
+        Format::aligned(a, b, 1, "add")
     }
     /// Exact difference format: always signed.
     pub fn of_difference(a: Format, b: Format) -> Result<Format, FormatError> {
@@ -164,19 +152,26 @@ impl Format {
     }
     /// Format in which both operands are represented exactly (for compare and select).
     pub fn common(a: Format, b: Format) -> Result<Format, FormatError> {
+        Format::aligned(a, b, 0, "common")
+    }
+    /// Both operands' values at a common binary point, plus `extra` integer bits.
+    fn aligned(
+        a: Format,
+        b: Format,
+        extra: i32,
+        what: &'static str,
+    ) -> Result<Format, FormatError> {
         let frac = a.frac().max(b.frac());
         let signed = a.signed || b.signed;
-        let ia = if signed {
-            a.int_bits_as_signed()
-        } else {
-            a.int_bits()
+        let int_of = |f: Format| {
+            if signed {
+                f.int_bits_as_signed()
+            } else {
+                f.int_bits()
+            }
         };
-        let ib = if signed {
-            b.int_bits_as_signed()
-        } else {
-            b.int_bits()
-        };
-        Format::new(signed, (ia.max(ib) + frac) as i64, frac as i64, "common")
+        let int = int_of(a).max(int_of(b)) + extra;
+        Format::new(signed, (int + frac) as i64, frac as i64, what)
     }
     /// Multiply the value by 2^k without touching the raw bits.
     pub fn scaled(self, k: i32) -> Result<Format, FormatError> {

@@ -47,14 +47,17 @@ impl UnitArea {
     }
 }
 
-/// The top-level block instances of a unit's top module: (module, instance).
-pub fn instances(rtl: &Rtl) -> Vec<(String, String)> {
-    let top = rtl
-        .files
+fn top_text(rtl: &Rtl) -> &str {
+    &rtl.files
         .iter()
         .find(|f| f.module == rtl.top)
-        .expect("top module");
-    top.text
+        .expect("a unit's RTL has its top module")
+        .text
+}
+
+/// The top-level block instances of a unit's top module: (module, instance).
+pub fn instances(rtl: &Rtl) -> Vec<(String, String)> {
+    top_text(rtl)
         .lines()
         .filter_map(|l| {
             let w: Vec<&str> = l.split_whitespace().collect();
@@ -73,12 +76,7 @@ pub fn instances(rtl: &Rtl) -> Vec<(String, String)> {
 }
 
 fn register_bits(rtl: &Rtl) -> u64 {
-    let top = rtl
-        .files
-        .iter()
-        .find(|f| f.module == rtl.top)
-        .expect("top module");
-    top.text
+    top_text(rtl)
         .lines()
         .filter_map(|l| {
             let l = l.trim();
