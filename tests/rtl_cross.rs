@@ -406,3 +406,30 @@ fn missing_simulator_names_its_package() {
         "{err}"
     );
 }
+
+/// `verify` with a relative work directory (the default `out/verify` is relative).
+#[test]
+fn verify_runs_with_a_relative_work_directory() {
+    if !simulators() {
+        return;
+    }
+    let here = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
+        .current_dir(here.path())
+        .arg("verify")
+        .arg(root().join("configs/minimal.toml"))
+        .args([
+            "--unit", "phong", "--count", "300", "--sim", "both", "--work", "rel/work",
+        ])
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("icarus    319 passed, 0 failed"), "{text}");
+    assert!(text.contains("verilator 319 passed, 0 failed"), "{text}");
+    assert!(here
+        .path()
+        .join("rel/work/minimal/phong/verilator/obj/sim")
+        .exists());
+}

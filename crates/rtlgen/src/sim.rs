@@ -127,6 +127,11 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
     let mut files = job.rtl.files.clone();
     files.push(job.testbench.clone());
     let paths = write_files(&files, &dir)?;
+    // Tools run inside `dir`, so every path handed to them must be absolute.
+    let dir = std::fs::canonicalize(&dir).map_err(|source| SimError::Io {
+        path: dir.display().to_string(),
+        source,
+    })?;
     let names: Vec<String> = paths
         .iter()
         .map(|p| p.file_name().expect("file").to_string_lossy().into_owned())

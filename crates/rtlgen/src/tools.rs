@@ -65,7 +65,7 @@ pub enum ToolError {
         workdir: String,
         tail: String,
     },
-    #[error("cannot run {program}: {source}")]
+    #[error("cannot run {program}")]
     Spawn {
         program: &'static str,
         #[source]
