@@ -13,7 +13,7 @@ pub fn cmd_gen(cfg: &Resolved, units: &[Unit], out: &Path) -> Result<()> {
     for &unit in units {
         let u = build(cfg, unit)?;
         let dir = out.join(unit.name());
-        let paths = write_unit(&u, &dir)?;
+        write_unit(&u, &dir)?;
         report += &format!(
             "{} {unit}: {} modules, latency {} cycle(s), {} nodes -> {}\n",
             cfg.name,
@@ -22,7 +22,6 @@ pub fn cmd_gen(cfg: &Resolved, units: &[Unit], out: &Path) -> Result<()> {
             u.net.nodes.len(),
             dir.display()
         );
-        let _ = paths;
     }
     crate::print_out(&report);
     Ok(())

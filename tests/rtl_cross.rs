@@ -9,7 +9,7 @@
 use hwmodel::random_config::random_valid;
 use hwmodel::{config, vectors, Resolved, Unit};
 use rand::{Rng, SeedableRng};
-use rtlgen::flow::{self, build, check_interpreter};
+use rtlgen::flow::{build, check_interpreter};
 use rtlgen::sim::{self, SimJob, Simulator};
 use rtlgen::tools::{self, Tool};
 use std::path::{Path, PathBuf};
@@ -340,7 +340,6 @@ fn rtl_out_is_current() {
         "rtl_out/ is stale; run `scripts/gen-rtl-out.sh`:\n  {}",
         stale.join("\n  ")
     );
-    let _ = flow::port_formats;
 }
 
 /// Yosys reads every emitted unit of the shipped configs and elaborates its hierarchy.

@@ -110,14 +110,13 @@ pub fn synthesize(
     let ys = dir.join("synth.ys");
     std::fs::write(&ys, script).map_err(io(&ys))?;
     let t = std::time::Instant::now();
-    let out = tools::run(
+    tools::run(
         &yosys,
         &["-q", "-l", "yosys.log", "-s", "synth.ys"],
         dir,
         "yosys.out",
     )?;
     let seconds = t.elapsed().as_secs_f64();
-    let _ = out;
     let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
     let (area, cmos, ltp, log) = (
         read("area.txt"),
