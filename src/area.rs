@@ -1,13 +1,18 @@
-//! `bumpmux area`: cells, GE, transistors and depth per unit and per block, from Yosys, and
-//! the headline proposed − phong against classic − phong.
+//! `bumpmux area`: cells, GE, transistors and depth per unit and per block, from Yosys,
+//! beside the analytic model; the headline proposed − phong against classic − phong;
+//! optionally gate-level re-verification, and the committed report with its charts.
 
-use anyhow::Result;
-use hwmodel::{Resolved, Unit};
+use anyhow::{bail, Context, Result};
+use hwmodel::{config, vectors, Resolved, Unit};
+use plotters::prelude::*;
 use rtlgen::area::{self, UnitArea};
+use rtlgen::flow::UnitRtl;
+use rtlgen::gates;
+use rtlgen::sim::{self, SimJob, Simulator};
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-#[derive(serde::Serialize)]
+#[derive(serde::Serialize, Clone)]
 pub struct Headline {
     /// proposed − phong with the texture filter shared with colour texturing (the paper's
     /// assumption), and counted in full.
@@ -16,6 +21,17 @@ pub struct Headline {
     pub classic_minus_phong_shared: f64,
     pub classic_minus_phong_full: f64,
     pub normal_mux_ge: f64,
+}
+
+impl Headline {
+    pub fn ratio_shared(&self) -> Option<f64> {
+        (self.proposed_minus_phong_shared.abs() > 0.0)
+            .then(|| self.classic_minus_phong_shared / self.proposed_minus_phong_shared)
+    }
+    pub fn ratio_full(&self) -> Option<f64> {
+        (self.proposed_minus_phong_full.abs() > 0.0)
+            .then(|| self.classic_minus_phong_full / self.proposed_minus_phong_full)
+    }
 }
 
 fn headline(units: &[UnitArea]) -> Option<Headline> {
@@ -31,120 +47,620 @@ fn headline(units: &[UnitArea]) -> Option<Headline> {
     })
 }
 
-pub fn cmd_area(cfg: &Resolved, units: &[Unit], format: &str, work: &Path) -> Result<()> {
+/// One config's synthesis: the built units and their areas.
+pub struct AreaRun {
+    pub cfg: Resolved,
+    pub built: Vec<UnitRtl>,
+    pub areas: Vec<UnitArea>,
+    pub head: Option<Headline>,
+    pub yosys: String,
+    pub seconds: f64,
+}
+
+pub fn synthesize(cfg: &Resolved, units: &[Unit], work: &Path) -> Result<AreaRun> {
     let t = std::time::Instant::now();
-    let mut built = Vec::new();
-    for &u in units {
-        built.push((u, rtlgen::flow::build(cfg, u)?));
-    }
-    let rtls: Vec<(Unit, &rtlgen::verilog::Rtl)> =
-        built.iter().map(|(u, b)| (*u, &b.rtl)).collect();
+    let built = units
+        .iter()
+        .map(|&u| rtlgen::flow::build(cfg, u))
+        .collect::<Result<Vec<_>, _>>()?;
+    let refs: Vec<&UnitRtl> = built.iter().collect();
     let lib = rtlgen::synth::default_liberty();
-    let areas = area::units_area(&rtls, &lib, work)?;
-    let secs = t.elapsed().as_secs_f64();
-    let head = headline(&areas);
+    let areas = area::units_area(&refs, &lib, work)?;
     let yosys = rtlgen::tools::find(rtlgen::tools::Tool::Yosys)?.version;
+    Ok(AreaRun {
+        cfg: cfg.clone(),
+        head: headline(&areas),
+        built,
+        areas,
+        yosys,
+        seconds: t.elapsed().as_secs_f64(),
+    })
+}
+
+fn ratio(r: Option<f64>) -> String {
+    r.map(|r| format!("{r:.1}x"))
+        .unwrap_or_else(|| "n/a".into())
+}
+
+/// The per-unit tables and the headline. With `timed`, the synthesis time is quoted;
+/// the committed report leaves it out so that it is byte-identical run to run.
+fn markdown(run: &AreaRun, timed: bool) -> String {
+    let (cfg, areas) = (&run.cfg, &run.areas);
     let mut o = String::new();
-    match format {
-        "json" => {
-            let v = serde_json::json!({
-                "config": cfg.name, "config_hash": cfg.hash(), "yosys": yosys,
-                "library": "lib/bumpmux_ge.lib", "units": areas, "headline": head, "synthesis_seconds": secs,
-            });
-            o = serde_json::to_string_pretty(&v)? + "\n";
-        }
-        "csv" => {
-            o += "unit,instance,kind,module,cells,area_ge,transistors,flip_flops,depth,delay_ps\n";
-            for a in &areas {
-                for b in &a.blocks {
-                    let c = &b.cost;
-                    let _ = writeln!(
-                        o,
-                        "{},{},{},{},{},{:.2},{},{},{},{:.0}",
-                        a.unit,
-                        b.instance,
-                        b.kind,
-                        c.module,
-                        c.cells,
-                        c.area_ge,
-                        c.transistors,
-                        c.flip_flops,
-                        c.depth,
-                        c.delay_ps
-                    );
-                }
-                let _ = writeln!(
-                    o,
-                    "{},registers,registers,,{},{:.2},,{},,",
-                    a.unit, a.register_bits, a.register_ge, a.register_bits
-                );
-            }
-        }
-        _ => {
-            let _ = writeln!(o, "# Area of config `{}` (hash {})\n", cfg.name, cfg.hash());
+    let _ = writeln!(o, "# Area of config `{}` (hash {})\n", cfg.name, cfg.hash());
+    let time = if timed {
+        format!(" in {:.0} s", run.seconds)
+    } else {
+        String::new()
+    };
+    let _ = writeln!(
+        o,
+        "Synthesized per block with {} to `lib/bumpmux_ge.lib` (NanGate-45 relative areas in NAND2 gate\n\
+         equivalents, GE){time}. **From Yosys:** cells, GE, depth (`ltp -noff`, cells on the longest path)\n\
+         and delay (ABC `stime`, from the library's scalar delays); transistors from `stat -tech cmos` on\n\
+         generic gates (flip-flops not counted). **From the analytic model** (`rtlgen::analytic`, formulas in\n\
+         its comments): the `model GE` column, and the pipeline registers at {:.2} GE a bit.\n",
+        run.yosys,
+        area::DFF_GE
+    );
+    for a in areas {
+        let _ = writeln!(
+            o,
+            "## {}\n\n| block | module | cells | GE | model GE | transistors | depth | delay ps |\n|---|---|---:|---:|---:|---:|---:|---:|",
+            a.unit
+        );
+        for b in &a.blocks {
+            let c = &b.cost;
             let _ = writeln!(
                 o,
-                "Synthesized per block with {yosys} to `lib/bumpmux_ge.lib` (NanGate-45 relative areas in NAND2 gate\nequivalents, GE) in {secs:.0} s. Cells, GE, depth (`ltp -noff`, cells) and delay (ABC `stime`) are from\nYosys; transistors from `stat -tech cmos` on generic gates (flip-flops not counted). Pipeline\nregisters are counted analytically at the DFF area ({:.2} GE a bit).\n",
-                area::DFF_GE
+                "| {} | {} | {} | {:.1} | {:.0} | {} | {} | {:.0} |",
+                b.instance,
+                c.module,
+                c.cells,
+                c.area_ge,
+                b.analytic_ge,
+                c.transistors,
+                c.depth,
+                c.delay_ps
             );
-            for a in &areas {
-                let _ = writeln!(o, "## {}\n\n| block | module | cells | GE | transistors | depth | delay ps |\n|---|---|---:|---:|---:|---:|---:|", a.unit);
-                for b in &a.blocks {
-                    let c = &b.cost;
-                    let _ = writeln!(
-                        o,
-                        "| {} | {} | {} | {:.1} | {} | {} | {:.0} |",
-                        b.instance,
-                        c.module,
-                        c.cells,
-                        c.area_ge,
-                        c.transistors,
-                        c.depth,
-                        c.delay_ps
-                    );
-                }
-                if a.register_bits > 0 {
-                    let _ = writeln!(
-                        o,
-                        "| pipeline registers ({} bits, analytic) | | {} | {:.1} | | | |",
-                        a.register_bits, a.register_bits, a.register_ge
-                    );
-                }
-                let _ = writeln!(
-                    o,
-                    "| **total** | | **{}** | **{:.1}** | **{}** | {} (deepest block) | {:.0} |\n",
-                    a.cells, a.area_ge, a.transistors, a.depth, a.delay_ps
-                );
-            }
-            if let Some(h) = &head {
-                let _ = writeln!(o, "## Headline\n\n| difference | texture filter shared (paper) | texture filter in full |\n|---|---:|---:|");
-                let _ = writeln!(
-                    o,
-                    "| proposed − phong | {:.1} GE | {:.1} GE |",
-                    h.proposed_minus_phong_shared, h.proposed_minus_phong_full
-                );
-                let _ = writeln!(
-                    o,
-                    "| classic − phong | {:.1} GE | {:.1} GE |",
-                    h.classic_minus_phong_shared, h.classic_minus_phong_full
-                );
-                let ratio = |a: f64, b: f64| {
-                    if a.abs() > 0.0 {
-                        format!("{:.1}x", b / a)
-                    } else {
-                        "n/a".into()
-                    }
-                };
-                let _ = writeln!(
-                    o,
-                    "| (classic − phong) / (proposed − phong) | {} | {} |\n",
-                    ratio(h.proposed_minus_phong_shared, h.classic_minus_phong_shared),
-                    ratio(h.proposed_minus_phong_full, h.classic_minus_phong_full)
-                );
-                let _ = writeln!(o, "The normal mux alone: {:.1} GE.", h.normal_mux_ge);
+        }
+        if a.register_bits > 0 {
+            let _ = writeln!(
+                o,
+                "| pipeline registers ({} bits, analytic) | | {} | {:.1} | {:.0} | | | |",
+                a.register_bits, a.register_bits, a.register_ge, a.register_ge
+            );
+        }
+        let _ = writeln!(
+            o,
+            "| **total** | | **{}** | **{:.1}** | {:.0} | **{}** | {} (deepest block) | {:.0} |\n",
+            a.cells, a.area_ge, a.analytic_ge, a.transistors, a.depth, a.delay_ps
+        );
+    }
+    if let Some(h) = &run.head {
+        let _ = writeln!(o, "## Headline\n\n| difference | texture filter shared (paper) | texture filter in full |\n|---|---:|---:|");
+        let _ = writeln!(
+            o,
+            "| proposed − phong | {:.1} GE | {:.1} GE |",
+            h.proposed_minus_phong_shared, h.proposed_minus_phong_full
+        );
+        let _ = writeln!(
+            o,
+            "| classic − phong | {:.1} GE | {:.1} GE |",
+            h.classic_minus_phong_shared, h.classic_minus_phong_full
+        );
+        let _ = writeln!(
+            o,
+            "| (classic − phong) / (proposed − phong) | {} | {} |\n",
+            ratio(h.ratio_shared()),
+            ratio(h.ratio_full())
+        );
+        let _ = writeln!(
+            o,
+            "The normal mux alone: {:.1} GE (3 × {} MUX2).",
+            h.normal_mux_ge,
+            cfg.interp.out.fmt.width()
+        );
+    }
+    o
+}
+
+fn csv(run: &AreaRun) -> String {
+    let mut o = String::from(
+        "unit,instance,kind,module,cells,area_ge,analytic_ge,transistors,flip_flops,depth,delay_ps\n",
+    );
+    for a in &run.areas {
+        for b in &a.blocks {
+            let c = &b.cost;
+            let _ = writeln!(
+                o,
+                "{},{},{},{},{},{:.2},{:.2},{},{},{},{:.0}",
+                a.unit,
+                b.instance,
+                b.kind,
+                c.module,
+                c.cells,
+                c.area_ge,
+                b.analytic_ge,
+                c.transistors,
+                c.flip_flops,
+                c.depth,
+                c.delay_ps
+            );
+        }
+        let _ = writeln!(
+            o,
+            "{},registers,registers,,{},{:.2},{:.2},,{},,",
+            a.unit, a.register_bits, a.register_ge, a.register_ge, a.register_bits
+        );
+    }
+    o
+}
+
+fn json(run: &AreaRun) -> Result<String> {
+    let v = serde_json::json!({
+        "config": run.cfg.name, "config_hash": run.cfg.hash(), "yosys": run.yosys,
+        "library": "lib/bumpmux_ge.lib", "units": run.areas, "headline": run.head,
+        "synthesis_seconds": run.seconds,
+    });
+    Ok(serde_json::to_string_pretty(&v)? + "\n")
+}
+
+/// Result of running vectors through one unit's gate-level netlist.
+pub struct GateCheck {
+    pub unit: Unit,
+    pub sim: Simulator,
+    pub vectors: u64,
+    pub failed: u64,
+    pub first_mismatch: Option<String>,
+    pub command: String,
+}
+
+/// Run the extremes plus `count` random vectors through every unit's gate-level netlist
+/// (mapped blocks, RTL top) in each simulator.
+pub fn gate_level(run: &AreaRun, sims: &[(Simulator, u64)], work: &Path) -> Result<Vec<GateCheck>> {
+    let lib = rtlgen::synth::default_liberty();
+    let cells = gates::cell_models(&lib)?;
+    let mut out = Vec::new();
+    for (u, a) in run.built.iter().zip(&run.areas) {
+        let rtl = gates::gate_level_rtl(&u.rtl, a, &cells)?;
+        for &(s, count) in sims {
+            let dir = work.join(format!("gates_{}_{}", a.unit, s.name()));
+            let vec_dir = dir.join("vectors");
+            let (layout, _) = vectors::write_set(&run.cfg, a.unit, count, 1, &vec_dir, &|_| {})?;
+            let job = SimJob {
+                rtl: &rtl,
+                testbench: &u.testbench,
+                inputs_hex: &vec_dir.join("inputs.hex"),
+                expected_hex: &vec_dir.join("expected.hex"),
+                vectors: layout.vectors,
+                work: &dir,
+                vcd: None,
+            };
+            let r = sim::simulate(s, &job)?;
+            eprintln!(
+                "gate-level {} in {}: {} passed, {} failed ({:.1} s)",
+                a.unit,
+                s.name(),
+                r.passed,
+                r.failed,
+                r.build_secs + r.run_secs
+            );
+            out.push(GateCheck {
+                unit: a.unit,
+                sim: s,
+                vectors: layout.vectors,
+                failed: r.failed + layout.vectors.saturating_sub(r.passed + r.failed),
+                first_mismatch: r.first_mismatch,
+                command: r.command,
+            });
+        }
+    }
+    Ok(out)
+}
+
+fn gate_markdown(checks: &[GateCheck]) -> String {
+    let mut o = String::from(
+        "## Gate-level re-verification\n\nEach block's mapped netlist (`write_verilog -noattr`) replaces its RTL; the top module with its\n\
+         wiring stays RTL. The cells are simulated from `bumpmux_cells.v`, generated from the Liberty\n\
+         `function` strings. The vectors are the model's: the extremes set plus random fragments.\n\n\
+         | unit | simulator | vectors | mismatches |\n|---|---|---:|---:|\n",
+    );
+    for c in checks {
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} |",
+            c.unit,
+            c.sim.name(),
+            c.vectors,
+            c.failed
+        );
+    }
+    o
+}
+
+/// The width-series variant of a config: vector width `w` for the interpolated and
+/// normalized vectors, with the formats around them scaled to keep the default's
+/// proportions (w = 14 is `configs/default.toml` exactly).
+pub fn width_variant(base_text: &str, w: i64) -> Result<String> {
+    let mut doc: toml_edit::DocumentMut = base_text.parse().context("parsing the base config")?;
+    let set = |doc: &mut toml_edit::DocumentMut, table: &str, key: &str, width: i64, frac: i64| {
+        let mut t = toml_edit::InlineTable::new();
+        t.insert("width", width.into());
+        t.insert("frac", frac.into());
+        doc[table][key] = toml_edit::value(t);
+    };
+    set(&mut doc, "interpolator", "vertex", w - 2, w - 4);
+    set(&mut doc, "interpolator", "output", w, w - 2);
+    set(&mut doc, "texture", "filtered", w - 2, w - 4);
+    set(&mut doc, "normalizer", "rsqrt", w + 2, w);
+    set(&mut doc, "normalizer", "output", w, w - 2);
+    set(&mut doc, "dot", "format", w + 1, w);
+    if doc.get("classic").is_some() {
+        set(&mut doc, "classic", "cross", w + 10, w);
+        set(&mut doc, "classic", "perturbed", w + 4, w);
+    }
+    Ok(doc.to_string())
+}
+
+const UNIT_COLOURS: [RGBColor; 3] = [
+    RGBColor(90, 110, 130),
+    RGBColor(20, 140, 90),
+    RGBColor(200, 80, 40),
+];
+
+fn unit_colour(u: Unit) -> RGBColor {
+    match u {
+        Unit::Phong => UNIT_COLOURS[0],
+        Unit::Proposed => UNIT_COLOURS[1],
+        Unit::Classic => UNIT_COLOURS[2],
+    }
+}
+
+/// Grouped bar chart: GE per block kind, one bar per unit.
+fn block_chart(run: &AreaRun, path: &Path) -> Result<()> {
+    let mut kinds: Vec<String> = Vec::new();
+    for a in &run.areas {
+        for b in &a.blocks {
+            if !kinds.contains(&b.kind) {
+                kinds.push(b.kind.clone());
             }
         }
     }
-    crate::print_out(&o);
+    if run.areas.iter().any(|a| a.register_bits > 0) {
+        kinds.push("registers".into());
+    }
+    let ge = |a: &UnitArea, k: &str| {
+        if k == "registers" {
+            a.register_ge
+        } else {
+            a.kind_ge(k)
+        }
+    };
+    let max = run
+        .areas
+        .iter()
+        .flat_map(|a| kinds.iter().map(move |k| ge(a, k)))
+        .fold(1.0, f64::max);
+    let n = run.areas.len().max(1) as f64;
+    let svg = {
+        let mut s = String::new();
+        {
+            let root = SVGBackend::with_string(&mut s, (960, 520)).into_drawing_area();
+            root.fill(&WHITE)?;
+            let mut chart = ChartBuilder::on(&root)
+                .caption(
+                    format!(
+                        "GE per block, config `{}` (Yosys, lib/bumpmux_ge.lib)",
+                        run.cfg.name
+                    ),
+                    ("sans-serif", 20),
+                )
+                .margin(12)
+                .x_label_area_size(60)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0.0..kinds.len() as f64, 0.0..max * 1.12)?;
+            let labels = kinds.clone();
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .x_labels(kinds.len() * 2 + 1)
+                .x_label_formatter(&|x| {
+                    let i = x.floor() as usize;
+                    if (x - i as f64 - 0.5).abs() < 0.01 && i < labels.len() {
+                        labels[i].clone()
+                    } else {
+                        String::new()
+                    }
+                })
+                .y_desc("GE (NAND2 equivalents)")
+                .draw()?;
+            for (j, a) in run.areas.iter().enumerate() {
+                let colour = unit_colour(a.unit);
+                let bars = kinds.iter().enumerate().map(|(i, k)| {
+                    let x0 = i as f64 + 0.1 + 0.8 * j as f64 / n;
+                    let x1 = x0 + 0.8 / n;
+                    Rectangle::new([(x0, 0.0), (x1, ge(a, k))], colour.filled())
+                });
+                chart
+                    .draw_series(bars)?
+                    .label(a.unit.name())
+                    .legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 5), (x + 10, y + 5)], colour.filled())
+                    });
+                let values = kinds
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, k)| ge(a, k) > 0.0)
+                    .map(|(i, k)| {
+                        let x = i as f64 + 0.1 + 0.8 * (j as f64 + 0.5) / n;
+                        Text::new(
+                            format!("{:.0}", ge(a, k)),
+                            (x - 0.08, ge(a, k) + max * 0.04),
+                            ("sans-serif", 10),
+                        )
+                    });
+                chart.draw_series(values)?;
+            }
+            chart
+                .configure_series_labels()
+                .border_style(BLACK)
+                .background_style(WHITE.mix(0.9))
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()?;
+            root.present()?;
+        }
+        s
+    };
+    hwmodel::outfile::write_atomic(path, svg.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+/// Line chart: total GE of each unit against vector width.
+fn series_chart(series: &[(i64, AreaRun)], path: &Path) -> Result<()> {
+    let max = series
+        .iter()
+        .flat_map(|(_, r)| r.areas.iter().map(|a| a.area_ge))
+        .fold(1.0, f64::max);
+    let (w0, w1) = (
+        series.first().map(|s| s.0).unwrap_or(8) as f64,
+        series.last().map(|s| s.0).unwrap_or(16) as f64,
+    );
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, (760, 480)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption("Unit area against vector width", ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(80)
+            .build_cartesian_2d(w0 - 0.5..w1 + 0.5, 0.0..max * 1.1)?;
+        chart
+            .configure_mesh()
+            .x_desc("vector width W (interpolated and normalized vectors, bits)")
+            .y_desc("GE")
+            .draw()?;
+        for u in Unit::ALL {
+            let pts: Vec<(f64, f64)> = series
+                .iter()
+                .filter_map(|(w, r)| {
+                    r.areas
+                        .iter()
+                        .find(|a| a.unit == u)
+                        .map(|a| (*w as f64, a.area_ge))
+                })
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            let c = unit_colour(u);
+            chart
+                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))?
+                .label(u.name())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2))
+                });
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
+        }
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.9))
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()?;
+        root.present()?;
+    }
+    hwmodel::outfile::write_atomic(path, s.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+pub struct AreaOpts<'a> {
+    pub format: &'a str,
+    pub work: &'a Path,
+    /// Vectors through the gate-level netlists: (Icarus, Verilator) random counts.
+    pub gate_level: Option<(u64, u64)>,
+    /// Write the report (markdown + charts) here instead of printing.
+    pub report: Option<PathBuf>,
+    pub series: Vec<i64>,
+    /// The config file, for the width series.
+    pub config_path: &'a Path,
+}
+
+pub fn cmd_area(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
+    let run = synthesize(cfg, units, o.work)?;
+    eprintln!(
+        "synthesized {} unit(s) in {:.1} s",
+        units.len(),
+        run.seconds
+    );
+    let checks = match o.gate_level {
+        Some((icarus, verilator)) => {
+            let sims: Vec<(Simulator, u64)> = [
+                (Simulator::Icarus, icarus),
+                (Simulator::Verilator, verilator),
+            ]
+            .into_iter()
+            .filter(|s| s.1 > 0)
+            .collect();
+            Some(gate_level(&run, &sims, o.work)?)
+        }
+        None => None,
+    };
+    let bad = checks.iter().flatten().find(|c| c.failed > 0).map(|c| {
+        format!(
+            "gate-level {} in {}: {} of {} vectors mismatched; first: {}\n  reproduce: {}",
+            c.unit,
+            c.sim.name(),
+            c.failed,
+            c.vectors,
+            c.first_mismatch.clone().unwrap_or_default(),
+            c.command
+        )
+    });
+    match &o.report {
+        None => {
+            let mut text = match o.format {
+                "json" => json(&run)?,
+                "csv" => csv(&run),
+                _ => markdown(&run, true),
+            };
+            if let (Some(c), "md") = (&checks, o.format) {
+                text += "\n";
+                text += &gate_markdown(c);
+            }
+            crate::print_out(&text);
+        }
+        Some(path) => write_report(&run, checks.as_deref(), path, o)?,
+    }
+    if let Some(b) = bad {
+        bail!(b);
+    }
+    Ok(())
+}
+
+fn write_report(
+    run: &AreaRun,
+    checks: Option<&[GateCheck]>,
+    path: &Path,
+    o: &AreaOpts,
+) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "area".into());
+    let blocks_svg = format!("{stem}-blocks.svg");
+    let series_svg = format!("{stem}-width.svg");
+    block_chart(run, &dir.join(&blocks_svg))?;
+    let base_text = std::fs::read_to_string(o.config_path)
+        .with_context(|| format!("reading {}", o.config_path.display()))?;
+    let mut series = Vec::new();
+    for &w in &o.series {
+        let text = width_variant(&base_text, w)?;
+        let name = format!("{}-w{w}", run.cfg.name);
+        let cfg = config::parse(
+            &text,
+            &format!("{} (vector width {w})", o.config_path.display()),
+            &name,
+        )
+        .with_context(|| format!("the width-{w} variant of {}", o.config_path.display()))?;
+        let units: Vec<Unit> = run.areas.iter().map(|a| a.unit).collect();
+        let r = synthesize(&cfg, &units, &o.work.join(format!("w{w}")))?;
+        eprintln!("width {w}: synthesized in {:.1} s", r.seconds);
+        series.push((w, r));
+    }
+    if !series.is_empty() {
+        series_chart(&series, &dir.join(&series_svg))?;
+    }
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "<!-- Generated by {} from config `{}` (hash {}). Regenerate with:\n     bumpmux area --config {} --report {} -->\n",
+        rtlgen::verilog::GENERATOR,
+        run.cfg.name,
+        run.cfg.hash(),
+        o.config_path.display(),
+        path.display()
+    );
+    md += &markdown(run, false);
+    if let Some(h) = &run.head {
+        let holds = h.proposed_minus_phong_shared <= h.normal_mux_ge * 1.0001
+            && h.classic_minus_phong_shared > 10.0 * h.proposed_minus_phong_shared;
+        let _ = writeln!(
+            md,
+            "\n**The paper's claim** (bump mapping costs one multiplexer on top of Phong): {}. With the texture\n\
+             filter shared with colour texturing, proposed − phong is {:.1} GE, exactly the normal mux, against\n\
+             {:.1} GE for classic − phong ({} the cost). Counting the normal-map filter in full, the proposed\n\
+             unit still costs {} less than the classic one over Phong.",
+            if holds { "holds at these widths" } else { "does not hold at these widths" },
+            h.proposed_minus_phong_shared,
+            h.classic_minus_phong_shared,
+            ratio(h.ratio_shared()),
+            ratio(h.ratio_full()),
+        );
+    }
+    let _ = writeln!(md, "\n![GE per block]({blocks_svg})\n");
+    if !series.is_empty() {
+        let _ = writeln!(
+            md,
+            "## Width series\n\nVector width W sets the interpolated and normalized vector formats (sW.W-2), the filtered texel\n\
+             (sW-2.W-4), the rsqrt (uW+2.W), the dot products (W+1 bits, W fraction) and the classic unit's cross\n\
+             products and perturbed normal; everything else is as in `{}`. W = 14 is that config.\n\n\
+             | W | phong GE | proposed GE | classic GE | proposed − phong (shared) | classic − phong (shared) | ratio |\n\
+             |---:|---:|---:|---:|---:|---:|---:|",
+            o.config_path.display()
+        );
+        for (w, r) in &series {
+            let g = |u: Unit| {
+                r.areas
+                    .iter()
+                    .find(|a| a.unit == u)
+                    .map(|a| format!("{:.0}", a.area_ge))
+                    .unwrap_or_else(|| "-".into())
+            };
+            let (p, c, q) = r
+                .head
+                .as_ref()
+                .map(|h| {
+                    (
+                        format!("{:.1}", h.proposed_minus_phong_shared),
+                        format!("{:.0}", h.classic_minus_phong_shared),
+                        ratio(h.ratio_shared()),
+                    )
+                })
+                .unwrap_or_default();
+            let _ = writeln!(
+                md,
+                "| {w} | {} | {} | {} | {p} | {c} | {q} |",
+                g(Unit::Phong),
+                g(Unit::Proposed),
+                g(Unit::Classic)
+            );
+        }
+        let _ = writeln!(md, "\n![Unit area against vector width]({series_svg})\n");
+    }
+    if let Some(c) = checks {
+        md += &gate_markdown(c);
+    }
+    let _ = writeln!(
+        md,
+        "\n## Notes\n\n- Depth is per block: the unit's figure is its deepest block, not the path summed across\n  \
+         the combinational blocks of an unpipelined unit.\n\
+         - The analytic model ignores logic optimization; `tests/area.rs` holds it within a factor of {} of\n  \
+         Yosys for every block at this config.",
+        rtlgen::analytic::AGREEMENT_FACTOR
+    );
+    hwmodel::outfile::write_atomic(path, md.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    eprintln!(
+        "wrote {}, {blocks_svg} and {series_svg} in {}",
+        path.display(),
+        dir.display()
+    );
     Ok(())
 }

@@ -125,6 +125,20 @@ enum Cmd {
         /// Work directory for Yosys runs.
         #[arg(long, default_value = "out/area")]
         work: PathBuf,
+        /// Also re-verify the gate-level netlists: run the extremes plus N random model
+        /// vectors through every unit with its blocks replaced by their mapped netlists,
+        /// in Verilator, and N/20 in Icarus Verilog (with cell models from the Liberty
+        /// functions). Exits non-zero on any mismatch.
+        #[arg(long, value_name = "N")]
+        gate_level: Option<u64>,
+        /// Write the committed report instead of printing: FILE.md, FILE-blocks.svg (GE
+        /// per block) and FILE-width.svg (the width series), with no timings, so the same
+        /// config gives byte-identical files. Implies --gate-level 20000 unless given.
+        #[arg(long, value_name = "FILE.md")]
+        report: Option<PathBuf>,
+        /// Vector widths of the report's width series (14 is configs/default.toml).
+        #[arg(long, value_delimiter = ',', default_value = "8,10,12,14,16")]
+        series: Vec<i64>,
     },
     /// Measure fragments per second of the model's readings against an f32 shader.
     ///
@@ -294,6 +308,9 @@ fn main() {
             units,
             format,
             work,
+            gate_level,
+            report,
+            series,
         } => config_arg(config_pos, config).and_then(|c| {
             let cfg = load(&c)?;
             let units = if units.is_empty() {
@@ -301,7 +318,16 @@ fn main() {
             } else {
                 units.clone()
             };
-            area::cmd_area(&cfg, &units, format, &work.join(&cfg.name))
+            let gates = gate_level.or(report.as_ref().map(|_| 20_000));
+            let opts = area::AreaOpts {
+                format,
+                work: &work.join(&cfg.name),
+                gate_level: gates.map(|n| (n / 20, n)),
+                report: report.clone(),
+                series: series.clone(),
+                config_path: &c,
+            };
+            area::cmd_area(&cfg, &units, &opts)
         }),
         Cmd::CheckConfig { config, all } => {
             load(config).and_then(|cfg| check_config::run(&cfg, *all))

@@ -6,24 +6,31 @@ use hwmodel::{config, Unit};
 use rtlgen::area;
 use rtlgen::tools::{self, Tool};
 
-#[test]
-fn headline_differences_are_the_blocks_that_differ() {
+fn yosys_here() -> bool {
     if let Err(e) = tools::find(Tool::Yosys) {
         if std::env::var("CI").is_ok_and(|v| v == "true") {
             panic!("CI=true and yosys is missing: {e}");
         }
         eprintln!("SKIPPED (not under CI): {e}");
+        return false;
+    }
+    true
+}
+
+#[test]
+fn headline_differences_are_the_blocks_that_differ() {
+    if !yosys_here() {
         return;
     }
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let cfg = config::load(&root.join("configs/minimal.toml")).unwrap();
     let built: Vec<_> = Unit::ALL
         .iter()
-        .map(|&u| (u, rtlgen::flow::build(&cfg, u).unwrap()))
+        .map(|&u| rtlgen::flow::build(&cfg, u).unwrap())
         .collect();
-    let rtls: Vec<_> = built.iter().map(|(u, b)| (*u, &b.rtl)).collect();
+    let refs: Vec<_> = built.iter().collect();
     let work = tempfile::tempdir().unwrap();
-    let a = area::units_area(&rtls, &rtlgen::synth::default_liberty(), work.path()).unwrap();
+    let a = area::units_area(&refs, &rtlgen::synth::default_liberty(), work.path()).unwrap();
     let (ph, pr, cl) = (&a[0], &a[1], &a[2]);
     let w = cfg.interp.out.fmt.width() as f64;
     let mux2 = 1.862 / 0.798;
@@ -50,4 +57,45 @@ fn headline_differences_are_the_blocks_that_differ() {
             u.unit
         );
     }
+}
+
+/// The analytic model (`rtlgen::analytic`) and Yosys agree within the documented factor for
+/// every block of every unit at the default config; a model that drifts fails here.
+#[test]
+fn analytic_model_tracks_yosys_at_default() {
+    if !yosys_here() {
+        return;
+    }
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let cfg = config::load(&root.join("configs/default.toml")).unwrap();
+    let built: Vec<_> = Unit::ALL
+        .iter()
+        .map(|&u| rtlgen::flow::build(&cfg, u).unwrap())
+        .collect();
+    let refs: Vec<_> = built.iter().collect();
+    let work = tempfile::tempdir().unwrap();
+    let a = area::units_area(&refs, &rtlgen::synth::default_liberty(), work.path()).unwrap();
+    let k = rtlgen::analytic::AGREEMENT_FACTOR;
+    let mut worst = (1.0f64, String::new());
+    for u in &a {
+        for b in &u.blocks {
+            let r = b.cost.area_ge / b.analytic_ge;
+            eprintln!(
+                "{} {}: yosys {:.0} GE, model {:.0} GE, ratio {r:.2}",
+                u.unit, b.instance, b.cost.area_ge, b.analytic_ge
+            );
+            assert!(
+                r <= k && r >= 1.0 / k,
+                "{} {}: Yosys {:.1} GE against the analytic {:.1} GE (ratio {r:.2}, allowed 1/{k}..{k})",
+                u.unit,
+                b.instance,
+                b.cost.area_ge,
+                b.analytic_ge
+            );
+            if (r.ln()).abs() > worst.0.ln().abs() {
+                worst = (r, format!("{} {}", u.unit, b.instance));
+            }
+        }
+    }
+    eprintln!("worst ratio {:.2} at {}", worst.0, worst.1);
 }

@@ -2,6 +2,7 @@
 //! instance's module (one synthesis per distinct body), plus the pipeline registers of the
 //! top module (counted analytically at the library's DFF area).
 
+use crate::flow::UnitRtl;
 use crate::synth::{self, ModuleCost, SynthError};
 use crate::verilog::Rtl;
 use hwmodel::Unit;
@@ -9,8 +10,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Mutex;
 
-/// Area of a D flip-flop in the shipped library (NanGate DFF_X1 / NAND2_X1).
-pub const DFF_GE: f64 = 4.522 / 0.798;
+pub use crate::analytic::DFF_GE;
 
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct BlockArea {
@@ -18,7 +18,12 @@ pub struct BlockArea {
     pub instance: String,
     /// Block kind (`normalizer`).
     pub kind: String,
+    /// The block's module in this unit's RTL (`proposed_normalizer`); `cost.module` names
+    /// the module that was synthesized, which may be an equal body of another unit.
+    pub module: String,
     pub cost: ModuleCost,
+    /// The analytic model's estimate (`crate::analytic`), beside Yosys's figure.
+    pub analytic_ge: f64,
 }
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -29,6 +34,8 @@ pub struct UnitArea {
     pub register_bits: u64,
     pub register_ge: f64,
     pub area_ge: f64,
+    /// Analytic estimate of the whole unit, registers included.
+    pub analytic_ge: f64,
     pub cells: u64,
     pub transistors: u64,
     /// Deepest block (cells on its longest path) and its ABC delay estimate.
@@ -90,13 +97,13 @@ fn register_bits(rtl: &Rtl) -> u64 {
 
 /// Synthesize the distinct modules of several units (two at a time) and sum each unit.
 pub fn units_area(
-    rtls: &[(Unit, &Rtl)],
+    units: &[&UnitRtl],
     liberty: &Path,
     work: &Path,
 ) -> Result<Vec<UnitArea>, SynthError> {
     // Distinct bodies across all units, each synthesized once.
     let mut jobs: BTreeMap<String, (String, Vec<crate::verilog::RtlFile>)> = BTreeMap::new();
-    for (_, rtl) in rtls {
+    for rtl in units.iter().map(|u| &u.rtl) {
         for (module, _) in instances(rtl) {
             let key = synth::body_key(rtl, &module);
             jobs.entry(key)
@@ -126,7 +133,10 @@ pub fn units_area(
         costs.insert(k, r?);
     }
     let mut out = Vec::new();
-    for (unit, rtl) in rtls {
+    for u in units {
+        let rtl = &u.rtl;
+        let analytic: BTreeMap<String, f64> =
+            crate::analytic::block_ge(&u.net).into_iter().collect();
         let mut blocks = Vec::new();
         for (module, instance) in instances(rtl) {
             let cost = costs[&synth::body_key(rtl, &module)].clone();
@@ -134,17 +144,21 @@ pub fn units_area(
                 .trim_end_matches(|c: char| c.is_ascii_digit())
                 .trim_end_matches('_')
                 .to_string();
+            let analytic_ge = analytic.get(&instance).copied().unwrap_or(0.0);
             blocks.push(BlockArea {
                 instance,
                 kind,
+                module,
                 cost,
+                analytic_ge,
             });
         }
         let bits = register_bits(rtl);
         let reg_ge = bits as f64 * DFF_GE;
         out.push(UnitArea {
-            unit: *unit,
+            unit: u.net.unit,
             area_ge: blocks.iter().map(|b| b.cost.area_ge).sum::<f64>() + reg_ge,
+            analytic_ge: blocks.iter().map(|b| b.analytic_ge).sum::<f64>() + reg_ge,
             cells: blocks.iter().map(|b| b.cost.cells).sum::<u64>() + bits,
             transistors: blocks.iter().map(|b| b.cost.transistors).sum(),
             depth: blocks.iter().map(|b| b.cost.depth).max().unwrap_or(0),

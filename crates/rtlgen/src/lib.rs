@@ -4,8 +4,10 @@
 //! Flow: `ir::Netlist::build` (trace the model's datapath) -> `verilog::emit` (modules,
 //! pipelining, ROMs) -> `testbench::emit` -> `sim::simulate` (Icarus or Verilator).
 
+pub mod analytic;
 pub mod area;
 pub mod flow;
+pub mod gates;
 pub mod interp;
 pub mod ir;
 pub mod sim;

@@ -36,6 +36,9 @@ pub struct ModuleCost {
     /// `ltp -noff` longest path, in cells.
     pub depth: u64,
     pub seconds: f64,
+    /// The mapped netlist (`write_verilog -noattr`), for gate-level simulation.
+    #[serde(skip)]
+    pub netlist: String,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -104,7 +107,8 @@ pub fn synthesize(
          abc -liberty {lib} -script map.abc\n\
          opt_clean\n\
          tee -q -o area.txt stat -liberty {lib}\n\
-         tee -q -o ltp.txt ltp -noff\n",
+         tee -q -o ltp.txt ltp -noff\n\
+         write_verilog -noattr mapped.v\n",
         files = names.join(" ")
     );
     let ys = dir.join("synth.ys");
@@ -118,11 +122,12 @@ pub fn synthesize(
     )?;
     let seconds = t.elapsed().as_secs_f64();
     let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
-    let (area, cmos, ltp, log) = (
+    let (area, cmos, ltp, log, netlist) = (
         read("area.txt"),
         read("cmos.txt"),
         read("ltp.txt"),
         read("yosys.log"),
+        read("mapped.v"),
     );
     let parse = |what: &'static str| SynthError::Parse {
         module: top.to_string(),
@@ -133,6 +138,9 @@ pub fn synthesize(
         .and_then(|s| s.rsplit(':').next())
         .and_then(|s| s.trim().parse().ok())
         .ok_or_else(|| parse("a chip area"))?;
+    if !netlist.contains(&format!("module {top}(")) {
+        return Err(parse("a mapped netlist (mapped.v)"));
+    }
     let cells: u64 = number_after(&area, "Number of cells:")
         .and_then(|s| s.parse().ok())
         .ok_or_else(|| parse("a cell count"))?;
@@ -182,6 +190,7 @@ pub fn synthesize(
         delay_ps,
         depth,
         seconds,
+        netlist,
     })
 }
 

@@ -11,6 +11,8 @@ pub enum Tool {
     Vvp,
     Verilator,
     Yosys,
+    /// The ABC build that ships with Yosys, for combinational equivalence proofs.
+    YosysAbc,
 }
 
 impl Tool {
@@ -20,6 +22,7 @@ impl Tool {
             Tool::Vvp => "vvp",
             Tool::Verilator => "verilator",
             Tool::Yosys => "yosys",
+            Tool::YosysAbc => "yosys-abc",
         }
     }
     /// Environment variable that overrides the program's path.
@@ -29,6 +32,7 @@ impl Tool {
             Tool::Vvp => "BUMPMUX_VVP",
             Tool::Verilator => "BUMPMUX_VERILATOR",
             Tool::Yosys => "BUMPMUX_YOSYS",
+            Tool::YosysAbc => "BUMPMUX_YOSYS_ABC",
         }
     }
     /// The Debian package that provides it.
@@ -36,7 +40,7 @@ impl Tool {
         match self {
             Tool::Iverilog | Tool::Vvp => "iverilog",
             Tool::Verilator => "verilator",
-            Tool::Yosys => "yosys",
+            Tool::Yosys | Tool::YosysAbc => "yosys",
         }
     }
     fn version_args(self) -> &'static [&'static str] {
@@ -45,6 +49,7 @@ impl Tool {
             Tool::Vvp => &["-V"],
             Tool::Verilator => &["--version"],
             Tool::Yosys => &["-V"],
+            Tool::YosysAbc => &["-q", "version"],
         }
     }
 }

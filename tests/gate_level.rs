@@ -1,0 +1,211 @@
+//! Gate-level re-verification: every block of every unit is synthesized by Yosys to the
+//! shipped library, the mapped netlists replace the RTL blocks, and the same bit-true
+//! vectors run through Icarus Verilog (with cell models read from the Liberty functions)
+//! and Verilator. Formal equivalence of RTL and netlist is proved for the normal mux and
+//! the normalizer, and a netlist with one gate changed must fail that proof.
+//!
+//! Under CI=true a missing tool fails these tests; elsewhere they are skipped.
+
+use hwmodel::{config, vectors, Resolved, Unit};
+use rtlgen::area;
+use rtlgen::flow::build;
+use rtlgen::gates::{self, Verdict};
+use rtlgen::sim::{self, SimJob, Simulator};
+use rtlgen::synth;
+use rtlgen::tools::{self, Tool};
+use std::path::PathBuf;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tools_here() -> bool {
+    for t in [
+        Tool::Iverilog,
+        Tool::Vvp,
+        Tool::Verilator,
+        Tool::Yosys,
+        Tool::YosysAbc,
+    ] {
+        if let Err(e) = tools::find(t) {
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("CI=true and a tool is missing: {e}");
+            }
+            eprintln!("SKIPPED (not under CI): {e}");
+            return false;
+        }
+    }
+    true
+}
+
+fn load(name: &str) -> Resolved {
+    config::load(&root().join(format!("configs/{name}.toml"))).unwrap()
+}
+
+/// Synthesize every unit of `cfg`, then run `icarus` and `verilator` vectors through
+/// the gate-level netlists. Returns the first failure, if any.
+fn gate_level(cfg: &Resolved, icarus: u64, verilator: u64) {
+    let work = tempfile::tempdir().unwrap();
+    let built: Vec<_> = Unit::ALL.iter().map(|&u| build(cfg, u).unwrap()).collect();
+    let refs: Vec<_> = built.iter().collect();
+    let lib = synth::default_liberty();
+    let areas = area::units_area(&refs, &lib, &work.path().join("synth")).unwrap();
+    let cells = gates::cell_models(&lib).unwrap();
+    for (u, a) in built.iter().zip(&areas) {
+        let rtl = gates::gate_level_rtl(&u.rtl, a, &cells).unwrap();
+        let unit = u.net.unit;
+        for (sim, count) in [
+            (Simulator::Icarus, icarus),
+            (Simulator::Verilator, verilator),
+        ] {
+            let dir = work.path().join(format!("{unit}_{}", sim.name()));
+            let vec_dir = dir.join("vectors");
+            let (layout, _) = vectors::write_set(cfg, unit, count, 23, &vec_dir, &|_| {}).unwrap();
+            let job = SimJob {
+                rtl: &rtl,
+                testbench: &u.testbench,
+                inputs_hex: &vec_dir.join("inputs.hex"),
+                expected_hex: &vec_dir.join("expected.hex"),
+                vectors: layout.vectors,
+                work: &dir,
+                vcd: None,
+            };
+            let r = sim::simulate(sim, &job).unwrap();
+            eprintln!(
+                "{} {unit} gate-level {}: {} passed, {} failed (build {:.1} s, run {:.1} s)",
+                cfg.name,
+                sim.name(),
+                r.passed,
+                r.failed,
+                r.build_secs,
+                r.run_secs
+            );
+            assert_eq!(
+                (r.passed, r.failed),
+                (layout.vectors, 0),
+                "{} {unit} gate-level netlist in {}: first mismatch: {}\nreproduce: {}",
+                cfg.name,
+                sim.name(),
+                r.first_mismatch.unwrap_or_default(),
+                r.command
+            );
+        }
+    }
+}
+
+#[test]
+fn minimal_netlists_pass_the_model_vectors() {
+    if !tools_here() {
+        return;
+    }
+    gate_level(&load("minimal"), 5_000, 100_000);
+}
+
+#[test]
+fn default_netlists_pass_the_model_vectors() {
+    if !tools_here() {
+        return;
+    }
+    gate_level(&load("default"), 2_000, 50_000);
+}
+
+/// A real gate-level bug: the first two-input gate becomes its complement (NAND2 into
+/// AND2, XOR2 into XNOR2, ...), or, in a netlist of muxes only, the first MUX2 has its
+/// data inputs swapped.
+fn inject_bug(netlist: &str) -> String {
+    const SWAP: [(&str, &str); 6] = [
+        ("NAND2 ", "AND2 "),
+        ("AND2 ", "NAND2 "),
+        ("NOR2 ", "OR2 "),
+        ("OR2 ", "NOR2 "),
+        ("XOR2 ", "XNOR2 "),
+        ("XNOR2 ", "XOR2 "),
+    ];
+    let lines: Vec<&str> = netlist.lines().collect();
+    let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    for (k, l) in lines.iter().enumerate() {
+        let t = l.trim_start();
+        if let Some((from, to)) = SWAP.iter().find(|(f, _)| t.starts_with(f)) {
+            out[k] = l.replacen(from, to, 1);
+            return out.join("\n") + "\n";
+        }
+    }
+    let k = lines
+        .iter()
+        .position(|l| l.trim_start().starts_with("MUX2 "))
+        .expect("the netlist has a two-input gate or a MUX2 to change");
+    for line in out.iter_mut().skip(k + 1).take(4) {
+        if line.contains(".A(") {
+            *line = line.replacen(".A(", ".B(", 1);
+        } else if line.contains(".B(") {
+            *line = line.replacen(".B(", ".A(", 1);
+        }
+    }
+    out.join("\n") + "\n"
+}
+
+/// Formal equivalence of a block's RTL and its mapped netlist, and a netlist with one gate
+/// changed must be told apart.
+fn prove(cfg: &str, kind: &str, limit_s: u64) {
+    let work = tempfile::tempdir().unwrap();
+    let lib = synth::default_liberty();
+    let u = build(&load(cfg), Unit::Proposed).unwrap();
+    let module = format!("proposed_{kind}");
+    let files = synth::closure(&u.rtl, &module);
+    let cost = synth::synthesize(&files, &module, &lib, &work.path().join("synth")).unwrap();
+    let limit = std::time::Duration::from_secs(limit_s);
+    let e = gates::equivalence(
+        &files,
+        &module,
+        &cost.netlist,
+        &lib,
+        &work.path().join("eq"),
+        limit,
+    )
+    .unwrap();
+    eprintln!(
+        "{cfg} {module}: {:?} ({} AIG nodes) in {:.1} s",
+        e.verdict, e.miter_nodes, e.seconds
+    );
+    assert_eq!(
+        e.verdict,
+        Verdict::Proved,
+        "{cfg} {module}: RTL and netlist not proved equal"
+    );
+    let bad = gates::equivalence(
+        &files,
+        &module,
+        &inject_bug(&cost.netlist),
+        &lib,
+        &work.path().join("bug"),
+        limit,
+    )
+    .unwrap();
+    eprintln!(
+        "{cfg} {module} with one gate changed: {:?} in {:.1} s",
+        bad.verdict, bad.seconds
+    );
+    assert_eq!(
+        bad.verdict,
+        Verdict::Differs,
+        "{cfg} {module}: a netlist with one gate changed was not told apart"
+    );
+}
+
+#[test]
+fn normal_mux_is_formally_equivalent_at_every_shipped_config() {
+    if !tools_here() {
+        return;
+    }
+    for cfg in ["minimal", "default", "wide"] {
+        prove(cfg, "normal_mux", 60);
+    }
+}
+
+#[test]
+fn minimal_normalizer_is_formally_equivalent() {
+    if !tools_here() {
+        return;
+    }
+    prove("minimal", "normalizer", 600);
+}
