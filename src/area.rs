@@ -664,3 +664,54 @@ fn write_report(
     );
     Ok(())
 }
+
+/// `bumpmux equiv`: prove one block's mapped netlist equal to its RTL.
+pub fn cmd_equiv(cfg: &Resolved, unit: Unit, kind: &str, limit: u64, work: &Path) -> Result<()> {
+    let u = rtlgen::flow::build(cfg, unit)?;
+    let instances = area::instances(&u.rtl);
+    let Some((module, _)) = instances.iter().find(|(_, inst)| {
+        inst.trim_end_matches(|c: char| c.is_ascii_digit())
+            .trim_end_matches('_')
+            == kind
+    }) else {
+        let kinds: std::collections::BTreeSet<String> = instances
+            .iter()
+            .map(|(_, i)| {
+                i.trim_end_matches(|c: char| c.is_ascii_digit())
+                    .trim_end_matches('_')
+                    .to_string()
+            })
+            .collect();
+        bail!(
+            "unit `{unit}` of config `{}` has no block `{kind}`; its blocks are: {}",
+            cfg.name,
+            kinds.into_iter().collect::<Vec<_>>().join(", ")
+        );
+    };
+    let lib = rtlgen::synth::default_liberty();
+    let files = rtlgen::synth::closure(&u.rtl, module);
+    let dir = work.join(&cfg.name).join(module);
+    let cost = rtlgen::synth::synthesize(&files, module, &lib, &dir.join("synth"))?;
+    let e = gates::equivalence(
+        &files,
+        module,
+        &cost.netlist,
+        &lib,
+        &dir.join("miter"),
+        std::time::Duration::from_secs(limit),
+    )?;
+    crate::print_out(&format!(
+        "{module} ({} cells, {:.1} GE) against its RTL: {:?} ({} AIG nodes in the miter, {:.1} s, limit {limit} s)\n  work directory: {}\n",
+        cost.cells,
+        cost.area_ge,
+        e.verdict,
+        e.miter_nodes,
+        e.seconds,
+        dir.display()
+    ));
+    match e.verdict {
+        gates::Verdict::Proved => Ok(()),
+        gates::Verdict::Differs => bail!("{module}: the netlist differs from the RTL"),
+        gates::Verdict::Undecided => bail!("{module}: undecided within {limit} s"),
+    }
+}

@@ -127,8 +127,9 @@ enum Cmd {
         work: PathBuf,
         /// Also re-verify the gate-level netlists: run the extremes plus N random model
         /// vectors through every unit with its blocks replaced by their mapped netlists,
-        /// in Verilator, and N/20 in Icarus Verilog (with cell models from the Liberty
-        /// functions). Exits non-zero on any mismatch.
+        /// in Verilator, and N/200 in Icarus Verilog (with cell models from the Liberty
+        /// functions; it simulates a default-config netlist at a few vectors a second).
+        /// Exits non-zero on any mismatch.
         #[arg(long, value_name = "N")]
         gate_level: Option<u64>,
         /// Write the committed report instead of printing: FILE.md, FILE-blocks.svg (GE
@@ -139,6 +140,27 @@ enum Cmd {
         /// Vector widths of the report's width series (14 is configs/default.toml).
         #[arg(long, value_delimiter = ',', default_value = "8,10,12,14,16")]
         series: Vec<i64>,
+    },
+    /// Formally prove a block's mapped netlist equal to its RTL.
+    ///
+    /// Synthesizes the block to lib/bumpmux_ge.lib, builds a miter of RTL and netlist in
+    /// Yosys and lets ABC's `iprove` decide it. Prints Proved, Differs or Undecided (the
+    /// time limit ran out). Muxes and adders prove in seconds; multipliers are hard for
+    /// SAT, so a normalizer takes minutes at the minimal config.
+    Equiv {
+        /// Width config (TOML).
+        #[arg(long, short)]
+        config: PathBuf,
+        #[arg(long, short, default_value = "proposed")]
+        unit: Unit,
+        /// Block kind: normal_mux, normalizer, dot, interpolator, ...
+        #[arg(long, short)]
+        block: String,
+        /// Give up after this many seconds.
+        #[arg(long, default_value_t = 600)]
+        limit: u64,
+        #[arg(long, default_value = "out/equiv")]
+        work: PathBuf,
     },
     /// Measure fragments per second of the model's readings against an f32 shader.
     ///
@@ -322,13 +344,20 @@ fn main() {
             let opts = area::AreaOpts {
                 format,
                 work: &work.join(&cfg.name),
-                gate_level: gates.map(|n| (n / 20, n)),
+                gate_level: gates.map(|n| (n / 200, n)),
                 report: report.clone(),
                 series: series.clone(),
                 config_path: &c,
             };
             area::cmd_area(&cfg, &units, &opts)
         }),
+        Cmd::Equiv {
+            config,
+            unit,
+            block,
+            limit,
+            work,
+        } => load(config).and_then(|cfg| area::cmd_equiv(&cfg, *unit, block, *limit, work)),
         Cmd::CheckConfig { config, all } => {
             load(config).and_then(|cfg| check_config::run(&cfg, *all))
         }

@@ -1,5 +1,5 @@
 //! Cross-checks of the RTL against the model in real simulators: the shipped configs with
-//! 100,000 random vectors plus the extremes in Icarus Verilog and Verilator, 20 seeded
+//! 100,000 random vectors plus the extremes in Verilator and 25,000 in Icarus Verilog, 20 seeded
 //! random configs in Verilator (and a subset in Icarus), lint of every emitted module, the
 //! committed `rtl_out/`, determinism, and a deliberate 1-LSB error that must be caught.
 //!
@@ -134,16 +134,20 @@ fn shipped_configs_are_bit_exact_in_icarus_and_verilator() {
     for name in ["default", "minimal", "wide"] {
         let cfg = load(name);
         for unit in cfg.units.clone() {
-            jobs.push(Job {
-                cfg: cfg.clone(),
-                unit,
-                count: 100_000,
-                sims: vec![Simulator::Icarus, Simulator::Verilator],
-                text: None,
-            });
+            // Icarus runs about 1.5k vectors/s, Verilator 50k/s: Icarus gets a quarter of
+            // the vectors so that CI stays short.
+            for (count, sim) in [(100_000, Simulator::Verilator), (25_000, Simulator::Icarus)] {
+                jobs.push(Job {
+                    cfg: cfg.clone(),
+                    unit,
+                    count,
+                    sims: vec![sim],
+                    text: None,
+                });
+            }
         }
     }
-    assert_eq!(jobs.len(), 9);
+    assert_eq!(jobs.len(), 18);
     let failures = run_jobs(jobs, work.path());
     if !failures.is_empty() {
         let _ = work.keep();

@@ -239,7 +239,10 @@ pub fn shade<D: Datapath>(d: &mut D, cfg: &Resolved, unit: Unit) {
     }
 }
 
-fn shade_inputs<D: Datapath>(
+/// The unit-length shading normal: the interpolated N (phong), the normal mux's choice
+/// of filtered normal-map texel or N (proposed), or Blinn's perturbed N (classic), through
+/// the N normalizer. [`shade_inputs`] calls it, so it is the same datapath the unit runs.
+pub fn shading_normal<D: Datapath>(
     d: &mut D,
     cfg: &Resolved,
     unit: Unit,
@@ -276,7 +279,17 @@ fn shade_inputs<D: Datapath>(
             blocks::classic_perturb(d, &n_interp, &pu, &pv, &g[0], &g[1], c)
         }
     };
-    let n = blocks::normalizer(d, &n_src, &cfg.normalizer);
+    blocks::normalizer(d, &n_src, &cfg.normalizer)
+}
+
+fn shade_inputs<D: Datapath>(
+    d: &mut D,
+    cfg: &Resolved,
+    unit: Unit,
+    ins: &FragmentInputs<D::Sig>,
+) -> [D::Sig; 3] {
+    let ip = &cfg.interp;
+    let n = shading_normal(d, cfg, unit, ins);
     let l_interp = blocks::interpolator(d, &ins.l, &ins.w1, &ins.w2, ip.out);
     let l = blocks::normalizer(d, &l_interp, &cfg.normalizer);
     let diffuse = blocks::dot(d, &n, &l, cfg.dot);

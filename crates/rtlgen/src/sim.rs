@@ -188,6 +188,10 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
                 "sim",
                 "-Wno-fatal",
                 "-O1",
+                // Verilator 5.006's bit-op-tree constant folding mis-simulates mapped
+                // gate-level netlists (XOR/adder trees; cf. verilator#4709 and #4842):
+                // 876 of 2019 minimal phong vectors wrong with it, none without.
+                "-fno-const-bit-op-tree",
                 param.as_str(),
             ];
             args.extend(names.iter().map(String::as_str));
