@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 mod area;
 mod bench;
 mod check_config;
+mod render;
 mod rtl;
 
 #[derive(Parser)]
@@ -54,6 +55,10 @@ enum Cmd {
         /// Output directory.
         #[arg(long, short, default_value = "out/vectors")]
         out: PathBuf,
+        /// Write a scene's fragments (every covered pixel of every frame) instead of
+        /// random vectors; --count and --seed are then unused.
+        #[arg(long)]
+        scene: Option<PathBuf>,
     },
     /// Generate Verilog for the config's units (or one unit), with testbenches.
     ///
@@ -103,6 +108,33 @@ enum Cmd {
         /// Skip the IR-interpreter reading.
         #[arg(long)]
         no_interp: bool,
+        /// Run a scene's fragments (real scene traffic) instead of random vectors.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+    },
+    /// Render a scene with the f64 reference and the bit-true units.
+    ///
+    /// Writes to DIR: reference.png, <unit>.png, <unit>_reference.png, <unit>_error.png
+    /// (|bit-true − reference| amplified), <unit>_frame<k>.png for a moving light,
+    /// contact_sheet.png (all side by side, labelled), normal_map.png, height_map.png,
+    /// metrics.json and metrics.md (PSNR, max LSB, % exact, shading-normal angle error).
+    /// Prints the metrics and the throughput of each reading.
+    Render {
+        /// Scene (TOML), e.g. configs/scenes/brick_wall.toml.
+        #[arg(long, short)]
+        scene: PathBuf,
+        /// Width config (TOML).
+        #[arg(long, short, default_value = "configs/default.toml")]
+        config: PathBuf,
+        /// Output directory (default: out/render/<scene>).
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Units, comma-separated (default: every unit the config enables).
+        #[arg(long, value_delimiter = ',')]
+        units: Vec<Unit>,
+        /// Error-map gain: one output LSB shows as this many grey levels.
+        #[arg(long, default_value_t = 32.0)]
+        gain: f64,
     },
     /// Synthesize the units with Yosys and report cells, GE, transistors and depth.
     ///
@@ -219,12 +251,35 @@ pub fn progress(total: u64, what: &str) -> ProgressBar {
     pb
 }
 
-fn cmd_vectors(config: &Path, unit: Unit, count: u64, seed: u64, out: &Path) -> Result<()> {
+/// The quantized fragments of a scene, as vectors for `unit`.
+pub fn scene_vectors(path: &Path, cfg: &Resolved, unit: Unit) -> Result<Vec<Vec<i128>>> {
+    let sc = scene::load(path)?;
+    let prep = scene::render::prepare(&sc, cfg)?;
+    Ok(prep.vectors(unit))
+}
+
+fn cmd_vectors(
+    config: &Path,
+    unit: Unit,
+    count: u64,
+    seed: u64,
+    out: &Path,
+    scene: Option<&Path>,
+) -> Result<()> {
     let cfg = load(config)?;
+    let rows = match scene {
+        Some(p) => Some(scene_vectors(p, &cfg, unit)?),
+        None => None,
+    };
+    let stream = match &rows {
+        Some(r) => hwmodel::vectors::Stream::Given(r),
+        None => hwmodel::vectors::Stream::Random { count, seed },
+    };
+    let count = rows.as_ref().map(|r| r.len() as u64).unwrap_or(count);
     let pb = progress(count, "vectors");
     let start = std::time::Instant::now();
     let (layout, summary) =
-        hwmodel::vectors::write_set(&cfg, unit, count, seed, out, &|n| pb.set_position(n))?;
+        hwmodel::vectors::write_vectors(&cfg, unit, stream, out, &|n| pb.set_position(n))?;
     pb.finish_and_clear();
     let s = &summary.all;
     println!(
@@ -263,7 +318,29 @@ fn main() {
             count,
             seed,
             out,
-        } => cmd_vectors(config, *unit, *count, *seed, out),
+            scene,
+        } => cmd_vectors(config, *unit, *count, *seed, out, scene.as_deref()),
+        Cmd::Render {
+            scene,
+            config,
+            out,
+            units,
+            gain,
+        } => load(config).and_then(|cfg| {
+            let name = scene
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let out = out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("out/render").join(name));
+            let o = render::RenderOpts {
+                out: &out,
+                units: units.clone(),
+                gain: *gain,
+            };
+            render::cmd_render(scene, &cfg, &o).map(|_| ())
+        }),
         Cmd::Bench {
             config,
             unit,
@@ -295,6 +372,7 @@ fn main() {
             work,
             vcd,
             no_interp,
+            scene,
         } => config_arg(config_pos, config).and_then(|c| {
             let cfg = load(&c)?;
             let sims: Vec<rtlgen::sim::Simulator> = match sim.as_str() {
@@ -316,6 +394,7 @@ fn main() {
                     work: &w,
                     vcd: *vcd,
                     interp: !*no_interp,
+                    scene: scene.as_deref(),
                 };
                 ok &= rtl::cmd_verify(&cfg, u, &o)?;
             }

@@ -65,6 +65,8 @@ pub struct VerifyOptions<'a> {
     pub work: &'a Path,
     pub vcd: bool,
     pub interp: bool,
+    /// Scene traffic instead of random vectors (after the extremes set).
+    pub scene: Option<&'a Path>,
 }
 
 pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool> {
@@ -72,18 +74,34 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
     let u = build(cfg, unit)?;
     let vec_dir = o.work.join("vectors");
     let t = Instant::now();
+    let scene_rows = match o.scene {
+        Some(p) => Some(crate::scene_vectors(p, cfg, unit)?),
+        None => None,
+    };
+    let stream = match &scene_rows {
+        Some(rows) => vectors::Stream::Given(rows),
+        None => vectors::Stream::Random {
+            count: o.count,
+            seed: o.seed,
+        },
+    };
     let pb = crate::progress(o.count, "vectors");
-    let (layout, summary) = vectors::write_set(cfg, unit, o.count, o.seed, &vec_dir, &|n| {
-        pb.set_position(n)
-    })?;
+    let (layout, summary) =
+        vectors::write_vectors(cfg, unit, stream, &vec_dir, &|n| pb.set_position(n))?;
     pb.finish_and_clear();
     let mut out = format!(
-        "{} {unit}: {} vectors ({} extremes + {} random, seed {}), model {:.1} s; latency {} cycle(s)\n",
+        "{} {unit}: {} vectors ({} extremes + {}), model {:.1} s; latency {} cycle(s)\n",
         cfg.name,
         layout.vectors,
         layout.extremes,
-        o.count,
-        o.seed,
+        match o.scene {
+            Some(p) => format!(
+                "{} fragments of scene {}",
+                layout.vectors - layout.extremes,
+                p.display()
+            ),
+            None => format!("{} random, seed {}", o.count, o.seed),
+        },
         t.elapsed().as_secs_f64(),
         u.rtl.latency
     );

@@ -47,6 +47,13 @@ impl<'a> Model<'a> {
         let o = self.eval.outputs();
         [o[0], o[1], o[2]]
     }
+    /// The bit-true unit-length shading normal (the N normalizer's output) for one vector.
+    pub fn eval_normal(&mut self, raws: &[i128]) -> [f64; 3] {
+        self.eval.load(raws);
+        let ins = crate::units::read_inputs(&mut self.eval, self.cfg, self.unit);
+        let n = crate::units::shading_normal(&mut self.eval, self.cfg, self.unit, &ins);
+        n.map(|x| x.to_f64())
+    }
     /// Quantize real-valued inputs into codes, in port order (round to nearest, saturate).
     pub fn quantize(&self, ins: &FragmentInputs<f64>) -> Vec<i128> {
         let mut raws = Vec::with_capacity(self.ports.inputs.len());
@@ -645,6 +652,29 @@ pub fn write_set(
     dir: &std::path::Path,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Layout, Summary), VectorsError> {
+    write_vectors(cfg, unit, Stream::Random { count, seed }, dir, progress)
+}
+
+/// What follows the extremes set in a vector file.
+pub enum Stream<'a> {
+    /// `count` seeded random fragments.
+    Random { count: u64, seed: u64 },
+    /// Given input codes, in order: for example a scene's fragments.
+    Given(&'a [Vec<i128>]),
+}
+
+/// [`write_set`] for any [`Stream`].
+pub fn write_vectors(
+    cfg: &Resolved,
+    unit: Unit,
+    stream: Stream,
+    dir: &std::path::Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Layout, Summary), VectorsError> {
+    let (count, seed, given) = match stream {
+        Stream::Random { count, seed } => (count, seed, None),
+        Stream::Given(rows) => (rows.len() as u64, 0, Some(rows)),
+    };
     use rayon::prelude::*;
     use std::io::Write;
     if !cfg.has(unit) {
@@ -725,7 +755,14 @@ pub fn write_set(
                 |m, c| {
                     let len = (count - c * CHUNK as u64).min(CHUNK as u64) as usize;
                     let mut st = Stats::default();
-                    let rows = random_chunk(m, seed, c, len)
+                    let raws = match given {
+                        Some(g) => {
+                            let at = (c * CHUNK as u64) as usize;
+                            g[at..at + len].to_vec()
+                        }
+                        None => random_chunk(m, seed, c, len),
+                    };
+                    let rows = raws
                         .into_iter()
                         .map(|raws| {
                             let (got, want) = evaluate(m, &raws);

@@ -1,0 +1,425 @@
+//! `render`: the f64 reference and the bit-true units over a scene, error maps, a labelled
+//! contact sheet and image metrics. Shading is parallel over tiles of rows with rayon.
+
+use crate::format::{FilterNeed, Scene, SceneError};
+use crate::height::HeightField;
+use crate::maps::{self, Maps};
+use crate::raster::{self, Inputs, Raster};
+use crate::surface::{self, Geometry, Mesh};
+use hwmodel::config::{Filter, Resolved};
+use hwmodel::reference;
+use hwmodel::units::Unit;
+use hwmodel::vectors::Model;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Rows per rayon task.
+const TILE_ROWS: usize = 8;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Input(#[from] raster::InputError),
+    #[error("scene `{scene}` needs at least {need:?} texture filtering; config `{config}` has {has:?} (its [features] filter)")]
+    Filter {
+        scene: String,
+        config: String,
+        need: FilterNeed,
+        has: Filter,
+    },
+    #[error("config `{0}` enables none of phong, proposed and classic")]
+    NoUnits(String),
+    #[error("cannot encode `{path}`: {reason}")]
+    Encode { path: String, reason: String },
+}
+
+/// A prepared scene: geometry, maps and raster, shared by every unit and frame.
+pub struct Prepared<'a> {
+    pub scene: &'a Scene,
+    pub cfg: &'a Resolved,
+    pub mesh: Mesh,
+    pub maps: Option<Maps>,
+    pub height: Option<HeightField>,
+    pub raster: Raster,
+    pub exponent: Option<f64>,
+}
+
+fn filter_rank(f: Filter) -> FilterNeed {
+    match f {
+        Filter::Nearest => FilterNeed::Nearest,
+        Filter::Bilinear => FilterNeed::Bilinear,
+        Filter::Trilinear => FilterNeed::Trilinear,
+    }
+}
+
+pub fn prepare<'a>(scene: &'a Scene, cfg: &'a Resolved) -> Result<Prepared<'a>, RenderError> {
+    if let Some(b) = &scene.bump {
+        if filter_rank(cfg.texture.filter) < b.filter {
+            return Err(RenderError::Filter {
+                scene: scene.name.clone(),
+                config: cfg.name.clone(),
+                need: b.filter,
+                has: cfg.texture.filter,
+            });
+        }
+    }
+    let exponent = raster::exponent_input(cfg, scene.material.exponent)?;
+    let g = Geometry::new(&scene.surface);
+    let mesh = surface::tessellate(&g);
+    let (height, maps) = match &scene.bump {
+        Some(b) => {
+            let h = HeightField::from_bump(b, &scene.dir)?;
+            let gmax = cfg
+                .classic
+                .as_ref()
+                .map(|c| c.gradient.max_value())
+                .unwrap_or(1.0);
+            let m = maps::build(&g, &h, b, gmax);
+            (Some(h), Some(m))
+        }
+        None => (None, None),
+    };
+    let map_size = scene
+        .bump
+        .as_ref()
+        .map(|b| b.map_size as f64)
+        .unwrap_or(1.0);
+    let raster = raster::rasterize(scene, &mesh, map_size);
+    Ok(Prepared {
+        scene,
+        cfg,
+        mesh,
+        maps,
+        height,
+        raster,
+        exponent,
+    })
+}
+
+impl Prepared<'_> {
+    fn inputs(&self) -> Inputs<'_> {
+        Inputs {
+            scene: self.scene,
+            cfg: self.cfg,
+            mesh: &self.mesh,
+            maps: self.maps.as_ref(),
+            exponent: self.exponent,
+        }
+    }
+
+    /// The exact inputs of every covered pixel of one frame, in pixel order.
+    pub fn fragments(
+        &self,
+        unit: Unit,
+        frame: u32,
+    ) -> Vec<(usize, hwmodel::units::FragmentInputs<f64>)> {
+        let vd = raster::vertex_data(self.scene, &self.mesh, frame);
+        let inp = self.inputs();
+        self.raster
+            .samples
+            .iter()
+            .enumerate()
+            .filter_map(|(k, s)| s.as_ref().map(|s| (k, inp.fragment(unit, &vd, s))))
+            .collect()
+    }
+
+    /// Quantized input codes of every covered pixel of every frame: scene traffic for
+    /// `vectors --scene`.
+    pub fn vectors(&self, unit: Unit) -> Vec<Vec<i128>> {
+        let model = Model::new(self.cfg, unit);
+        (0..self.scene.image.frames)
+            .flat_map(|f| self.fragments(unit, f))
+            .map(|(_, ins)| model.quantize(&ins))
+            .collect()
+    }
+}
+
+/// One unit's shaded frame: output codes per pixel (background 0), reference codes, and
+/// the shading normals.
+pub struct Shaded {
+    pub width: usize,
+    pub height: usize,
+    pub codes: Vec<[i128; 3]>,
+    pub reference: Vec<[i128; 3]>,
+    pub covered: Vec<bool>,
+    /// Angle between the bit-true and the reference shading normal, degrees.
+    pub angle: Vec<f64>,
+}
+
+/// The f64 reference of one frame: exact inputs, exact mathematics, then the output
+/// quantizer. Codes and shading normals per pixel.
+pub fn shade_reference(p: &Prepared, unit: Unit, frame: u32) -> Vec<([i128; 3], glam::DVec3)> {
+    let vd = raster::vertex_data(p.scene, &p.mesh, frame);
+    let inp = p.inputs();
+    let w = p.raster.width;
+    let mut out = vec![([0i128; 3], glam::DVec3::ZERO); p.raster.samples.len()];
+    out.par_chunks_mut(w * TILE_ROWS)
+        .enumerate()
+        .for_each(|(tile, rows)| {
+            for (i, px) in rows.iter_mut().enumerate() {
+                if let Some(s) = &p.raster.samples[tile * w * TILE_ROWS + i] {
+                    let ins = inp.fragment(unit, &vd, s);
+                    let r = reference::shade_inputs(p.cfg, unit, &ins);
+                    *px = (reference::output_codes(p.cfg, &r), r.normal);
+                }
+            }
+        });
+    out
+}
+
+/// Seconds spent in the two passes of [`shade`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Timing {
+    pub reference_s: f64,
+    pub bit_true_s: f64,
+}
+
+/// The bit-true unit and its f64 reference over one frame, each pass timed.
+pub fn shade(
+    p: &Prepared,
+    unit: Unit,
+    frame: u32,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Shaded, Timing) {
+    let t0 = std::time::Instant::now();
+    let refs = shade_reference(p, unit, frame);
+    let reference_s = t0.elapsed().as_secs_f64();
+    let t1 = std::time::Instant::now();
+    let vd = raster::vertex_data(p.scene, &p.mesh, frame);
+    let inp = p.inputs();
+    let (w, h) = (p.raster.width, p.raster.height);
+    let mut px: Vec<([i128; 3], glam::DVec3)> = vec![([0; 3], glam::DVec3::ZERO); w * h];
+    px.par_chunks_mut(w * TILE_ROWS).enumerate().for_each_init(
+        || Model::new(p.cfg, unit),
+        |model, (tile, rows)| {
+            for (i, out) in rows.iter_mut().enumerate() {
+                let Some(s) = &p.raster.samples[tile * w * TILE_ROWS + i] else {
+                    continue;
+                };
+                let raws = model.quantize(&inp.fragment(unit, &vd, s));
+                *out = (
+                    model.eval(&raws),
+                    glam::DVec3::from(model.eval_normal(&raws)),
+                );
+            }
+            progress(rows.len() as u64);
+        },
+    );
+    let bit_true_s = t1.elapsed().as_secs_f64();
+    let angle = px
+        .iter()
+        .zip(&refs)
+        .map(|((_, n), (_, r))| {
+            if n.length() > 0.0 && r.length() > 0.0 {
+                n.normalize().dot(*r).clamp(-1.0, 1.0).acos().to_degrees()
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    (
+        Shaded {
+            width: w,
+            height: h,
+            codes: px.iter().map(|x| x.0).collect(),
+            reference: refs.iter().map(|x| x.0).collect(),
+            covered: p.raster.samples.iter().map(Option::is_some).collect(),
+            angle,
+        },
+        Timing {
+            reference_s,
+            bit_true_s,
+        },
+    )
+}
+
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+pub struct Metrics {
+    pub unit: String,
+    pub fragments: u64,
+    /// Over covered pixels, all three channels, peak = the largest output code.
+    pub psnr_db: f64,
+    pub max_abs_lsb: u64,
+    pub pct_exact: f64,
+    pub mean_angle_deg: f64,
+    pub max_angle_deg: f64,
+}
+
+pub fn metrics(unit: Unit, frames: &[Shaded], peak: f64) -> Metrics {
+    let (mut n, mut se, mut max, mut exact, mut asum, mut amax) =
+        (0u64, 0f64, 0u64, 0u64, 0f64, 0f64);
+    for s in frames {
+        for k in 0..s.codes.len() {
+            if !s.covered[k] {
+                continue;
+            }
+            n += 1;
+            let mut all = true;
+            for c in 0..3 {
+                let d = (s.codes[k][c] - s.reference[k][c]).unsigned_abs() as u64;
+                se += (d * d) as f64;
+                max = max.max(d);
+                all &= d == 0;
+            }
+            exact += all as u64;
+            asum += s.angle[k];
+            amax = amax.max(s.angle[k]);
+        }
+    }
+    let mse = se / (3 * n.max(1)) as f64;
+    let psnr = if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (peak * peak / mse).log10()
+    };
+    let round = |x: f64, d: i32| {
+        let m = 10f64.powi(d);
+        (x * m).round() / m
+    };
+    Metrics {
+        unit: unit.name().into(),
+        fragments: n,
+        psnr_db: if psnr.is_finite() {
+            round(psnr, 3)
+        } else {
+            999.0
+        },
+        max_abs_lsb: max,
+        pct_exact: round(100.0 * exact as f64 / n.max(1) as f64, 3),
+        mean_angle_deg: round(asum / n.max(1) as f64, 5),
+        max_angle_deg: round(amax, 5),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Images.
+
+pub type Rgb = image::RgbImage;
+
+fn to8(code: i128, peak: f64) -> u8 {
+    ((code.max(0) as f64) * 255.0 / peak)
+        .round()
+        .clamp(0.0, 255.0) as u8
+}
+
+pub fn image_of(codes: &[[i128; 3]], w: usize, h: usize, peak: f64) -> Rgb {
+    Rgb::from_fn(w as u32, h as u32, |x, y| {
+        let c = codes[y as usize * w + x as usize];
+        image::Rgb([to8(c[0], peak), to8(c[1], peak), to8(c[2], peak)])
+    })
+}
+
+/// |bit-true − reference| per channel, amplified `gain` times (in output LSBs).
+pub fn error_image(s: &Shaded, gain: f64) -> Rgb {
+    Rgb::from_fn(s.width as u32, s.height as u32, |x, y| {
+        let k = y as usize * s.width + x as usize;
+        let d = |c: usize| {
+            ((s.codes[k][c] - s.reference[k][c]).unsigned_abs() as f64 * gain).min(255.0) as u8
+        };
+        image::Rgb([d(0), d(1), d(2)])
+    })
+}
+
+fn draw_text(img: &mut Rgb, x0: u32, y0: u32, text: &str, scale: u32) {
+    use font8x8::UnicodeFonts;
+    let mut x = x0;
+    for ch in text.chars() {
+        let glyph = font8x8::BASIC_FONTS.get(ch).unwrap_or([0; 8]);
+        for (row, bits) in glyph.iter().enumerate() {
+            for col in 0..8 {
+                if bits >> col & 1 == 1 {
+                    for dy in 0..scale {
+                        for dx in 0..scale {
+                            let (px, py) = (x + col * scale + dx, y0 + row as u32 * scale + dy);
+                            if px < img.width() && py < img.height() {
+                                img.put_pixel(px, py, image::Rgb([255, 255, 255]));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        x += 8 * scale;
+    }
+}
+
+/// Tiles in a grid with a label strip above each.
+pub fn contact_sheet(rows: &[Vec<(String, Option<&Rgb>)>], w: u32, h: u32) -> Rgb {
+    let label = 22;
+    let pad = 4;
+    let cols = rows.iter().map(|r| r.len()).max().unwrap_or(1) as u32;
+    let mut sheet = Rgb::from_pixel(
+        cols * (w + pad) + pad,
+        rows.len() as u32 * (h + label + pad) + pad,
+        image::Rgb([32, 32, 40]),
+    );
+    let longest = rows
+        .iter()
+        .flatten()
+        .map(|(n, _)| n.len() as u32)
+        .max()
+        .unwrap_or(0);
+    let scale = if longest * 16 <= w { 2 } else { 1 };
+    for (r, row) in rows.iter().enumerate() {
+        for (c, (name, img)) in row.iter().enumerate() {
+            let (x0, y0) = (
+                pad + c as u32 * (w + pad),
+                pad + r as u32 * (h + label + pad),
+            );
+            draw_text(&mut sheet, x0 + 2, y0 + 3, name, scale);
+            if let Some(img) = img {
+                image::imageops::overlay(&mut sheet, *img, x0 as i64, (y0 + label) as i64);
+            }
+        }
+    }
+    sheet
+}
+
+pub fn write_png(img: &Rgb, path: &Path) -> Result<(), RenderError> {
+    let mut bytes = Vec::new();
+    img.write_with_encoder(image::codecs::png::PngEncoder::new(&mut bytes))
+        .map_err(|e| RenderError::Encode {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+    hwmodel::outfile::write_atomic(path, &bytes).map_err(|source| {
+        SceneError::Write {
+            path: path.display().to_string(),
+            source,
+        }
+        .into()
+    })
+}
+
+/// The normal map's level 0 as a picture: (n + 1) / 2 in RGB.
+pub fn normal_map_image(m: &Maps) -> Rgb {
+    let l = &m.normal[0];
+    Rgb::from_fn(l.size as u32, l.size as u32, |x, y| {
+        // Row 0 of the picture is v = 1, so the map reads the way the surface does.
+        let t = l.texels[(l.size - 1 - y as usize) * l.size + x as usize];
+        let c = |v: f64| ((v + 1.0) * 127.5).round().clamp(0.0, 255.0) as u8;
+        image::Rgb([c(t[0]), c(t[1]), c(t[2])])
+    })
+}
+
+pub fn height_image(h: &HeightField, b: &crate::format::Bump) -> Rgb {
+    let m = b.map_size;
+    Rgb::from_fn(m, m, |x, y| {
+        let (u, v) = (
+            (x as f64 + 0.5) / m as f64,
+            1.0 - (y as f64 + 0.5) / m as f64,
+        );
+        let g = (h.at(u * b.repeat[0], v * b.repeat[1]) * 255.0)
+            .round()
+            .clamp(0.0, 255.0) as u8;
+        image::Rgb([g, g, g])
+    })
+}
+
+/// Where render writes each file.
+pub fn out_path(dir: &Path, name: &str) -> PathBuf {
+    dir.join(name)
+}
