@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Regenerate the committed reports: reports/area-default.md with its charts (Yosys synthesis,
+# gate-level re-verification and the width series; about 15 minutes on 2 cores), and for
+# every shipped scene its contact sheet and metrics under reports/scenes/<scene>/.
+# Usage: scripts/gen-reports.sh [area|scenes]   (default: both)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --quiet
+B=target/release/bumpmux
+what="${1:-all}"
+if [[ "$what" == all || "$what" == scenes ]]; then
+  for s in configs/scenes/*.toml; do
+    n=$(basename "$s" .toml)
+    $B render --scene "$s" --config configs/default.toml --out "out/render/$n" > /dev/null
+    mkdir -p "reports/scenes/$n"
+    cp "out/render/$n/contact_sheet.png" "out/render/$n/metrics.md" "out/render/$n/metrics.json" "reports/scenes/$n/"
+    echo "reports/scenes/$n"
+  done
+fi
+if [[ "$what" == all || "$what" == area ]]; then
+  bash scripts/ensure-tools.sh
+  $B area --config configs/default.toml --report reports/area-default.md --work out/area-report
+fi
