@@ -136,3 +136,135 @@ fn check_config_lists_every_unit_and_lut() {
         assert!(s.contains(want), "missing {want}");
     }
 }
+
+/// Two frames of a square of side 53..=56 pixels.
+fn square_wall(fragments: u64) -> bool {
+    let n = fragments / 2;
+    let side = (n as f64).sqrt().round() as u64;
+    fragments.is_multiple_of(2) && side * side == n && (53..=56).contains(&side)
+}
+
+/// A small scene for command-line tests: the shipped brick wall at 64 x 64, one frame.
+fn small_scene(dir: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenes/brick_wall.toml"),
+    )
+    .unwrap()
+    .replace("width = 256", "width = 64")
+    .replace("height = 256", "height = 64")
+    .replace("frames = 4", "frames = 2")
+    .replace("map_size = 256", "map_size = 64");
+    let p = dir.join("small_wall.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn render_writes_images_metrics_and_is_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = small_scene(dir.path());
+    let run = |out: &str| {
+        let o = bumpmux()
+            .args(["render", "--scene"])
+            .arg(&scene)
+            .args(["--config", "configs/default.toml", "--out"])
+            .arg(dir.path().join(out))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let text = run("a");
+    assert!(
+        text.contains("| proposed |") && text.contains("Mpixel/s"),
+        "{text}"
+    );
+    run("b");
+    for f in [
+        "reference.png",
+        "phong.png",
+        "proposed.png",
+        "classic.png",
+        "proposed_error.png",
+        "proposed_frame1.png",
+        "contact_sheet.png",
+        "normal_map.png",
+        "height_map.png",
+        "metrics.json",
+        "metrics.md",
+    ] {
+        let a =
+            std::fs::read(dir.path().join("a").join(f)).unwrap_or_else(|_| panic!("{f} missing"));
+        let b = std::fs::read(dir.path().join("b").join(f)).unwrap();
+        assert!(a == b, "{f} differs between two renders of the same scene");
+    }
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("a/metrics.json")).unwrap()).unwrap();
+    let units = m["units"].as_array().unwrap();
+    assert_eq!(units.len(), 3);
+    for u in units {
+        // The square wall faces the camera, so it covers a square of about 55 pixels a
+        // side (64 x 220 / 256) in each of the two frames.
+        assert!(square_wall(u["fragments"].as_u64().unwrap()), "{u}");
+        assert!(u["psnr_db"].as_f64().unwrap() > 40.0, "{u}");
+    }
+    // No temporary file is left behind.
+    for e in std::fs::read_dir(dir.path().join("a")).unwrap() {
+        let n = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!n.contains(".tmp"), "left behind: {n}");
+    }
+}
+
+#[test]
+fn render_rejects_a_bad_scene_with_key_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_scene(dir.path());
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("k = 0.03", "k = -1.0");
+    std::fs::write(&p, text).unwrap();
+    let o = bumpmux()
+        .args(["render", "--scene"])
+        .arg(&p)
+        .args(["--out"])
+        .arg(dir.path().join("out"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("bump.k") && e.contains("small_wall.toml:"),
+        "{e}"
+    );
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+#[test]
+fn vectors_from_a_scene_are_its_fragments() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = small_scene(dir.path());
+    let o = bumpmux()
+        .args([
+            "vectors",
+            "--config",
+            "configs/default.toml",
+            "--unit",
+            "proposed",
+            "--scene",
+        ])
+        .arg(&scene)
+        .arg("--out")
+        .arg(dir.path().join("v"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let layout: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("v/layout.json")).unwrap()).unwrap();
+    let frags = layout["vectors"].as_u64().unwrap() - layout["extremes"].as_u64().unwrap();
+    assert!(square_wall(frags), "{frags} fragments");
+    let lines = std::fs::read_to_string(dir.path().join("v/inputs.hex"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(lines as u64, layout["vectors"].as_u64().unwrap());
+}

@@ -436,3 +436,38 @@ fn verify_runs_with_a_relative_work_directory() {
         .join("rel/work/minimal/phong/verilator/obj/sim")
         .exists());
 }
+
+/// Real scene traffic through the RTL: every fragment of a small receding floor (trilinear
+/// filtering, a wide LOD range) through the proposed and classic units in Verilator.
+#[test]
+fn scene_fragments_are_bit_exact_in_verilator() {
+    if !simulators() {
+        return;
+    }
+    let here = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("configs/scenes/receding_plane.toml"))
+        .unwrap()
+        .replace("width = 256", "width = 96")
+        .replace("height = 256", "height = 96")
+        .replace("map_size = 512", "map_size = 128");
+    let scene = here.path().join("floor.toml");
+    std::fs::write(&scene, text).unwrap();
+    for unit in ["proposed", "classic"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
+            .arg("verify")
+            .arg(root().join("configs/default.toml"))
+            .args(["--unit", unit, "--sim", "verilator", "--scene"])
+            .arg(&scene)
+            .arg("--work")
+            .arg(here.path().join("work"))
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).to_string()
+            + &String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{text}");
+        assert!(
+            text.contains("fragments of scene") && text.contains(", 0 failed"),
+            "{text}"
+        );
+    }
+}

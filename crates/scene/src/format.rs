@@ -384,10 +384,11 @@ pub fn parse(text: &str, path: &str) -> Result<Scene, SceneError> {
                     "needs at least two (r, z) points".into(),
                 ));
             }
-            if f.profile
-                .iter()
-                .any(|p| !(p[0] > 0.0) || !p[1].is_finite() || !p[0].is_finite())
-            {
+            if f.profile.iter().any(|p| {
+                p[0].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+                    || !p[1].is_finite()
+                    || !p[0].is_finite()
+            }) {
                 return Err(bad(
                     "surface.profile",
                     "every radius must be positive (r = 0 has no normal)".into(),

@@ -341,9 +341,9 @@ impl Inputs<'_> {
         }
         let uv = {
             let mut u = [0.0; 2];
-            for k in 0..3 {
-                u[0] += s.b[k] * self.mesh.uv[t[k]][0];
-                u[1] += s.b[k] * self.mesh.uv[t[k]][1];
+            for (b, &vi) in s.b.iter().zip(&t) {
+                u[0] += b * self.mesh.uv[vi][0];
+                u[1] += b * self.mesh.uv[vi][1];
             }
             u
         };
