@@ -116,7 +116,8 @@ enum Cmd {
     ///
     /// Writes to DIR: reference.png, <unit>.png, <unit>_reference.png, <unit>_error.png
     /// (|bit-true − reference| amplified), <unit>_frame<k>.png for a moving light,
-    /// contact_sheet.png (all side by side, labelled), normal_map.png, height_map.png,
+    /// contact_sheet.png (all side by side, labelled), normal_map.png (level 0),
+    /// normal_map_mips.png (the mip chain), height_map.png,
     /// metrics.json and metrics.md (PSNR, max LSB, % exact, shading-normal angle error).
     /// Prints the metrics and the throughput of each reading.
     Render {

@@ -100,6 +100,10 @@ pub fn cmd_render(scene_path: &Path, cfg: &Resolved, o: &RenderOpts) -> Result<V
     render::write_png(&sheet, &o.out.join("contact_sheet.png"))?;
     if let (Some(m), Some(hf), Some(b)) = (&prep.maps, &prep.height, &sc.bump) {
         render::write_png(&render::normal_map_image(m), &o.out.join("normal_map.png"))?;
+        render::write_png(
+            &render::mip_chain_image(m),
+            &o.out.join("normal_map_mips.png"),
+        )?;
         render::write_png(&render::height_image(hf, b), &o.out.join("height_map.png"))?;
     }
     let file = MetricsFile {

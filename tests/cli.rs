@@ -189,6 +189,7 @@ fn render_writes_images_metrics_and_is_deterministic() {
         "proposed_frame1.png",
         "contact_sheet.png",
         "normal_map.png",
+        "normal_map_mips.png",
         "height_map.png",
         "metrics.json",
         "metrics.md",

@@ -405,6 +405,31 @@ pub fn normal_map_image(m: &Maps) -> Rgb {
     })
 }
 
+/// Every mip level of the normal map side by side (level 0 at the left), each texel
+/// shown as (n + 1) / 2 without renormalizing, as the texture unit stores it.
+pub fn mip_chain_image(m: &Maps) -> Rgb {
+    let size0 = m.normal[0].size as u32;
+    let width: u32 = m.normal.iter().map(|l| l.size as u32 + 2).sum();
+    let mut img = Rgb::from_pixel(width, size0, image::Rgb([32, 32, 40]));
+    let mut x0 = 0;
+    for l in &m.normal {
+        let s = l.size;
+        for y in 0..s {
+            for x in 0..s {
+                let t = l.texels[(s - 1 - y) * s + x];
+                let c = |v: f64| ((v + 1.0) * 127.5).round().clamp(0.0, 255.0) as u8;
+                img.put_pixel(
+                    x0 + x as u32,
+                    y as u32,
+                    image::Rgb([c(t[0]), c(t[1]), c(t[2])]),
+                );
+            }
+        }
+        x0 += s as u32 + 2;
+    }
+    img
+}
+
 pub fn height_image(h: &HeightField, b: &crate::format::Bump) -> Rgb {
     let m = b.map_size;
     Rgb::from_fn(m, m, |x, y| {

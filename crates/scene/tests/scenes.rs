@@ -259,3 +259,34 @@ fn every_shipped_scene_loads_and_rasterizes() {
     }
     assert!(n >= 9, "expected the nine shipped scenes, found {n}");
 }
+
+/// On an unrotated plane the tangent frame is the object frame (T = x, B = y, N = z), so
+/// the object-space variant must store the same map and render the same image.
+#[test]
+fn object_space_equals_tangent_space_on_an_axis_aligned_plane() {
+    let c = cfg("default");
+    let run = |space: &str| {
+        let text = PLANE.replace(
+            "map_size = 64",
+            &format!("map_size = 64\nspace = \"{space}\""),
+        );
+        let s = format::parse(&text, "s.toml").unwrap();
+        let p = render::prepare(&s, &c).unwrap();
+        let texels = p.maps.as_ref().unwrap().normal[0].texels.clone();
+        let (sh, _) = render::shade(&p, Unit::Proposed, 0, &|_| {});
+        (texels, sh.codes)
+    };
+    let (ta, ca) = run("tangent");
+    let (tb, cb) = run("object");
+    let d = ta
+        .iter()
+        .zip(&tb)
+        .flat_map(|(x, y)| (0..3).map(move |k| (x[k] - y[k]).abs()))
+        .fold(0.0, f64::max);
+    assert!(d < 1e-9, "maps differ by {d}");
+    let differing = ca.iter().zip(&cb).filter(|(a, b)| a != b).count();
+    assert_eq!(
+        differing, 0,
+        "{differing} pixels differ between the two spaces"
+    );
+}
