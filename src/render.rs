@@ -160,10 +160,15 @@ fn metrics_markdown(sc: &scene::Scene, cfg: &Resolved, m: &[Metrics]) -> String 
     for x in m {
         let _ = writeln!(
             o,
-            "| {} | {} | {:.2} | {} | {:.2} | {:.3} | {:.3} |",
+            "| {} | {} | {} | {} | {:.2} | {:.3} | {:.3} |",
             x.unit,
             x.fragments,
-            x.psnr_db,
+            // metrics.json holds 999 for an exact image (JSON has no infinity).
+            if x.psnr_db >= 999.0 {
+                "inf (exact)".to_string()
+            } else {
+                format!("{:.2}", x.psnr_db)
+            },
             x.max_abs_lsb,
             x.pct_exact,
             x.mean_angle_deg,
