@@ -200,5 +200,6 @@ fn minimal_normalizer_is_formally_equivalent() {
     if !tools_here() {
         return;
     }
-    prove("minimal", "normalizer", 600);
+    // About 230 s of one core on a quiet machine; the limit leaves room for a loaded one.
+    prove("minimal", "normalizer", 1200);
 }
