@@ -17,13 +17,10 @@ fn yosys_here() -> bool {
     true
 }
 
-#[test]
-fn headline_differences_are_the_blocks_that_differ() {
-    if !yosys_here() {
-        return;
-    }
+/// Every unit of a shipped config, synthesized block by block.
+fn synthesize(name: &str) -> (hwmodel::Resolved, Vec<area::UnitArea>) {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let cfg = config::load(&root.join("configs/minimal.toml")).unwrap();
+    let cfg = config::load(&root.join(format!("configs/{name}.toml"))).unwrap();
     let built: Vec<_> = Unit::ALL
         .iter()
         .map(|&u| rtlgen::flow::build(&cfg, u).unwrap())
@@ -31,6 +28,15 @@ fn headline_differences_are_the_blocks_that_differ() {
     let refs: Vec<_> = built.iter().collect();
     let work = tempfile::tempdir().unwrap();
     let a = area::units_area(&refs, &rtlgen::synth::default_liberty(), work.path()).unwrap();
+    (cfg, a)
+}
+
+#[test]
+fn headline_differences_are_the_blocks_that_differ() {
+    if !yosys_here() {
+        return;
+    }
+    let (cfg, a) = synthesize("minimal");
     let (ph, pr, cl) = (&a[0], &a[1], &a[2]);
     let w = cfg.interp.out.fmt.width() as f64;
     let mux2 = 1.862 / 0.798;
@@ -66,15 +72,7 @@ fn analytic_model_tracks_yosys_at_default() {
     if !yosys_here() {
         return;
     }
-    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let cfg = config::load(&root.join("configs/default.toml")).unwrap();
-    let built: Vec<_> = Unit::ALL
-        .iter()
-        .map(|&u| rtlgen::flow::build(&cfg, u).unwrap())
-        .collect();
-    let refs: Vec<_> = built.iter().collect();
-    let work = tempfile::tempdir().unwrap();
-    let a = area::units_area(&refs, &rtlgen::synth::default_liberty(), work.path()).unwrap();
+    let (_, a) = synthesize("default");
     let k = rtlgen::analytic::AGREEMENT_FACTOR;
     let mut worst = (1.0f64, String::new());
     for u in &a {
