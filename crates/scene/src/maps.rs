@@ -88,36 +88,36 @@ pub struct Maps {
 /// unit's gradient texel format holds.
 pub fn build(g: &Geometry, h: &HeightField, b: &Bump, gradient_max: f64) -> Maps {
     let m = b.map_size as usize;
-    let frame_at = |i: usize, j: usize| {
-        let (u, v) = ((i as f64 + 0.5) / m as f64, (j as f64 + 0.5) / m as f64);
-        (u, v, g.frame(u, v))
-    };
-    let mut scale_sum = 0.0;
-    for j in 0..m {
-        for i in 0..m {
-            let (_, _, f) = frame_at(i, j);
-            scale_sum += f.pu.cross(f.pv).length().sqrt();
-        }
-    }
-    let square_scale = scale_sum / (m * m) as f64;
+    // Each texel's surface frame, computed once: eq. 11's scale needs all of them first.
+    let texels: Vec<(f64, f64, crate::surface::Frame)> = (0..m * m)
+        .map(|k| {
+            let (u, v) = (
+                ((k % m) as f64 + 0.5) / m as f64,
+                ((k / m) as f64 + 0.5) / m as f64,
+            );
+            (u, v, g.frame(u, v))
+        })
+        .collect();
+    let square_scale = texels
+        .iter()
+        .map(|(_, _, f)| f.pu.cross(f.pv).length().sqrt())
+        .sum::<f64>()
+        / (m * m) as f64;
     let mut normal = Vec::with_capacity(m * m);
     let mut grad = Vec::with_capacity(m * m);
-    for j in 0..m {
-        for i in 0..m {
-            let (u, v, f) = frame_at(i, j);
-            let (fu, fv) = gradient(h, b, u, v);
-            let nt = match b.map {
-                MapKind::General => eq9(fu, fv, f.pu, f.pv, f.t, f.b),
-                MapKind::Square => eq11(fu, fv, square_scale),
-            }
-            .normalize_or_zero();
-            let n = match b.space {
-                Space::Tangent => nt,
-                Space::Object => (nt.x * f.t + nt.y * f.b + nt.z * f.n).normalize_or_zero(),
-            };
-            normal.push(n.to_array());
-            grad.push([fu, fv]);
+    for &(u, v, f) in &texels {
+        let (fu, fv) = gradient(h, b, u, v);
+        let nt = match b.map {
+            MapKind::General => eq9(fu, fv, f.pu, f.pv, f.t, f.b),
+            MapKind::Square => eq11(fu, fv, square_scale),
         }
+        .normalize_or_zero();
+        let n = match b.space {
+            Space::Tangent => nt,
+            Space::Object => (nt.x * f.t + nt.y * f.b + nt.z * f.n).normalize_or_zero(),
+        };
+        normal.push(n.to_array());
+        grad.push([fu, fv]);
     }
     let gmax = grad
         .iter()

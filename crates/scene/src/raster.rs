@@ -175,14 +175,7 @@ pub fn rasterize(s: &Scene, mesh: &Mesh, map_size: f64) -> Raster {
             }
             b.map(|x| x / sum)
         };
-        let uv = |b: [f64; 3]| {
-            let mut u = [0.0; 2];
-            for k in 0..3 {
-                u[0] += b[k] * mesh.uv[t[k]][0];
-                u[1] += b[k] * mesh.uv[t[k]][1];
-            }
-            u
-        };
+        let uv = |b: [f64; 3]| mesh.uv_at(*t, b);
         for y in ymin..ymax {
             for x in xmin..xmax {
                 let p = [x as f64 + 0.5, y as f64 + 0.5];
@@ -339,14 +332,7 @@ impl Inputs<'_> {
                 f.h = Some(tri3(h));
             }
         }
-        let uv = {
-            let mut u = [0.0; 2];
-            for (b, &vi) in s.b.iter().zip(&t) {
-                u[0] += b * self.mesh.uv[vi][0];
-                u[1] += b * self.mesh.uv[vi][1];
-            }
-            u
-        };
+        let uv = self.mesh.uv_at(t, s.b);
         let filter = self.cfg.texture.filter;
         match unit {
             Unit::Proposed => match bump {

@@ -104,6 +104,18 @@ pub struct Mesh {
     pub triangles: Vec<[usize; 3]>,
 }
 
+impl Mesh {
+    /// Texture coordinates at barycentric weights `b` of triangle `t`.
+    pub fn uv_at(&self, t: [usize; 3], b: [f64; 3]) -> [f64; 2] {
+        let mut u = [0.0; 2];
+        for (w, &vi) in b.iter().zip(&t) {
+            u[0] += w * self.uv[vi][0];
+            u[1] += w * self.uv[vi][1];
+        }
+        u
+    }
+}
+
 pub fn tessellate(g: &Geometry) -> Mesh {
     let [nu, nv] = g.s.tessellation;
     let (nu, nv) = (nu as usize, nv as usize);
