@@ -3,12 +3,12 @@
 //! optionally gate-level re-verification, and the committed report with its charts.
 
 use anyhow::{bail, Context, Result};
-use hwmodel::{config, vectors, Resolved, Unit};
+use hwmodel::{config, Resolved, Unit};
 use plotters::prelude::*;
 use rtlgen::area::{self, UnitArea};
 use rtlgen::flow::UnitRtl;
-use rtlgen::gates;
-use rtlgen::sim::{self, SimJob, Simulator};
+use rtlgen::gates::{self, GateCheck};
+use rtlgen::sim::Simulator;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -206,57 +206,11 @@ fn json(run: &AreaRun) -> Result<String> {
     Ok(serde_json::to_string_pretty(&v)? + "\n")
 }
 
-/// Result of running vectors through one unit's gate-level netlist.
-pub struct GateCheck {
-    pub unit: Unit,
-    pub sim: Simulator,
-    pub vectors: u64,
-    pub failed: u64,
-    pub first_mismatch: Option<String>,
-    pub command: String,
-}
-
-/// Run the extremes plus `count` random vectors through every unit's gate-level netlist
-/// (mapped blocks, RTL top) in each simulator.
+/// Vectors through every unit's gate-level netlist, in each simulator (seed 1).
 pub fn gate_level(run: &AreaRun, sims: &[(Simulator, u64)], work: &Path) -> Result<Vec<GateCheck>> {
-    let lib = rtlgen::synth::default_liberty();
-    let cells = gates::cell_models(&lib)?;
-    let mut out = Vec::new();
-    for (u, a) in run.built.iter().zip(&run.areas) {
-        let rtl = gates::gate_level_rtl(&u.rtl, a, &cells)?;
-        for &(s, count) in sims {
-            let dir = work.join(format!("gates_{}_{}", a.unit, s.name()));
-            let vec_dir = dir.join("vectors");
-            let (layout, _) = vectors::write_set(&run.cfg, a.unit, count, 1, &vec_dir, &|_| {})?;
-            let job = SimJob {
-                rtl: &rtl,
-                testbench: &u.testbench,
-                inputs_hex: &vec_dir.join("inputs.hex"),
-                expected_hex: &vec_dir.join("expected.hex"),
-                vectors: layout.vectors,
-                work: &dir,
-                vcd: None,
-            };
-            let r = sim::simulate(s, &job)?;
-            eprintln!(
-                "gate-level {} in {}: {} passed, {} failed ({:.1} s)",
-                a.unit,
-                s.name(),
-                r.passed,
-                r.failed,
-                r.build_secs + r.run_secs
-            );
-            out.push(GateCheck {
-                unit: a.unit,
-                sim: s,
-                vectors: layout.vectors,
-                failed: r.failed + layout.vectors.saturating_sub(r.passed + r.failed),
-                first_mismatch: r.first_mismatch,
-                command: r.command,
-            });
-        }
-    }
-    Ok(out)
+    Ok(gates::verify_gate_level(
+        &run.cfg, &run.built, &run.areas, sims, 1, work,
+    )?)
 }
 
 fn gate_markdown(checks: &[GateCheck]) -> String {

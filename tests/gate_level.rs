@@ -7,11 +7,11 @@
 //!
 //! Under CI=true a missing tool fails these tests; elsewhere they are skipped.
 
-use hwmodel::{config, vectors, Resolved, Unit};
+use hwmodel::{config, Resolved, Unit};
 use rtlgen::area;
 use rtlgen::flow::build;
 use rtlgen::gates::{self, Verdict};
-use rtlgen::sim::{self, SimJob, Simulator};
+use rtlgen::sim::Simulator;
 use rtlgen::synth;
 use rtlgen::tools::{self, Tool};
 use std::path::PathBuf;
@@ -51,46 +51,31 @@ fn gate_level(cfg: &Resolved, icarus: u64, verilator: u64) {
     let refs: Vec<_> = built.iter().collect();
     let lib = synth::default_liberty();
     let areas = area::units_area(&refs, &lib, &work.path().join("synth")).unwrap();
-    let cells = gates::cell_models(&lib).unwrap();
-    for (u, a) in built.iter().zip(&areas) {
-        let rtl = gates::gate_level_rtl(&u.rtl, a, &cells).unwrap();
-        let unit = u.net.unit;
-        for (sim, count) in [
-            (Simulator::Icarus, icarus),
-            (Simulator::Verilator, verilator),
-        ] {
-            let dir = work.path().join(format!("{unit}_{}", sim.name()));
-            let vec_dir = dir.join("vectors");
-            let (layout, _) = vectors::write_set(cfg, unit, count, 23, &vec_dir, &|_| {}).unwrap();
-            let job = SimJob {
-                rtl: &rtl,
-                testbench: &u.testbench,
-                inputs_hex: &vec_dir.join("inputs.hex"),
-                expected_hex: &vec_dir.join("expected.hex"),
-                vectors: layout.vectors,
-                work: &dir,
-                vcd: None,
-            };
-            let r = sim::simulate(sim, &job).unwrap();
-            eprintln!(
-                "{} {unit} gate-level {}: {} passed, {} failed (build {:.1} s, run {:.1} s)",
-                cfg.name,
-                sim.name(),
-                r.passed,
-                r.failed,
-                r.build_secs,
-                r.run_secs
-            );
-            assert_eq!(
-                (r.passed, r.failed),
-                (layout.vectors, 0),
-                "{} {unit} gate-level netlist in {}: first mismatch: {}\nreproduce: {}",
-                cfg.name,
-                sim.name(),
-                r.first_mismatch.unwrap_or_default(),
-                r.command
-            );
-        }
+    let sims = [
+        (Simulator::Icarus, icarus),
+        (Simulator::Verilator, verilator),
+    ];
+    let checks = gates::verify_gate_level(cfg, &built, &areas, &sims, 23, work.path()).unwrap();
+    assert_eq!(checks.len(), 6, "three units in two simulators");
+    for c in checks {
+        assert_eq!(
+            c.failed,
+            0,
+            "{} {} gate-level netlist in {}: first mismatch: {}\nreproduce: {}",
+            cfg.name,
+            c.unit,
+            c.sim.name(),
+            c.first_mismatch.unwrap_or_default(),
+            c.command
+        );
+        assert!(
+            c.vectors
+                > if c.sim == Simulator::Icarus {
+                    icarus
+                } else {
+                    verilator
+                }
+        );
     }
 }
 

@@ -28,6 +28,10 @@ pub enum GateError {
     NoNetlist(String),
     #[error(transparent)]
     Synth(#[from] SynthError),
+    #[error(transparent)]
+    Sim(#[from] crate::sim::SimError),
+    #[error(transparent)]
+    Vectors(#[from] hwmodel::vectors::VectorsError),
 }
 
 #[derive(Debug, Default)]
@@ -205,6 +209,70 @@ pub enum Verdict {
     Differs,
     /// The prover gave up or ran out of time.
     Undecided,
+}
+
+/// Result of running vectors through one unit's gate-level netlist.
+#[derive(Debug, Clone)]
+pub struct GateCheck {
+    pub unit: hwmodel::Unit,
+    pub sim: crate::sim::Simulator,
+    pub vectors: u64,
+    /// Mismatching vectors, plus any the simulator never reported on.
+    pub failed: u64,
+    pub first_mismatch: Option<String>,
+    pub command: String,
+}
+
+/// Run the extremes plus `count` random vectors (stream `seed`) through every unit's
+/// gate-level netlist (mapped blocks, RTL top) in each simulator of `sims`.
+pub fn verify_gate_level(
+    cfg: &hwmodel::Resolved,
+    built: &[crate::flow::UnitRtl],
+    areas: &[UnitArea],
+    sims: &[(crate::sim::Simulator, u64)],
+    seed: u64,
+    work: &Path,
+) -> Result<Vec<GateCheck>, GateError> {
+    let cells = cell_models(&crate::synth::default_liberty())?;
+    let mut out = Vec::new();
+    for (u, a) in built.iter().zip(areas) {
+        let rtl = gate_level_rtl(&u.rtl, a, &cells)?;
+        for &(s, count) in sims {
+            let dir = work.join(format!("gates_{}_{}", a.unit, s.name()));
+            let vec_dir = dir.join("vectors");
+            let (layout, _) =
+                hwmodel::vectors::write_set(cfg, a.unit, count, seed, &vec_dir, &|_| {})?;
+            let job = crate::sim::SimJob {
+                rtl: &rtl,
+                testbench: &u.testbench,
+                inputs_hex: &vec_dir.join("inputs.hex"),
+                expected_hex: &vec_dir.join("expected.hex"),
+                vectors: layout.vectors,
+                work: &dir,
+                vcd: None,
+            };
+            let r = crate::sim::simulate(s, &job)?;
+            eprintln!(
+                "{} {} gate-level in {}: {} passed, {} failed (build {:.1} s, run {:.1} s)",
+                cfg.name,
+                a.unit,
+                s.name(),
+                r.passed,
+                r.failed,
+                r.build_secs,
+                r.run_secs
+            );
+            out.push(GateCheck {
+                unit: a.unit,
+                sim: s,
+                vectors: layout.vectors,
+                failed: r.failed + layout.vectors.saturating_sub(r.passed + r.failed),
+                first_mismatch: r.first_mismatch,
+                command: r.command,
+            });
+        }
+    }
+    Ok(out)
 }
 
 /// What a formal equivalence check of one block proved.
