@@ -12,6 +12,7 @@ mod bench;
 mod check_config;
 mod render;
 mod rtl;
+mod soak;
 
 #[derive(Parser)]
 #[command(
@@ -213,6 +214,50 @@ enum Cmd {
         /// Also time Verilator and Icarus on this many vectors (run phase; build reported).
         #[arg(long)]
         sims: Option<u64>,
+    },
+    /// Differential soak: random valid configs through model, interpreter and simulators.
+    ///
+    /// Config k is drawn from its own random stream of --seed, written as TOML text and
+    /// parsed, so the parser and validator are soaked too. Every unit of every config runs
+    /// the extremes plus --vectors random vectors through the bit-true model and the IR
+    /// interpreter; one unit per config (rotating) runs them in Verilator after a -Wall
+    /// lint; every --icarus-every-th config also in Icarus, and every --gate-every-th is
+    /// synthesized and its gate-level netlist simulated. Each disagreement prints with the
+    /// command that reproduces it, its work directory is kept, and the exit is non-zero.
+    Soak {
+        /// Number of random configs.
+        #[arg(long, default_value_t = 100)]
+        configs: u64,
+        /// Index of the first config (with --configs 1, reruns one config of a soak).
+        #[arg(long, default_value_t = 0)]
+        first: u64,
+        /// Random vectors per unit, after the extremes set.
+        #[arg(long, short = 'n', default_value_t = 2_000)]
+        vectors: u64,
+        #[arg(long, short, default_value_t = 1)]
+        seed: u64,
+        /// Configs checked in parallel.
+        #[arg(long, short, default_value_t = 2)]
+        jobs: usize,
+        /// Also run Icarus Verilog on every k-th config (0: never).
+        #[arg(long, default_value_t = 10)]
+        icarus_every: u64,
+        /// Also synthesize every k-th config with Yosys and simulate its gate-level
+        /// netlist in Verilator (0: never).
+        #[arg(long, default_value_t = 100)]
+        gate_every: u64,
+        /// Model against interpreter only; no simulator or synthesis.
+        #[arg(long)]
+        no_sim: bool,
+        /// Work directory; a config's directory is kept only when it disagrees.
+        #[arg(long, default_value = "out/soak")]
+        work: PathBuf,
+        /// Keep every config's work directory.
+        #[arg(long)]
+        keep: bool,
+        /// Also write the totals as JSON.
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
     },
     /// Validate a config and print the resolved format of every node of each unit.
     CheckConfig {
@@ -438,6 +483,44 @@ fn main() {
             limit,
             work,
         } => load(config).and_then(|cfg| area::cmd_equiv(&cfg, *unit, block, *limit, work)),
+        Cmd::Soak {
+            configs,
+            first,
+            vectors,
+            seed,
+            jobs,
+            icarus_every,
+            gate_every,
+            no_sim,
+            work,
+            keep,
+            json,
+        } => {
+            let o = soak::SoakOpts {
+                configs: *configs,
+                first: *first,
+                vectors: *vectors,
+                seed: *seed,
+                jobs: *jobs,
+                icarus_every: *icarus_every,
+                gate_every: *gate_every,
+                no_sim: *no_sim,
+                work: work.clone(),
+                keep: *keep,
+                json: json.clone(),
+            };
+            soak::run(&o).and_then(|s| {
+                soak::print(&s);
+                if s.disagreements.is_empty() {
+                    Ok(())
+                } else {
+                    anyhow::bail!(
+                        "{} disagreement(s); each is printed above with its reproduction command",
+                        s.disagreements.len()
+                    )
+                }
+            })
+        }
         Cmd::CheckConfig { config, all } => {
             load(config).and_then(|cfg| check_config::run(&cfg, *all))
         }

@@ -1,0 +1,332 @@
+//! `bumpmux soak`: large-scale differential testing. Random valid configs (written as TOML
+//! text, so the parser and validator are exercised too) go through every reading of the
+//! datapath: the bit-true model, the IR interpreter, the emitted RTL in Verilator, and on a
+//! subset Icarus Verilog and the synthesized gate-level netlist. Any disagreement is
+//! reported with the command that reproduces it.
+
+use anyhow::{Context, Result};
+use hwmodel::random_config::random_valid;
+use hwmodel::{vectors, Resolved};
+use rand::SeedableRng;
+use rayon::prelude::*;
+use rtlgen::flow::{self, UnitRtl};
+use rtlgen::sim::{self, SimJob, Simulator};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+pub struct SoakOpts {
+    pub configs: u64,
+    /// Index of the first config (configs are numbered; `--first k --configs 1` reruns one).
+    pub first: u64,
+    pub vectors: u64,
+    pub seed: u64,
+    pub jobs: usize,
+    /// Icarus on every k-th config (0: never).
+    pub icarus_every: u64,
+    /// Synthesis plus gate-level Verilator on every k-th config (0: never).
+    pub gate_every: u64,
+    /// Skip the simulators: model against interpreter only.
+    pub no_sim: bool,
+    pub work: PathBuf,
+    pub keep: bool,
+    pub json: Option<PathBuf>,
+}
+
+/// What one config went through.
+#[derive(Debug, Default, Serialize)]
+struct ConfigResult {
+    index: u64,
+    units: Vec<String>,
+    interp_vectors: u64,
+    verilator_vectors: u64,
+    icarus_vectors: u64,
+    gate_vectors: u64,
+    failures: Vec<String>,
+}
+
+/// The soak's totals; `bumpmux soak --json` writes this for the reliability report.
+#[derive(Debug, Default, Serialize)]
+pub struct SoakSummary {
+    pub seed: u64,
+    pub first: u64,
+    pub configs: u64,
+    pub units: u64,
+    pub vectors_per_config: u64,
+    pub interp_vectors: u64,
+    pub verilator_configs: u64,
+    pub verilator_vectors: u64,
+    pub icarus_configs: u64,
+    pub icarus_vectors: u64,
+    pub gate_configs: u64,
+    pub gate_vectors: u64,
+    pub disagreements: Vec<String>,
+    pub tools: Vec<String>,
+    pub seconds: f64,
+}
+
+/// Config `k` of a soak with `seed`: its own random stream, so any one config can be
+/// regenerated alone.
+pub fn soak_config(seed: u64, k: u64) -> (String, Resolved) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(k);
+    random_valid(&mut rng, &format!("soak{k:05}"))
+}
+
+fn reproduce(o: &SoakOpts, k: u64) -> String {
+    format!(
+        "bumpmux soak --seed {} --first {k} --configs 1 --vectors {} --icarus-every 1 --gate-every 1 --keep",
+        o.seed, o.vectors
+    )
+}
+
+/// Check the model against the interpreter on one vector set; `None` when they agree.
+fn interp_check(u: &UnitRtl, dir: &Path, layout: &vectors::Layout) -> Result<Option<String>> {
+    let (n, bad) = flow::check_interpreter(&u.net, dir, layout)?;
+    if let Some(m) = bad {
+        return Ok(Some(format!(
+            "IR interpreter disagrees with the model at {m}"
+        )));
+    }
+    if n != layout.vectors {
+        return Ok(Some(format!(
+            "IR interpreter checked {n} of {} vectors",
+            layout.vectors
+        )));
+    }
+    Ok(None)
+}
+
+fn sim_check(
+    s: Simulator,
+    rtl: &rtlgen::verilog::Rtl,
+    u: &UnitRtl,
+    vec_dir: &Path,
+    layout: &vectors::Layout,
+    work: &Path,
+) -> Result<Option<String>> {
+    let job = SimJob {
+        rtl,
+        testbench: &u.testbench,
+        inputs_hex: &vec_dir.join("inputs.hex"),
+        expected_hex: &vec_dir.join("expected.hex"),
+        vectors: layout.vectors,
+        work,
+        vcd: None,
+    };
+    let r = sim::simulate(s, &job)?;
+    if r.failed != 0 || r.passed != layout.vectors {
+        return Ok(Some(format!(
+            "{}: {} passed, {} failed of {}; first mismatch: {}\n    rerun the simulation: {}",
+            s.name(),
+            r.passed,
+            r.failed,
+            layout.vectors,
+            r.first_mismatch.unwrap_or_default(),
+            r.command
+        )));
+    }
+    Ok(None)
+}
+
+fn soak_one(o: &SoakOpts, k: u64) -> ConfigResult {
+    let mut res = ConfigResult {
+        index: k,
+        ..Default::default()
+    };
+    let dir = o.work.join(format!("{k:05}"));
+    let outcome = (|| -> Result<()> {
+        let (text, cfg) = soak_config(o.seed, k);
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        hwmodel::outfile::write_atomic(&dir.join("config.toml"), text.as_bytes())
+            .with_context(|| format!("writing {}", dir.display()))?;
+        // The simulated unit rotates through the config's units.
+        let sim_unit = cfg.units[(k as usize) % cfg.units.len()];
+        for &unit in &cfg.units {
+            res.units.push(unit.name().to_string());
+            let u = flow::build(&cfg, unit)?;
+            let vec_dir = dir.join(unit.name()).join("vectors");
+            let (layout, _) = vectors::write_set(&cfg, unit, o.vectors, o.seed, &vec_dir, &|_| {})?;
+            if let Some(f) = interp_check(&u, &vec_dir, &layout)? {
+                res.failures.push(format!("{unit}: {f}"));
+                continue;
+            }
+            res.interp_vectors += layout.vectors;
+            if o.no_sim || unit != sim_unit {
+                continue;
+            }
+            let w = dir.join(unit.name());
+            sim::lint(&u.rtl, &w.join("lint")).map_err(|e| anyhow::anyhow!("{unit}: lint: {e}"))?;
+            let mut sims = vec![Simulator::Verilator];
+            if o.icarus_every > 0 && k % o.icarus_every == 0 {
+                sims.push(Simulator::Icarus);
+            }
+            for s in sims {
+                match sim_check(s, &u.rtl, &u, &vec_dir, &layout, &w)? {
+                    Some(f) => res.failures.push(format!("{unit}: {f}")),
+                    None if s == Simulator::Verilator => res.verilator_vectors += layout.vectors,
+                    None => res.icarus_vectors += layout.vectors,
+                }
+            }
+            if o.gate_every > 0 && k % o.gate_every == 0 {
+                let lib = rtlgen::synth::default_liberty();
+                let areas = rtlgen::area::units_area(&[&u], &lib, &w.join("synth"))?;
+                let checks = rtlgen::gates::verify_gate_level(
+                    &cfg,
+                    std::slice::from_ref(&u),
+                    &areas,
+                    &[(Simulator::Verilator, o.vectors)],
+                    o.seed,
+                    &w,
+                )?;
+                for c in checks {
+                    if c.failed > 0 {
+                        res.failures.push(format!(
+                            "{unit}: gate-level netlist in {}: {} of {} vectors wrong; first: {}\n    rerun: {}",
+                            c.sim.name(),
+                            c.failed,
+                            c.vectors,
+                            c.first_mismatch.unwrap_or_default(),
+                            c.command
+                        ));
+                    } else {
+                        res.gate_vectors += c.vectors;
+                    }
+                }
+            }
+        }
+        Ok(())
+    })();
+    if let Err(e) = outcome {
+        res.failures.push(format!("{e:#}"));
+    }
+    if !res.failures.is_empty() {
+        let head = format!(
+            "config {k} (work directory kept: {}; config {}/config.toml)\n    reproduce: {}",
+            dir.display(),
+            dir.display(),
+            reproduce(o, k)
+        );
+        res.failures = res
+            .failures
+            .iter()
+            .map(|f| format!("{head}\n    {f}"))
+            .collect();
+    } else if !o.keep {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    res
+}
+
+pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
+    if o.configs == 0 {
+        anyhow::bail!("--configs must be at least 1");
+    }
+    let mut tools = Vec::new();
+    if !o.no_sim {
+        use rtlgen::tools::{find, Tool};
+        let mut need = vec![Tool::Verilator];
+        if o.icarus_every > 0 {
+            need.extend([Tool::Iverilog, Tool::Vvp]);
+        }
+        if o.gate_every > 0 {
+            need.push(Tool::Yosys);
+        }
+        for t in need {
+            let f = find(t)?;
+            tools.push(format!("{}: {}", t.program(), f.version));
+        }
+    }
+    let start = Instant::now();
+    let pb = indicatif::ProgressBar::new(o.configs);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "soak [{bar:40}] {pos}/{len} configs, {msg} ({elapsed}, eta {eta})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    pb.set_message("0 disagreements");
+    let failures = Mutex::new(0usize);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(o.jobs.max(1))
+        .build()
+        .context("starting the worker threads")?;
+    let results: Vec<ConfigResult> = pool.install(|| {
+        (o.first..o.first + o.configs)
+            .into_par_iter()
+            .map(|k| {
+                let r = soak_one(o, k);
+                if !r.failures.is_empty() {
+                    let mut n = failures.lock().expect("count");
+                    *n += r.failures.len();
+                    pb.set_message(format!("{n} disagreements"));
+                    pb.suspend(|| {
+                        for f in &r.failures {
+                            eprintln!("DISAGREEMENT: {f}");
+                        }
+                    });
+                }
+                pb.inc(1);
+                r
+            })
+            .collect()
+    });
+    pb.finish_and_clear();
+    let mut s = SoakSummary {
+        seed: o.seed,
+        first: o.first,
+        configs: o.configs,
+        vectors_per_config: o.vectors,
+        tools,
+        ..Default::default()
+    };
+    for r in &results {
+        s.units += r.units.len() as u64;
+        s.interp_vectors += r.interp_vectors;
+        s.verilator_vectors += r.verilator_vectors;
+        s.verilator_configs += (r.verilator_vectors > 0) as u64;
+        s.icarus_vectors += r.icarus_vectors;
+        s.icarus_configs += (r.icarus_vectors > 0) as u64;
+        s.gate_vectors += r.gate_vectors;
+        s.gate_configs += (r.gate_vectors > 0) as u64;
+        s.disagreements.extend(r.failures.iter().cloned());
+    }
+    s.seconds = start.elapsed().as_secs_f64();
+    if let Some(p) = &o.json {
+        let text = serde_json::to_string_pretty(&s)? + "\n";
+        hwmodel::outfile::write_atomic(p, text.as_bytes())
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(s)
+}
+
+pub fn print(s: &SoakSummary) {
+    let mut t = format!(
+        "soak: {} configs (seed {}, configs {}..{}), {} units, {} vectors per unit, {:.0} s\n",
+        s.configs,
+        s.seed,
+        s.first,
+        s.first + s.configs,
+        s.units,
+        s.vectors_per_config,
+        s.seconds
+    );
+    for tool in &s.tools {
+        t += &format!("  {tool}\n");
+    }
+    t += &format!(
+        "  model vs IR interpreter: {} vectors over {} units\n  verilator: {} vectors over {} configs\n  icarus: {} vectors over {} configs\n  gate-level netlist (verilator): {} vectors over {} configs\n  disagreements: {}\n",
+        s.interp_vectors,
+        s.units,
+        s.verilator_vectors,
+        s.verilator_configs,
+        s.icarus_vectors,
+        s.icarus_configs,
+        s.gate_vectors,
+        s.gate_configs,
+        s.disagreements.len()
+    );
+    crate::print_out(&t);
+}
