@@ -159,7 +159,7 @@ fn soak_one(o: &SoakOpts, k: u64) -> ConfigResult {
             let w = dir.join(unit.name());
             sim::lint(&u.rtl, &w.join("lint")).map_err(|e| anyhow::anyhow!("{unit}: lint: {e}"))?;
             let mut sims = vec![Simulator::Verilator];
-            if o.icarus_every > 0 && k % o.icarus_every == 0 {
+            if o.icarus_every > 0 && k.is_multiple_of(o.icarus_every) {
                 sims.push(Simulator::Icarus);
             }
             for s in sims {
@@ -169,7 +169,7 @@ fn soak_one(o: &SoakOpts, k: u64) -> ConfigResult {
                     None => res.icarus_vectors += layout.vectors,
                 }
             }
-            if o.gate_every > 0 && k % o.gate_every == 0 {
+            if o.gate_every > 0 && k.is_multiple_of(o.gate_every) {
                 let lib = rtlgen::synth::default_liberty();
                 let areas = rtlgen::area::units_area(&[&u], &lib, &w.join("synth"))?;
                 let checks = rtlgen::gates::verify_gate_level(
