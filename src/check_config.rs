@@ -20,12 +20,18 @@ pub fn run(cfg: &Resolved, all: bool) -> Result<()> {
     for &unit in &cfg.units {
         let mut p = Probe::new();
         units::shade(&mut p, cfg, unit);
+        let net = rtlgen::ir::Netlist::build(cfg, unit)?;
+        let ge: f64 = rtlgen::analytic::block_ge(&net)
+            .iter()
+            .map(|(_, g)| g)
+            .sum();
         writeln!(
             o,
-            "\n== {unit}: {} inputs, {} nodes, {} LUT bits",
+            "\n== {unit}: {} inputs, {} nodes, {} LUT bits, about {:.0} GE (analytic estimate)",
             p.inputs.len(),
             p.nodes.len(),
-            p.table_bits()
+            p.table_bits(),
+            ge
         )?;
         writeln!(o, "inputs:")?;
         let mut i = 0;

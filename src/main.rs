@@ -29,7 +29,22 @@ Every block's datapath is written once; the same code is the model and the netli
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
+    /// Accept configs and scenes past the size bounds: tables past 16 address bits, a
+    /// unit estimated past 1M GE (configs/wide.toml is 0.4M), scenes past 16M pixels over
+    /// all frames.
+    #[arg(long, global = true)]
+    allow_large: bool,
 }
+
+/// `--allow-large`, set once in `main`.
+static ALLOW_LARGE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+
+pub fn allow_large() -> bool {
+    ALLOW_LARGE.get().copied().unwrap_or(false)
+}
+
+/// A unit estimated past this many gate equivalents is refused without --allow-large.
+const MAX_UNIT_GE: f64 = 1.0e6;
 
 #[derive(Subcommand)]
 enum Cmd {
@@ -270,7 +285,32 @@ enum Cmd {
 }
 
 fn load(path: &Path) -> Result<Resolved> {
-    Ok(config::load(path)?)
+    let cfg = config::load_with(
+        path,
+        config::Limits {
+            allow_large: allow_large(),
+        },
+    )?;
+    if !allow_large() {
+        for &unit in &cfg.units {
+            let net = rtlgen::ir::Netlist::build(&cfg, unit)?;
+            let ge: f64 = rtlgen::analytic::block_ge(&net)
+                .iter()
+                .map(|(_, g)| g)
+                .sum();
+            if ge > MAX_UNIT_GE {
+                anyhow::bail!(
+                    "{}: the {unit} unit would be about {:.1}M GE (the analytic estimate; \
+                     the default config's is about 0.2M), past the {:.0}M GE bound; \
+                     narrow its widths, or pass --allow-large to build it anyway",
+                    path.display(),
+                    ge / 1e6,
+                    MAX_UNIT_GE / 1e6
+                );
+            }
+        }
+    }
+    Ok(cfg)
 }
 
 fn config_arg(pos: &Option<PathBuf>, flag: &Option<PathBuf>) -> Result<PathBuf> {
@@ -299,7 +339,7 @@ pub fn progress(total: u64, what: &str) -> ProgressBar {
 
 /// The quantized fragments of a scene, as vectors for `unit`.
 pub fn scene_vectors(path: &Path, cfg: &Resolved, unit: Unit) -> Result<Vec<Vec<i128>>> {
-    let sc = scene::load(path)?;
+    let sc = scene::format::load_with(path, allow_large())?;
     let prep = scene::render::prepare(&sc, cfg)?;
     Ok(prep.vectors(unit))
 }
@@ -357,6 +397,7 @@ fn cmd_vectors(
 
 fn main() {
     let cli = Cli::parse();
+    let _ = ALLOW_LARGE.set(cli.allow_large);
     let r = match &cli.cmd {
         Cmd::Vectors {
             config,

@@ -29,7 +29,7 @@ struct MetricsFile<'a> {
 }
 
 pub fn cmd_render(scene_path: &Path, cfg: &Resolved, o: &RenderOpts) -> Result<Vec<Metrics>> {
-    let sc = scene::load(scene_path)?;
+    let sc = scene::format::load_with(scene_path, crate::allow_large())?;
     let prep = render::prepare(&sc, cfg)
         .with_context(|| format!("preparing scene {}", scene_path.display()))?;
     std::fs::create_dir_all(o.out).with_context(|| format!("creating {}", o.out.display()))?;

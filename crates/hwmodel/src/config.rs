@@ -11,7 +11,18 @@ use std::path::Path;
 use std::sync::Arc;
 
 /// Largest LUT address width accepted; larger tables are refused as unreasonable hardware.
+/// Tables up to this many address bits are built without asking.
 pub const MAX_LUT_BITS: u32 = 16;
+/// The hard limit on a table's address bits, even with `allow_large`.
+pub const HARD_LUT_BITS: u32 = 24;
+
+/// Size limits on what a config may ask for. The defaults refuse tables past
+/// [`MAX_LUT_BITS`] address bits; `allow_large` (the CLI's `--allow-large`) lifts that to
+/// [`HARD_LUT_BITS`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Limits {
+    pub allow_large: bool,
+}
 
 /// A config problem, located in its file where possible.
 #[derive(Debug, thiserror::Error)]
@@ -336,6 +347,11 @@ impl Resolved {
 // Loading and validation.
 
 pub fn load(path: &Path) -> Result<Resolved, ConfigError> {
+    load_with(path, Limits::default())
+}
+
+/// [`load`] under explicit size limits.
+pub fn load_with(path: &Path, limits: Limits) -> Result<Resolved, ConfigError> {
     let shown = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| ConfigError::Read {
         path: shown.clone(),
@@ -348,11 +364,21 @@ pub fn load(path: &Path) -> Result<Resolved, ConfigError> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    parse(&text, &shown, &name)
+    parse_with(&text, &shown, &name, limits)
 }
 
 /// Parse and validate config text. `path` is used in messages, `name` names the config.
 pub fn parse(text: &str, path: &str, name: &str) -> Result<Resolved, ConfigError> {
+    parse_with(text, path, name, Limits::default())
+}
+
+/// [`parse`] under explicit size limits.
+pub fn parse_with(
+    text: &str,
+    path: &str,
+    name: &str,
+    limits: Limits,
+) -> Result<Resolved, ConfigError> {
     if text.trim().is_empty() {
         return Err(ConfigError::Parse {
             path: path.into(),
@@ -366,13 +392,14 @@ pub fn parse(text: &str, path: &str, name: &str) -> Result<Resolved, ConfigError
         path: path.into(),
         message: e.to_string().trim_end().to_string(),
     })?;
-    let v = Validator { text, path };
+    let v = Validator { text, path, limits };
     v.resolve(&cfg, name)
 }
 
 struct Validator<'a> {
     text: &'a str,
     path: &'a str,
+    limits: Limits,
 }
 
 impl Validator<'_> {
@@ -383,6 +410,24 @@ impl Validator<'_> {
             line: key_line(self.text, key),
             message: message.into(),
         }
+    }
+
+    /// A table's address bits: at most [`HARD_LUT_BITS`], and past [`MAX_LUT_BITS`] only
+    /// with `allow_large`, since the table is built in memory and as a ROM.
+    fn lut_bits(&self, key: &str, v: i64, lo: i64, entry_bits: u32) -> Result<u32, ConfigError> {
+        let bits = self.int(key, v, lo, HARD_LUT_BITS as i64)?;
+        if bits > MAX_LUT_BITS && !self.limits.allow_large {
+            let entries = 1u64 << bits;
+            let kbit = (entries * entry_bits as u64) as f64 / 1024.0;
+            return Err(self.err(
+                key,
+                format!(
+                    "a {bits}-bit table has {entries} entries of {entry_bits} bits ({kbit:.0} kbit of ROM); \
+                     tables past {MAX_LUT_BITS} address bits need --allow-large"
+                ),
+            ));
+        }
+        Ok(bits)
     }
 
     fn int(&self, key: &str, v: i64, lo: i64, hi: i64) -> Result<u32, ConfigError> {
@@ -604,7 +649,7 @@ impl Validator<'_> {
         )?;
         let out = self.quantizer(d, "normalizer.output", &n.output, true)?;
         self.min_int_bits("normalizer.output", out.fmt, 1, "a normalized component")?;
-        let lut_bits = self.int("normalizer.lut_bits", n.lut_bits, 2, MAX_LUT_BITS as i64)?;
+        let lut_bits = self.lut_bits("normalizer.lut_bits", n.lut_bits, 2, rsqrt.fmt.width())?;
         // The smallest normalizer input is the interpolated vector; its |v|² has 2W bits.
         let sumsq_bits = 2 * interp.out.fmt.width();
         if lut_bits > sumsq_bits {
@@ -699,7 +744,7 @@ impl Validator<'_> {
                 })
             }
             SpecularMethod::Logexp => {
-                let lut_bits = self.int("specular.lut_bits", s.lut_bits, 1, MAX_LUT_BITS as i64)?;
+                let lut_bits = self.lut_bits("specular.lut_bits", s.lut_bits, 1, dot.width())?;
                 let interp_bits = self.int("specular.interp_bits", s.interp_bits, 0, 24)?;
                 // The mantissa below the leading one has width(dot) - 1 bits.
                 let mant = dot.width() - 1;

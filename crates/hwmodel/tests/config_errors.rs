@@ -28,8 +28,14 @@ const CASES: &[(&str, &str, &[&str], &str)] = &[
     (
         "lut_bits = 7",
         "lut_bits = 17",
-        &["normalizer.lut_bits", "outside 2..=16"],
+        &["normalizer.lut_bits", "need --allow-large"],
         "lut_bits = 17",
+    ),
+    (
+        "lut_bits = 7",
+        "lut_bits = 25",
+        &["normalizer.lut_bits", "outside 2..=24"],
+        "lut_bits = 25",
     ),
     (
         "lut_bits = 7",

@@ -50,6 +50,23 @@ pub struct Scene {
     pub dir: PathBuf,
     #[serde(skip)]
     pub name: String,
+    /// Where the scene was read from and its text, for messages that name a key's line.
+    #[serde(skip)]
+    pub path: String,
+    #[serde(skip)]
+    pub source: String,
+}
+
+impl Scene {
+    /// An error on `key`, found after parsing (for example while preparing geometry).
+    pub fn invalid(&self, key: &str, message: String) -> SceneError {
+        SceneError::Invalid {
+            path: self.path.clone(),
+            key: key.into(),
+            line: line_of(&self.source, key),
+            message,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -266,7 +283,15 @@ fn line_of(text: &str, key: &str) -> Option<usize> {
     hwmodel::config::key_line(text, key)
 }
 
+/// Frames × pixels shaded without asking; past it a scene needs `allow_large`.
+pub const MAX_FRAGMENTS: u64 = 1 << 24;
+
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    load_with(path, false)
+}
+
+/// [`load`]; `allow_large` lifts the [`MAX_FRAGMENTS`] bound (the CLI's `--allow-large`).
+pub fn load_with(path: &Path, allow_large: bool) -> Result<Scene, SceneError> {
     let shown = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| SceneError::Read {
         path: shown.clone(),
@@ -276,7 +301,29 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         path: shown.clone(),
     })?;
     let mut s = parse(&text, &shown)?;
+    let pixels = s.image.width as u64 * s.image.height as u64 * s.image.frames as u64;
+    if pixels > MAX_FRAGMENTS && !allow_large {
+        // Each pixel of each frame keeps reference and bit-true colours per unit and an
+        // error map: about 100 bytes with three units.
+        return Err(SceneError::Invalid {
+            path: shown,
+            key: "image".into(),
+            line: line_of(&text, "image"),
+            message: format!(
+                "{} x {} x {} frames = {:.1} M pixels to shade (about {:.1} GB of frame buffers); \
+                 more than {} M needs --allow-large",
+                s.image.width,
+                s.image.height,
+                s.image.frames,
+                pixels as f64 / 1e6,
+                pixels as f64 * 100.0 / 1e9,
+                MAX_FRAGMENTS >> 20
+            ),
+        });
+    }
     s.dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    s.path = shown;
+    s.source = text;
     s.name = path
         .file_stem()
         .map(|n| n.to_string_lossy().into_owned())

@@ -128,6 +128,15 @@ fn read_png(p: &Path) -> Result<HeightField, SceneError> {
     if img.format() != Some(image::ImageFormat::Png) {
         return Err(err("not a PNG file".into()));
     }
+    // Read the header's size before decoding, so a huge image is refused unallocated.
+    let (w, h) = image::ImageReader::open(p)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| err(format!("cannot read: {e}")))?
+        .into_dimensions()
+        .map_err(|e| err(format!("not a readable PNG: {e}")))?;
+    if w == 0 || h == 0 || w > 8192 || h > 8192 {
+        return Err(err(format!("{w}x{h} is outside 1..=8192 on a side")));
+    }
     let img = img
         .decode()
         .map_err(|e| err(format!("not a readable PNG: {e}")))?;

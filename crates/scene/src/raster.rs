@@ -219,24 +219,35 @@ pub fn rasterize(s: &Scene, mesh: &Mesh, map_size: f64) -> Raster {
     }
 }
 
-/// The light and half-way vectors at every vertex for frame `frame`.
-pub fn vertex_data(s: &Scene, mesh: &Mesh, frame: u32) -> VertexData {
-    let c = &s.camera;
+/// The light's rotation about the camera's up axis at frame `frame` (it orbits the target).
+fn light_rotation(s: &Scene, frame: u32) -> DMat3 {
     let frames = s.image.frames.max(1);
     let angle = if frames > 1 {
         s.light.orbit_deg.to_radians() * frame as f64 / (frames - 1) as f64
     } else {
         0.0
     };
-    let axis = DVec3::from(c.up).normalize();
-    let rot = DMat3::from_axis_angle(axis, angle);
+    DMat3::from_axis_angle(DVec3::from(s.camera.up).normalize(), angle)
+}
+
+/// A point light's position at frame `frame`.
+pub fn light_position(s: &Scene, frame: u32) -> DVec3 {
+    let target = DVec3::from(s.camera.target);
+    target + light_rotation(s, frame) * (DVec3::from(s.light.position) - target)
+}
+
+/// The light and half-way vectors at every vertex for frame `frame`.
+pub fn vertex_data(s: &Scene, mesh: &Mesh, frame: u32) -> VertexData {
+    let c = &s.camera;
+    let rot = light_rotation(s, frame);
     let eye = DVec3::from(c.eye);
     let target = DVec3::from(c.target);
+    let light = light_position(s, frame);
     let (mut l, mut h) = (Vec::new(), Vec::new());
     for f in &mesh.frames {
         let lv = match s.light.kind {
             LightKind::Directional => rot * DVec3::from(s.light.direction),
-            LightKind::Point => target + rot * (DVec3::from(s.light.position) - target) - f.p,
+            LightKind::Point => light - f.p,
         }
         .normalize_or_zero();
         let vv = match c.projection {

@@ -56,6 +56,14 @@ fn filter_rank(f: Filter) -> FilterNeed {
 }
 
 pub fn prepare<'a>(scene: &'a Scene, cfg: &'a Resolved) -> Result<Prepared<'a>, RenderError> {
+    // The scene's own faults first (geometry, light, height map), then its fit to the config.
+    let g = Geometry::new(&scene.surface);
+    let mesh = surface::tessellate(&g);
+    check_light(scene, &mesh)?;
+    let height = match &scene.bump {
+        Some(b) => Some(HeightField::from_bump(b, &scene.dir)?),
+        None => None,
+    };
     if let Some(b) = &scene.bump {
         if filter_rank(cfg.texture.filter) < b.filter {
             return Err(RenderError::Filter {
@@ -67,20 +75,16 @@ pub fn prepare<'a>(scene: &'a Scene, cfg: &'a Resolved) -> Result<Prepared<'a>, 
         }
     }
     let exponent = raster::exponent_input(cfg, scene.material.exponent)?;
-    let g = Geometry::new(&scene.surface);
-    let mesh = surface::tessellate(&g);
-    let (height, maps) = match &scene.bump {
-        Some(b) => {
-            let h = HeightField::from_bump(b, &scene.dir)?;
+    let maps = match (&scene.bump, &height) {
+        (Some(b), Some(h)) => {
             let gmax = cfg
                 .classic
                 .as_ref()
                 .map(|c| c.gradient.max_value())
                 .unwrap_or(1.0);
-            let m = maps::build(&g, &h, b, gmax);
-            (Some(h), Some(m))
+            Some(maps::build(&g, h, b, gmax))
         }
-        None => (None, None),
+        _ => None,
     };
     let map_size = scene
         .bump
@@ -97,6 +101,38 @@ pub fn prepare<'a>(scene: &'a Scene, cfg: &'a Resolved) -> Result<Prepared<'a>, 
         raster,
         exponent,
     })
+}
+
+/// A point light on the surface has no direction there (L = 0): refuse the scene.
+fn check_light(scene: &Scene, mesh: &surface::Mesh) -> Result<(), RenderError> {
+    if scene.light.kind != crate::format::LightKind::Point {
+        return Ok(());
+    }
+    let (lo, hi) = mesh.frames.iter().fold(
+        (glam::DVec3::splat(f64::MAX), glam::DVec3::splat(f64::MIN)),
+        |(lo, hi), f| (lo.min(f.p), hi.max(f.p)),
+    );
+    let tol = 1e-6 * (hi - lo).length().max(1e-9);
+    for frame in 0..scene.image.frames {
+        let l = raster::light_position(scene, frame);
+        for t in &mesh.triangles {
+            let [a, b, c] = t.map(|i| mesh.frames[i].p);
+            let d = surface::point_triangle_distance(l, a, b, c);
+            if d <= tol {
+                return Err(scene
+                    .invalid(
+                        "light.position",
+                        format!(
+                            "the point light lies on the surface at frame {frame} (at [{:.3}, {:.3}, {:.3}], \
+                             {d:.1e} from it), where the light direction is undefined; move it off the surface",
+                            l.x, l.y, l.z
+                        ),
+                    )
+                    .into());
+            }
+        }
+    }
+    Ok(())
 }
 
 impl Prepared<'_> {

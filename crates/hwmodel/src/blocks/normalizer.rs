@@ -26,7 +26,10 @@ pub fn normalizer<D: Datapath>(d: &mut D, v: &[D::Sig; 3], p: &NormalizerParams)
         let sq: [D::Sig; 3] = std::array::from_fn(|c| d.mul(&v[c], &v[c]));
         let s = d.add(&sq[0], &sq[1]);
         let s = d.add(&s, &sq[2]);
-        let sumsq = Format::unsigned(2 * w, 2 * fv.frac());
+        // A vector too wide to square exactly is refused by the probe at the multiplier;
+        // the widest format keeps the trace going until the probe reports it.
+        let sumsq = Format::new(false, 2 * w as i64, 2 * fv.frac() as i64, "|v|²")
+            .unwrap_or_else(|_| Format::unsigned(crate::fixed::MAX_WIDTH, 0));
         let s = d.requant(&s, Quantizer::new(sumsq, Quant::Trn, Overflow::Wrap));
         let s = d.label(s, "sumsq");
 
