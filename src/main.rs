@@ -273,6 +273,9 @@ enum Cmd {
         /// Also write the totals as JSON.
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
+        /// Corrupt one expected output of each simulated unit (checks the checker).
+        #[arg(long, hide = true)]
+        inject_fault: bool,
     },
     /// Validate a config and print the resolved format of every node of each unit.
     CheckConfig {
@@ -536,6 +539,7 @@ fn main() {
             work,
             keep,
             json,
+            inject_fault,
         } => {
             let o = soak::SoakOpts {
                 configs: *configs,
@@ -549,6 +553,7 @@ fn main() {
                 work: work.clone(),
                 keep: *keep,
                 json: json.clone(),
+                inject_fault: *inject_fault,
             };
             soak::run(&o).and_then(|s| {
                 soak::print(&s);

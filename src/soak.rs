@@ -32,6 +32,9 @@ pub struct SoakOpts {
     pub work: PathBuf,
     pub keep: bool,
     pub json: Option<PathBuf>,
+    /// Corrupt one expected output before simulating, to show that a disagreement is
+    /// caught and reported (tests/soak.rs).
+    pub inject_fault: bool,
 }
 
 /// What one config went through.
@@ -130,6 +133,20 @@ fn sim_check(
     Ok(None)
 }
 
+/// Flip the lowest bit of the third expected output.
+fn corrupt_expected(path: &Path) -> Result<()> {
+    let text = std::fs::read_to_string(path)?;
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let l = lines
+        .get_mut(2)
+        .context("expected.hex has fewer than 3 vectors")?;
+    let last = l.pop().context("empty line")?;
+    let flipped = u8::from_str_radix(&last.to_string(), 16)? ^ 1;
+    l.push(char::from_digit(flipped as u32, 16).context("hex digit")?);
+    hwmodel::outfile::write_atomic(path, (lines.join("\n") + "\n").as_bytes())?;
+    Ok(())
+}
+
 fn soak_one(o: &SoakOpts, k: u64) -> ConfigResult {
     let mut res = ConfigResult {
         index: k,
@@ -157,6 +174,9 @@ fn soak_one(o: &SoakOpts, k: u64) -> ConfigResult {
                 continue;
             }
             let w = dir.join(unit.name());
+            if o.inject_fault {
+                corrupt_expected(&vec_dir.join("expected.hex"))?;
+            }
             sim::lint(&u.rtl, &w.join("lint")).map_err(|e| anyhow::anyhow!("{unit}: lint: {e}"))?;
             let mut sims = vec![Simulator::Verilator];
             if o.icarus_every > 0 && k.is_multiple_of(o.icarus_every) {
@@ -238,8 +258,12 @@ pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
             tools.push(format!("{}: {}", t.program(), f.version));
         }
     }
+    sim::set_fast_builds(true);
     let start = Instant::now();
     let pb = indicatif::ProgressBar::new(o.configs);
+    // Unattended runs (a log file, a batch job) get a line per 5% instead of a bar.
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let done = std::sync::atomic::AtomicU64::new(0);
     pb.set_style(
         indicatif::ProgressStyle::with_template(
             "soak [{bar:40}] {pos}/{len} configs, {msg} ({elapsed}, eta {eta})",
@@ -269,6 +293,17 @@ pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
                     });
                 }
                 pb.inc(1);
+                let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                if !tty && (n * 20 / o.configs) != ((n - 1) * 20 / o.configs) {
+                    let t = start.elapsed().as_secs_f64();
+                    eprintln!(
+                        "soak: {n}/{} configs, {} disagreements, {:.0} s, eta {:.0} s",
+                        o.configs,
+                        failures.lock().expect("count"),
+                        t,
+                        t / n as f64 * (o.configs - n) as f64
+                    );
+                }
                 r
             })
             .collect()

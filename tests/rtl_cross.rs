@@ -1,14 +1,12 @@
 //! Cross-checks of the RTL against the model in real simulators: the shipped configs with
-//! 100,000 random vectors plus the extremes in Verilator and 25,000 in Icarus Verilog, 20 seeded
-//! random configs in Verilator (and a subset in Icarus), lint of every emitted module, the
-//! committed `rtl_out/`, determinism, and a deliberate 1-LSB error that must be caught.
+//! 100,000 random vectors plus the extremes in Verilator and 25,000 in Icarus Verilog, lint
+//! of every emitted module, the committed `rtl_out/`, determinism, and a deliberate 1-LSB
+//! error that must be caught. Random configs are soaked by `tests/soak.rs`.
 //!
 //! Under CI=true a missing simulator fails these tests; elsewhere they are skipped with a
 //! message naming the package.
 
-use hwmodel::random_config::random_valid;
 use hwmodel::{config, vectors, Resolved, Unit};
-use rand::{Rng, SeedableRng};
 use rtlgen::flow::{build, check_interpreter};
 use rtlgen::sim::{self, SimJob, Simulator};
 use rtlgen::tools::{self, Tool};
@@ -152,58 +150,6 @@ fn shipped_configs_are_bit_exact_in_icarus_and_verilator() {
     if !failures.is_empty() {
         let _ = work.keep();
         panic!("{}", failures.join("\n\n"));
-    }
-}
-
-#[test]
-fn random_configs_are_bit_exact() {
-    if !simulators() {
-        return;
-    }
-    let seed: u64 = std::env::var("BUMPMUX_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(20261214);
-    eprintln!("random configs: seed {seed} (set BUMPMUX_SEED={seed} to reproduce)");
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut jobs = Vec::new();
-    for k in 0..20 {
-        let (text, cfg) = random_valid(&mut rng, &format!("random{k:02}"));
-        // Every unit of every config through the interpreter; one unit each in the simulators.
-        for &u in &cfg.units {
-            let m = vectors::Model::new(&cfg, u);
-            let net = rtlgen::ir::Netlist::build(&cfg, u).unwrap();
-            let mut interp = rtlgen::interp::Interpreter::new(&net);
-            let vs = vectors::random_chunk(&m, seed, k, 2048);
-            let got = interp.eval(&vs);
-            let mut m = m;
-            for (v, g) in vs.iter().zip(got) {
-                assert_eq!(
-                    m.eval(v).to_vec(),
-                    g,
-                    "config {k} (seed {seed}) {u}: interpreter differs on {v:?}\n{text}"
-                );
-            }
-        }
-        let unit = cfg.units[rng.gen_range(0..cfg.units.len())];
-        let sims = if k % 4 == 0 {
-            vec![Simulator::Verilator, Simulator::Icarus]
-        } else {
-            vec![Simulator::Verilator]
-        };
-        jobs.push(Job {
-            cfg,
-            unit,
-            count: 2_000,
-            sims,
-            text: Some(text),
-        });
-    }
-    let work = tempfile::tempdir().unwrap();
-    let failures = run_jobs(jobs, work.path());
-    if !failures.is_empty() {
-        let _ = work.keep();
-        panic!("seed {seed}:\n{}", failures.join("\n\n"));
     }
 }
 

@@ -109,6 +109,15 @@ fn verdict(sim: Simulator, text: &str) -> Result<(u64, u64, Option<String>), Sim
     })
 }
 
+static FAST_BUILDS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Compile Verilator models at C++ -O0 from now on: about 40% quicker to build, slower
+/// to run, which pays for runs of a few thousand vectors (`bumpmux soak`). It changes no
+/// simulated value.
+pub fn set_fast_builds(on: bool) {
+    FAST_BUILDS.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
 fn ccache_present() -> bool {
     static PRESENT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *PRESENT.get_or_init(|| {
@@ -210,6 +219,9 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
             // modules compiled across builds: a build drops from about 5 s to under 3 s.
             if ccache_present() {
                 args.extend(["-MAKEFLAGS", "OBJCACHE=ccache"]);
+            }
+            if FAST_BUILDS.load(std::sync::atomic::Ordering::Relaxed) {
+                args.extend(["-MAKEFLAGS", "OPT_FAST=-O0"]);
             }
             args.extend(names.iter().map(String::as_str));
             tools::run(&v, &args, &dir, "verilator.log")?;

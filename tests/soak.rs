@@ -1,0 +1,122 @@
+//! `bumpmux soak` in CI: a short differential soak of random valid configs through the
+//! model, the IR interpreter, Verilator (every config) and Icarus (every fourth), and a
+//! check that an injected disagreement is reported with its reproduction command.
+//! `reports/reliability.md` quotes a long soak (`scripts/gen-reports.sh reliability`).
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn simulators() -> bool {
+    use rtlgen::tools::{find, Tool};
+    for t in [Tool::Iverilog, Tool::Vvp, Tool::Verilator] {
+        if let Err(e) = find(t) {
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("{e} (simulator tests are not skipped in CI)");
+            }
+            eprintln!("skipping: {e}");
+            return false;
+        }
+    }
+    true
+}
+
+fn soak(args: &[&str], work: &std::path::Path) -> (bool, String) {
+    let json = work.join("soak.json");
+    let o = Command::new(env!("CARGO_BIN_EXE_bumpmux"))
+        .current_dir(root())
+        .arg("soak")
+        .args(args)
+        .arg("--work")
+        .arg(work.join("soak"))
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    (o.status.success(), text)
+}
+
+#[test]
+fn short_soak_finds_no_disagreement() {
+    if !simulators() {
+        return;
+    }
+    let work = tempfile::tempdir().unwrap();
+    let seed = std::env::var("BUMPMUX_SEED").unwrap_or_else(|_| "20261214".into());
+    let (ok, text) = soak(
+        &[
+            "--configs",
+            "16",
+            "--vectors",
+            "1000",
+            "--seed",
+            &seed,
+            "--icarus-every",
+            "4",
+            "--gate-every",
+            "0",
+        ],
+        work.path(),
+    );
+    assert!(ok, "soak (seed {seed}) failed:\n{text}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(work.path().join("soak.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["configs"], 16, "{text}");
+    assert_eq!(s["verilator_configs"], 16, "{text}");
+    assert_eq!(s["icarus_configs"], 4, "{text}");
+    assert!(s["units"].as_u64().unwrap() >= 16, "{text}");
+    // Each unit runs the extremes set plus the 1000 random vectors.
+    assert!(s["interp_vectors"].as_u64().unwrap() >= 16 * 1000, "{text}");
+    assert!(
+        s["verilator_vectors"].as_u64().unwrap() >= 16 * 1000,
+        "{text}"
+    );
+    assert_eq!(s["disagreements"].as_array().unwrap().len(), 0, "{text}");
+    // Directories of configs that agreed are removed.
+    assert_eq!(
+        std::fs::read_dir(work.path().join("soak")).unwrap().count(),
+        0
+    );
+}
+
+#[test]
+fn soak_reports_a_disagreement_with_its_reproduction() {
+    if !simulators() {
+        return;
+    }
+    let work = tempfile::tempdir().unwrap();
+    let (ok, text) = soak(
+        &[
+            "--configs",
+            "1",
+            "--first",
+            "3",
+            "--vectors",
+            "200",
+            "--icarus-every",
+            "0",
+            "--gate-every",
+            "0",
+            "--inject-fault",
+        ],
+        work.path(),
+    );
+    assert!(!ok, "an injected fault went unnoticed:\n{text}");
+    assert!(text.contains("DISAGREEMENT: config 3"), "{text}");
+    assert!(
+        text.contains("verilator: ") && text.contains(" failed of "),
+        "{text}"
+    );
+    assert!(
+        text.contains("reproduce: bumpmux soak --seed 1 --first 3 --configs 1"),
+        "{text}"
+    );
+    // The failing config's directory, with its TOML, is kept for reproduction.
+    assert!(work.path().join("soak/00003/config.toml").exists());
+}
