@@ -62,7 +62,8 @@ proptest! {
 /// Every saved crash and every seed input, through its target.
 #[test]
 fn regressions_and_seeds_replay() {
-    let targets: [(&str, fn(&[u8])); 3] = [
+    type Target = fn(&[u8]);
+    let targets: [(&str, Target); 3] = [
         ("config_parse", fuzzing::config_parse),
         ("scene_parse", fuzzing::scene_parse),
         ("model_vs_interp", fuzzing::model_vs_interp),
