@@ -34,6 +34,10 @@ struct Cli {
     /// all frames.
     #[arg(long, global = true)]
     allow_large: bool,
+    /// Overwrite files that bumpmux did not write, or that were edited since it wrote
+    /// them (each output directory's .bumpmux-files lists what bumpmux wrote there).
+    #[arg(long, global = true)]
+    force: bool,
 }
 
 /// `--allow-large`, set once in `main`.
@@ -401,6 +405,14 @@ fn cmd_vectors(
 fn main() {
     let cli = Cli::parse();
     let _ = ALLOW_LARGE.set(cli.allow_large);
+    hwmodel::outfile::set_force(cli.force);
+    // Ctrl-C or SIGTERM: delete the files still being written, so nothing half-written
+    // remains, not even under a temporary name.
+    let _ = ctrlc::set_handler(|| {
+        hwmodel::outfile::remove_temporaries();
+        eprintln!("interrupted: partial output files removed");
+        std::process::exit(130);
+    });
     let r = match &cli.cmd {
         Cmd::Vectors {
             config,

@@ -275,7 +275,7 @@ fn rtl_out_is_current() {
             if let Ok(rd) = std::fs::read_dir(&dir) {
                 for e in rd {
                     let n = e.unwrap().file_name().to_string_lossy().into_owned();
-                    if !want.iter().any(|(w, _)| *w == n) {
+                    if n != hwmodel::outfile::MANIFEST && !want.iter().any(|(w, _)| *w == n) {
                         stale.push(format!(
                             "{} (not generated any more)",
                             dir.join(n).display()

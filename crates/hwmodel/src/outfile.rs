@@ -1,49 +1,180 @@
-//! Files are written to a temporary name beside their target and renamed into place, so an
-//! interrupted run never leaves a half-written file under the real name.
+//! Every file bumpmux writes goes through here.
+//!
+//! - It is written to a temporary name beside its target and renamed into place, so an
+//!   interrupted run never leaves a half-written file under the real name. Live temporary
+//!   files are tracked, and [`remove_temporaries`] (called on Ctrl-C) deletes them.
+//! - Each directory keeps a manifest, `.bumpmux-files`, of the files bumpmux wrote there
+//!   with the SHA-256 of their contents. An existing file is replaced only if the manifest
+//!   lists it with its current contents: a file bumpmux did not write, or one edited since,
+//!   is refused unless [`set_force`] (the CLI's `--force`) is on.
 
+use sha2::{Digest, Sha256};
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+/// The manifest's name in each directory bumpmux writes to.
+pub const MANIFEST: &str = ".bumpmux-files";
+
+static FORCE: AtomicBool = AtomicBool::new(false);
+/// Temporary files being written now.
+static LIVE: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
+/// Serializes manifest updates between threads.
+static MANIFEST_LOCK: Mutex<()> = Mutex::new(());
+
+/// Allow overwriting files bumpmux did not write (`--force`).
+pub fn set_force(on: bool) {
+    FORCE.store(on, Ordering::Relaxed);
+}
+
+/// Delete every temporary file still being written; for an interrupt handler.
+pub fn remove_temporaries() {
+    let live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
+    for p in live.iter() {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+fn hex(d: &[u8]) -> String {
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn read_manifest(dir: &Path) -> BTreeMap<String, String> {
+    let text = std::fs::read_to_string(dir.join(MANIFEST)).unwrap_or_default();
+    text.lines()
+        .filter(|l| !l.starts_with('#'))
+        .filter_map(|l| l.split_once("  "))
+        .map(|(h, n)| (n.to_string(), h.to_string()))
+        .collect()
+}
+
+fn record(dir: &Path, name: &str, digest: &str) -> io::Result<()> {
+    let _g = MANIFEST_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let mut m = read_manifest(dir);
+    if m.get(name).map(String::as_str) == Some(digest) {
+        return Ok(());
+    }
+    m.insert(name.to_string(), digest.to_string());
+    let mut text = String::from(
+        "# Files bumpmux wrote here (SHA-256, name). bumpmux overwrites only these, and only\n\
+         # while their contents are unchanged; anything else needs --force.\n",
+    );
+    for (n, h) in &m {
+        text += &format!("{h}  {n}\n");
+    }
+    let tmp = dir.join(format!("{MANIFEST}.tmp{}", std::process::id()));
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, dir.join(MANIFEST))
+}
+
+/// Whether `target` may be replaced: it does not exist, `--force` is on, or the manifest
+/// lists it with its current contents.
+fn check_replace(target: &Path) -> io::Result<()> {
+    if FORCE.load(Ordering::Relaxed) || !target.exists() {
+        return Ok(());
+    }
+    if target.is_dir() {
+        return Err(io::Error::new(
+            io::ErrorKind::AlreadyExists,
+            format!("`{}` is a directory", target.display()),
+        ));
+    }
+    let dir = target.parent().unwrap_or(Path::new("."));
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let listed = read_manifest(dir).get(&name).cloned();
+    let current = hex(&Sha256::digest(std::fs::read(target)?));
+    match listed {
+        Some(h) if h == current => Ok(()),
+        Some(_) => Err(io::Error::new(
+            io::ErrorKind::AlreadyExists,
+            format!(
+                "`{}` was written by bumpmux but has been edited since; pass --force to overwrite it",
+                target.display()
+            ),
+        )),
+        None => Err(io::Error::new(
+            io::ErrorKind::AlreadyExists,
+            format!(
+                "`{}` exists and was not written by bumpmux (it is not in {}); pass --force to overwrite it",
+                target.display(),
+                dir.join(MANIFEST).display()
+            ),
+        )),
+    }
+}
 
 /// A file being written; it appears under its name only when [`AtomicFile::commit`] runs.
 pub struct AtomicFile {
     target: PathBuf,
     temp: PathBuf,
     w: Option<BufWriter<File>>,
+    hash: Sha256,
 }
 
 impl AtomicFile {
     pub fn create(target: &Path) -> io::Result<Self> {
+        check_replace(target)?;
         let name = target
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         let temp = target.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-        let f = File::create(&temp)?;
+        LIVE.lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(temp.clone());
+        let f = File::create(&temp).inspect_err(|_| {
+            LIVE.lock().unwrap_or_else(|e| e.into_inner()).remove(&temp);
+        })?;
         Ok(AtomicFile {
             target: target.to_path_buf(),
             temp,
             w: Some(BufWriter::with_capacity(1 << 20, f)),
+            hash: Sha256::new(),
         })
-    }
-    pub fn writer(&mut self) -> &mut BufWriter<File> {
-        self.w.as_mut().expect("writer present until commit")
     }
     pub fn commit(mut self) -> io::Result<()> {
         let w = self.w.take().expect("writer present until commit");
         let f = w.into_inner().map_err(|e| e.into_error())?;
         f.sync_data().ok();
         drop(f);
-        std::fs::rename(&self.temp, &self.target)
+        // Checked again: another run may have put a file there meanwhile.
+        check_replace(&self.target)?;
+        std::fs::rename(&self.temp, &self.target)?;
+        LIVE.lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .remove(&self.temp);
+        let dir = self.target.parent().unwrap_or(Path::new("."));
+        let name = self
+            .target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let digest = hex(&std::mem::take(&mut self.hash).finalize());
+        record(dir, &name, &digest)
     }
 }
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        self.writer().write(buf)
+        let n = self
+            .w
+            .as_mut()
+            .expect("writer present until commit")
+            .write(buf)?;
+        self.hash.update(&buf[..n]);
+        Ok(n)
     }
     fn flush(&mut self) -> io::Result<()> {
-        self.writer().flush()
+        self.w
+            .as_mut()
+            .expect("writer present until commit")
+            .flush()
     }
 }
 
@@ -54,6 +185,9 @@ impl Drop for AtomicFile {
             self.w = None;
             let _ = std::fs::remove_file(&self.temp);
         }
+        LIVE.lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .remove(&self.temp);
     }
 }
 

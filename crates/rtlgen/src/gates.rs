@@ -308,12 +308,14 @@ pub fn equivalence(
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     for f in rtl_files {
         let p = dir.join(format!("{}.v", f.module));
-        std::fs::write(&p, &f.text).map_err(io(&p))?;
+        hwmodel::outfile::write_atomic(&p, f.text.as_bytes()).map_err(io(&p))?;
     }
     let gate = dir.join("gate.v");
-    std::fs::write(
+    hwmodel::outfile::write_atomic(
         &gate,
-        netlist.replacen(&format!("module {module}("), "module gate(", 1),
+        netlist
+            .replacen(&format!("module {module}("), "module gate(", 1)
+            .as_bytes(),
     )
     .map_err(io(&gate))?;
     let lib = std::fs::canonicalize(liberty)
@@ -348,7 +350,7 @@ pub fn equivalence(
         files = names.join(" ")
     );
     let ys = dir.join("miter.ys");
-    std::fs::write(&ys, script).map_err(io(&ys))?;
+    hwmodel::outfile::write_atomic(&ys, script.as_bytes()).map_err(io(&ys))?;
     let t = std::time::Instant::now();
     tools::run(
         &yosys,

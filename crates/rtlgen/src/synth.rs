@@ -83,9 +83,9 @@ pub fn synthesize(
         source: std::io::Error::other(e.to_string()),
     })?;
     let abc = dir.join("map.abc");
-    std::fs::write(&abc, ABC_SCRIPT).map_err(io(&abc))?;
+    hwmodel::outfile::write_atomic(&abc, ABC_SCRIPT.as_bytes()).map_err(io(&abc))?;
     let gen = dir.join("generic.abc");
-    std::fs::write(&gen, ABC_GENERIC).map_err(io(&gen))?;
+    hwmodel::outfile::write_atomic(&gen, ABC_GENERIC.as_bytes()).map_err(io(&gen))?;
     let lib = std::fs::canonicalize(liberty)
         .map_err(io(liberty))?
         .display()
@@ -112,7 +112,7 @@ pub fn synthesize(
         files = names.join(" ")
     );
     let ys = dir.join("synth.ys");
-    std::fs::write(&ys, script).map_err(io(&ys))?;
+    hwmodel::outfile::write_atomic(&ys, script.as_bytes()).map_err(io(&ys))?;
     let t = std::time::Instant::now();
     tools::run(
         &yosys,

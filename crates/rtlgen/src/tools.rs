@@ -159,7 +159,7 @@ pub fn run(found: &Found, args: &[&str], workdir: &Path, log: &str) -> Result<Ou
     })?;
     let text =
         String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    let _ = std::fs::write(workdir.join(log), &text);
+    let _ = hwmodel::outfile::write_atomic(&workdir.join(log), text.as_bytes());
     if !out.status.success() {
         return Err(ToolError::Failed {
             program: found.tool.program(),
