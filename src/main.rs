@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 mod area;
 mod bench;
 mod check_config;
+mod reliability;
 mod render;
 mod rtl;
 mod soak;
@@ -280,6 +281,19 @@ enum Cmd {
         /// Corrupt one expected output of each simulated unit (checks the checker).
         #[arg(long, hide = true)]
         inject_fault: bool,
+    },
+    /// Assemble reports/reliability.md from the corpus, fuzz and soak outputs
+    /// (scripts/gen-reports.sh reliability runs them).
+    #[command(hide = true)]
+    ReliabilityReport {
+        #[arg(long)]
+        corpus: PathBuf,
+        #[arg(long)]
+        fuzz: PathBuf,
+        #[arg(long)]
+        soak: PathBuf,
+        #[arg(long, default_value = "reports/reliability.md")]
+        out: PathBuf,
     },
     /// Validate a config and print the resolved format of every node of each unit.
     CheckConfig {
@@ -579,6 +593,12 @@ fn main() {
                 }
             })
         }
+        Cmd::ReliabilityReport {
+            corpus,
+            fuzz,
+            soak,
+            out,
+        } => reliability::write(corpus, fuzz, soak, out),
         Cmd::CheckConfig { config, all } => {
             load(config).and_then(|cfg| check_config::run(&cfg, *all))
         }

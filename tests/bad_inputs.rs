@@ -110,11 +110,18 @@ fn run(case: &Case, work: &Path) -> (String, Vec<String>) {
     if !left.is_empty() {
         bad.push(format!("left output behind: {left:?}"));
     }
-    let first = stderr
+    // The first line, and the line with the expected fragment when that is another one
+    // (TOML syntax errors put the reason under a source excerpt).
+    let mut first = stderr
         .lines()
         .find(|l| !l.trim().is_empty())
         .unwrap_or("")
         .to_string();
+    if !first.contains(&case.expect) {
+        if let Some(l) = stderr.lines().find(|l| l.contains(&case.expect)) {
+            first = format!("{first} … {}", l.trim());
+        }
+    }
     let failures = bad
         .into_iter()
         .map(|b| format!("{}: {b}\n  stderr: {}", rel.display(), stderr.trim_end()))
