@@ -14,6 +14,7 @@ mod reliability;
 mod render;
 mod rtl;
 mod soak;
+mod sweep;
 
 #[derive(Parser)]
 #[command(
@@ -281,6 +282,58 @@ enum Cmd {
         /// Corrupt one expected output of each simulated unit (checks the checker).
         #[arg(long, hide = true)]
         inject_fault: bool,
+    },
+    /// Sweep a grid of configs: area, depth, latency, error and throughput per point.
+    ///
+    /// Each point is the base config with the --vary keys set. For every unit it measures
+    /// GE and depth (Yosys; --analytic for the analytic model, much faster), pipeline
+    /// latency, error against the f64 reference over the extremes plus --vectors random
+    /// vectors (max and mean LSB, % exact), PSNR, max LSB and shading-normal angle on each
+    /// --scene, and model throughput as a ratio against the f32 shader on the same
+    /// fragments. Writes OUT/points.json, points.csv, pareto-ge.svg and pareto-depth.svg
+    /// (mean error against cost with each unit's Pareto front). Each point is cached in
+    /// OUT/cache/ by a hash of its config and options, so a rerun resumes.
+    ///
+    /// --shard i/n runs every n-th point from i and writes OUT/shard-i-of-n.json; run the
+    /// n slices anywhere (a Slurm or GNU parallel array) and join them with sweep-merge.
+    Sweep {
+        /// Base width config (TOML).
+        #[arg(long, short)]
+        base: PathBuf,
+        /// KEY=RANGE[,KEY=RANGE...]; RANGE is a..b, a..b:step or x|y|z. KEY is a dotted
+        /// config key (normalizer.lut_bits, dot.format.width, specular.method), an alias
+        /// (rsqrt.lut_bits, rsqrt.newton, rsqrt.method, rsqrt.width, dot.width), or
+        /// vector.width: the width series' W, which scales the vector formats together.
+        #[arg(long, required = true)]
+        vary: Vec<String>,
+        /// Scenes to measure image-level error on (repeatable).
+        #[arg(long)]
+        scene: Vec<PathBuf>,
+        /// Units, comma-separated (default: every unit the base enables).
+        #[arg(long, value_delimiter = ',')]
+        units: Vec<Unit>,
+        /// Random vectors per point and unit, after the extremes set.
+        #[arg(long, short = 'n', default_value_t = 20_000)]
+        vectors: u64,
+        /// Area from the analytic model instead of Yosys (no depth).
+        #[arg(long)]
+        analytic: bool,
+        /// Points measured in parallel.
+        #[arg(long, short, default_value_t = 2)]
+        jobs: usize,
+        /// Run only slice i of n (0-based), for a job array; join with sweep-merge.
+        #[arg(long, value_name = "i/n")]
+        shard: Option<String>,
+        #[arg(long, short, default_value = "out/sweep")]
+        out: PathBuf,
+    },
+    /// Join the slices of a sharded sweep into points.json, points.csv and the plots.
+    SweepMerge {
+        /// shard-*.json files, or directories holding them.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        #[arg(long, short, default_value = "out/sweep")]
+        out: PathBuf,
     },
     /// Assemble reports/reliability.md from the corpus, fuzz and soak outputs
     /// (scripts/gen-reports.sh reliability runs them).
@@ -593,6 +646,57 @@ fn main() {
                 }
             })
         }
+        Cmd::Sweep {
+            base,
+            vary,
+            scene,
+            units,
+            vectors,
+            analytic,
+            jobs,
+            shard,
+            out,
+        } => (|| {
+            let shard = match shard {
+                Some(s) => Some(sweep::parse_shard(s)?),
+                None => None,
+            };
+            let o = sweep::SweepOpts {
+                base,
+                axes: sweep::parse_axes(vary)?,
+                scenes: scene.clone(),
+                units: units.clone(),
+                vectors: *vectors,
+                analytic: *analytic,
+                jobs: *jobs,
+                shard: shard.unwrap_or((0, 1)),
+                out,
+            };
+            let pts = sweep::run(&o)?;
+            sweep::print(&pts);
+            match shard {
+                Some(s) => {
+                    let p = sweep::write_shard(&pts, s, out)?;
+                    eprintln!(
+                        "wrote {}; join the slices with `bumpmux sweep-merge`",
+                        p.display()
+                    );
+                }
+                None => {
+                    sweep::write_results(&pts, out)?;
+                    eprintln!(
+                        "wrote {}/points.json, points.csv and the Pareto plots",
+                        out.display()
+                    );
+                }
+            }
+            Ok(())
+        })(),
+        Cmd::SweepMerge { inputs, out } => sweep::merge(inputs).and_then(|pts| {
+            sweep::write_results(&pts, out)?;
+            sweep::print(&pts);
+            Ok(())
+        }),
         Cmd::ReliabilityReport {
             corpus,
             fuzz,

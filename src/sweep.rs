@@ -1,0 +1,712 @@
+//! `bumpmux sweep`: the accuracy-versus-cost trade over a grid of configs, and
+//! `bumpmux sweep-merge`, which joins the slices of a sharded sweep.
+//!
+//! Each point of the grid is the base config with some keys set. For every unit it
+//! measures area and depth (Yosys, or the analytic model with `--analytic`), pipeline
+//! latency, vector-level error against the f64 reference, image-level error on each scene,
+//! and model throughput as a ratio against the f32 shader on the same fragments. Results
+//! are cached per point under `OUT/cache/`, keyed by a hash of everything that determines
+//! them, so an interrupted sweep resumes where it stopped.
+
+use anyhow::{bail, Context, Result};
+use hwmodel::{config, float_shader, vectors, Resolved, Unit};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// One swept key and the values it takes.
+#[derive(Debug, Clone)]
+pub struct Axis {
+    pub key: String,
+    pub values: Vec<String>,
+}
+
+/// Short names for the keys a designer sweeps most. `vector.width` is the width series'
+/// W (see `bumpmux area --series`): it scales every vector format around the normalizers.
+const ALIASES: &[(&str, &str)] = &[
+    ("rsqrt.lut_bits", "normalizer.lut_bits"),
+    ("rsqrt.newton", "normalizer.newton_steps"),
+    ("rsqrt.method", "normalizer.method"),
+    ("rsqrt.width", "normalizer.rsqrt.width"),
+    ("dot.width", "dot.format.width"),
+];
+
+pub const VECTOR_WIDTH: &str = "vector.width";
+
+/// Parse `KEY=RANGE[,KEY=RANGE...]`; RANGE is `a..b` (inclusive), `a..b:step`, `x|y|z`
+/// or one value.
+pub fn parse_axes(specs: &[String]) -> Result<Vec<Axis>> {
+    let mut out: Vec<Axis> = Vec::new();
+    for spec in specs.iter().flat_map(|s| s.split(',')) {
+        let spec = spec.trim();
+        if spec.is_empty() {
+            continue;
+        }
+        let (key, range) = spec.split_once('=').with_context(|| {
+            format!("--vary `{spec}`: expected KEY=RANGE, e.g. normalizer.lut_bits=4..10")
+        })?;
+        let key = key.trim();
+        let key = ALIASES
+            .iter()
+            .find(|(a, _)| *a == key)
+            .map(|(_, k)| k.to_string())
+            .unwrap_or_else(|| key.to_string());
+        let range = range.trim();
+        let values: Vec<String> = if let Some((a, rest)) = range.split_once("..") {
+            let (b, step) = rest.split_once(':').unwrap_or((rest, "1"));
+            let int = |s: &str, what: &str| -> Result<i64> {
+                s.trim().parse().with_context(|| {
+                    format!("--vary `{spec}`: the range's {what} `{s}` is not an integer")
+                })
+            };
+            let (a, b, step) = (int(a, "start")?, int(b, "end")?, int(step, "step")?);
+            if step <= 0 || b < a {
+                bail!(
+                    "--vary `{spec}`: a range runs upwards, a..b with a <= b and a positive step"
+                );
+            }
+            if (b - a) / step > 10_000 {
+                bail!("--vary `{spec}`: more than 10000 values");
+            }
+            (a..=b)
+                .step_by(step as usize)
+                .map(|v| v.to_string())
+                .collect()
+        } else {
+            range.split('|').map(|v| v.trim().to_string()).collect()
+        };
+        if values.iter().any(String::is_empty) {
+            bail!("--vary `{spec}`: an empty value");
+        }
+        if out.iter().any(|a| a.key == key) {
+            bail!("--vary: `{key}` is given twice");
+        }
+        out.push(Axis { key, values });
+    }
+    if out.is_empty() {
+        bail!("--vary: no axis given");
+    }
+    Ok(out)
+}
+
+/// Every combination, the first axis slowest.
+pub fn grid(axes: &[Axis]) -> Vec<Vec<(String, String)>> {
+    let mut pts: Vec<Vec<(String, String)>> = vec![Vec::new()];
+    for a in axes {
+        pts = pts
+            .into_iter()
+            .flat_map(|p| {
+                a.values.iter().map(move |v| {
+                    let mut q = p.clone();
+                    q.push((a.key.clone(), v.clone()));
+                    q
+                })
+            })
+            .collect();
+    }
+    pts
+}
+
+fn toml_value(v: &str) -> toml_edit::Value {
+    if let Ok(i) = v.parse::<i64>() {
+        i.into()
+    } else if let Ok(b) = v.parse::<bool>() {
+        b.into()
+    } else if let Ok(f) = v.parse::<f64>() {
+        f.into()
+    } else {
+        v.into()
+    }
+}
+
+/// The base config's text with a point's settings applied.
+pub fn point_text(base: &str, settings: &[(String, String)]) -> Result<String> {
+    let mut text = base.to_string();
+    if let Some((_, w)) = settings.iter().find(|(k, _)| k == VECTOR_WIDTH) {
+        let w: i64 = w
+            .parse()
+            .with_context(|| format!("{VECTOR_WIDTH} = `{w}` is not an integer"))?;
+        text = crate::area::width_variant(&text, w)?;
+    }
+    let mut doc: toml_edit::DocumentMut = text.parse().context("parsing the base config")?;
+    for (key, v) in settings.iter().filter(|(k, _)| k != VECTOR_WIDTH) {
+        let parts: Vec<&str> = key.split('.').collect();
+        let (last, path) = parts.split_last().expect("split gives one part");
+        let mut item = doc.as_item_mut();
+        for p in path {
+            let t = item.as_table_like_mut().with_context(|| {
+                format!("--vary `{key}`: `{p}` is not a table in the base config")
+            })?;
+            if t.get(p).is_none() {
+                bail!("--vary `{key}`: the base config has no `{p}`");
+            }
+            item = t.get_mut(p).expect("checked above");
+        }
+        let t = item
+            .as_table_like_mut()
+            .with_context(|| format!("--vary `{key}`: its parent is not a table"))?;
+        t.insert(last, toml_edit::Item::Value(toml_value(v)));
+    }
+    Ok(doc.to_string())
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct SceneError {
+    pub scene: String,
+    pub psnr_db: f64,
+    pub max_lsb: u64,
+    pub mean_angle_deg: f64,
+    pub max_angle_deg: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct UnitPoint {
+    pub unit: String,
+    /// Gate equivalents and depth in gate levels, from `area_source`.
+    pub ge: f64,
+    pub depth: u64,
+    pub area_source: String,
+    pub analytic_ge: f64,
+    pub latency: u32,
+    pub vectors: u64,
+    pub max_lsb: u64,
+    pub mean_lsb: f64,
+    pub exact_pct: f64,
+    pub scenes: Vec<SceneError>,
+    /// Model fragments per second divided by the f32 shader's, on the same fragments.
+    pub model_vs_f32: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Point {
+    pub index: usize,
+    pub settings: Vec<(String, String)>,
+    pub config_hash: String,
+    /// Why the point's config is refused, if it is.
+    pub invalid: Option<String>,
+    pub units: Vec<UnitPoint>,
+}
+
+pub struct SweepOpts<'a> {
+    pub base: &'a Path,
+    pub axes: Vec<Axis>,
+    pub scenes: Vec<PathBuf>,
+    pub units: Vec<Unit>,
+    pub vectors: u64,
+    pub analytic: bool,
+    pub jobs: usize,
+    pub shard: (usize, usize),
+    pub out: &'a Path,
+}
+
+fn hex(d: &[u8]) -> String {
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Throughput of the model against the f32 shader on the same fragments (3 rounds,
+/// interleaved, median ratio).
+fn model_ratio(cfg: &Resolved, unit: Unit) -> f64 {
+    let mut model = vectors::Model::new(cfg, unit);
+    let frags = vectors::random_chunk(&model, 7, 0, 2000);
+    let floats: Vec<_> = frags
+        .iter()
+        .map(|r| float_shader::prepare(cfg, unit, r))
+        .collect();
+    let mut ratios = Vec::new();
+    for _ in 0..3 {
+        let t = Instant::now();
+        for f in &floats {
+            std::hint::black_box(float_shader::shade(std::hint::black_box(f)));
+        }
+        let tf = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        for r in &frags {
+            std::hint::black_box(model.eval(std::hint::black_box(r)));
+        }
+        let tm = t.elapsed().as_secs_f64();
+        ratios.push(tf / tm.max(1e-12));
+    }
+    ratios.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+    ratios[1]
+}
+
+fn measure(o: &SweepOpts, cfg: &Resolved, work: &Path) -> Result<Vec<UnitPoint>> {
+    let units: Vec<Unit> = if o.units.is_empty() {
+        cfg.units.clone()
+    } else {
+        o.units.iter().copied().filter(|u| cfg.has(*u)).collect()
+    };
+    let built: Vec<rtlgen::flow::UnitRtl> = units
+        .iter()
+        .map(|&u| rtlgen::flow::build(cfg, u))
+        .collect::<Result<_, _>>()?;
+    let areas = if o.analytic {
+        None
+    } else {
+        let refs: Vec<&rtlgen::flow::UnitRtl> = built.iter().collect();
+        Some(rtlgen::area::units_area(
+            &refs,
+            &rtlgen::synth::default_liberty(),
+            &work.join("synth"),
+        )?)
+    };
+    let scenes: Vec<scene::Scene> = o
+        .scenes
+        .iter()
+        .map(|p| scene::format::load_with(p, crate::allow_large()))
+        .collect::<Result<_, _>>()?;
+    let mut out = Vec::new();
+    for (k, (&unit, u)) in units.iter().zip(&built).enumerate() {
+        let analytic: f64 = rtlgen::analytic::block_ge(&u.net)
+            .iter()
+            .map(|(_, g)| g)
+            .sum();
+        let (ge, depth, source) = match &areas {
+            Some(a) => (a[k].area_ge, a[k].depth, "yosys"),
+            None => (analytic, 0, "analytic"),
+        };
+        // Vector-level error: the extremes plus random vectors against the f64 reference.
+        let mut model = vectors::Model::new(cfg, unit);
+        let mut stats = vectors::Stats::default();
+        for e in vectors::extremes(&model) {
+            let (g, w) = vectors::evaluate(&mut model, &e.raws);
+            stats.add(&g, &w);
+        }
+        let chunks = o.vectors.div_ceil(vectors::CHUNK as u64);
+        for c in 0..chunks {
+            let len = (o.vectors - c * vectors::CHUNK as u64).min(vectors::CHUNK as u64);
+            for raws in vectors::random_chunk(&model, 1, c, len as usize) {
+                let (g, w) = vectors::evaluate(&mut model, &raws);
+                stats.add(&g, &w);
+            }
+        }
+        stats.finish();
+        let mut scene_errs = Vec::new();
+        for s in &scenes {
+            let prep = scene::render::prepare(s, cfg)
+                .with_context(|| format!("preparing scene {}", s.path))?;
+            let peak = cfg.combine.out.fmt.max_raw() as f64;
+            let frames: Vec<_> = (0..s.image.frames)
+                .map(|f| scene::render::shade(&prep, unit, f, &|_| {}).0)
+                .collect();
+            let m = scene::render::metrics(unit, &frames, peak);
+            scene_errs.push(SceneError {
+                scene: s.name.clone(),
+                psnr_db: m.psnr_db,
+                max_lsb: m.max_abs_lsb,
+                mean_angle_deg: m.mean_angle_deg,
+                max_angle_deg: m.max_angle_deg,
+            });
+        }
+        out.push(UnitPoint {
+            unit: unit.name().to_string(),
+            ge,
+            depth,
+            area_source: source.to_string(),
+            analytic_ge: analytic,
+            latency: u.rtl.latency,
+            vectors: stats.vectors,
+            max_lsb: stats.max_err_lsb,
+            mean_lsb: stats.channels.iter().map(|c| c.mean_err_lsb).sum::<f64>() / 3.0,
+            exact_pct: stats.exact_pct,
+            scenes: scene_errs,
+            model_vs_f32: model_ratio(cfg, unit),
+        });
+    }
+    Ok(out)
+}
+
+/// The cache key of a point: its config, and everything else its figures depend on.
+fn cache_key(o: &SweepOpts, text: &str) -> Result<String> {
+    let mut h = Sha256::new();
+    h.update(text.as_bytes());
+    h.update(format!(
+        "|units {:?}|vectors {}|analytic {}|v{}",
+        o.units,
+        o.vectors,
+        o.analytic,
+        env!("CARGO_PKG_VERSION")
+    ));
+    for s in &o.scenes {
+        h.update(std::fs::read(s).with_context(|| format!("reading {}", s.display()))?);
+    }
+    Ok(hex(&h.finalize())[..20].to_string())
+}
+
+pub fn run(o: &SweepOpts) -> Result<Vec<Point>> {
+    let base = std::fs::read_to_string(o.base)
+        .with_context(|| format!("cannot read config `{}`", o.base.display()))?;
+    config::parse_with(
+        &base,
+        &o.base.display().to_string(),
+        "base",
+        config::Limits {
+            allow_large: crate::allow_large(),
+        },
+    )?;
+    let all = grid(&o.axes);
+    let (i, n) = o.shard;
+    let mine: Vec<(usize, Vec<(String, String)>)> = all
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| k % n == i)
+        .collect();
+    let cache = o.out.join("cache");
+    std::fs::create_dir_all(&cache).with_context(|| format!("creating {}", cache.display()))?;
+    let pb = indicatif::ProgressBar::new(mine.len() as u64);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "sweep [{bar:40}] {pos}/{len} points ({elapsed}, eta {eta}) {msg}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(o.jobs.max(1))
+        .build()
+        .context("starting the worker threads")?;
+    let results: Vec<Result<Point>> = pool.install(|| {
+        mine.par_iter()
+            .map(|(index, settings)| {
+                let r = (|| -> Result<Point> {
+                    let text = point_text(&base, settings)?;
+                    let key = cache_key(o, &text)?;
+                    let cached = cache.join(format!("{key}.json"));
+                    if let Ok(t) = std::fs::read_to_string(&cached) {
+                        if let Ok(mut p) = serde_json::from_str::<Point>(&t) {
+                            p.index = *index;
+                            pb.set_message("(cached)");
+                            return Ok(p);
+                        }
+                    }
+                    let name = format!("sweep{index:04}");
+                    let mut p = Point {
+                        index: *index,
+                        settings: settings.clone(),
+                        config_hash: String::new(),
+                        invalid: None,
+                        units: Vec::new(),
+                    };
+                    match config::parse_with(
+                        &text,
+                        &name,
+                        &name,
+                        config::Limits {
+                            allow_large: crate::allow_large(),
+                        },
+                    ) {
+                        Err(e) => p.invalid = Some(e.to_string()),
+                        Ok(cfg) => {
+                            p.config_hash = cfg.hash();
+                            let work = o.out.join("work").join(&key);
+                            p.units = measure(o, &cfg, &work)?;
+                            let _ = std::fs::remove_dir_all(&work);
+                        }
+                    }
+                    let json = serde_json::to_string_pretty(&p)? + "\n";
+                    hwmodel::outfile::write_atomic(&cached, json.as_bytes())
+                        .with_context(|| format!("writing {}", cached.display()))?;
+                    Ok(p)
+                })();
+                pb.inc(1);
+                r.with_context(|| format!("sweep point {index} ({settings:?})"))
+            })
+            .collect()
+    });
+    pb.finish_and_clear();
+    let mut pts = results.into_iter().collect::<Result<Vec<_>>>()?;
+    pts.sort_by_key(|p| p.index);
+    if !pts.is_empty() && pts.iter().all(|p| p.invalid.is_some()) {
+        bail!(
+            "every point of the sweep is refused by validation; the first: {}",
+            pts[0].invalid.as_deref().unwrap_or("")
+        );
+    }
+    Ok(pts)
+}
+
+/// `--shard i/n`, 0-based.
+pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let (i, n) = s
+        .split_once('/')
+        .with_context(|| format!("--shard `{s}`: expected i/n, e.g. 0/4"))?;
+    let (i, n): (usize, usize) = (
+        i.trim()
+            .parse()
+            .with_context(|| format!("--shard `{s}`: `{i}` is not a number"))?,
+        n.trim()
+            .parse()
+            .with_context(|| format!("--shard `{s}`: `{n}` is not a number"))?,
+    );
+    if n == 0 || i >= n {
+        bail!("--shard `{s}`: needs 0 <= i < n");
+    }
+    Ok((i, n))
+}
+
+/// Points on the lower-left front of (cost, error): none cheaper with no more error.
+pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..points.len()).collect();
+    idx.sort_by(|&a, &b| {
+        points[a]
+            .0
+            .partial_cmp(&points[b].0)
+            .expect("finite")
+            .then(points[a].1.partial_cmp(&points[b].1).expect("finite"))
+    });
+    let mut front = Vec::new();
+    let mut best = f64::INFINITY;
+    for k in idx {
+        if points[k].1 < best {
+            best = points[k].1;
+            front.push(k);
+        }
+    }
+    front
+}
+
+pub fn csv(pts: &[Point]) -> String {
+    let keys: Vec<String> = pts
+        .first()
+        .map(|p| p.settings.iter().map(|(k, _)| k.clone()).collect())
+        .unwrap_or_default();
+    let scenes: Vec<String> = pts
+        .iter()
+        .flat_map(|p| p.units.iter())
+        .next()
+        .map(|u| u.scenes.iter().map(|s| s.scene.clone()).collect())
+        .unwrap_or_default();
+    let mut o = String::from("index,");
+    for k in &keys {
+        let _ = write!(o, "{k},");
+    }
+    o += "config_hash,unit,ge,depth,area_source,analytic_ge,latency,vectors,max_lsb,mean_lsb,exact_pct,model_vs_f32";
+    for s in &scenes {
+        let _ = write!(o, ",{s}_psnr_db,{s}_max_lsb,{s}_max_angle_deg");
+    }
+    o += ",invalid\n";
+    for p in pts {
+        let head = {
+            let mut h = format!("{},", p.index);
+            for (_, v) in &p.settings {
+                let _ = write!(h, "{v},");
+            }
+            h
+        };
+        if let Some(e) = &p.invalid {
+            let _ = writeln!(
+                o,
+                "{head},,,,,,,,,,,{}\"{}\"",
+                ",,,".repeat(scenes.len()),
+                e.replace('"', "'").replace('\n', " ")
+            );
+            continue;
+        }
+        for u in &p.units {
+            let _ = write!(
+                o,
+                "{head}{},{},{:.1},{},{},{:.1},{},{},{},{:.4},{:.2},{:.4}",
+                p.config_hash,
+                u.unit,
+                u.ge,
+                u.depth,
+                u.area_source,
+                u.analytic_ge,
+                u.latency,
+                u.vectors,
+                u.max_lsb,
+                u.mean_lsb,
+                u.exact_pct,
+                u.model_vs_f32
+            );
+            for s in &u.scenes {
+                let _ = write!(o, ",{:.2},{},{:.3}", s.psnr_db, s.max_lsb, s.max_angle_deg);
+            }
+            o += ",\n";
+        }
+    }
+    o
+}
+
+/// Error (mean LSB against the f64 reference) against cost (GE or depth) per unit, with
+/// each unit's Pareto front drawn as a line.
+pub fn pareto_svg(pts: &[Point], by_depth: bool) -> Result<String> {
+    use plotters::prelude::*;
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for p in pts {
+        for u in &p.units {
+            let x = if by_depth { u.depth as f64 } else { u.ge };
+            let y = u.mean_lsb.max(1e-4);
+            match series.iter_mut().find(|(n, _)| *n == u.unit) {
+                Some((_, v)) => v.push((x, y)),
+                None => series.push((u.unit.clone(), vec![(x, y)])),
+            }
+        }
+    }
+    let all: Vec<(f64, f64)> = series.iter().flat_map(|(_, v)| v.iter().copied()).collect();
+    if all.is_empty() {
+        bail!("no valid point to plot");
+    }
+    let (x0, x1) = all
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (y0, y1) = all
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (820, 520)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let xlabel = if by_depth {
+            "depth (gate levels, deepest block)"
+        } else {
+            "area (GE)"
+        };
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                if by_depth {
+                    "mean error vs depth, Pareto front per unit"
+                } else {
+                    "mean error vs area, Pareto front per unit"
+                },
+                ("sans-serif", 20),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(
+                (x0 * 0.95)..(x1 * 1.05 + 1.0),
+                ((y0 * 0.8)..(y1 * 1.25)).log_scale(),
+            )?;
+        chart
+            .configure_mesh()
+            .x_desc(xlabel)
+            .y_desc("mean |error| (output LSB, log)")
+            .draw()?;
+        let colours = [
+            RGBColor(31, 119, 180),
+            RGBColor(214, 39, 40),
+            RGBColor(44, 160, 44),
+        ];
+        for (k, (name, v)) in series.iter().enumerate() {
+            let c = colours[k % colours.len()];
+            chart
+                .draw_series(v.iter().map(|&(x, y)| Circle::new((x, y), 3, c.filled())))?
+                .label(name.clone())
+                .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
+            let front: Vec<(f64, f64)> = pareto(v).into_iter().map(|i| v[i]).collect();
+            chart.draw_series(LineSeries::new(front, c.stroke_width(2)))?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+    }
+    Ok(svg)
+}
+
+/// Write the joined results: points.json, points.csv, pareto-ge.svg, pareto-depth.svg.
+pub fn write_results(pts: &[Point], out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let w = |name: &str, bytes: &[u8]| {
+        let p = out.join(name);
+        hwmodel::outfile::write_atomic(&p, bytes)
+            .with_context(|| format!("writing {}", p.display()))
+    };
+    w(
+        "points.json",
+        (serde_json::to_string_pretty(pts)? + "\n").as_bytes(),
+    )?;
+    w("points.csv", csv(pts).as_bytes())?;
+    if pts.iter().any(|p| !p.units.is_empty()) {
+        w("pareto-ge.svg", pareto_svg(pts, false)?.as_bytes())?;
+        if pts.iter().flat_map(|p| &p.units).any(|u| u.depth > 0) {
+            w("pareto-depth.svg", pareto_svg(pts, true)?.as_bytes())?;
+        }
+    }
+    Ok(())
+}
+
+/// A shard's slice, for `sweep-merge`.
+pub fn write_shard(pts: &[Point], shard: (usize, usize), out: &Path) -> Result<PathBuf> {
+    let p = out.join(format!("shard-{}-of-{}.json", shard.0, shard.1));
+    hwmodel::outfile::write_atomic(&p, (serde_json::to_string_pretty(pts)? + "\n").as_bytes())
+        .with_context(|| format!("writing {}", p.display()))?;
+    Ok(p)
+}
+
+/// Join shard files (or directories holding them) into one result set.
+pub fn merge(inputs: &[PathBuf]) -> Result<Vec<Point>> {
+    let mut files = Vec::new();
+    for i in inputs {
+        if i.is_dir() {
+            let mut v: Vec<PathBuf> = std::fs::read_dir(i)
+                .with_context(|| format!("reading {}", i.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.file_name()
+                        .is_some_and(|n| n.to_string_lossy().starts_with("shard-"))
+                })
+                .collect();
+            v.sort();
+            files.extend(v);
+        } else {
+            files.push(i.clone());
+        }
+    }
+    if files.is_empty() {
+        bail!("sweep-merge: no shard-*.json files found in {inputs:?}");
+    }
+    let mut pts: Vec<Point> = Vec::new();
+    for f in &files {
+        let t = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+        let v: Vec<Point> = serde_json::from_str(&t)
+            .with_context(|| format!("{} is not a sweep shard", f.display()))?;
+        pts.extend(v);
+    }
+    pts.sort_by_key(|p| p.index);
+    for w in pts.windows(2) {
+        if w[0].index == w[1].index {
+            bail!("sweep-merge: point {} appears in two shards", w[0].index);
+        }
+    }
+    Ok(pts)
+}
+
+pub fn print(pts: &[Point]) {
+    let mut o = String::from("| point | settings | unit | GE | depth | latency | max LSB | mean LSB | exact % |\n|---:|---|---|---:|---:|---:|---:|---:|---:|\n");
+    for p in pts {
+        let set: Vec<String> = p.settings.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        if let Some(e) = &p.invalid {
+            let first = e.lines().next().unwrap_or("");
+            let _ = writeln!(
+                o,
+                "| {} | {} | refused | {first} | | | | | |",
+                p.index,
+                set.join(" ")
+            );
+            continue;
+        }
+        for u in &p.units {
+            let _ = writeln!(
+                o,
+                "| {} | {} | {} | {:.0} | {} | {} | {} | {:.4} | {:.2} |",
+                p.index,
+                set.join(" "),
+                u.unit,
+                u.ge,
+                u.depth,
+                u.latency,
+                u.max_lsb,
+                u.mean_lsb,
+                u.exact_pct
+            );
+        }
+    }
+    crate::print_out(&o);
+}

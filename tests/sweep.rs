@@ -1,0 +1,192 @@
+//! `bumpmux sweep` and `sweep-merge` as a user runs them.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bumpmux() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_bumpmux"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn run(args: &[&str], out: &Path) -> String {
+    let o = bumpmux().args(args).arg("--out").arg(out).output().unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// points.json without the throughput ratio, which is a timing.
+fn points(dir: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("points.json")).unwrap()).unwrap();
+    for p in v.as_array_mut().unwrap() {
+        for u in p["units"].as_array_mut().unwrap() {
+            u["model_vs_f32"] = 0.into();
+        }
+    }
+    v
+}
+
+const GRID: &[&str] = &[
+    "sweep",
+    "--base",
+    "configs/minimal.toml",
+    "--vary",
+    "rsqrt.lut_bits=3..5,rsqrt.newton=0|1",
+    "--units",
+    "phong,proposed",
+    "--analytic",
+    "-n",
+    "3000",
+];
+
+#[test]
+fn sweep_measures_every_point_resumes_and_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full");
+    let text = run(GRID, &full);
+    let pts = points(&full);
+    let arr = pts.as_array().unwrap();
+    assert_eq!(arr.len(), 6, "3 LUT sizes x 2 Newton settings");
+    for p in arr {
+        assert!(p["invalid"].is_null(), "{p}");
+        assert_eq!(p["units"].as_array().unwrap().len(), 2);
+        for u in p["units"].as_array().unwrap() {
+            assert!(u["ge"].as_f64().unwrap() > 1000.0, "{u}");
+            assert!(u["vectors"].as_u64().unwrap() > 3000, "{u}");
+        }
+    }
+    // A Newton step costs area at every LUT size. At minimal's narrow rsqrt format it
+    // buys accuracy only on the 3-bit LUT; without it, a larger LUT is more accurate.
+    let proposed = |k: usize| &arr[k]["units"][1];
+    let mean = |k: usize| proposed(k)["mean_lsb"].as_f64().unwrap();
+    for lut in 0..3 {
+        let (a, b) = (proposed(2 * lut), proposed(2 * lut + 1));
+        assert!(b["ge"].as_f64() > a["ge"].as_f64(), "{a}\n{b}");
+    }
+    assert!(mean(1) < mean(0), "{}\n{}", proposed(0), proposed(1));
+    assert!(mean(4) < mean(0), "{}\n{}", proposed(0), proposed(4));
+    assert!(
+        text.contains("normalizer.lut_bits=3 normalizer.newton_steps=0"),
+        "{text}"
+    );
+    for f in ["points.csv", "pareto-ge.svg"] {
+        assert!(full.join(f).exists(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(full.join("points.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 12, "{csv}");
+    // A rerun is served from the cache and gives the same results.
+    let before = std::fs::read_to_string(full.join("points.json")).unwrap();
+    run(GRID, &full);
+    let after = std::fs::read_to_string(full.join("points.json")).unwrap();
+    assert!(before == after, "a cached rerun changed points.json");
+    // Two shards, merged, equal the whole sweep.
+    let mut shards: Vec<PathBuf> = Vec::new();
+    for i in 0..2 {
+        let d = dir.path().join(format!("s{i}"));
+        let mut args = GRID.to_vec();
+        let s = format!("{i}/2");
+        args.extend(["--shard", &s]);
+        run(&args, &d);
+        shards.push(d.join(format!("shard-{i}-of-2.json")));
+    }
+    let merged = dir.path().join("merged");
+    let o = bumpmux()
+        .arg("sweep-merge")
+        .args(&shards)
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(points(&merged), pts);
+}
+
+#[test]
+fn refused_points_are_reported_and_bad_specs_explained() {
+    let dir = tempfile::tempdir().unwrap();
+    // lut_bits past |v|²'s bits is refused by validation; the sweep records why.
+    let out = dir.path().join("o");
+    run(
+        &[
+            "sweep",
+            "--base",
+            "configs/minimal.toml",
+            "--vary",
+            "rsqrt.lut_bits=4|15",
+            "--units",
+            "phong",
+            "--analytic",
+            "-n",
+            "500",
+        ],
+        &out,
+    );
+    let pts = points(&out);
+    assert!(pts[0]["invalid"].is_null());
+    let why = pts[1]["invalid"].as_str().unwrap();
+    assert!(why.contains("normalizer.lut_bits"), "{why}");
+    for (spec, want) in [
+        ("rsqrt.lut_bits", "expected KEY=RANGE"),
+        ("rsqrt.lut_bits=9..4", "a range runs upwards"),
+        ("rsqrt.lut_bits=a..4", "is not an integer"),
+        ("nosuch.key=1|2", "the base config has no `nosuch`"),
+    ] {
+        let o = bumpmux()
+            .args([
+                "sweep",
+                "--base",
+                "configs/minimal.toml",
+                "--analytic",
+                "--vary",
+                spec,
+                "--out",
+            ])
+            .arg(dir.path().join("bad"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{spec}: {err}");
+        assert!(err.contains(want), "{spec}: {err}");
+    }
+}
+
+#[test]
+fn sweep_with_yosys_reports_area_and_depth() {
+    if rtlgen::tools::find(rtlgen::tools::Tool::Yosys).is_err() {
+        assert!(
+            std::env::var("CI").map_or(true, |v| v != "true"),
+            "yosys missing in CI"
+        );
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    run(
+        &[
+            "sweep",
+            "--base",
+            "configs/minimal.toml",
+            "--vary",
+            "rsqrt.newton=0|1",
+            "--units",
+            "proposed",
+            "-n",
+            "500",
+        ],
+        dir.path(),
+    );
+    let pts = points(dir.path());
+    for p in pts.as_array().unwrap() {
+        let u = &p["units"][0];
+        assert_eq!(u["area_source"], "yosys");
+        assert!(u["depth"].as_u64().unwrap() > 5, "{u}");
+        // Yosys and the analytic model agree within the factor tests/area.rs allows.
+        let r = u["ge"].as_f64().unwrap() / u["analytic_ge"].as_f64().unwrap();
+        assert!((0.5..2.0).contains(&r), "{u}");
+    }
+    assert!(dir.path().join("pareto-depth.svg").exists());
+}
