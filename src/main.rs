@@ -8,6 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
 mod area;
+mod attribute;
 mod bench;
 mod check_config;
 mod reliability;
@@ -326,6 +327,28 @@ enum Cmd {
         shard: Option<String>,
         #[arg(long, short, default_value = "out/sweep")]
         out: PathBuf,
+    },
+    /// Rank the config's nodes by their share of a scene's image error.
+    ///
+    /// Widens each format alone (width and fraction by --widen bits), each table by 2
+    /// address bits and the Newton iteration by one step, re-renders the scene, and
+    /// reports how much of the base config's image MSE against the f64 reference each
+    /// change removes, with the analytic GE it adds: the width to buy next is the one
+    /// with the largest share per GE.
+    Attribute {
+        #[arg(long, short)]
+        config: PathBuf,
+        #[arg(long, short)]
+        scene: PathBuf,
+        /// Units, comma-separated (default: every unit the config enables).
+        #[arg(long, value_delimiter = ',')]
+        units: Vec<Unit>,
+        /// Bits added to a format's width and fraction.
+        #[arg(long, default_value_t = 4)]
+        widen: i64,
+        /// Also write the table as FILE.md and the rows as FILE.json.
+        #[arg(long, value_name = "FILE.md")]
+        out: Option<PathBuf>,
     },
     /// Join the slices of a sharded sweep into points.json, points.csv and the plots.
     SweepMerge {
@@ -692,6 +715,27 @@ fn main() {
             }
             Ok(())
         })(),
+        Cmd::Attribute {
+            config,
+            scene,
+            units,
+            widen,
+            out,
+        } => attribute::run(config, scene, units, *widen).and_then(|rows| {
+            let md = attribute::markdown(&rows, *widen, &scene.display().to_string());
+            print_out(&md);
+            if let Some(p) = out {
+                hwmodel::outfile::write_atomic(p, md.as_bytes())
+                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display()))?;
+                let j = p.with_extension("json");
+                hwmodel::outfile::write_atomic(
+                    &j,
+                    (serde_json::to_string_pretty(&rows)? + "\n").as_bytes(),
+                )
+                .map_err(|e| anyhow::anyhow!("writing {}: {e}", j.display()))?;
+            }
+            Ok(())
+        }),
         Cmd::SweepMerge { inputs, out } => sweep::merge(inputs).and_then(|pts| {
             sweep::write_results(&pts, out)?;
             sweep::print(&pts);

@@ -190,3 +190,59 @@ fn sweep_with_yosys_reports_area_and_depth() {
     }
     assert!(dir.path().join("pareto-depth.svg").exists());
 }
+
+#[test]
+fn attribute_ranks_the_nodes_by_their_share_of_the_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("wall.toml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenes/brick_wall.toml"),
+    )
+    .unwrap()
+    .replace("width = 256", "width = 48")
+    .replace("height = 256", "height = 48")
+    .replace("frames = 4", "frames = 1")
+    .replace("map_size = 256", "map_size = 64")
+    .replace("exponent = 16", "exponent = 8");
+    std::fs::write(&scene, text).unwrap();
+    let md = dir.path().join("attr.md");
+    let o = bumpmux()
+        .args([
+            "attribute",
+            "-c",
+            "configs/minimal.toml",
+            "--units",
+            "proposed",
+            "-s",
+        ])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&md)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(md.with_extension("json")).unwrap()).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows[0]["node"], "(base config)");
+    let base = rows[0]["mse"].as_f64().unwrap();
+    assert!(base > 0.0);
+    // Ranked by share; at minimal widths some node removes a real part of the error.
+    let shares: Vec<f64> = rows[1..]
+        .iter()
+        .map(|r| r["share"].as_f64().unwrap())
+        .collect();
+    assert!(shares.windows(2).all(|w| w[0] >= w[1]), "{shares:?}");
+    assert!(shares[0] > 0.1, "{rows:?}");
+    // A share is what the MSE says it is.
+    let top = &rows[1];
+    let want = (base - top["mse"].as_f64().unwrap()) / base;
+    assert!((top["share"].as_f64().unwrap() - want).abs() < 1e-9);
+    // The classic unit's formats are not offered for the proposed unit.
+    assert!(rows
+        .iter()
+        .all(|r| !r["node"].as_str().unwrap().starts_with("classic.")));
+    assert!(std::fs::read_to_string(&md)
+        .unwrap()
+        .contains("| proposed |"));
+}

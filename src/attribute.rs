@@ -1,0 +1,239 @@
+//! `bumpmux attribute`: which width to buy next. Each format in the config is widened
+//! alone (width and fraction bits both, so its range stays) and the scene re-rendered; the
+//! drop in the image's mean squared error against the f64 reference is that node's share
+//! of the error. Table sizes and Newton steps are tried the same way.
+
+use anyhow::{Context, Result};
+use hwmodel::{config, Unit};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// One knob of the config and how to widen it.
+struct Knob {
+    key: String,
+    /// Settings that widen it, for `sweep::point_text`.
+    set: Vec<(String, String)>,
+    what: String,
+}
+
+/// The formats and table knobs of a config's text, in file order. The colour output's
+/// width is left out: it is the unit the error is measured in.
+fn knobs(text: &str, widen: i64) -> Result<Vec<Knob>> {
+    let doc: toml_edit::DocumentMut = text.parse().context("parsing the config")?;
+    let mut out = Vec::new();
+    for (section, item) in doc.iter() {
+        if matches!(section, "defaults" | "units" | "features" | "pipeline") {
+            continue;
+        }
+        let Some(t) = item.as_table_like() else {
+            continue;
+        };
+        for (key, v) in t.iter() {
+            let full = format!("{section}.{key}");
+            if let Some(f) = v.as_table_like() {
+                let (Some(w), Some(fr)) = (
+                    f.get("width").and_then(|x| x.as_integer()),
+                    f.get("frac").and_then(|x| x.as_integer()),
+                ) else {
+                    continue;
+                };
+                out.push(Knob {
+                    key: full.clone(),
+                    set: vec![
+                        (format!("{full}.width"), (w + widen).to_string()),
+                        (format!("{full}.frac"), (fr + widen).to_string()),
+                    ],
+                    what: format!("{w}.{fr} -> {}.{}", w + widen, fr + widen),
+                });
+            } else if let Some(n) = v.as_integer() {
+                let step = match full.as_str() {
+                    "normalizer.newton_steps" => 1,
+                    "normalizer.lut_bits" | "specular.lut_bits" | "specular.interp_bits" => 2,
+                    "interpolator.weight_bits" | "texture.blend_bits" => widen,
+                    _ => continue,
+                };
+                out.push(Knob {
+                    key: full.clone(),
+                    set: vec![(full.clone(), (n + step).to_string())],
+                    what: format!("{n} -> {}", n + step),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Row {
+    pub unit: String,
+    pub node: String,
+    pub change: String,
+    pub mse: f64,
+    pub psnr_db: f64,
+    pub max_lsb: u64,
+    /// Fraction of the base config's MSE that widening this node alone removes.
+    pub share: f64,
+    /// Analytic GE added by the change.
+    pub added_ge: f64,
+    /// Refused by validation, with the reason.
+    pub refused: Option<String>,
+}
+
+/// Image error of one config on a scene: (MSE in LSB², PSNR, max LSB), all frames.
+fn scene_error(cfg: &hwmodel::Resolved, sc: &scene::Scene, unit: Unit) -> Result<(f64, f64, u64)> {
+    let prep = scene::render::prepare(sc, cfg).with_context(|| format!("preparing {}", sc.path))?;
+    let peak = cfg.combine.out.fmt.max_raw() as f64;
+    let frames: Vec<_> = (0..sc.image.frames)
+        .map(|f| scene::render::shade(&prep, unit, f, &|_| {}).0)
+        .collect();
+    let m = scene::render::metrics(unit, &frames, peak);
+    // metrics() reports 999 dB for an exact image.
+    let mse = if m.psnr_db >= 999.0 {
+        0.0
+    } else {
+        peak * peak / 10f64.powf(m.psnr_db / 10.0)
+    };
+    Ok((mse, m.psnr_db, m.max_abs_lsb))
+}
+
+fn unit_ge(cfg: &hwmodel::Resolved, unit: Unit) -> Result<f64> {
+    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
+    Ok(rtlgen::analytic::block_ge(&net)
+        .iter()
+        .map(|(_, g)| g)
+        .sum())
+}
+
+pub fn run(config_path: &Path, scene_path: &Path, units: &[Unit], widen: i64) -> Result<Vec<Row>> {
+    let text = std::fs::read_to_string(config_path)
+        .with_context(|| format!("cannot read config `{}`", config_path.display()))?;
+    let limits = config::Limits {
+        allow_large: crate::allow_large(),
+    };
+    let base = config::parse_with(&text, &config_path.display().to_string(), "base", limits)?;
+    let sc = scene::format::load_with(scene_path, crate::allow_large())?;
+    let units: Vec<Unit> = if units.is_empty() {
+        base.units.clone()
+    } else {
+        units.to_vec()
+    };
+    let ks = knobs(&text, widen)?;
+    let pb = indicatif::ProgressBar::new((ks.len() * units.len()) as u64);
+    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    pb.set_style(
+        indicatif::ProgressStyle::with_template("attribute [{bar:40}] {pos}/{len} ({eta})")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let mut rows = Vec::new();
+    for &unit in &units {
+        if !base.has(unit) {
+            anyhow::bail!(
+                "the {unit} unit is not enabled in {}",
+                config_path.display()
+            );
+        }
+        let (base_mse, base_psnr, base_max) = scene_error(&base, &sc, unit)?;
+        let base_ge = unit_ge(&base, unit)?;
+        rows.push(Row {
+            unit: unit.name().into(),
+            node: "(base config)".into(),
+            change: String::new(),
+            mse: base_mse,
+            psnr_db: base_psnr,
+            max_lsb: base_max,
+            share: 0.0,
+            added_ge: 0.0,
+            refused: None,
+        });
+        use rayon::prelude::*;
+        // The classic unit's own formats do not touch the other units.
+        let mine_knobs: Vec<&Knob> = ks
+            .iter()
+            .filter(|k| unit == Unit::Classic || !k.key.starts_with("classic."))
+            .collect();
+        let mut mine: Vec<Row> = mine_knobs
+            .par_iter()
+            .map(|k| -> Result<Row> {
+                let t = crate::sweep::point_text(&text, &k.set)?;
+                let mut row = Row {
+                    unit: unit.name().into(),
+                    node: k.key.clone(),
+                    change: k.what.clone(),
+                    mse: base_mse,
+                    psnr_db: base_psnr,
+                    max_lsb: base_max,
+                    share: 0.0,
+                    added_ge: 0.0,
+                    refused: None,
+                };
+                match config::parse_with(&t, &k.key, "variant", limits) {
+                    Err(e) => row.refused = Some(e.to_string().lines().next().unwrap_or("").into()),
+                    Ok(cfg) if cfg.has(unit) => {
+                        let (mse, psnr, max) = scene_error(&cfg, &sc, unit)?;
+                        row.mse = mse;
+                        row.psnr_db = psnr;
+                        row.max_lsb = max;
+                        row.share = if base_mse > 0.0 {
+                            (base_mse - mse) / base_mse
+                        } else {
+                            0.0
+                        };
+                        row.added_ge = unit_ge(&cfg, unit)? - base_ge;
+                    }
+                    Ok(_) => {}
+                }
+                pb.inc(1);
+                Ok(row)
+            })
+            .collect::<Result<_>>()?;
+        mine.sort_by(|a, b| b.share.partial_cmp(&a.share).expect("finite"));
+        rows.extend(mine);
+    }
+    pb.finish_and_clear();
+    Ok(rows)
+}
+
+pub fn markdown(rows: &[Row], widen: i64, scene: &str) -> String {
+    let mut o = format!(
+        "Error attribution on `{scene}`: each node widened alone (formats by {widen} bits of width and\n\
+         fraction, tables by 2 address bits, one more Newton step). `share` is the fraction of the\n\
+         base config's image MSE (against the f64 reference) that the change removes; a negative\n\
+         share means the change made the image worse.\n\n\
+         | unit | node | change | image MSE (LSB²) | PSNR dB | max LSB | share of error | added GE | GE per 1% |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---:|\n"
+    );
+    for r in rows {
+        if let Some(why) = &r.refused {
+            let _ = writeln!(
+                o,
+                "| {} | {} | {} | refused: {} | | | | | |",
+                r.unit,
+                r.node,
+                r.change,
+                why.replace('|', "\\|")
+            );
+            continue;
+        }
+        let per = if r.share > 0.001 {
+            format!("{:.0}", r.added_ge / (100.0 * r.share))
+        } else {
+            "-".into()
+        };
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {:.4} | {:.2} | {} | {:.1}% | {:.0} | {per} |",
+            r.unit,
+            r.node,
+            r.change,
+            r.mse,
+            r.psnr_db,
+            r.max_lsb,
+            100.0 * r.share,
+            r.added_ge
+        );
+    }
+    o
+}
