@@ -132,3 +132,195 @@ pub fn print(cfg: &Resolved, unit: Unit, readings: &[Reading]) {
     }
     crate::print_out(&s);
 }
+
+/// One row of the speed-versus-fidelity table.
+pub struct Fidelity {
+    pub name: &'static str,
+    pub per_sec: f64,
+    /// Fragments checked against the bit-true model, and how many differ and by how much.
+    pub checked: u64,
+    pub differ: u64,
+    pub max_lsb: Option<u64>,
+    pub note: String,
+}
+
+/// Every reading of the unit on a scene's fragments (the same input codes for all):
+/// fragments per second, and error against the bit-true result. In-process readings run
+/// interleaved, `rounds` times; the simulators run the first `sim_count` fragments.
+pub fn fidelity(
+    cfg: &Resolved,
+    unit: Unit,
+    frags: &[Vec<i128>],
+    rounds: usize,
+    sim_count: Option<u64>,
+) -> Result<Vec<Fidelity>> {
+    use hwmodel::reference;
+    let mut model = vectors::Model::new(cfg, unit);
+    let truth: Vec<[i128; 3]> = frags.iter().map(|r| model.eval(r)).collect();
+    let floats: Vec<_> = frags
+        .iter()
+        .map(|r| float_shader::prepare(cfg, unit, r))
+        .collect();
+    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
+    let mut interp = rtlgen::interp::Interpreter::new(&net);
+    let mut t: [Vec<f64>; 4] = Default::default();
+    let n = frags.len() as f64;
+    for _ in 0..rounds.max(1) {
+        let s = Instant::now();
+        for f in &floats {
+            black_box(float_shader::shade(black_box(f)));
+        }
+        t[0].push(n / s.elapsed().as_secs_f64());
+        let s = Instant::now();
+        for r in frags {
+            black_box(reference::output_codes(
+                cfg,
+                &reference::shade(cfg, unit, black_box(r)),
+            ));
+        }
+        t[1].push(n / s.elapsed().as_secs_f64());
+        let s = Instant::now();
+        for r in frags {
+            black_box(model.eval(black_box(r)));
+        }
+        t[2].push(n / s.elapsed().as_secs_f64());
+        let s = Instant::now();
+        for batch in frags.chunks(256) {
+            black_box(interp.eval(black_box(batch)));
+        }
+        t[3].push(n / s.elapsed().as_secs_f64());
+    }
+    let compare = |codes: &mut dyn Iterator<Item = [i128; 3]>| {
+        let (mut differ, mut max) = (0u64, 0u64);
+        for (c, w) in codes.zip(&truth) {
+            let e = (0..3)
+                .map(|k| (c[k] - w[k]).unsigned_abs() as u64)
+                .max()
+                .unwrap_or(0);
+            differ += (e > 0) as u64;
+            max = max.max(e);
+        }
+        (differ, max)
+    };
+    let (f32_d, f32_m) = compare(&mut floats.iter().map(|f| {
+        let c = float_shader::shade(f);
+        [c[0] as i128, c[1] as i128, c[2] as i128]
+    }));
+    let (f64_d, f64_m) = compare(
+        &mut frags
+            .iter()
+            .map(|r| reference::output_codes(cfg, &reference::shade(cfg, unit, r))),
+    );
+    let interp_out: Vec<[i128; 3]> = frags
+        .chunks(256)
+        .flat_map(|b| interp.eval(b))
+        .map(|v| [v[0], v[1], v[2]])
+        .collect();
+    let (ir_d, ir_m) = compare(&mut interp_out.into_iter());
+    let nf = frags.len() as u64;
+    let mut rows = vec![
+        Fidelity {
+            name: "f32 float shader",
+            per_sec: median(t[0].clone()),
+            checked: nf,
+            differ: f32_d,
+            max_lsb: Some(f32_m),
+            note: "glam Vec3, same input codes; the speed baseline".into(),
+        },
+        Fidelity {
+            name: "f64 reference",
+            per_sec: median(t[1].clone()),
+            checked: nf,
+            differ: f64_d,
+            max_lsb: Some(f64_m),
+            note: "exact mathematics on the same input codes".into(),
+        },
+        Fidelity {
+            name: "bit-true model",
+            per_sec: median(t[2].clone()),
+            checked: nf,
+            differ: 0,
+            max_lsb: Some(0),
+            note: "hwmodel Eval: the hardware result, by definition".into(),
+        },
+        Fidelity {
+            name: "IR interpreter",
+            per_sec: median(t[3].clone()),
+            checked: nf,
+            differ: ir_d,
+            max_lsb: Some(ir_m),
+            note: "rtlgen netlist, batches of 256".into(),
+        },
+    ];
+    if let Some(count) = sim_count {
+        let work = tempfile_dir()?;
+        let u = rtlgen::flow::build(cfg, unit)?;
+        let vec_dir = work.join("vectors");
+        let take = (count as usize).min(frags.len());
+        let (layout, _) = vectors::write_vectors(
+            cfg,
+            unit,
+            vectors::Stream::Given(&frags[..take]),
+            &vec_dir,
+            &|_| {},
+        )?;
+        for s in [
+            rtlgen::sim::Simulator::Verilator,
+            rtlgen::sim::Simulator::Icarus,
+        ] {
+            let job = rtlgen::sim::SimJob {
+                rtl: &u.rtl,
+                testbench: &u.testbench,
+                inputs_hex: &vec_dir.join("inputs.hex"),
+                expected_hex: &vec_dir.join("expected.hex"),
+                vectors: layout.vectors,
+                work: &work,
+                vcd: None,
+            };
+            let res = rtlgen::sim::simulate(s, &job)?;
+            rows.push(Fidelity {
+                name: if s == rtlgen::sim::Simulator::Verilator {
+                    "Verilator"
+                } else {
+                    "Icarus Verilog"
+                },
+                per_sec: layout.vectors as f64 / res.run_secs,
+                checked: layout.vectors,
+                differ: res.failed + layout.vectors.saturating_sub(res.passed + res.failed),
+                max_lsb: None,
+                note: format!(
+                    "emitted RTL; the first {take} fragments plus the extremes; build {:.1} s not counted",
+                    res.build_secs
+                ),
+            });
+        }
+        let _ = std::fs::remove_dir_all(&work);
+    }
+    Ok(rows)
+}
+
+pub fn fidelity_markdown(cfg: &Resolved, unit: Unit, scene: &str, rows: &[Fidelity]) -> String {
+    let base = rows[0].per_sec;
+    let mut s = format!(
+        "Speed and fidelity of every reading of the {unit} unit on `{scene}` (config `{}`), one thread.\n\
+         Error is against the bit-true model's output codes on the same input codes.\n\n\
+         | reading | fragments/s | ratio to f32 | fragments checked | differ | max LSB | note |\n\
+         |---|---:|---:|---:|---:|---:|---|\n",
+        cfg.name
+    );
+    for r in rows {
+        s += &format!(
+            "| {} | {:.0} | {:.4} | {} | {} | {} | {} |\n",
+            r.name,
+            r.per_sec,
+            r.per_sec / base,
+            r.checked,
+            r.differ,
+            r.max_lsb
+                .map(|m| m.to_string())
+                .unwrap_or_else(|| "-".into()),
+            r.note
+        );
+    }
+    s
+}

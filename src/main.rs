@@ -236,6 +236,11 @@ enum Cmd {
         /// Also time Verilator and Icarus on this many vectors (run phase; build reported).
         #[arg(long)]
         sims: Option<u64>,
+        /// The speed-versus-fidelity table on a scene's fragments instead: every reading
+        /// (f32, f64, model, interpreter, and with --sims N Verilator and Icarus on the
+        /// first N fragments) with its error against the bit-true result.
+        #[arg(long)]
+        scene: Option<PathBuf>,
     },
     /// Differential soak: random valid configs through model, interpreter and simulators.
     ///
@@ -539,7 +544,19 @@ fn main() {
             fragments,
             rounds,
             sims,
+            scene,
         } => load(config).and_then(|cfg| {
+            if let Some(sc) = scene {
+                let frags = scene_vectors(sc, &cfg, *unit)?;
+                let rows = bench::fidelity(&cfg, *unit, &frags, *rounds, *sims)?;
+                print_out(&bench::fidelity_markdown(
+                    &cfg,
+                    *unit,
+                    &sc.display().to_string(),
+                    &rows,
+                ));
+                return Ok(());
+            }
             let r = bench::run(&cfg, *unit, *fragments, *rounds, *sims)?;
             bench::print(&cfg, *unit, &r);
             Ok(())

@@ -246,3 +246,61 @@ fn attribute_ranks_the_nodes_by_their_share_of_the_error() {
         .unwrap()
         .contains("| proposed |"));
 }
+
+#[test]
+fn speed_and_fidelity_table_covers_every_reading() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("wall.toml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenes/brick_wall.toml"),
+    )
+    .unwrap()
+    .replace("width = 256", "width = 40")
+    .replace("height = 256", "height = 40")
+    .replace("frames = 4", "frames = 1")
+    .replace("map_size = 256", "map_size = 32")
+    .replace("exponent = 16", "exponent = 8");
+    std::fs::write(&scene, text).unwrap();
+    let sims = rtlgen::tools::find(rtlgen::tools::Tool::Verilator).is_ok()
+        && rtlgen::tools::find(rtlgen::tools::Tool::Iverilog).is_ok();
+    assert!(
+        sims || std::env::var("CI").map_or(true, |v| v != "true"),
+        "simulators missing in CI"
+    );
+    let mut c = bumpmux();
+    c.args([
+        "bench",
+        "-c",
+        "configs/minimal.toml",
+        "--rounds",
+        "1",
+        "--scene",
+    ])
+    .arg(&scene);
+    if sims {
+        c.args(["--sims", "300"]);
+    }
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = String::from_utf8_lossy(&o.stdout);
+    let row = |name: &str| -> Vec<String> {
+        t.lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_else(|| panic!("no {name} row:\n{t}"))
+            .split('|')
+            .map(|c| c.trim().to_string())
+            .collect()
+    };
+    // Columns: name, fragments/s, ratio, checked, differ, max LSB.
+    assert_eq!(row("f32 float shader")[3], "1.0000");
+    assert_eq!(row("bit-true model")[5], "0");
+    assert_eq!(row("IR interpreter")[5], "0", "the interpreter is bit-true");
+    // At minimal widths the float readings differ from the hardware somewhere.
+    assert_ne!(row("f64 reference")[5], "0", "{t}");
+    if sims {
+        for s in ["Verilator", "Icarus Verilog"] {
+            assert_eq!(row(s)[5], "0", "{s} disagrees:\n{t}");
+            assert!(row(s)[4].parse::<u64>().unwrap() > 300);
+        }
+    }
+}
