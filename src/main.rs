@@ -11,6 +11,7 @@ mod area;
 mod attribute;
 mod bench;
 mod check_config;
+mod fit;
 mod reliability;
 mod render;
 mod rtl;
@@ -354,6 +355,40 @@ enum Cmd {
         /// Also write the table as FILE.md and the rows as FILE.json.
         #[arg(long, value_name = "FILE.md")]
         out: Option<PathBuf>,
+    },
+    /// Derive the smallest config that a set of scenes needs.
+    ///
+    /// The scenes decide the unit and features: proposed if any bump-maps (else phong),
+    /// specular and its largest exponent, the declared filter (the measured LOD range is
+    /// noted). Then every width of --base is narrowed a bit at a time, largest GE saving
+    /// first, while every frame of every scene stays within --max-lsb of the f64 reference
+    /// (and above --min-psnr). The result is re-rendered and its RTL run in Verilator on the
+    /// scenes' fragments; the written config comments each choice and states the GE saved
+    /// against configs/default.toml.
+    Fit {
+        /// Scenes (repeatable).
+        #[arg(long, short, required = true)]
+        scene: Vec<PathBuf>,
+        /// The config to narrow from; it must already meet the bound.
+        #[arg(long, short, default_value = "configs/wide.toml")]
+        base: PathBuf,
+        /// Largest error against the f64 reference, in output LSBs.
+        #[arg(long, default_value_t = 1)]
+        max_lsb: u64,
+        /// Also keep every scene's PSNR at or above this.
+        #[arg(long)]
+        min_psnr: Option<f64>,
+        /// Colour bits per channel of the display (the LSB of --max-lsb).
+        #[arg(long, default_value_t = 8)]
+        output_bits: u32,
+        /// Scene fragments run through the fitted RTL in Verilator (0: skip).
+        #[arg(long, default_value_t = 20_000)]
+        rtl_vectors: u64,
+        #[arg(long, default_value = "out/fit")]
+        work: PathBuf,
+        /// Where to write the fitted config.
+        #[arg(long, short)]
+        out: PathBuf,
     },
     /// Join the slices of a sharded sweep into points.json, points.csv and the plots.
     SweepMerge {
@@ -732,6 +767,28 @@ fn main() {
             }
             Ok(())
         })(),
+        Cmd::Fit {
+            scene,
+            base,
+            max_lsb,
+            min_psnr,
+            output_bits,
+            rtl_vectors,
+            work,
+            out,
+        } => {
+            let o = fit::FitOpts {
+                scenes: scene,
+                base,
+                max_lsb: *max_lsb,
+                min_psnr: *min_psnr,
+                output_bits: *output_bits,
+                out,
+                rtl_vectors: *rtl_vectors,
+                work,
+            };
+            fit::run(&o).map(|r| print_out(&fit::summary(&o, &r)))
+        }
         Cmd::Attribute {
             config,
             scene,

@@ -304,3 +304,92 @@ fn speed_and_fidelity_table_covers_every_reading() {
         }
     }
 }
+
+/// `bumpmux fit` on a small brick wall: the fitted config meets its bound when rendered,
+/// passes `bumpmux verify`, says why it chose each width, and is smaller than the default.
+#[test]
+fn fit_yields_a_verified_config_within_its_bound() {
+    let sims = rtlgen::tools::find(rtlgen::tools::Tool::Verilator).is_ok();
+    assert!(
+        sims || std::env::var("CI").map_or(true, |v| v != "true"),
+        "verilator missing in CI"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("wall.toml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenes/brick_wall.toml"),
+    )
+    .unwrap()
+    .replace("width = 256", "width = 48")
+    .replace("height = 256", "height = 48")
+    .replace("frames = 4", "frames = 2")
+    .replace("map_size = 256", "map_size = 64");
+    std::fs::write(&scene, text).unwrap();
+    let fitted = dir.path().join("fitted.toml");
+    let mut c = bumpmux();
+    c.args(["fit", "--max-lsb", "1", "-s"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&fitted)
+        .arg("--work")
+        .arg(dir.path().join("work"))
+        .args(["--rtl-vectors", if sims { "500" } else { "0" }]);
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = String::from_utf8_lossy(&o.stdout);
+    let t = std::fs::read_to_string(&fitted).unwrap();
+    assert!(
+        t.contains("proposed = true") && t.contains("classic = false"),
+        "{t}"
+    );
+    assert!(t.matches("# fit: narrowed from").count() >= 3, "{t}");
+    assert!(t.contains("saves"), "{t}");
+    // The saving is real: the analytic GE of the fitted proposed unit is below the default's.
+    let ge = |cfg: &str| -> f64 {
+        let out = bumpmux().args(["check-config", cfg]).output().unwrap();
+        let s = String::from_utf8_lossy(&out.stdout);
+        let l = s
+            .lines()
+            .find(|l| l.starts_with("== proposed"))
+            .unwrap()
+            .to_string();
+        l.split("about ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert!(
+        ge(fitted.to_str().unwrap()) < ge("configs/default.toml"),
+        "{summary}"
+    );
+    // Its bound holds when rendered.
+    let out = dir.path().join("render");
+    let o = bumpmux()
+        .args(["render", "--units", "proposed", "--scene"])
+        .arg(&scene)
+        .arg("--config")
+        .arg(&fitted)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert!(m["units"][0]["max_abs_lsb"].as_u64().unwrap() <= 1, "{m}");
+    // And it passes verify.
+    if sims {
+        let o = bumpmux()
+            .arg("verify")
+            .arg(&fitted)
+            .args(["-n", "2000", "--sim", "verilator", "--work"])
+            .arg(dir.path().join("verify"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+    }
+}
