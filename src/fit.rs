@@ -472,9 +472,9 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         100.0 * (default_ge - ge) / default_ge,
         rtl_vectors
     );
+    // The base's own header comment gives way to the fit's.
     let body = doc.to_string();
-    let body = body.trim_start_matches(|c: char| c == '#' || c == '\n');
-    let text = header + body.trim_start_matches(|c: char| c != '[');
+    let text = header + &body[body.find('[').unwrap_or(0)..];
     // The written text must itself be the fitted config.
     let check = parse(&text).context("the fitted config does not parse back")?;
     if check.hash() != cfg.hash() {
