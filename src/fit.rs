@@ -457,7 +457,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         "# bumpmux fit: the {unit} unit for scene(s) {} within {} LSB of the f64 reference{}.\n\
          # Fitted from {} in {trials} trials: worst max {} LSB, worst PSNR {:.2} dB over every frame.\n\
          # Analytic area {:.0} GE; configs/default.toml's {unit} unit is {:.0} GE (saves {:.0} GE, {:.1}%).\n\
-         # Verified: re-rendered, and {} scene fragments plus the extremes bit-exact in Verilator.\n\n",
+         # Verified: re-rendered{}.\n\n",
         names.join(", "),
         o.max_lsb,
         o.min_psnr
@@ -470,11 +470,22 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         default_ge,
         default_ge - ge,
         100.0 * (default_ge - ge) / default_ge,
-        rtl_vectors
+        if rtl_vectors > 0 {
+            format!(", and {rtl_vectors} scene fragments plus the extremes bit-exact in Verilator")
+        } else {
+            " (the RTL was not run: --rtl-vectors 0)".into()
+        }
     );
     // The base's own header comment gives way to the fit's.
     let body = doc.to_string();
-    let text = header + &body[body.find('[').unwrap_or(0)..];
+    let first_table = body
+        .match_indices('\n')
+        .map(|(i, _)| i + 1)
+        .chain([0])
+        .filter(|&i| body[i..].starts_with('['))
+        .min()
+        .unwrap_or(0);
+    let text = header + &body[first_table..];
     // The written text must itself be the fitted config.
     let check = parse(&text).context("the fitted config does not parse back")?;
     if check.hash() != cfg.hash() {
