@@ -475,6 +475,10 @@ fn shipped_configs_meet_their_accuracy() {
     }
 }
 
+fn vectors_manifest() -> &'static str {
+    hwmodel::outfile::MANIFEST
+}
+
 #[test]
 fn vector_files_are_deterministic_across_thread_counts() {
     let c = cfg("default");
@@ -493,10 +497,11 @@ fn vector_files_are_deterministic_across_thread_counts() {
         let b = std::fs::read(dirs[1].path().join(f)).unwrap();
         assert!(a == b, "{f} differs between 1 and 2 threads");
     }
-    // No temporary files are left behind.
+    // No temporary files are left behind; the manifest lists the four files.
     let names: Vec<String> = std::fs::read_dir(dirs[0].path())
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != vectors_manifest())
         .collect();
     assert_eq!(names.len(), 4, "{names:?}");
 }
