@@ -275,7 +275,11 @@ fn rtl_out_is_current() {
             if let Ok(rd) = std::fs::read_dir(&dir) {
                 for e in rd {
                     let n = e.unwrap().file_name().to_string_lossy().into_owned();
-                    if n != hwmodel::outfile::MANIFEST && !want.iter().any(|(w, _)| *w == n) {
+                    let bookkeeping = [
+                        hwmodel::outfile::MANIFEST,
+                        hwmodel::outfile::MANIFEST_LOCK_FILE,
+                    ];
+                    if !bookkeeping.contains(&n.as_str()) && !want.iter().any(|(w, _)| *w == n) {
                         stale.push(format!(
                             "{} (not generated any more)",
                             dir.join(n).display()

@@ -393,3 +393,42 @@ fn fit_yields_a_verified_config_within_its_bound() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
     }
 }
+
+/// Shards of one sweep written concurrently into one directory, as a job array does: each
+/// process's files stay in the manifest, so a rerun may overwrite them.
+#[test]
+fn concurrent_shards_share_an_output_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let spawn = |i: usize| {
+        let mut args = GRID.to_vec();
+        let s = format!("{i}/3");
+        args.extend(["--shard", &s]);
+        bumpmux()
+            .args(&args)
+            .arg("--out")
+            .arg(&out)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    for round in 0..2 {
+        let kids: Vec<_> = (0..3).map(spawn).collect();
+        for k in kids {
+            let o = k.wait_with_output().unwrap();
+            assert!(
+                o.status.success(),
+                "round {round}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+    }
+    let manifest = std::fs::read_to_string(out.join(".bumpmux-files")).unwrap();
+    for i in 0..3 {
+        assert!(
+            manifest.contains(&format!("  shard-{i}-of-3.json\n")),
+            "{manifest}"
+        );
+    }
+}

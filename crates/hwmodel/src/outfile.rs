@@ -18,6 +18,9 @@ use std::sync::Mutex;
 
 /// The manifest's name in each directory bumpmux writes to.
 pub const MANIFEST: &str = ".bumpmux-files";
+/// Locked while the manifest is updated, so that several bumpmux processes writing one
+/// directory (the shards of a sweep) do not lose each other's entries.
+pub const MANIFEST_LOCK_FILE: &str = ".bumpmux-files.lock";
 
 static FORCE: AtomicBool = AtomicBool::new(false);
 /// Temporary files being written now.
@@ -53,6 +56,12 @@ fn read_manifest(dir: &Path) -> BTreeMap<String, String> {
 
 fn record(dir: &Path, name: &str, digest: &str) -> io::Result<()> {
     let _g = MANIFEST_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let lock = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(dir.join(MANIFEST_LOCK_FILE))?;
+    lock.lock()?;
     let mut m = read_manifest(dir);
     if m.get(name).map(String::as_str) == Some(digest) {
         return Ok(());

@@ -501,7 +501,7 @@ fn vector_files_are_deterministic_across_thread_counts() {
     let names: Vec<String> = std::fs::read_dir(dirs[0].path())
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n != vectors_manifest())
+        .filter(|n| n != vectors_manifest() && n != hwmodel::outfile::MANIFEST_LOCK_FILE)
         .collect();
     assert_eq!(names.len(), 4, "{names:?}");
 }
