@@ -80,16 +80,14 @@ pub fn run(
             rtlgen::sim::Simulator::Verilator,
             rtlgen::sim::Simulator::Icarus,
         ] {
-            let job = rtlgen::sim::SimJob {
-                rtl: &u.rtl,
-                testbench: &u.testbench,
-                inputs_hex: &vec_dir.join("inputs.hex"),
-                expected_hex: &vec_dir.join("expected.hex"),
-                vectors: layout.vectors,
-                work: &work,
-                vcd: None,
-            };
-            let res = rtlgen::sim::simulate(s, &job)?;
+            let res = rtlgen::sim::simulate_vectors(
+                s,
+                &u.rtl,
+                &u.testbench,
+                &vec_dir,
+                layout.vectors,
+                &work,
+            )?;
             anyhow::ensure!(res.failed == 0, "{} disagrees with the model", s.name());
             r.push(Reading {
                 name: if s == rtlgen::sim::Simulator::Verilator {
@@ -268,16 +266,14 @@ pub fn fidelity(
             rtlgen::sim::Simulator::Verilator,
             rtlgen::sim::Simulator::Icarus,
         ] {
-            let job = rtlgen::sim::SimJob {
-                rtl: &u.rtl,
-                testbench: &u.testbench,
-                inputs_hex: &vec_dir.join("inputs.hex"),
-                expected_hex: &vec_dir.join("expected.hex"),
-                vectors: layout.vectors,
-                work: &work,
-                vcd: None,
-            };
-            let res = rtlgen::sim::simulate(s, &job)?;
+            let res = rtlgen::sim::simulate_vectors(
+                s,
+                &u.rtl,
+                &u.testbench,
+                &vec_dir,
+                layout.vectors,
+                &work,
+            )?;
             rows.push(Fidelity {
                 name: if s == rtlgen::sim::Simulator::Verilator {
                     "Verilator"

@@ -364,16 +364,14 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             &vec_dir,
             &|_| {},
         )?;
-        let job = rtlgen::sim::SimJob {
-            rtl: &u.rtl,
-            testbench: &u.testbench,
-            inputs_hex: &vec_dir.join("inputs.hex"),
-            expected_hex: &vec_dir.join("expected.hex"),
-            vectors: layout.vectors,
-            work: o.work,
-            vcd: None,
-        };
-        let r = rtlgen::sim::simulate(rtlgen::sim::Simulator::Verilator, &job)?;
+        let r = rtlgen::sim::simulate_vectors(
+            rtlgen::sim::Simulator::Verilator,
+            &u.rtl,
+            &u.testbench,
+            &vec_dir,
+            layout.vectors,
+            o.work,
+        )?;
         if r.failed != 0 || r.passed != layout.vectors {
             bail!(
                 "the fitted RTL disagrees with the model in Verilator: {} of {} failed; first: {}\nreproduce: {}",

@@ -10,7 +10,7 @@ use hwmodel::{vectors, Resolved};
 use rand::SeedableRng;
 use rayon::prelude::*;
 use rtlgen::flow::{self, UnitRtl};
-use rtlgen::sim::{self, SimJob, Simulator};
+use rtlgen::sim::{self, Simulator};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -109,16 +109,7 @@ fn sim_check(
     layout: &vectors::Layout,
     work: &Path,
 ) -> Result<Option<String>> {
-    let job = SimJob {
-        rtl,
-        testbench: &u.testbench,
-        inputs_hex: &vec_dir.join("inputs.hex"),
-        expected_hex: &vec_dir.join("expected.hex"),
-        vectors: layout.vectors,
-        work,
-        vcd: None,
-    };
-    let r = sim::simulate(s, &job)?;
+    let r = sim::simulate_vectors(s, rtl, &u.testbench, vec_dir, layout.vectors, work)?;
     if r.failed != 0 || r.passed != layout.vectors {
         return Ok(Some(format!(
             "{}: {} passed, {} failed of {}; first mismatch: {}\n    rerun the simulation: {}",

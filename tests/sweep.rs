@@ -31,6 +31,25 @@ fn points(dir: &Path) -> serde_json::Value {
     v
 }
 
+/// The shipped brick wall, shrunk to `side`² pixels, `frames` frames and a `map`² normal
+/// map; `low_exponent` lowers the specular exponent to 8 for the minimal config.
+fn small_wall(dir: &Path, side: u32, frames: u32, map: u32, low_exponent: bool) -> PathBuf {
+    let mut text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenes/brick_wall.toml"),
+    )
+    .unwrap()
+    .replace("width = 256", &format!("width = {side}"))
+    .replace("height = 256", &format!("height = {side}"))
+    .replace("frames = 4", &format!("frames = {frames}"))
+    .replace("map_size = 256", &format!("map_size = {map}"));
+    if low_exponent {
+        text = text.replace("exponent = 16", "exponent = 8");
+    }
+    let p = dir.join("wall.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
 const GRID: &[&str] = &[
     "sweep",
     "--base",
@@ -194,17 +213,7 @@ fn sweep_with_yosys_reports_area_and_depth() {
 #[test]
 fn attribute_ranks_the_nodes_by_their_share_of_the_error() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("wall.toml");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenes/brick_wall.toml"),
-    )
-    .unwrap()
-    .replace("width = 256", "width = 48")
-    .replace("height = 256", "height = 48")
-    .replace("frames = 4", "frames = 1")
-    .replace("map_size = 256", "map_size = 64")
-    .replace("exponent = 16", "exponent = 8");
-    std::fs::write(&scene, text).unwrap();
+    let scene = small_wall(dir.path(), 48, 1, 64, true);
     let md = dir.path().join("attr.md");
     let o = bumpmux()
         .args([
@@ -250,17 +259,7 @@ fn attribute_ranks_the_nodes_by_their_share_of_the_error() {
 #[test]
 fn speed_and_fidelity_table_covers_every_reading() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("wall.toml");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenes/brick_wall.toml"),
-    )
-    .unwrap()
-    .replace("width = 256", "width = 40")
-    .replace("height = 256", "height = 40")
-    .replace("frames = 4", "frames = 1")
-    .replace("map_size = 256", "map_size = 32")
-    .replace("exponent = 16", "exponent = 8");
-    std::fs::write(&scene, text).unwrap();
+    let scene = small_wall(dir.path(), 40, 1, 32, true);
     let sims = rtlgen::tools::find(rtlgen::tools::Tool::Verilator).is_ok()
         && rtlgen::tools::find(rtlgen::tools::Tool::Iverilog).is_ok();
     assert!(
@@ -315,16 +314,7 @@ fn fit_yields_a_verified_config_within_its_bound() {
         "verilator missing in CI"
     );
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("wall.toml");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenes/brick_wall.toml"),
-    )
-    .unwrap()
-    .replace("width = 256", "width = 48")
-    .replace("height = 256", "height = 48")
-    .replace("frames = 4", "frames = 2")
-    .replace("map_size = 256", "map_size = 64");
-    std::fs::write(&scene, text).unwrap();
+    let scene = small_wall(dir.path(), 48, 2, 64, false);
     let fitted = dir.path().join("fitted.toml");
     let mut c = bumpmux();
     c.args(["fit", "--max-lsb", "1", "-s"])

@@ -242,16 +242,14 @@ pub fn verify_gate_level(
             let vec_dir = dir.join("vectors");
             let (layout, _) =
                 hwmodel::vectors::write_set(cfg, a.unit, count, seed, &vec_dir, &|_| {})?;
-            let job = crate::sim::SimJob {
-                rtl: &rtl,
-                testbench: &u.testbench,
-                inputs_hex: &vec_dir.join("inputs.hex"),
-                expected_hex: &vec_dir.join("expected.hex"),
-                vectors: layout.vectors,
-                work: &dir,
-                vcd: None,
-            };
-            let r = crate::sim::simulate(s, &job)?;
+            let r = crate::sim::simulate_vectors(
+                s,
+                &rtl,
+                &u.testbench,
+                &vec_dir,
+                layout.vectors,
+                &dir,
+            )?;
             eprintln!(
                 "{} {} gate-level in {}: {} passed, {} failed (build {:.1} s, run {:.1} s)",
                 cfg.name,

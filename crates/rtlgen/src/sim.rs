@@ -143,6 +143,30 @@ pub struct SimJob<'a> {
     pub vcd: Option<(u64, u64)>,
 }
 
+/// [`simulate`] over a vector directory written by `hwmodel::vectors::write_vectors`.
+pub fn simulate_vectors(
+    sim: Simulator,
+    rtl: &Rtl,
+    testbench: &RtlFile,
+    vec_dir: &Path,
+    vectors: u64,
+    work: &Path,
+) -> Result<SimResult, SimError> {
+    let (inputs_hex, expected_hex) = (vec_dir.join("inputs.hex"), vec_dir.join("expected.hex"));
+    simulate(
+        sim,
+        &SimJob {
+            rtl,
+            testbench,
+            inputs_hex: &inputs_hex,
+            expected_hex: &expected_hex,
+            vectors,
+            work,
+            vcd: None,
+        },
+    )
+}
+
 pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
     let dir = job.work.join(sim.name());
     let mut files = job.rtl.files.clone();
