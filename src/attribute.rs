@@ -83,10 +83,7 @@ pub struct Row {
 fn scene_error(cfg: &hwmodel::Resolved, sc: &scene::Scene, unit: Unit) -> Result<(f64, f64, u64)> {
     let prep = scene::render::prepare(sc, cfg).with_context(|| format!("preparing {}", sc.path))?;
     let peak = cfg.combine.out.fmt.max_raw() as f64;
-    let frames: Vec<_> = (0..sc.image.frames)
-        .map(|f| scene::render::shade(&prep, unit, f, &|_| {}).0)
-        .collect();
-    let m = scene::render::metrics(unit, &frames, peak);
+    let m = scene::render::scene_metrics(&prep, unit);
     // metrics() reports 999 dB for an exact image.
     let mse = if m.psnr_db >= 999.0 {
         0.0
@@ -96,20 +93,10 @@ fn scene_error(cfg: &hwmodel::Resolved, sc: &scene::Scene, unit: Unit) -> Result
     Ok((mse, m.psnr_db, m.max_abs_lsb))
 }
 
-fn unit_ge(cfg: &hwmodel::Resolved, unit: Unit) -> Result<f64> {
-    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-    Ok(rtlgen::analytic::block_ge(&net)
-        .iter()
-        .map(|(_, g)| g)
-        .sum())
-}
-
 pub fn run(config_path: &Path, scene_path: &Path, units: &[Unit], widen: i64) -> Result<Vec<Row>> {
     let text = std::fs::read_to_string(config_path)
         .with_context(|| format!("cannot read config `{}`", config_path.display()))?;
-    let limits = config::Limits {
-        allow_large: crate::allow_large(),
-    };
+    let limits = crate::limits();
     let base = config::parse_with(&text, &config_path.display().to_string(), "base", limits)?;
     let sc = scene::format::load_with(scene_path, crate::allow_large())?;
     let units: Vec<Unit> = if units.is_empty() {
@@ -136,7 +123,7 @@ pub fn run(config_path: &Path, scene_path: &Path, units: &[Unit], widen: i64) ->
             );
         }
         let (base_mse, base_psnr, base_max) = scene_error(&base, &sc, unit)?;
-        let base_ge = unit_ge(&base, unit)?;
+        let base_ge = crate::unit_ge(&base, unit)?;
         rows.push(Row {
             unit: unit.name().into(),
             node: "(base config)".into(),
@@ -181,7 +168,7 @@ pub fn run(config_path: &Path, scene_path: &Path, units: &[Unit], widen: i64) ->
                         } else {
                             0.0
                         };
-                        row.added_ge = unit_ge(&cfg, unit)? - base_ge;
+                        row.added_ge = crate::unit_ge(&cfg, unit)? - base_ge;
                     }
                     Ok(_) => {}
                 }

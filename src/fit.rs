@@ -37,14 +37,7 @@ struct Score {
     psnr: f64,
 }
 
-fn limits() -> config::Limits {
-    config::Limits {
-        allow_large: crate::allow_large(),
-    }
-}
-
 fn score(cfg: &Resolved, unit: Unit, scenes: &[scene::Scene]) -> Result<Score> {
-    let peak = cfg.combine.out.fmt.max_raw() as f64;
     let mut s = Score {
         max_lsb: 0,
         psnr: f64::INFINITY,
@@ -52,22 +45,11 @@ fn score(cfg: &Resolved, unit: Unit, scenes: &[scene::Scene]) -> Result<Score> {
     for sc in scenes {
         let prep =
             scene::render::prepare(sc, cfg).with_context(|| format!("preparing {}", sc.path))?;
-        let frames: Vec<_> = (0..sc.image.frames)
-            .map(|f| scene::render::shade(&prep, unit, f, &|_| {}).0)
-            .collect();
-        let m = scene::render::metrics(unit, &frames, peak);
+        let m = scene::render::scene_metrics(&prep, unit);
         s.max_lsb = s.max_lsb.max(m.max_abs_lsb);
         s.psnr = s.psnr.min(m.psnr_db);
     }
     Ok(s)
-}
-
-fn unit_ge(cfg: &Resolved, unit: Unit) -> Result<f64> {
-    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-    Ok(rtlgen::analytic::block_ge(&net)
-        .iter()
-        .map(|(_, g)| g)
-        .sum())
 }
 
 /// A narrowing step of one knob, as settings for `sweep::point_text`, or None at its floor.
@@ -189,7 +171,12 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         .collect::<Result<_, _>>()?;
     let base_text = std::fs::read_to_string(o.base)
         .with_context(|| format!("cannot read config `{}`", o.base.display()))?;
-    let base_cfg = config::parse_with(&base_text, &o.base.display().to_string(), "base", limits())?;
+    let base_cfg = config::parse_with(
+        &base_text,
+        &o.base.display().to_string(),
+        "base",
+        crate::limits(),
+    )?;
 
     // 1. What the scenes use.
     let bump = scenes.iter().any(|s| s.bump.is_some());
@@ -255,7 +242,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         start.push(("specular.max_exponent".into(), exp_cap.to_string()));
     }
     let mut text = crate::sweep::point_text(&base_text, &start)?;
-    let parse = |t: &str| config::parse_with(t, "fit", "fitted", limits());
+    let parse = |t: &str| config::parse_with(t, "fit", "fitted", crate::limits());
     let cfg0 = parse(&text).context("the base config with the scenes' features")?;
     let ok = |s: &Score| s.max_lsb <= o.max_lsb && o.min_psnr.is_none_or(|p| s.psnr >= p);
     let s0 = score(&cfg0, unit, &scenes)?;
@@ -280,7 +267,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let mut best = s0;
-    let mut ge = unit_ge(&cfg0, unit)?;
+    let mut ge = crate::unit_ge(&cfg0, unit)?;
     let mut trials = 0;
     let start_doc: toml_edit::DocumentMut = text.parse()?;
     let mut narrowed: Vec<(String, String)> = Vec::new();
@@ -295,7 +282,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             if let Some(set) = narrower(&doc, &k) {
                 let t = crate::sweep::point_text(&text, &set)?;
                 if let Ok(c) = parse(&t) {
-                    order.push((k, ge - unit_ge(&c, unit)?));
+                    order.push((k, ge - crate::unit_ge(&c, unit)?));
                 }
             }
         }
@@ -332,7 +319,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
                 }
                 text = t;
                 best = s;
-                ge = unit_ge(&c, unit)?;
+                ge = crate::unit_ge(&c, unit)?;
                 changed = true;
                 if !narrowed.iter().any(|(k, _)| k == &key) {
                     narrowed.push((key.clone(), value_text(&start_doc, &key)));
@@ -387,7 +374,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     // The default config's same unit, for the saving.
     let default_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/default.toml");
     let default_ge = match config::load(&default_path) {
-        Ok(d) if d.has(unit) => unit_ge(&d, unit)?,
+        Ok(d) if d.has(unit) => crate::unit_ge(&d, unit)?,
         _ => f64::NAN,
     };
 

@@ -51,6 +51,20 @@ pub fn allow_large() -> bool {
     ALLOW_LARGE.get().copied().unwrap_or(false)
 }
 
+/// The config size limits `--allow-large` sets.
+pub fn limits() -> config::Limits {
+    config::Limits {
+        allow_large: allow_large(),
+    }
+}
+
+/// The analytic GE of a config's unit (its blocks; the estimate the size bound, `fit` and
+/// `attribute` use).
+pub fn unit_ge(cfg: &Resolved, unit: Unit) -> Result<f64> {
+    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
+    Ok(rtlgen::analytic::unit_ge(&net))
+}
+
 /// A unit estimated past this many gate equivalents is refused without --allow-large.
 const MAX_UNIT_GE: f64 = 1.0e6;
 
@@ -422,19 +436,10 @@ enum Cmd {
 }
 
 fn load(path: &Path) -> Result<Resolved> {
-    let cfg = config::load_with(
-        path,
-        config::Limits {
-            allow_large: allow_large(),
-        },
-    )?;
+    let cfg = config::load_with(path, limits())?;
     if !allow_large() {
         for &unit in &cfg.units {
-            let net = rtlgen::ir::Netlist::build(&cfg, unit)?;
-            let ge: f64 = rtlgen::analytic::block_ge(&net)
-                .iter()
-                .map(|(_, g)| g)
-                .sum();
+            let ge = unit_ge(&cfg, unit)?;
             if ge > MAX_UNIT_GE {
                 anyhow::bail!(
                     "{}: the {unit} unit would be about {:.1}M GE (the analytic estimate; \

@@ -260,10 +260,7 @@ fn measure(o: &SweepOpts, cfg: &Resolved, work: &Path) -> Result<Vec<UnitPoint>>
         .collect::<Result<_, _>>()?;
     let mut out = Vec::new();
     for (k, (&unit, u)) in units.iter().zip(&built).enumerate() {
-        let analytic: f64 = rtlgen::analytic::block_ge(&u.net)
-            .iter()
-            .map(|(_, g)| g)
-            .sum();
+        let analytic: f64 = rtlgen::analytic::unit_ge(&u.net);
         let (ge, depth, source) = match &areas {
             Some(a) => (a[k].area_ge, a[k].depth, "yosys"),
             None => (analytic, 0, "analytic"),
@@ -288,11 +285,7 @@ fn measure(o: &SweepOpts, cfg: &Resolved, work: &Path) -> Result<Vec<UnitPoint>>
         for s in &scenes {
             let prep = scene::render::prepare(s, cfg)
                 .with_context(|| format!("preparing scene {}", s.path))?;
-            let peak = cfg.combine.out.fmt.max_raw() as f64;
-            let frames: Vec<_> = (0..s.image.frames)
-                .map(|f| scene::render::shade(&prep, unit, f, &|_| {}).0)
-                .collect();
-            let m = scene::render::metrics(unit, &frames, peak);
+            let m = scene::render::scene_metrics(&prep, unit);
             scene_errs.push(SceneError {
                 scene: s.name.clone(),
                 psnr_db: m.psnr_db,
@@ -343,9 +336,7 @@ pub fn run(o: &SweepOpts) -> Result<Vec<Point>> {
         &base,
         &o.base.display().to_string(),
         "base",
-        config::Limits {
-            allow_large: crate::allow_large(),
-        },
+        crate::limits(),
     )?;
     let all = grid(&o.axes);
     let (i, n) = o.shard;
@@ -390,14 +381,7 @@ pub fn run(o: &SweepOpts) -> Result<Vec<Point>> {
                         invalid: None,
                         units: Vec::new(),
                     };
-                    match config::parse_with(
-                        &text,
-                        &name,
-                        &name,
-                        config::Limits {
-                            allow_large: crate::allow_large(),
-                        },
-                    ) {
+                    match config::parse_with(&text, &name, &name, crate::limits()) {
                         Err(e) => p.invalid = Some(e.to_string()),
                         Ok(cfg) => {
                             p.config_hash = cfg.hash();

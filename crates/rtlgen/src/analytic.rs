@@ -107,6 +107,11 @@ pub fn node_ge(net: &Netlist, id: NodeId) -> f64 {
     }
 }
 
+/// Analytic GE of a unit's blocks together (its pipeline registers not counted).
+pub fn unit_ge(net: &Netlist) -> f64 {
+    block_ge(net).iter().map(|(_, g)| g).sum()
+}
+
 /// Analytic GE of each top-level block instance, by instance name, in port order.
 pub fn block_ge(net: &Netlist) -> Vec<(String, f64)> {
     let scope = net.children(0).first().copied().expect("unit scope");

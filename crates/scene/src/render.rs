@@ -284,6 +284,15 @@ pub struct Metrics {
     pub max_angle_deg: f64,
 }
 
+/// Shade every frame of a prepared scene and measure the unit against its reference: the
+/// figures of `render`'s metrics.json, without the images.
+pub fn scene_metrics(p: &Prepared, unit: Unit) -> Metrics {
+    let frames: Vec<Shaded> = (0..p.scene.image.frames)
+        .map(|f| shade(p, unit, f, &|_| {}).0)
+        .collect();
+    metrics(unit, &frames, p.cfg.combine.out.fmt.max_raw() as f64)
+}
+
 pub fn metrics(unit: Unit, frames: &[Shaded], peak: f64) -> Metrics {
     let (mut n, mut se, mut max, mut exact, mut asum, mut amax) =
         (0u64, 0f64, 0u64, 0u64, 0f64, 0f64);
