@@ -300,6 +300,7 @@ fn block_chart(run: &AreaRun, path: &Path) -> Result<()> {
     let svg = {
         let mut s = String::new();
         {
+            crate::plot::register_font();
             let root = SVGBackend::with_string(&mut s, (960, 520)).into_drawing_area();
             root.fill(&WHITE)?;
             let mut chart = ChartBuilder::on(&root)
@@ -382,6 +383,7 @@ fn series_chart(series: &[(i64, AreaRun)], path: &Path) -> Result<()> {
     );
     let mut s = String::new();
     {
+        crate::plot::register_font();
         let root = SVGBackend::with_string(&mut s, (760, 480)).into_drawing_area();
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)

@@ -12,6 +12,7 @@ mod attribute;
 mod bench;
 mod check_config;
 mod fit;
+mod plot;
 mod reliability;
 mod render;
 mod rtl;
@@ -311,8 +312,8 @@ enum Cmd {
     /// latency, error against the f64 reference over the extremes plus --vectors random
     /// vectors (max and mean LSB, % exact), PSNR, max LSB and shading-normal angle on each
     /// --scene, and model throughput as a ratio against the f32 shader on the same
-    /// fragments. Writes OUT/points.json, points.csv, pareto-ge.svg and pareto-depth.svg
-    /// (mean error against cost with each unit's Pareto front). Each point is cached in
+    /// fragments. Writes OUT/points.json, points.csv, and pareto-ge and pareto-depth as SVG
+    /// and PNG (mean error against cost with each unit's Pareto front). Each point is cached in
     /// OUT/cache/ by a hash of its config and options, so a rerun resumes.
     ///
     /// --shard i/n runs every n-th point from i and writes OUT/shard-i-of-n.json; run the

@@ -517,84 +517,133 @@ pub fn csv(pts: &[Point]) -> String {
 
 /// Error (mean LSB against the f64 reference) against cost (GE or depth) per unit, with
 /// each unit's Pareto front drawn as a line.
-pub fn pareto_svg(pts: &[Point], by_depth: bool) -> Result<String> {
-    use plotters::prelude::*;
-    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for p in pts {
-        for u in &p.units {
-            let x = if by_depth { u.depth as f64 } else { u.ge };
-            let y = u.mean_lsb.max(1e-4);
-            match series.iter_mut().find(|(n, _)| *n == u.unit) {
-                Some((_, v)) => v.push((x, y)),
-                None => series.push((u.unit.clone(), vec![(x, y)])),
+pub struct ParetoChart {
+    series: Vec<(String, Vec<(f64, f64)>)>,
+    by_depth: bool,
+    title: String,
+}
+
+impl ParetoChart {
+    pub fn new(pts: &[Point], by_depth: bool) -> Result<ParetoChart> {
+        let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+        for p in pts {
+            for u in &p.units {
+                let x = if by_depth { u.depth as f64 } else { u.ge };
+                let y = u.mean_lsb.max(1e-4);
+                match series.iter_mut().find(|(n, _)| *n == u.unit) {
+                    Some((_, v)) => v.push((x, y)),
+                    None => series.push((u.unit.clone(), vec![(x, y)])),
+                }
             }
         }
+        if series.iter().all(|(_, v)| v.is_empty()) {
+            bail!("no valid point to plot");
+        }
+        let title = if by_depth {
+            "mean error vs depth, Pareto front per unit"
+        } else {
+            "mean error vs area, Pareto front per unit"
+        };
+        Ok(ParetoChart {
+            series,
+            by_depth,
+            title: title.into(),
+        })
     }
-    let all: Vec<(f64, f64)> = series.iter().flat_map(|(_, v)| v.iter().copied()).collect();
-    if all.is_empty() {
-        bail!("no valid point to plot");
+}
+
+impl crate::plot::Figure for ParetoChart {
+    fn size(&self) -> (u32, u32) {
+        (820, 520)
     }
-    let (x0, x1) = all
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (y0, y1) = all
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
-    let mut svg = String::new();
+    fn draw<DB: plotters::prelude::DrawingBackend>(
+        &self,
+        root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<()>
+    where
+        DB::ErrorType: 'static,
     {
-        let root = SVGBackend::with_string(&mut svg, (820, 520)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let xlabel = if by_depth {
+        use crate::plot::err;
+        use plotters::prelude::*;
+        let all: Vec<(f64, f64)> = self
+            .series
+            .iter()
+            .flat_map(|(_, v)| v.iter().copied())
+            .collect();
+        let (x0, x1) = all
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+        let (y0, y1) = all
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+        root.fill(&WHITE).map_err(err)?;
+        let xlabel = if self.by_depth {
             "depth (gate levels, deepest block)"
         } else {
             "area (GE)"
         };
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                if by_depth {
-                    "mean error vs depth, Pareto front per unit"
-                } else {
-                    "mean error vs area, Pareto front per unit"
-                },
-                ("sans-serif", 20),
-            )
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
+            // log10 of the error on a linear axis, so a range inside one decade still
+            // gets labelled ticks.
             .build_cartesian_2d(
                 (x0 * 0.95)..(x1 * 1.05 + 1.0),
-                ((y0 * 0.8)..(y1 * 1.25)).log_scale(),
-            )?;
+                (y0 * 0.8).log10()..(y1 * 1.25).log10(),
+            )
+            .map_err(err)?;
         chart
             .configure_mesh()
             .x_desc(xlabel)
-            .y_desc("mean |error| (output LSB, log)")
-            .draw()?;
+            .y_desc("mean |error| (output LSB, log scale)")
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| {
+                let v = 10f64.powf(*y);
+                if v >= 10.0 {
+                    format!("{v:.0}")
+                } else {
+                    format!("{v:.3}")
+                }
+            })
+            .draw()
+            .map_err(err)?;
         let colours = [
             RGBColor(31, 119, 180),
             RGBColor(214, 39, 40),
             RGBColor(44, 160, 44),
         ];
-        for (k, (name, v)) in series.iter().enumerate() {
+        for (k, (name, v)) in self.series.iter().enumerate() {
             let c = colours[k % colours.len()];
             chart
-                .draw_series(v.iter().map(|&(x, y)| Circle::new((x, y), 3, c.filled())))?
+                .draw_series(
+                    v.iter()
+                        .map(|&(x, y)| Circle::new((x, y.log10()), 3, c.filled())),
+                )
+                .map_err(err)?
                 .label(name.clone())
                 .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
-            let front: Vec<(f64, f64)> = pareto(v).into_iter().map(|i| v[i]).collect();
-            chart.draw_series(LineSeries::new(front, c.stroke_width(2)))?;
+            let front: Vec<(f64, f64)> = pareto(v)
+                .into_iter()
+                .map(|i| (v[i].0, v[i].1.log10()))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(front, c.stroke_width(2)))
+                .map_err(err)?;
         }
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
-            .draw()?;
-        root.present()?;
+            .draw()
+            .map_err(err)?;
+        Ok(())
     }
-    Ok(svg)
 }
 
-/// Write the joined results: points.json, points.csv, pareto-ge.svg, pareto-depth.svg.
+/// Write the joined results: points.json, points.csv, and pareto-ge and pareto-depth as
+/// SVG and PNG.
 pub fn write_results(pts: &[Point], out: &Path) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let w = |name: &str, bytes: &[u8]| {
@@ -608,9 +657,13 @@ pub fn write_results(pts: &[Point], out: &Path) -> Result<()> {
     )?;
     w("points.csv", csv(pts).as_bytes())?;
     if pts.iter().any(|p| !p.units.is_empty()) {
-        w("pareto-ge.svg", pareto_svg(pts, false)?.as_bytes())?;
+        let mut charts = vec![("pareto-ge", ParetoChart::new(pts, false)?)];
         if pts.iter().flat_map(|p| &p.units).any(|u| u.depth > 0) {
-            w("pareto-depth.svg", pareto_svg(pts, true)?.as_bytes())?;
+            charts.push(("pareto-depth", ParetoChart::new(pts, true)?));
+        }
+        for (name, c) in charts {
+            w(&format!("{name}.svg"), crate::plot::svg(&c)?.as_bytes())?;
+            w(&format!("{name}.png"), &crate::plot::png(&c)?)?;
         }
     }
     Ok(())

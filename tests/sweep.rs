@@ -96,6 +96,15 @@ fn sweep_measures_every_point_resumes_and_shards() {
     for f in ["points.csv", "pareto-ge.svg"] {
         assert!(full.join(f).exists(), "{f} missing");
     }
+    // The PNG is the same chart: it decodes, and it shows the proposed unit's red points.
+    let png = image::open(full.join("pareto-ge.png")).unwrap().to_rgb8();
+    assert_eq!(png.dimensions(), (820, 520));
+    let red = png
+        .pixels()
+        .filter(|p| p.0[0] > 180 && p.0[1] < 80 && p.0[2] < 80)
+        .count();
+    assert!(red > 50, "only {red} red pixels in pareto-ge.png");
+    let png_before = std::fs::read(full.join("pareto-ge.png")).unwrap();
     let csv = std::fs::read_to_string(full.join("points.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 12, "{csv}");
     // A rerun is served from the cache and gives the same results.
@@ -103,6 +112,8 @@ fn sweep_measures_every_point_resumes_and_shards() {
     run(GRID, &full);
     let after = std::fs::read_to_string(full.join("points.json")).unwrap();
     assert!(before == after, "a cached rerun changed points.json");
+    let png_after = std::fs::read(full.join("pareto-ge.png")).unwrap();
+    assert!(png_before == png_after, "a rerun drew a different PNG");
     // Two shards, merged, equal the whole sweep.
     let mut shards: Vec<PathBuf> = Vec::new();
     for i in 0..2 {

@@ -341,6 +341,56 @@ impl Resolved {
     pub fn has(&self, unit: Unit) -> bool {
         self.units.contains(&unit)
     }
+
+    /// Every `{ width, frac }` key of the config with the format it resolved to, and
+    /// whether the datapath requantizes into it (true) or reads it as an input port
+    /// (false). The combine output is left out: it is the display's format, not a choice.
+    pub fn format_keys(&self) -> Vec<FormatKey> {
+        let q = |key: &'static str, q: &Quantizer| FormatKey {
+            key,
+            fmt: q.fmt,
+            requantized: true,
+        };
+        let i = |key: &'static str, fmt: Format| FormatKey {
+            key,
+            fmt,
+            requantized: false,
+        };
+        let mut v = vec![
+            i("interpolator.vertex", self.interp.vertex),
+            q("interpolator.output", &self.interp.out),
+            i("texture.texel", self.texture.texel),
+            q("texture.filtered", &self.texture.filtered),
+            q("normalizer.rsqrt", &self.normalizer.rsqrt),
+            q("normalizer.output", &self.normalizer.out),
+            q("dot.format", &self.dot),
+            i("combine.coef", self.combine.coef),
+        ];
+        if let Some(s) = &self.specular {
+            if s.log_tables.is_some() {
+                v.push(q("specular.log", &s.log));
+            }
+        }
+        if let Some(c) = &self.classic {
+            v.extend([
+                i("classic.tangent_vertex", c.tangent_vertex),
+                q("classic.tangent", &c.tangent),
+                i("classic.gradient", c.gradient),
+                q("classic.gradient_filtered", &c.gradient_filtered),
+                q("classic.cross", &c.cross),
+                q("classic.perturbed", &c.perturbed),
+            ]);
+        }
+        v
+    }
+}
+
+/// One format key of a config: see `Resolved::format_keys`.
+#[derive(Debug, Clone, Copy)]
+pub struct FormatKey {
+    pub key: &'static str,
+    pub fmt: Format,
+    pub requantized: bool,
 }
 
 // ---------------------------------------------------------------------------------------

@@ -108,6 +108,45 @@ impl<'a> Interpreter<'a> {
             run(self.net, vectors, &mut self.v128)
         }
     }
+
+    /// Evaluate, and widen `ranges` (per node, the smallest and largest raw value) to
+    /// cover every value the batch produced. Start from `Ranges::new`.
+    pub fn eval_ranges(&mut self, vectors: &[Vec<i128>], ranges: &mut Ranges) {
+        if vectors.is_empty() {
+            return;
+        }
+        if self.narrow {
+            run(self.net, vectors, &mut self.v64);
+            ranges.widen(&self.v64, vectors.len());
+        } else {
+            run(self.net, vectors, &mut self.v128);
+            ranges.widen(&self.v128, vectors.len());
+        }
+    }
+}
+
+/// Per node of a netlist, the smallest and largest raw value seen (None: none yet).
+#[derive(Debug, Clone)]
+pub struct Ranges(pub Vec<Option<(i128, i128)>>);
+
+impl Ranges {
+    pub fn new(net: &Netlist) -> Self {
+        Ranges(vec![None; net.nodes.len()])
+    }
+    fn widen<T: Lane>(&mut self, vals: &[T], batch: usize) {
+        for (r, col) in self.0.iter_mut().zip(vals.chunks(batch)) {
+            let (lo, hi) = col
+                .iter()
+                .fold((T::max_value(), T::min_value()), |(a, b), &x| {
+                    (if x < a { x } else { a }, if x > b { x } else { b })
+                });
+            let (lo, hi) = (lo.wide(), hi.wide());
+            *r = Some(match *r {
+                Some((a, b)) => (a.min(lo), b.max(hi)),
+                None => (lo, hi),
+            });
+        }
+    }
 }
 
 fn run<T: Lane>(net: &Netlist, vectors: &[Vec<i128>], vals: &mut Vec<T>) -> Vec<Vec<i128>> {

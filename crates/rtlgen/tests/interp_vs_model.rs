@@ -33,3 +33,49 @@ fn interpreter_matches_model_on_random_configs() {
     }
     assert!(checked > 50_000, "{checked}");
 }
+
+/// The value ranges `fit` reads: every node's range lies inside the node's format, the
+/// outputs' ranges are exactly the smallest and largest outputs, and splitting the vectors
+/// into batches gives the same ranges as one batch.
+#[test]
+fn node_ranges_cover_exactly_what_was_computed() {
+    let seed = 78;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    for k in 0..20 {
+        let (text, cfg) = random_valid(&mut rng, &format!("r{k}"));
+        for &unit in &cfg.units {
+            let m = Model::new(&cfg, unit);
+            let net = Netlist::build(&cfg, unit).unwrap();
+            let mut interp = Interpreter::new(&net);
+            let mut vs: Vec<Vec<i128>> =
+                vectors::extremes(&m).into_iter().map(|e| e.raws).collect();
+            vs.extend(vectors::random_chunk(&m, seed, k, 300));
+            let outs = interp.eval(&vs);
+            let mut whole = rtlgen::interp::Ranges::new(&net);
+            interp.eval_ranges(&vs, &mut whole);
+            let mut split = rtlgen::interp::Ranges::new(&net);
+            for part in vs.chunks(77) {
+                interp.eval_ranges(part, &mut split);
+            }
+            assert_eq!(whole.0, split.0, "config {k}, {unit}\n{text}");
+            for (id, node) in net.nodes.iter().enumerate() {
+                let (lo, hi) = whole.0[id].expect("every node evaluated");
+                assert!(
+                    lo <= hi && node.fmt.contains_raw(lo) && node.fmt.contains_raw(hi),
+                    "config {k}, {unit}, node {id} ({:?}, {}): range {lo}..{hi}\n{text}",
+                    node.op,
+                    node.fmt
+                );
+            }
+            for (o, &(_, id)) in net.outputs.iter().enumerate() {
+                let lo = outs.iter().map(|v| v[o]).min().unwrap();
+                let hi = outs.iter().map(|v| v[o]).max().unwrap();
+                assert_eq!(
+                    whole.0[id],
+                    Some((lo, hi)),
+                    "config {k}, {unit}, output {o}"
+                );
+            }
+        }
+    }
+}
