@@ -28,6 +28,9 @@ pub struct FitOpts<'a> {
     /// Verilator run on this many scene fragments (0: none).
     pub rtl_vectors: u64,
     pub work: &'a Path,
+    /// Fit this unit instead of the one the scenes imply (classic, for a comparison at
+    /// the same bound).
+    pub unit: Option<Unit>,
 }
 
 /// How one config does on the scenes: worst max LSB, worst PSNR.
@@ -52,8 +55,149 @@ fn score(cfg: &Resolved, unit: Unit, scenes: &[scene::Scene]) -> Result<Score> {
     Ok(s)
 }
 
+/// The value range one config key's nodes see over the scenes' fragments, in real terms.
+/// For a requantized format it is the range of the values *before* requantization, so a
+/// format that relies on saturation shows it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct KeyRange {
+    pub key: String,
+    pub format: String,
+    pub nodes: usize,
+    pub lo: f64,
+    pub hi: f64,
+    /// Integer bits the format has that the measured range never uses.
+    pub spare_int_bits: u32,
+}
+
+/// A labelled node's measured range, e.g. the smallest |v|² a normalizer sees.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct NodeRange {
+    pub block: String,
+    pub label: String,
+    pub format: String,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+fn real(raw: i128, frac: i32) -> f64 {
+    raw as f64 * 2f64.powi(-frac)
+}
+
+/// Does a `width`-bit format with `frac` fraction bits hold [lo, hi] without saturating?
+fn covers(signed: bool, width: i64, frac: i64, lo: f64, hi: f64) -> bool {
+    let Ok(f) = hwmodel::fixed::Format::new(signed, width, frac, "candidate") else {
+        return false;
+    };
+    let scale = 2f64.powi(frac as i32);
+    (lo * scale).floor() >= f.min_raw() as f64 && (hi * scale).ceil() <= f.max_raw() as f64
+}
+
+/// Run the scenes' fragments through the unit's netlist, recording every node's range.
+fn measure_ranges(
+    cfg: &Resolved,
+    unit: Unit,
+    scenes: &[scene::Scene],
+) -> Result<(Vec<KeyRange>, Vec<NodeRange>)> {
+    use rtlgen::ir::Op;
+    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
+    let mut interp = rtlgen::interp::Interpreter::new(&net);
+    let mut ranges = rtlgen::interp::Ranges::new(&net);
+    for sc in scenes {
+        let prep = scene::render::prepare(sc, cfg)?;
+        for chunk in prep.vectors(unit).chunks(8192) {
+            interp.eval_ranges(chunk, &mut ranges);
+        }
+    }
+    let mut keys = Vec::new();
+    for fk in cfg.format_keys() {
+        let (mut lo, mut hi, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0);
+        for (id, node) in net.nodes.iter().enumerate() {
+            // (the node whose values the key's format must hold, its frac)
+            let seen = match node.op {
+                Op::Requant(x, q) if fk.requantized && q.fmt == fk.fmt => {
+                    Some((x, net.nodes[x].fmt.frac()))
+                }
+                Op::Input(_) if !fk.requantized && node.fmt == fk.fmt => {
+                    Some((id, node.fmt.frac()))
+                }
+                _ => None,
+            };
+            if let Some((src, frac)) = seen {
+                if let Some((a, b)) = ranges.0[src] {
+                    lo = lo.min(real(a, frac));
+                    hi = hi.max(real(b, frac));
+                    n += 1;
+                }
+            }
+        }
+        if n == 0 {
+            continue;
+        }
+        let (w, f) = (fk.fmt.width() as i64, fk.fmt.frac() as i64);
+        let mut spare = 0;
+        while w - spare > 1 && covers(fk.fmt.signed, w - spare - 1, f, lo, hi) {
+            spare += 1;
+        }
+        keys.push(KeyRange {
+            key: fk.key.to_string(),
+            format: fk.fmt.to_string(),
+            nodes: n,
+            lo,
+            hi,
+            spare_int_bits: spare as u32,
+        });
+    }
+    let mut labelled: Vec<NodeRange> = Vec::new();
+    for (id, node) in net.nodes.iter().enumerate() {
+        let (Some(label), Some((a, b))) = (&node.label, ranges.0[id]) else {
+            continue;
+        };
+        let block = net.blocks[node.block].kind.to_string();
+        let (lo, hi) = (real(a, node.fmt.frac()), real(b, node.fmt.frac()));
+        // Instances of one block (three normalizers) share a row.
+        match labelled
+            .iter_mut()
+            .find(|r| r.block == block && &r.label == label)
+        {
+            Some(r) => {
+                r.lo = r.lo.min(lo);
+                r.hi = r.hi.max(hi);
+            }
+            None => labelled.push(NodeRange {
+                block,
+                label: label.clone(),
+                format: node.fmt.to_string(),
+                lo,
+                hi,
+            }),
+        }
+    }
+    Ok((keys, labelled))
+}
+
+/// The integer-bit knob of a format key: one integer bit fewer, same fraction bits.
+const INT_SUFFIX: &str = "#int";
+
 /// A narrowing step of one knob, as settings for `sweep::point_text`, or None at its floor.
-fn narrower(doc: &toml_edit::DocumentMut, key: &str) -> Option<Vec<(String, String)>> {
+/// `KEY#int` drops an integer bit, allowed only while the measured range still fits.
+fn narrower(
+    doc: &toml_edit::DocumentMut,
+    key: &str,
+    ranges: &[KeyRange],
+) -> Option<Vec<(String, String)>> {
+    if let Some(base) = key.strip_suffix(INT_SUFFIX) {
+        let r = ranges.iter().find(|r| r.key == base)?;
+        let mut item = doc.as_item();
+        for p in base.split('.') {
+            item = item.as_table_like()?.get(p)?;
+        }
+        let t = item.as_table_like()?;
+        let w = t.get("width")?.as_integer()?;
+        let f = t.get("frac")?.as_integer()?;
+        let signed = r.format.starts_with('s');
+        return covers(signed, w - 1, f, r.lo, r.hi)
+            .then(|| vec![(format!("{base}.width"), (w - 1).to_string())]);
+    }
     let parts: Vec<&str> = key.split('.').collect();
     let mut item = doc.as_item();
     for p in &parts {
@@ -79,14 +223,14 @@ fn narrower(doc: &toml_edit::DocumentMut, key: &str) -> Option<Vec<(String, Stri
     (n > floor).then(|| vec![(key.to_string(), (n - 1).to_string())])
 }
 
-/// The keys fit may narrow, for `unit`.
-fn knob_keys(doc: &toml_edit::DocumentMut, unit: Unit) -> Vec<String> {
+/// The keys fit may narrow, for `unit`: every format (width and fraction together), the
+/// integer bits of each format with measured headroom (`KEY#int`), and the table knobs.
+fn knob_keys(doc: &toml_edit::DocumentMut, unit: Unit, ranges: &[KeyRange]) -> Vec<String> {
     let mut out = Vec::new();
     for (section, item) in doc.iter() {
-        if matches!(
-            section,
-            "defaults" | "units" | "features" | "pipeline" | "classic"
-        ) {
+        if matches!(section, "defaults" | "units" | "features" | "pipeline")
+            || (section == "classic" && unit != Unit::Classic)
+        {
             continue;
         }
         if unit == Unit::Phong && section == "texture" {
@@ -109,6 +253,9 @@ fn knob_keys(doc: &toml_edit::DocumentMut, unit: Unit) -> Vec<String> {
                     | "specular.lut_bits"
                     | "specular.interp_bits"
             );
+            if is_format && ranges.iter().any(|r| r.key == full && r.spare_int_bits > 0) {
+                out.push(format!("{full}{INT_SUFFIX}"));
+            }
             if is_format || is_knob {
                 out.push(full);
             }
@@ -150,7 +297,10 @@ fn annotate(doc: &mut toml_edit::DocumentMut, key: &str, comment: &str) {
     }
 }
 
+#[derive(serde::Serialize)]
 pub struct FitResult {
+    pub scenes: Vec<String>,
+    pub config: String,
     pub unit: Unit,
     pub ge: f64,
     pub default_ge: f64,
@@ -158,6 +308,12 @@ pub struct FitResult {
     pub psnr: f64,
     pub trials: usize,
     pub rtl_vectors: u64,
+    /// Each format key's measured range in the fitted config.
+    pub ranges: Vec<KeyRange>,
+    /// Each labelled node's measured range (the smallest |v|² a normalizer sees...).
+    pub labelled: Vec<NodeRange>,
+    /// The config keys narrowed, with their base values.
+    pub narrowed: Vec<(String, String)>,
 }
 
 pub fn run(o: &FitOpts) -> Result<FitResult> {
@@ -205,7 +361,17 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             scene::format::Space::Object => "object",
         })
         .collect();
-    let unit = if bump { Unit::Proposed } else { Unit::Phong };
+    let unit = match o.unit {
+        None if bump => Unit::Proposed,
+        None => Unit::Phong,
+        Some(Unit::Phong) if bump => {
+            bail!("--unit phong cannot shade these scenes: they bump-map (use proposed or classic)")
+        }
+        Some(Unit::Classic) if !bump => {
+            bail!("--unit classic needs a bump-mapped scene: the classic unit perturbs a normal by a height map")
+        }
+        Some(u) => u,
+    };
     // The LOD range the rasterizer measures (with the base config).
     let (mut lod_lo, mut lod_hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for s in &scenes {
@@ -231,9 +397,15 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         max_exp.ceil() as u64
     };
     let mut start = vec![
-        ("units.phong".to_string(), (!bump).to_string()),
-        ("units.proposed".to_string(), bump.to_string()),
-        ("units.classic".to_string(), "false".to_string()),
+        ("units.phong".to_string(), (unit == Unit::Phong).to_string()),
+        (
+            "units.proposed".to_string(),
+            (unit == Unit::Proposed).to_string(),
+        ),
+        (
+            "units.classic".to_string(),
+            (unit == Unit::Classic).to_string(),
+        ),
         ("features.specular".to_string(), specular.to_string()),
         ("features.filter".to_string(), filter.to_string()),
         ("combine.output_bits".to_string(), o.output_bits.to_string()),
@@ -261,6 +433,9 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         );
     }
 
+    // What each format holds over the scenes: the integer bits it never uses may go.
+    let (ranges0, _) = measure_ranges(&cfg0, unit, &scenes)?;
+
     // 2. Narrow one bit at a time while the bound holds.
     let pb = indicatif::ProgressBar::new_spinner();
     if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -278,8 +453,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         // Knobs ordered by the GE one bit saves, largest first.
         // (key, GE one step saves)
         let mut order: Vec<(String, f64)> = Vec::new();
-        for k in knob_keys(&doc, unit) {
-            if let Some(set) = narrower(&doc, &k) {
+        for k in knob_keys(&doc, unit, &ranges0) {
+            if let Some(set) = narrower(&doc, &k, &ranges0) {
                 let t = crate::sweep::point_text(&text, &set)?;
                 if let Ok(c) = parse(&t) {
                     order.push((k, ge - crate::unit_ge(&c, unit)?));
@@ -291,8 +466,13 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         for (key, _) in order {
             loop {
                 let doc: toml_edit::DocumentMut = text.parse()?;
-                let Some(set) = narrower(&doc, &key) else {
-                    stopped.insert(key.clone(), "at its floor".into());
+                let Some(set) = narrower(&doc, &key, &ranges0) else {
+                    let why = if key.ends_with(INT_SUFFIX) {
+                        "the measured range needs every one left"
+                    } else {
+                        "at its floor"
+                    };
+                    stopped.insert(key.clone(), why.into());
                     break;
                 };
                 let t = crate::sweep::point_text(&text, &set)?;
@@ -322,7 +502,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
                 ge = crate::unit_ge(&c, unit)?;
                 changed = true;
                 if !narrowed.iter().any(|(k, _)| k == &key) {
-                    narrowed.push((key.clone(), value_text(&start_doc, &key)));
+                    let base = key.trim_end_matches(INT_SUFFIX);
+                    narrowed.push((key.clone(), value_text(&start_doc, base)));
                 }
             }
         }
@@ -381,26 +562,21 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     // Comments on each choice.
     let mut doc: toml_edit::DocumentMut = text.parse()?;
     let names: Vec<String> = scenes.iter().map(|s| s.name.clone()).collect();
+    let unit_key = format!("units.{unit}");
     annotate(
         &mut doc,
-        if bump {
-            "units.proposed"
-        } else {
-            "units.phong"
-        },
-        &if bump {
-            format!(
+        &unit_key,
+        &match (bump, o.unit) {
+            (true, Some(u)) => format!(
+                "fit: the scenes bump-map ({} space); the {u} unit, as --unit asked",
+                spaces.join(", ")
+            ),
+            (true, None) => format!(
                 "fit: the scenes bump-map ({} space): the proposed unit",
                 spaces.join(", ")
-            )
-        } else {
-            "fit: no scene bump-maps: the phong unit".into()
+            ),
+            (false, _) => format!("fit: no scene bump-maps: the {unit} unit"),
         },
-    );
-    annotate(
-        &mut doc,
-        "units.classic",
-        "fit: the classic unit is the comparison, not a fit",
     );
     annotate(
         &mut doc,
@@ -428,15 +604,38 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             &format!("fit: covers exponent {max_exp}"),
         );
     }
-    for (key, from) in &narrowed {
-        annotate(
-            &mut doc,
-            key,
-            &format!(
-                "fit: narrowed from {from}; {}",
-                stopped.get(key).map(String::as_str).unwrap_or("")
-            ),
-        );
+    // The fitted config's own ranges, for the comments and the report.
+    let (ranges, labelled) = measure_ranges(&cfg, unit, &scenes)?;
+    let mut commented: Vec<&str> = Vec::new();
+    for (key, _) in &narrowed {
+        let base = key.trim_end_matches(INT_SUFFIX);
+        if !commented.contains(&base) {
+            commented.push(base);
+        }
+    }
+    for r in &ranges {
+        if !commented.contains(&r.key.as_str()) {
+            commented.push(&r.key);
+        }
+    }
+    for base in commented {
+        let mut parts = Vec::new();
+        if let Some((_, from)) = narrowed
+            .iter()
+            .find(|(k, _)| k.trim_end_matches(INT_SUFFIX) == base)
+        {
+            parts.push(format!("narrowed from {from}"));
+            if let Some(why) = stopped.get(base) {
+                parts.push(format!("bits: {why}"));
+            }
+            if let Some(why) = stopped.get(&format!("{base}{INT_SUFFIX}")) {
+                parts.push(format!("integer bits: {why}"));
+            }
+        }
+        if let Some(r) = ranges.iter().find(|r| r.key == base) {
+            parts.push(format!("holds {:.4}..{:.4} over the scenes", r.lo, r.hi));
+        }
+        annotate(&mut doc, base, &format!("fit: {}", parts.join("; ")));
     }
     let header = format!(
         "# bumpmux fit: the {unit} unit for scene(s) {} within {} LSB of the f64 reference{}.\n\
@@ -479,6 +678,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     hwmodel::outfile::write_atomic(o.out, text.as_bytes())
         .with_context(|| format!("writing {}", o.out.display()))?;
     Ok(FitResult {
+        scenes: names,
+        config: o.out.display().to_string(),
         unit,
         ge,
         default_ge,
@@ -486,6 +687,9 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         psnr: best.psnr,
         trials,
         rtl_vectors,
+        ranges,
+        labelled,
+        narrowed,
     })
 }
 
@@ -505,5 +709,77 @@ pub fn summary(o: &FitOpts, r: &FitResult) -> String {
         r.trials,
         r.rtl_vectors
     );
+    s += &ranges_markdown(r);
     s
+}
+
+/// The measured ranges: each format key, then each labelled node.
+pub fn ranges_markdown(r: &FitResult) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "\n| format key | format | nodes | measured min | measured max | spare integer bits |"
+    );
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|");
+    for k in &r.ranges {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.5} | {:.5} | {} |",
+            k.key, k.format, k.nodes, k.lo, k.hi, k.spare_int_bits
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n| block | node | format | measured min | measured max |"
+    );
+    let _ = writeln!(s, "|---|---|---|---:|---:|");
+    for n in &r.labelled {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.6} | {:.6} |",
+            n.block, n.label, n.format, n.lo, n.hi
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn covers_is_the_format_range_after_rounding() {
+        // s10.9 reaches 511/512: 0.998 fits, 1.0 does not.
+        assert!(covers(true, 10, 9, -0.5, 0.998));
+        assert!(!covers(true, 10, 9, -0.5, 1.0));
+        assert!(covers(true, 11, 9, -1.0, 1.0));
+        assert!(!covers(true, 11, 9, -2.01, 1.0));
+        // Unsigned formats hold no negative value.
+        assert!(covers(false, 12, 12, 0.04, 0.75));
+        assert!(!covers(false, 12, 12, -0.1, 0.5));
+    }
+
+    #[test]
+    fn an_integer_bit_goes_only_while_the_range_fits() {
+        let range = |lo, hi| KeyRange {
+            key: "combine.coef".into(),
+            format: "u17.16".into(),
+            nodes: 1,
+            lo,
+            hi,
+            spare_int_bits: 1,
+        };
+        let doc: toml_edit::DocumentMut = "[combine]\ncoef = { width = 17, frac = 16 }\n"
+            .parse()
+            .unwrap();
+        let key = format!("combine.coef{INT_SUFFIX}");
+        assert_eq!(
+            narrower(&doc, &key, &[range(0.04, 0.75)]),
+            Some(vec![("combine.coef.width".into(), "16".into())])
+        );
+        // A coefficient of 1.0 needs the integer bit.
+        assert_eq!(narrower(&doc, &key, &[range(0.04, 1.0)]), None);
+        // No measurement, no pruning.
+        assert_eq!(narrower(&doc, &key, &[]), None);
+    }
 }

@@ -375,9 +375,11 @@ enum Cmd {
     ///
     /// The scenes decide the unit and features: proposed if any bump-maps (else phong),
     /// specular and its largest exponent, the declared filter (the measured LOD range is
-    /// noted). Then every width of --base is narrowed a bit at a time, largest GE saving
-    /// first, while every frame of every scene stays within --max-lsb of the f64 reference
-    /// (and above --min-psnr). The result is re-rendered and its RTL run in Verilator on the
+    /// noted). The scenes' fragments are run through the unit's netlist to measure every
+    /// node's value range. Then every width of --base is narrowed a bit at a time, largest
+    /// GE saving first (width and fraction together, and integer bits the measured range
+    /// never uses), while every frame of every scene stays within --max-lsb of the f64
+    /// reference (and above --min-psnr). The result is re-rendered and its RTL run in Verilator on the
     /// scenes' fragments; the written config comments each choice and states the GE saved
     /// against configs/default.toml.
     Fit {
@@ -404,6 +406,13 @@ enum Cmd {
         /// Where to write the fitted config.
         #[arg(long, short)]
         out: PathBuf,
+        /// Fit this unit rather than the one the scenes imply: `classic` gives Blinn's unit
+        /// at the same bound, for a comparison at equal error.
+        #[arg(long)]
+        unit: Option<Unit>,
+        /// Also write the result (GE, saving, error, measured ranges) as JSON.
+        #[arg(long, value_name = "FILE.json")]
+        json: Option<PathBuf>,
     },
     /// Join the slices of a sharded sweep into points.json, points.csv and the plots.
     SweepMerge {
@@ -782,6 +791,8 @@ fn main() {
             rtl_vectors,
             work,
             out,
+            unit,
+            json,
         } => {
             let o = fit::FitOpts {
                 scenes: scene,
@@ -792,8 +803,19 @@ fn main() {
                 out,
                 rtl_vectors: *rtl_vectors,
                 work,
+                unit: *unit,
             };
-            fit::run(&o).map(|r| print_out(&fit::summary(&o, &r)))
+            fit::run(&o).and_then(|r| {
+                if let Some(j) = json {
+                    hwmodel::outfile::write_atomic(
+                        j,
+                        (serde_json::to_string_pretty(&r)? + "\n").as_bytes(),
+                    )
+                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", j.display()))?;
+                }
+                print_out(&fit::summary(&o, &r));
+                Ok(())
+            })
         }
         Cmd::Attribute {
             config,

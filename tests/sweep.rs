@@ -334,10 +334,37 @@ fn fit_yields_a_verified_config_within_its_bound() {
         .arg(&fitted)
         .arg("--work")
         .arg(dir.path().join("work"))
-        .args(["--rtl-vectors", if sims { "500" } else { "0" }]);
+        .args(["--rtl-vectors", if sims { "500" } else { "0" }])
+        .arg("--json")
+        .arg(dir.path().join("fit.json"));
     let o = c.output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary = String::from_utf8_lossy(&o.stdout);
+    // The measured ranges: normalized components lie in [-1, 1], and the wall's
+    // interpolated normals never come near zero length.
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("fit.json")).unwrap())
+            .unwrap();
+    let key = |k: &str| {
+        r["ranges"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["key"] == k)
+            .unwrap_or_else(|| panic!("no range for {k}: {r}"))
+            .clone()
+    };
+    let n = key("normalizer.output");
+    let (lo, hi) = (n["lo"].as_f64().unwrap(), n["hi"].as_f64().unwrap());
+    assert!(-1.01 <= lo && lo < hi && hi <= 1.01, "{n}");
+    let sumsq = r["labelled"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["label"] == "sumsq")
+        .unwrap()
+        .clone();
+    assert!(sumsq["lo"].as_f64().unwrap() > 0.25, "{sumsq}");
     let t = std::fs::read_to_string(&fitted).unwrap();
     assert!(
         t.contains("proposed = true") && t.contains("classic = false"),
