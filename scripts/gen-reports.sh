@@ -3,8 +3,11 @@
 # gate-level re-verification and the width series; about 15 minutes on 2 cores), and for
 # every shipped scene its contact sheet and metrics under reports/scenes/<scene>/, and
 # reports/reliability.md (the malformed-input corpus, every fuzz target for
-# BUMPMUX_FUZZ_SECS = 600 s each, and a 1000-config soak; about 2 hours).
-# Usage: scripts/gen-reports.sh [area|scenes|reliability]   (default: area and scenes)
+# BUMPMUX_FUZZ_SECS = 600 s each, and a 1000-config soak; about 2 hours), and
+# reports/tradeoff.md (a Yosys width sweep of the proposed and classic units, `fit` on every
+# shipped scene, classic fitted to the same bound, and the speed-versus-fidelity table;
+# about 40 minutes).
+# Usage: scripts/gen-reports.sh [area|scenes|reliability|tradeoff]   (default: area and scenes)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
@@ -33,4 +36,28 @@ if [[ "$what" == reliability ]]; then
     --json out/reliability/soak.json --work out/reliability/soak
   $B reliability-report --corpus out/reliability/corpus.md --fuzz out/fuzz/summary.json \
     --soak out/reliability/soak.json --out reports/reliability.md
+fi
+if [[ "$what" == tradeoff ]]; then
+  bash scripts/ensure-tools.sh
+  T=out/tradeoff
+  wall=configs/scenes/brick_wall.toml
+  mkdir -p "$T/fits" reports/tradeoff
+  $B sweep --base configs/default.toml --vary vector.width=8..16 --units proposed,classic \
+    --scene "$wall" -n 20000 -o "$T/sweep" > "$T/sweep.md"
+  for s in configs/scenes/*.toml; do
+    n=$(basename "$s" .toml)
+    $B fit --scene "$s" --max-lsb 1 -o "reports/tradeoff/fit-$n.toml" \
+      --json "$T/fits/$n.json" --work "$T/work/$n" > "$T/fits/$n.md"
+    echo "reports/tradeoff/fit-$n.toml"
+  done
+  $B fit --scene "$wall" --unit classic --max-lsb 1 -o reports/tradeoff/fit-brick_wall-classic.toml \
+    --json "$T/fits/brick_wall-classic.json" --work "$T/work/brick_wall-classic" \
+    > "$T/fits/brick_wall-classic.md"
+  $B area --config reports/tradeoff/fit-brick_wall.toml --format json --work "$T/area-p" > "$T/area-proposed.json"
+  $B area --config reports/tradeoff/fit-brick_wall-classic.toml --format json --work "$T/area-c" > "$T/area-classic.json"
+  $B bench --config configs/default.toml --unit proposed --scene "$wall" --sims 2000 > "$T/fidelity.md"
+  $B tradeoff-report --sweep "$T/sweep/points.json" --fits "$T/fits" \
+    --area-proposed "$T/area-proposed.json" --area-classic "$T/area-classic.json" \
+    --fidelity "$T/fidelity.md" --out reports/tradeoff.md
+  echo reports/tradeoff.md
 fi

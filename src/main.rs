@@ -18,6 +18,7 @@ mod render;
 mod rtl;
 mod soak;
 mod sweep;
+mod tradeoff;
 
 #[derive(Parser)]
 #[command(
@@ -435,6 +436,23 @@ enum Cmd {
         #[arg(long, default_value = "reports/reliability.md")]
         out: PathBuf,
     },
+    /// Assemble reports/tradeoff.md from the sweep, fit, area and bench outputs
+    /// (scripts/gen-reports.sh tradeoff runs them).
+    #[command(hide = true)]
+    TradeoffReport {
+        #[arg(long)]
+        sweep: PathBuf,
+        #[arg(long)]
+        fits: PathBuf,
+        #[arg(long)]
+        area_proposed: Option<PathBuf>,
+        #[arg(long)]
+        area_classic: Option<PathBuf>,
+        #[arg(long)]
+        fidelity: PathBuf,
+        #[arg(long, default_value = "reports/tradeoff.md")]
+        out: PathBuf,
+    },
     /// Validate a config and print the resolved format of every node of each unit.
     CheckConfig {
         /// Width config (TOML).
@@ -849,6 +867,21 @@ fn main() {
             soak,
             out,
         } => reliability::write(corpus, fuzz, soak, out),
+        Cmd::TradeoffReport {
+            sweep,
+            fits,
+            area_proposed,
+            area_classic,
+            fidelity,
+            out,
+        } => tradeoff::write(&tradeoff::TradeoffInputs {
+            sweep,
+            fits,
+            area_proposed: area_proposed.as_deref(),
+            area_classic: area_classic.as_deref(),
+            fidelity,
+            out,
+        }),
         Cmd::CheckConfig { config, all } => {
             load(config).and_then(|cfg| check_config::run(&cfg, *all))
         }

@@ -552,6 +552,13 @@ impl ParetoChart {
     }
 }
 
+impl ParetoChart {
+    pub fn titled(mut self, title: &str) -> Self {
+        self.title = title.into();
+        self
+    }
+}
+
 impl crate::plot::Figure for ParetoChart {
     fn size(&self) -> (u32, u32) {
         (820, 520)

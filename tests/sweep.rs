@@ -420,6 +420,122 @@ fn fit_yields_a_verified_config_within_its_bound() {
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
     }
+    tradeoff_report_from(dir.path(), &scene, &r);
+}
+
+/// The classic unit fitted to the same bound, a small width sweep and the fidelity table,
+/// assembled with the proposed fit into the trade-off report.
+fn tradeoff_report_from(dir: &Path, scene: &Path, proposed: &serde_json::Value) {
+    let fits = dir.join("fits");
+    std::fs::create_dir_all(&fits).unwrap();
+    std::fs::copy(dir.join("fit.json"), fits.join("wall.json")).unwrap();
+    let o = bumpmux()
+        .args([
+            "fit",
+            "--unit",
+            "classic",
+            "--max-lsb",
+            "1",
+            "--rtl-vectors",
+            "0",
+            "-s",
+        ])
+        .arg(scene)
+        .arg("-o")
+        .arg(dir.join("fitted-classic.toml"))
+        .arg("--json")
+        .arg(fits.join("wall-classic.json"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let classic: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fits.join("wall-classic.json")).unwrap())
+            .unwrap();
+    assert_eq!(classic["unit"], "classic");
+    assert!(classic["max_lsb"].as_u64().unwrap() <= 1, "{classic}");
+    let t = std::fs::read_to_string(dir.join("fitted-classic.toml")).unwrap();
+    assert!(
+        t.contains("classic = true   # fit:") && t.contains("proposed = false"),
+        "{t}"
+    );
+    let o = bumpmux()
+        .args([
+            "sweep",
+            "--base",
+            "configs/default.toml",
+            "--vary",
+            "vector.width=8|12",
+            "--units",
+            "proposed,classic",
+            "--analytic",
+            "-n",
+            "500",
+            "--scene",
+        ])
+        .arg(scene)
+        .arg("--out")
+        .arg(dir.join("sweep"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = bumpmux()
+        .args(["bench", "--rounds", "1", "--scene"])
+        .arg(scene)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::write(dir.join("fidelity.md"), &o.stdout).unwrap();
+    let report = dir.join("report").join("tradeoff.md");
+    std::fs::create_dir_all(report.parent().unwrap()).unwrap();
+    let o = bumpmux()
+        .arg("tradeoff-report")
+        .arg("--sweep")
+        .arg(dir.join("sweep/points.json"))
+        .arg("--fits")
+        .arg(&fits)
+        .arg("--fidelity")
+        .arg(dir.join("fidelity.md"))
+        .arg("--out")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(&report).unwrap();
+    // The headline ratio is the two fits' own figures.
+    let (pge, cge) = (
+        proposed["ge"].as_f64().unwrap(),
+        classic["ge"].as_f64().unwrap(),
+    );
+    let headline = format!("classic unit is {:.2}x the proposed unit's area", cge / pge);
+    assert!(md.contains(&headline), "{headline}\n{md}");
+    assert!(
+        md.contains(&format!(
+            "| [wall](tradeoff/fit-wall.toml) | proposed | {pge:.0} |"
+        )),
+        "{md}"
+    );
+    assert!(md.contains("| f32 "), "{md}");
+    for f in ["tradeoff-pareto-ge.svg", "tradeoff-pareto-ge.png"] {
+        assert!(report.parent().unwrap().join(f).exists(), "{f} missing");
+    }
+    // The same inputs give the same page.
+    let again = bumpmux()
+        .arg("tradeoff-report")
+        .arg("--sweep")
+        .arg(dir.join("sweep/points.json"))
+        .arg("--fits")
+        .arg(&fits)
+        .arg("--fidelity")
+        .arg(dir.join("fidelity.md"))
+        .arg("--out")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(again.status.success());
+    assert!(
+        std::fs::read_to_string(&report).unwrap() == md,
+        "the report is not deterministic"
+    );
 }
 
 /// Shards of one sweep written concurrently into one directory, as a job array does: each
