@@ -326,7 +326,9 @@ enum Cmd {
         /// KEY=RANGE[,KEY=RANGE...]; RANGE is a..b, a..b:step or x|y|z. KEY is a dotted
         /// config key (normalizer.lut_bits, dot.format.width, specular.method), an alias
         /// (rsqrt.lut_bits, rsqrt.newton, rsqrt.method, rsqrt.width, dot.width), or
-        /// vector.width: the width series' W, which scales the vector formats together.
+        /// vector.width: the width series' W, which scales the vector formats together
+        /// (vector.frac=F is W = F + 2). Switching specular.method brings the keys each
+        /// method needs (logexp tables and log format, or none for squaring).
         #[arg(long, required = true)]
         vary: Vec<String>,
         /// Scenes to measure image-level error on (repeatable).

@@ -35,6 +35,9 @@ const ALIASES: &[(&str, &str)] = &[
 ];
 
 pub const VECTOR_WIDTH: &str = "vector.width";
+/// The same series named by its vectors' fraction bits: `vector.frac = F` is W = F + 2
+/// (the interpolated and normalized vectors are sW.(W-2)).
+pub const VECTOR_FRAC: &str = "vector.frac";
 
 /// Parse `KEY=RANGE[,KEY=RANGE...]`; RANGE is `a..b` (inclusive), `a..b:step`, `x|y|z`
 /// or one value.
@@ -125,14 +128,25 @@ fn toml_value(v: &str) -> toml_edit::Value {
 /// The base config's text with a point's settings applied.
 pub fn point_text(base: &str, settings: &[(String, String)]) -> Result<String> {
     let mut text = base.to_string();
-    if let Some((_, w)) = settings.iter().find(|(k, _)| k == VECTOR_WIDTH) {
-        let w: i64 = w
+    let series: Vec<&(String, String)> = settings
+        .iter()
+        .filter(|(k, _)| k == VECTOR_WIDTH || k == VECTOR_FRAC)
+        .collect();
+    if series.len() > 1 {
+        bail!("--vary: give {VECTOR_WIDTH} or {VECTOR_FRAC}, not both: they name one series");
+    }
+    if let Some((k, v)) = series.first() {
+        let n: i64 = v
             .parse()
-            .with_context(|| format!("{VECTOR_WIDTH} = `{w}` is not an integer"))?;
+            .with_context(|| format!("{k} = `{v}` is not an integer"))?;
+        let w = if k == VECTOR_FRAC { n + 2 } else { n };
         text = crate::area::width_variant(&text, w)?;
     }
     let mut doc: toml_edit::DocumentMut = text.parse().context("parsing the base config")?;
-    for (key, v) in settings.iter().filter(|(k, _)| k != VECTOR_WIDTH) {
+    for (key, v) in settings
+        .iter()
+        .filter(|(k, _)| k != VECTOR_WIDTH && k != VECTOR_FRAC)
+    {
         let parts: Vec<&str> = key.split('.').collect();
         let (last, path) = parts.split_last().expect("split gives one part");
         let mut item = doc.as_item_mut();
@@ -150,7 +164,67 @@ pub fn point_text(base: &str, settings: &[(String, String)]) -> Result<String> {
             .with_context(|| format!("--vary `{key}`: its parent is not a table"))?;
         t.insert(last, toml_edit::Item::Value(toml_value(v)));
     }
+    if let Some((_, m)) = settings.iter().find(|(k, _)| k == "specular.method") {
+        let given = |k: &str| settings.iter().any(|(s, _)| s == k);
+        specular_method_keys(&mut doc, m, &given);
+    }
     Ok(doc.to_string())
+}
+
+/// Switching `specular.method` in a sweep brings the keys each method needs, so
+/// `specular.method=squaring|logexp` works from either kind of base. Squaring drops the
+/// log/exp keys and rounds `max_exponent` up to a power of two; logexp, where the base has
+/// none, gets 6 + 6 table bits and a log format with the integer bits that -log2 of the
+/// smallest dot product needs. Keys the point sets itself are left alone.
+fn specular_method_keys(
+    doc: &mut toml_edit::DocumentMut,
+    method: &str,
+    given: &dyn Fn(&str) -> bool,
+) {
+    let dot_width = doc
+        .get("dot")
+        .and_then(|d| d.get("format"))
+        .and_then(|f| f.get("width"))
+        .and_then(|w| w.as_integer())
+        .unwrap_or(15);
+    let Some(sp) = doc.get_mut("specular").and_then(|s| s.as_table_like_mut()) else {
+        return;
+    };
+    match method {
+        "squaring" => {
+            for k in ["lut_bits", "interp_bits", "log"] {
+                if !given(&format!("specular.{k}")) {
+                    sp.remove(k);
+                }
+            }
+            if !given("specular.max_exponent") {
+                if let Some(m) = sp.get("max_exponent").and_then(|m| m.as_integer()) {
+                    let up = (m.max(1) as u64).next_power_of_two() as i64;
+                    sp.insert("max_exponent", toml_edit::value(up));
+                }
+            }
+        }
+        "logexp" => {
+            // The mantissa below the dot product's leading one has width - 1 bits.
+            let mant = (dot_width - 1).max(2);
+            let lut = 6.min(mant / 2);
+            let interp = 6.min(mant - lut);
+            let int_bits = 64 - (dot_width as u64).leading_zeros() as i64;
+            let frac = lut + interp;
+            for (k, v) in [("lut_bits", lut), ("interp_bits", interp)] {
+                if !given(&format!("specular.{k}")) && sp.get(k).is_none() {
+                    sp.insert(k, toml_edit::value(v));
+                }
+            }
+            if !given("specular.log") && sp.get("log").is_none() {
+                let mut t = toml_edit::InlineTable::new();
+                t.insert("width", (int_bits + frac).into());
+                t.insert("frac", frac.into());
+                sp.insert("log", toml_edit::value(t));
+            }
+        }
+        _ => {}
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -753,4 +827,58 @@ pub fn print(pts: &[Point]) {
         }
     }
     crate::print_out(&o);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set(pairs: &[(&str, &str)]) -> Vec<(String, String)> {
+        pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect()
+    }
+
+    fn base(name: &str) -> String {
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap()
+    }
+
+    #[test]
+    fn vector_frac_names_the_width_series() {
+        let b = base("configs/default.toml");
+        let by_frac = point_text(&b, &set(&[("vector.frac", "10")])).unwrap();
+        let by_width = point_text(&b, &set(&[("vector.width", "12")])).unwrap();
+        assert_eq!(by_frac, by_width);
+        let both = set(&[("vector.frac", "10"), ("vector.width", "12")]);
+        assert!(point_text(&b, &both).is_err());
+    }
+
+    /// `specular.method=squaring|logexp` gives valid points from a base of either method.
+    #[test]
+    fn switching_the_specular_method_brings_its_keys() {
+        let limits = hwmodel::config::Limits::default();
+        for name in [
+            "configs/default.toml",
+            "configs/wide.toml",
+            "configs/minimal.toml",
+        ] {
+            let b = base(name);
+            for m in ["squaring", "logexp"] {
+                let t = point_text(&b, &set(&[("specular.method", m)])).unwrap();
+                let cfg = hwmodel::config::parse_with(&t, name, "point", limits)
+                    .unwrap_or_else(|e| panic!("{name} with {m}: {e}\n{t}"));
+                let s = cfg.specular.expect("specular enabled");
+                assert_eq!(format!("{:?}", s.method).to_lowercase(), m);
+            }
+        }
+        // A key the point sets itself is kept, so validation can refuse it.
+        let b = base("configs/default.toml");
+        let t = point_text(
+            &b,
+            &set(&[("specular.method", "squaring"), ("specular.lut_bits", "5")]),
+        )
+        .unwrap();
+        assert!(t.contains("lut_bits = 5"), "{t}");
+    }
 }
