@@ -304,6 +304,10 @@ pub struct FitResult {
     pub unit: Unit,
     pub ge: f64,
     pub default_ge: f64,
+    /// configs/default.toml's error on the scenes, or why it cannot shade them.
+    pub default_max_lsb: Option<u64>,
+    pub default_psnr: Option<f64>,
+    pub default_verdict: String,
     pub max_lsb: u64,
     pub psnr: f64,
     pub trials: usize,
@@ -554,9 +558,21 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
 
     // The default config's same unit, for the saving.
     let default_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/default.toml");
-    let default_ge = match config::load(&default_path) {
-        Ok(d) if d.has(unit) => crate::unit_ge(&d, unit)?,
-        _ => f64::NAN,
+    let (default_ge, default_score) = match config::load(&default_path) {
+        Ok(d) if d.has(unit) => (
+            crate::unit_ge(&d, unit)?,
+            score(&d, unit, &scenes).map_err(|e| format!("{e:#}")),
+        ),
+        _ => (
+            f64::NAN,
+            Err("configs/default.toml has no such unit".into()),
+        ),
+    };
+    // Whether the default itself meets the bound: a negative saving means it does not.
+    let default_verdict = match &default_score {
+        Ok(d) if ok(d) => format!("max {} LSB, {:.2} dB: meets the bound", d.max_lsb, d.psnr),
+        Ok(d) => format!("max {} LSB, {:.2} dB: misses the bound", d.max_lsb, d.psnr),
+        Err(e) => format!("cannot shade the scenes: {e}"),
     };
 
     // Comments on each choice.
@@ -640,7 +656,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     let header = format!(
         "# bumpmux fit: the {unit} unit for scene(s) {} within {} LSB of the f64 reference{}.\n\
          # Fitted from {} in {trials} trials: worst max {} LSB, worst PSNR {:.2} dB over every frame.\n\
-         # Analytic area {:.0} GE; configs/default.toml's {unit} unit is {:.0} GE (saves {:.0} GE, {:.1}%).\n\
+         # Analytic area {:.0} GE; configs/default.toml's {unit} unit is {:.0} GE (saves {:.0} GE, {:.1}%)\n\
+         # and on these scenes gives {default_verdict}.\n\
          # Verified: re-rendered{}.\n\n",
         names.join(", "),
         o.max_lsb,
@@ -683,6 +700,9 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         unit,
         ge,
         default_ge,
+        default_max_lsb: default_score.as_ref().ok().map(|d| d.max_lsb),
+        default_psnr: default_score.as_ref().ok().map(|d| d.psnr),
+        default_verdict,
         max_lsb: best.max_lsb,
         psnr: best.psnr,
         trials,
@@ -697,7 +717,7 @@ pub fn summary(o: &FitOpts, r: &FitResult) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "fitted {} unit -> {}: max {} LSB, PSNR {:.2} dB, {:.0} GE (default {:.0} GE: saves {:.0} GE, {:.1}%), {} trials, {} vectors bit-exact in Verilator",
+        "fitted {} unit -> {}: max {} LSB, PSNR {:.2} dB, {:.0} GE (default {:.0} GE: saves {:.0} GE, {:.1}%; the default gives {}), {} trials, {} vectors bit-exact in Verilator",
         r.unit,
         o.out.display(),
         r.max_lsb,
@@ -706,6 +726,7 @@ pub fn summary(o: &FitOpts, r: &FitResult) -> String {
         r.default_ge,
         r.default_ge - r.ge,
         100.0 * (r.default_ge - r.ge) / r.default_ge,
+        r.default_verdict,
         r.trials,
         r.rtl_vectors
     );

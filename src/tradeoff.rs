@@ -273,8 +273,8 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
     )?;
     writeln!(
         o,
-        "| scene | unit | fitted GE | default GE | saved GE | saved % | max LSB | PSNR dB | trials | RTL vectors | integer bits pruned | smallest \\|v\\|² |\n\
-         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "| scene | unit | fitted GE | max LSB | PSNR dB | default GE | default max LSB | default PSNR dB | saved GE | saved % | trials | RTL vectors | integer bits pruned | smallest \\|v\\|² |\n\
+         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     )?;
     let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
     for (name, v) in fits.iter().filter(|(n, _)| !n.ends_with("-classic")) {
@@ -291,19 +291,23 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
             .map_or("-".into(), |x| format!("{x:.4}"));
         writeln!(
             o,
-            "| [{name}]({stem}/fit-{name}.toml) | {} | {ge:.0} | {d:.0} | {:.0} | {:.1} | {} | {:.2} | {} | {} | {pruned} | {sumsq} |",
+            "| [{name}]({stem}/fit-{name}.toml) | {} | {ge:.0} | {} | {:.2} | {d:.0} | {} | {} | {:.0} | {:.1} | {} | {} | {pruned} | {sumsq} |",
             v["unit"].as_str().unwrap_or("?"),
-            d - ge,
-            100.0 * (d - ge) / d,
             v["max_lsb"],
             f(v, "psnr"),
+            v["default_max_lsb"].as_u64().map_or("-".into(), |x| x.to_string()),
+            v["default_psnr"].as_f64().map_or("-".into(), |x| format!("{x:.2}")),
+            d - ge,
+            100.0 * (d - ge) / d,
             v["trials"],
             v["rtl_vectors"],
         )?;
     }
     writeln!(
         o,
-        "\n\"Integer bits pruned\" counts formats that lost an integer bit because the scene's \
+        "\nA negative saving means `configs/default.toml` misses the bound on that scene (its \
+         max LSB column), so the fit had to be wider than the default to meet it.\n\n\
+         \"Integer bits pruned\" counts formats that lost an integer bit because the scene's \
          measured range never used it. \"Smallest |v|²\" is the least squared length a \
          normalizer saw, the bound on how far its range reduction must reach. Each fitted \
          config's comments say why each width stopped where it did; `fit` prints the full \

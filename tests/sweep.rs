@@ -487,20 +487,23 @@ fn tradeoff_report_from(dir: &Path, scene: &Path, proposed: &serde_json::Value) 
     std::fs::write(dir.join("fidelity.md"), &o.stdout).unwrap();
     let report = dir.join("report").join("tradeoff.md");
     std::fs::create_dir_all(report.parent().unwrap()).unwrap();
-    let o = bumpmux()
-        .arg("tradeoff-report")
-        .arg("--sweep")
-        .arg(dir.join("sweep/points.json"))
-        .arg("--fits")
-        .arg(&fits)
-        .arg("--fidelity")
-        .arg(dir.join("fidelity.md"))
-        .arg("--out")
-        .arg(&report)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let md = std::fs::read_to_string(&report).unwrap();
+    let assemble = || {
+        let o = bumpmux()
+            .arg("tradeoff-report")
+            .arg("--sweep")
+            .arg(dir.join("sweep/points.json"))
+            .arg("--fits")
+            .arg(&fits)
+            .arg("--fidelity")
+            .arg(dir.join("fidelity.md"))
+            .arg("--out")
+            .arg(&report)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(&report).unwrap()
+    };
+    let md = assemble();
     // The headline ratio is the two fits' own figures.
     let (pge, cge) = (
         proposed["ge"].as_f64().unwrap(),
@@ -519,23 +522,7 @@ fn tradeoff_report_from(dir: &Path, scene: &Path, proposed: &serde_json::Value) 
         assert!(report.parent().unwrap().join(f).exists(), "{f} missing");
     }
     // The same inputs give the same page.
-    let again = bumpmux()
-        .arg("tradeoff-report")
-        .arg("--sweep")
-        .arg(dir.join("sweep/points.json"))
-        .arg("--fits")
-        .arg(&fits)
-        .arg("--fidelity")
-        .arg(dir.join("fidelity.md"))
-        .arg("--out")
-        .arg(&report)
-        .output()
-        .unwrap();
-    assert!(again.status.success());
-    assert!(
-        std::fs::read_to_string(&report).unwrap() == md,
-        "the report is not deterministic"
-    );
+    assert!(assemble() == md, "the report is not deterministic");
 }
 
 /// Shards of one sweep written concurrently into one directory, as a job array does: each
