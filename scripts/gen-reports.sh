@@ -6,7 +6,7 @@
 # BUMPMUX_FUZZ_SECS = 600 s each, and a 1000-config soak; about 2 hours), and
 # reports/tradeoff.md (a Yosys width sweep of the proposed and classic units, `fit` on every
 # shipped scene, classic fitted to the same bound, and the speed-versus-fidelity table;
-# about 40 minutes).
+# about 25 minutes).
 # Usage: scripts/gen-reports.sh [area|scenes|reliability|tradeoff]   (default: area and scenes)
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -110,7 +110,7 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
 
     let mut o = String::from(
         "# bumpmux accuracy-versus-cost report\n\n\
-         Regenerate with `scripts/gen-reports.sh tradeoff` (about 40 minutes on 2 cores). It\n\
+         Regenerate with `scripts/gen-reports.sh tradeoff` (about 25 minutes on 2 cores). It\n\
          runs a Yosys sweep, `bumpmux fit` on every shipped scene, the classic unit fitted to\n\
          the same bound, their synthesis, and the speed-versus-fidelity benchmark; then\n\
          `bumpmux tradeoff-report` assembles this page. Areas are gate equivalents (NAND2 = 1)\n\
