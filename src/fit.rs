@@ -301,6 +301,7 @@ fn annotate(doc: &mut toml_edit::DocumentMut, key: &str, comment: &str) {
 pub struct FitResult {
     pub scenes: Vec<String>,
     pub config: String,
+    pub config_hash: String,
     pub unit: Unit,
     pub ge: f64,
     pub default_ge: f64,
@@ -658,7 +659,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
          # Fitted from {} in {trials} trials: worst max {} LSB, worst PSNR {:.2} dB over every frame.\n\
          # Analytic area {:.0} GE; configs/default.toml's {unit} unit is {:.0} GE (saves {:.0} GE, {:.1}%)\n\
          # and on these scenes gives {default_verdict}.\n\
-         # Verified: re-rendered{}.\n\n",
+         # Verified: re-rendered{}.\n\
+         # Config hash {} (bumpmux's hash of the resolved config; comments do not change it).\n\n",
         names.join(", "),
         o.max_lsb,
         o.min_psnr
@@ -675,7 +677,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             format!(", and {rtl_vectors} scene fragments plus the extremes bit-exact in Verilator")
         } else {
             " (the RTL was not run: --rtl-vectors 0)".into()
-        }
+        },
+        cfg.hash()
     );
     // The base's own header comment gives way to the fit's.
     let body = doc.to_string();
@@ -697,6 +700,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     Ok(FitResult {
         scenes: names,
         config: o.out.display().to_string(),
+        config_hash: cfg.hash(),
         unit,
         ge,
         default_ge,

@@ -141,15 +141,16 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
         )?;
         writeln!(
             o,
-            "| unit | fitted config | max LSB | PSNR dB | {source} GE | depth (cells) | delay ps | analytic GE |\n\
-             |---|---|---:|---:|---:|---:|---:|---:|"
+            "| unit | fitted config | config hash | max LSB | PSNR dB | {source} GE | depth (cells) | delay ps | analytic GE |\n\
+             |---|---|---|---:|---:|---:|---:|---:|---:|"
         )?;
         for (v, ge, depth, delay) in [(&p.1, pge, pdepth, pdelay), (c, cge, cdepth, cdelay)] {
             writeln!(
                 o,
-                "| {} | `{}` | {} | {:.2} | {:.0} | {} | {:.0} | {:.0} |",
+                "| {} | `{}` | `{}` | {} | {:.2} | {:.0} | {} | {:.0} | {:.0} |",
                 v["unit"].as_str().unwrap_or("?"),
                 v["config"].as_str().unwrap_or("?"),
+                v["config_hash"].as_str().unwrap_or("?"),
                 v["max_lsb"],
                 f(v, "psnr"),
                 ge,
