@@ -92,13 +92,46 @@ fn covers(signed: bool, width: i64, frac: i64, lo: f64, hi: f64) -> bool {
     (lo * scale).floor() >= f.min_raw() as f64 && (hi * scale).ceil() <= f.max_raw() as f64
 }
 
+/// The nodes whose values a config key's format must hold, each with its fraction bits:
+/// the operand of every requantization into the format inside the key's blocks and every
+/// table lookup there that yields it, or every input port in the format.
+fn key_nodes(net: &rtlgen::ir::Netlist, fk: &config::FormatKey) -> Vec<(usize, i32)> {
+    use rtlgen::ir::Op;
+    // Is block b, or a block it sits in, one of the key's?
+    let in_scope = |mut b: usize| loop {
+        if fk.blocks.contains(&net.blocks[b].kind) {
+            break true;
+        }
+        match net.blocks[b].parent {
+            Some(p) => b = p,
+            None => break false,
+        }
+    };
+    let mut out = Vec::new();
+    for (id, node) in net.nodes.iter().enumerate() {
+        match node.op {
+            Op::Requant(x, q) if fk.requantized && q.fmt == fk.fmt && in_scope(node.block) => {
+                out.push((x, net.nodes[x].fmt.frac()))
+            }
+            // A table in the format (the rsqrt seed without a Newton step) holds it too.
+            Op::Lut(..) if fk.requantized && node.fmt == fk.fmt && in_scope(node.block) => {
+                out.push((id, node.fmt.frac()))
+            }
+            Op::Input(_) if !fk.requantized && node.fmt == fk.fmt => {
+                out.push((id, node.fmt.frac()))
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
 /// Run the scenes' fragments through the unit's netlist, recording every node's range.
 fn measure_ranges(
     cfg: &Resolved,
     unit: Unit,
     scenes: &[scene::Scene],
 ) -> Result<(Vec<KeyRange>, Vec<NodeRange>)> {
-    use rtlgen::ir::Op;
     let net = rtlgen::ir::Netlist::build(cfg, unit)?;
     let mut interp = rtlgen::interp::Interpreter::new(&net);
     let mut ranges = rtlgen::interp::Ranges::new(&net);
@@ -111,23 +144,11 @@ fn measure_ranges(
     let mut keys = Vec::new();
     for fk in cfg.format_keys() {
         let (mut lo, mut hi, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0);
-        for (id, node) in net.nodes.iter().enumerate() {
-            // (the node whose values the key's format must hold, its frac)
-            let seen = match node.op {
-                Op::Requant(x, q) if fk.requantized && q.fmt == fk.fmt => {
-                    Some((x, net.nodes[x].fmt.frac()))
-                }
-                Op::Input(_) if !fk.requantized && node.fmt == fk.fmt => {
-                    Some((id, node.fmt.frac()))
-                }
-                _ => None,
-            };
-            if let Some((src, frac)) = seen {
-                if let Some((a, b)) = ranges.0[src] {
-                    lo = lo.min(real(a, frac));
-                    hi = hi.max(real(b, frac));
-                    n += 1;
-                }
+        for (src, frac) in key_nodes(&net, &fk) {
+            if let Some((a, b)) = ranges.0[src] {
+                lo = lo.min(real(a, frac));
+                hi = hi.max(real(b, frac));
+                n += 1;
             }
         }
         if n == 0 {
@@ -771,6 +792,36 @@ pub fn ranges_markdown(r: &FitResult) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each format key finds its requantizations in every shipped config and unit that
+    /// uses it, and no requantization is claimed by two keys.
+    #[test]
+    fn every_requantized_key_finds_its_nodes_and_only_its_own() {
+        for name in ["default", "wide", "minimal"] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/{name}.toml"));
+            let cfg = config::load(&path).unwrap();
+            for &unit in &cfg.units {
+                let net = rtlgen::ir::Netlist::build(&cfg, unit).unwrap();
+                let mut claimed: std::collections::BTreeMap<usize, &str> = Default::default();
+                for fk in cfg.format_keys().iter().filter(|k| k.requantized) {
+                    let used = match fk.key.split('.').next().unwrap() {
+                        "classic" => unit == Unit::Classic,
+                        // The classic unit filters its gradient map in classic formats.
+                        "texture" => unit == Unit::Proposed,
+                        "specular" => cfg.specular.is_some(),
+                        _ => true,
+                    };
+                    let nodes = key_nodes(&net, fk);
+                    assert_eq!(!nodes.is_empty(), used, "{name} {unit} {}", fk.key);
+                    for (src, _) in nodes {
+                        if let Some(other) = claimed.insert(src, fk.key) {
+                            panic!("{name} {unit}: node {src} is both {other} and {}", fk.key);
+                        }
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn covers_is_the_format_range_after_rounding() {

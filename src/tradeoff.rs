@@ -61,6 +61,11 @@ fn cheapest<'a>(pts: &'a [Point], unit: &str, lsb: u64) -> Option<(&'a Point, f6
         .min_by(|a, b| a.1.partial_cmp(&b.1).expect("finite GE"))
 }
 
+/// A number from a fit's JSON (NaN if absent).
+fn f(v: &serde_json::Value, k: &str) -> f64 {
+    v[k].as_f64().unwrap_or(f64::NAN)
+}
+
 fn setting(p: &Point) -> String {
     p.settings
         .iter()
@@ -133,7 +138,6 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
         } else {
             "analytic (no synthesis given)"
         };
-        let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
         writeln!(
             o,
             "Both units fitted by `bumpmux fit --max-lsb 1` to the `{base}` scene, so both are the\n\
@@ -277,7 +281,6 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
         "| scene | unit | fitted GE | max LSB | PSNR dB | default GE | default max LSB | default PSNR dB | saved GE | saved % | trials | RTL vectors | integer bits pruned | smallest \\|v\\|² |\n\
          |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     )?;
-    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
     for (name, v) in fits.iter().filter(|(n, _)| !n.ends_with("-classic")) {
         let (ge, d) = (f(v, "ge"), f(v, "default_ge"));
         let pruned = v["narrowed"].as_array().map_or(0, |a| {

@@ -343,42 +343,54 @@ impl Resolved {
     }
 
     /// Every `{ width, frac }` key of the config with the format it resolved to, and
-    /// whether the datapath requantizes into it (true) or reads it as an input port
-    /// (false). The combine output is left out: it is the display's format, not a choice.
+    /// whether the datapath requantizes into it (in the blocks named) or reads it as an
+    /// input port. The combine output is left out: it is the display's format, not a
+    /// choice.
     pub fn format_keys(&self) -> Vec<FormatKey> {
-        let q = |key: &'static str, q: &Quantizer| FormatKey {
+        let q = |key: &'static str, q: &Quantizer, blocks: &'static [&'static str]| FormatKey {
             key,
             fmt: q.fmt,
             requantized: true,
+            blocks,
         };
         let i = |key: &'static str, fmt: Format| FormatKey {
             key,
             fmt,
             requantized: false,
+            blocks: &[],
         };
         let mut v = vec![
             i("interpolator.vertex", self.interp.vertex),
-            q("interpolator.output", &self.interp.out),
+            q("interpolator.output", &self.interp.out, &["interpolator"]),
             i("texture.texel", self.texture.texel),
-            q("texture.filtered", &self.texture.filtered),
-            q("normalizer.rsqrt", &self.normalizer.rsqrt),
-            q("normalizer.output", &self.normalizer.out),
-            q("dot.format", &self.dot),
+            q(
+                "texture.filtered",
+                &self.texture.filtered,
+                &["texture_filter"],
+            ),
+            q("normalizer.rsqrt", &self.normalizer.rsqrt, &["normalizer"]),
+            q("normalizer.output", &self.normalizer.out, &["normalizer"]),
+            // Repeated squaring requantizes each power to the dot format too.
+            q("dot.format", &self.dot, &["dot", "specular_power"]),
             i("combine.coef", self.combine.coef),
         ];
         if let Some(s) = &self.specular {
             if s.log_tables.is_some() {
-                v.push(q("specular.log", &s.log));
+                v.push(q("specular.log", &s.log, &["specular_power"]));
             }
         }
         if let Some(c) = &self.classic {
             v.extend([
                 i("classic.tangent_vertex", c.tangent_vertex),
-                q("classic.tangent", &c.tangent),
+                q("classic.tangent", &c.tangent, &["interpolator"]),
                 i("classic.gradient", c.gradient),
-                q("classic.gradient_filtered", &c.gradient_filtered),
-                q("classic.cross", &c.cross),
-                q("classic.perturbed", &c.perturbed),
+                q(
+                    "classic.gradient_filtered",
+                    &c.gradient_filtered,
+                    &["texture_filter"],
+                ),
+                q("classic.cross", &c.cross, &["cross_product"]),
+                q("classic.perturbed", &c.perturbed, &["scale_add"]),
             ]);
         }
         v
@@ -391,6 +403,9 @@ pub struct FormatKey {
     pub key: &'static str,
     pub fmt: Format,
     pub requantized: bool,
+    /// The block kinds (`normalizer`) whose requantizations into `fmt` are this key's;
+    /// a block nested inside one counts. Empty for inputs.
+    pub blocks: &'static [&'static str],
 }
 
 // ---------------------------------------------------------------------------------------
