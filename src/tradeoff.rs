@@ -38,7 +38,7 @@ fn json(p: &Path) -> Result<serde_json::Value> {
 /// fit's analytic GE without depth when there is none.
 fn synthesized(p: Option<&Path>, unit: &str, fit: &serde_json::Value) -> Result<(f64, u64, f64)> {
     let Some(p) = p else {
-        return Ok((fit["ge"].as_f64().unwrap_or(f64::NAN), 0, f64::NAN));
+        return Ok((f(fit, "ge"), 0, f64::NAN));
     };
     let v = json(p)?;
     let u = v["units"]
