@@ -14,13 +14,22 @@ pub fn cmd_gen(cfg: &Resolved, units: &[Unit], out: &Path) -> Result<()> {
         let u = build(cfg, unit)?;
         let dir = out.join(unit.name());
         write_unit(&u, &dir)?;
+        let s = &u.rtl.schedule;
+        let target = match s.clock_ps {
+            Some(c) => format!(" (target {c} ps)"),
+            None => String::new(),
+        };
         report += &format!(
-            "{} {unit}: {} modules, latency {} cycle(s), {} nodes -> {}\n",
+            "{} {unit}: {} modules, latency {} cycle(s), {} register bits, {} nodes -> {}\n  \
+             delay model: stage {:.0} ps{target}, unpipelined path {:.0} ps\n",
             cfg.name,
             u.rtl.files.len(),
             u.rtl.latency,
+            u.rtl.register_bits(),
             u.net.nodes.len(),
-            dir.display()
+            dir.display(),
+            s.stage_delay_ps,
+            s.unpipelined_ps,
         );
     }
     crate::print_out(&report);

@@ -220,10 +220,11 @@ pub struct ClassicCfg {
 pub struct PipelineCfg {
     /// Register stages inserted by rtlgen (0: combinational).
     #[serde(default)]
-    pub stages: i64,
-    /// Alternatively, a target logic depth per stage; rtlgen derives the stage count.
+    pub stages: Option<i64>,
+    /// A clock target in the cell library's delay unit (ps): rtlgen places registers,
+    /// inside blocks too, so that no stage's path (clock-to-Q included) is longer.
     #[serde(default)]
-    pub target_depth: Option<i64>,
+    pub clock_ps: Option<i64>,
 }
 
 /// The config file as written.
@@ -325,8 +326,10 @@ pub struct Resolved {
     pub dot: Quantizer,
     pub combine: CombineParams,
     pub classic: Option<ClassicParams>,
-    pub pipeline_stages: u32,
-    pub pipeline_target_depth: Option<u32>,
+    /// `[pipeline] stages`, when given.
+    pub pipeline_stages: Option<u32>,
+    /// `[pipeline] clock_ps`, when given.
+    pub pipeline_clock_ps: Option<u32>,
 }
 
 impl Resolved {
@@ -657,17 +660,16 @@ impl Validator<'_> {
             None
         };
 
-        let stages = self.int("pipeline.stages", cfg.pipeline.stages, 0, 64)?;
-        let target_depth = match cfg.pipeline.target_depth {
-            Some(t) => Some(self.int("pipeline.target_depth", t, 1, 100_000)?),
+        let stages = match cfg.pipeline.stages {
+            Some(s) => Some(self.int("pipeline.stages", s, 0, 64)?),
             None => None,
         };
-        if stages > 0 && target_depth.is_some() {
-            return Err(self.err(
-                "pipeline.target_depth",
-                "give either pipeline.stages or pipeline.target_depth, not both",
-            ));
-        }
+        // From one NAND2 delay up to 10 µs; whether the datapath can meet it is decided
+        // when rtlgen places the registers.
+        let clock_ps = match cfg.pipeline.clock_ps {
+            Some(c) => Some(self.int("pipeline.clock_ps", c, 16, 10_000_000)?),
+            None => None,
+        };
 
         let resolved = Resolved {
             name: name.to_string(),
@@ -680,7 +682,7 @@ impl Validator<'_> {
             combine,
             classic,
             pipeline_stages: stages,
-            pipeline_target_depth: target_depth,
+            pipeline_clock_ps: clock_ps,
         };
         // Build every enabled unit once with the probe: any format the core cannot hold is
         // reported here, before a single vector is evaluated.

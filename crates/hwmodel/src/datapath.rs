@@ -124,6 +124,17 @@ pub trait Datapath: InputSource {
     fn label(&mut self, s: Self::Sig, _name: &str) -> Self::Sig {
         s
     }
+    /// Name a signal as a port of the current block: an input right after the block is
+    /// entered, an output just before it returns. The name is the block's own (`v_x`,
+    /// `texel_00_x`, `lod`), so identical blocks keep identical module ports.
+    fn port(&mut self, s: Self::Sig, _name: std::fmt::Arguments) -> Self::Sig {
+        s
+    }
+    /// Whether this reading keeps port names (only the netlist builder does), so that
+    /// the value readings skip building them.
+    fn names_ports(&self) -> bool {
+        false
+    }
     fn enter(&mut self, _block: &'static str) {}
     fn leave(&mut self) {}
     /// Run `f` as one named block: a submodule in the netlist, a scope in the probe.

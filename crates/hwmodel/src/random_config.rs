@@ -143,7 +143,8 @@ pub fn random_text(rng: &mut ChaCha8Rng) -> String {
         );
     }
     if rng.gen_bool(0.3) {
-        let _ = writeln!(t, "[pipeline]\ntarget_depth = {}", rng.gen_range(30..=300));
+        // A clock target from about two multipliers deep down to one wide multiplier.
+        let _ = writeln!(t, "[pipeline]\nclock_ps = {}", rng.gen_range(1500..=4000));
     } else {
         let _ = writeln!(t, "[pipeline]\nstages = {}", rng.gen_range(0..=4));
     }

@@ -20,6 +20,12 @@ pub enum FlowError {
         #[source]
         source: hwmodel::fixed::FormatError,
     },
+    #[error("placing the {unit} unit's pipeline registers: {source}")]
+    Pipeline {
+        unit: Unit,
+        #[source]
+        source: crate::pipeline::PipelineError,
+    },
     #[error(transparent)]
     Sim(#[from] sim::SimError),
     #[error("`{path}`")]
@@ -52,7 +58,7 @@ pub fn build(cfg: &Resolved, unit: Unit) -> Result<UnitRtl, FlowError> {
         });
     }
     let net = Netlist::build(cfg, unit).map_err(|source| FlowError::Trace { unit, source })?;
-    let rtl = verilog::emit(cfg, &net);
+    let rtl = verilog::emit(cfg, &net).map_err(|source| FlowError::Pipeline { unit, source })?;
     let layout = Layout::new(&Model::new(cfg, unit), 0, 0, Vec::new());
     let testbench = testbench::emit(&layout, rtl.latency, &rtl.top);
     Ok(UnitRtl {

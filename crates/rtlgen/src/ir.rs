@@ -101,6 +101,9 @@ pub struct Netlist {
     /// Block 0 is the root (the unit's ports); the unit's own scope is its child.
     pub blocks: Vec<Block>,
     pub tables: Vec<Arc<Table>>,
+    /// The block's own name for a signal that crosses its boundary, keyed by (block,
+    /// node): inputs named as the block is entered, outputs as it returns.
+    pub port_names: BTreeMap<(usize, NodeId), String>,
 }
 
 impl Netlist {
@@ -173,12 +176,22 @@ impl Trace {
                     parent: None,
                 }],
                 tables: Vec::new(),
+                port_names: BTreeMap::new(),
             },
             scope: vec![0],
             siblings: vec![BTreeMap::new()],
             table_ids: BTreeMap::new(),
             error: None,
         }
+    }
+
+    /// The traced netlist. Panics if a format failed while tracing (a probe-validated
+    /// config never does; the calibration cases are built from valid formats).
+    pub fn finish(self) -> Netlist {
+        if let Some(e) = self.error {
+            panic!("tracing failed: {e}");
+        }
+        self.net
     }
 
     fn push(&mut self, op: Op, fmt: Result<Format, FormatError>) -> TraceSig {
@@ -273,6 +286,17 @@ impl Datapath for Trace {
             }
         };
         self.push(Op::Lut(addr.id, idx), Ok(table.fmt))
+    }
+    fn port(&mut self, s: TraceSig, name: std::fmt::Arguments) -> TraceSig {
+        let block = *self.scope.last().expect("root scope");
+        self.net
+            .port_names
+            .entry((block, s.id))
+            .or_insert_with(|| name.to_string());
+        s
+    }
+    fn names_ports(&self) -> bool {
+        true
     }
     fn label(&mut self, s: TraceSig, name: &str) -> TraceSig {
         self.net.nodes[s.id].label = Some(name.to_string());

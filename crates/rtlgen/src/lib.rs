@@ -6,10 +6,14 @@
 
 pub mod analytic;
 pub mod area;
+pub mod delay;
 pub mod flow;
 pub mod gates;
 pub mod interp;
 pub mod ir;
+pub mod lower;
+pub mod pipeline;
+pub mod rtl;
 pub mod sim;
 pub mod synth;
 pub mod testbench;

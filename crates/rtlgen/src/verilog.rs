@@ -1,18 +1,23 @@
-//! Verilog-2005 emission of a netlist.
+//! Verilog-2005 printing of lowered module plans ([`crate::lower`]).
 //!
 //! * One module per file, named after the module; one top module per unit, one module
-//!   per distinct block body (identical bodies, such as the normalizers of equal input
-//!   width, share a module) and one ROM module per table.
+//!   per distinct block body (identical bodies with identical register cuts, such as the
+//!   normalizers of L and H, share a module) and one ROM module per table.
 //! * Every operator works on operands explicitly extended to the result width by
 //!   concatenation (`{{k{a[W-1]}}, a}`), so no result depends on Verilog's context-dependent
 //!   width rules.
-//! * Local names are canonical (ports `i0..`, `o0..`, wires `v_<k>[_label]`), so the text
-//!   depends only on structure: the same config gives byte-identical files.
-//! * Pipelining: register stages sit between the unit's top-level blocks, placed by
-//!   estimated logic depth and balanced so every path from input to output has the
-//!   same latency.
+//! * Ports carry the block's own names for its signals (`v_x`, `texel_00_x`, `lod`);
+//!   local wires are `v_<k>[_label]`, registers `<wire>_d<k>`, child outputs
+//!   `u_<instance>_<port>`. The text depends only on structure: the same config gives
+//!   byte-identical files.
+//! * Pipelining: registers sit where [`crate::pipeline`] cut the datapath, inside blocks
+//!   too; each module with a register below it has a `clk` port.
 
 use crate::ir::{Netlist, NodeId, Op};
+use crate::lower::{Child, Lowering, Plan, Tap};
+use crate::pipeline::{PipelineError, Schedule};
+pub use crate::rtl::{Rtl, RtlFile};
+use crate::rtl::{Dir, Instance, Module, ModuleKind, Port, Register};
 use hwmodel::datapath::{CmpOp, Quantizer};
 use hwmodel::fixed::{Format, Overflow, Quant};
 use hwmodel::Resolved;
@@ -20,27 +25,6 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 pub const GENERATOR: &str = concat!("bumpmux ", env!("CARGO_PKG_VERSION"));
-
-/// One emitted file.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RtlFile {
-    pub module: String,
-    pub text: String,
-}
-
-/// The RTL of one unit.
-#[derive(Debug, Clone)]
-pub struct Rtl {
-    pub top: String,
-    /// Sorted by module name.
-    pub files: Vec<RtlFile>,
-    /// Register stages from inputs to outputs.
-    pub latency: u32,
-    /// Estimated logic depth of the deepest stage (abstract gate levels).
-    pub stage_depth: u32,
-    /// Estimated logic depth of the whole unit without registers.
-    pub total_depth: u32,
-}
 
 const KEYWORDS: &[&str] = &[
     "always",
@@ -188,7 +172,12 @@ pub fn escape(name: &str) -> String {
     if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
         s.insert(0, 'p');
     }
-    if KEYWORDS.contains(&s.as_str()) || s.starts_with("v_") || s.starts_with("unused") {
+    // `v_` and `u_` prefix the emitter's own local names; `unused` names are lint sinks.
+    if KEYWORDS.contains(&s.as_str())
+        || s.starts_with("v_")
+        || s.starts_with("u_")
+        || s.starts_with("unused")
+    {
         s.push_str("_p");
     }
     s
@@ -237,56 +226,29 @@ fn ext(a: &str, f: Format, to: u32, shl: u32) -> String {
     }
 }
 
-/// Estimated logic depth of one node, in abstract gate levels (for stage placement).
-fn node_depth(net: &Netlist, id: NodeId) -> u32 {
-    let n = &net.nodes[id];
-    let lg = |w: u32| 32 - w.max(1).leading_zeros();
-    let w = n.fmt.width();
-    match n.op {
-        Op::Input(_) | Op::Const(_) | Op::Scale(_) | Op::Slice(..) => 0,
-        Op::Add(..) | Op::Sub(..) | Op::Neg(_) => lg(w) + 2,
-        Op::Mul(a, b) => {
-            let (wa, wb) = (net.nodes[a].fmt.width(), net.nodes[b].fmt.width());
-            2 * lg(wa.min(wb)) + lg(w) + 4
-        }
-        Op::Requant(a, _) => lg(net.nodes[a].fmt.width()) + 4,
-        Op::Lzc(a) => lg(net.nodes[a].fmt.width()) + 2,
-        Op::Shl(_, s) | Op::Shr(_, s) => net.nodes[s].fmt.width() + 1,
-        Op::Cmp(..) => lg(w) + 2,
-        Op::Select(..) => 1,
-        Op::Lut(a, _) => net.nodes[a].fmt.width() + 1,
-    }
-}
-
-/// Arrival depth of every node from the inputs.
-fn arrivals(net: &Netlist) -> Vec<u32> {
-    let mut at = vec![0u32; net.nodes.len()];
-    for id in 0..net.nodes.len() {
-        let start = net.nodes[id]
-            .op
-            .operands()
-            .iter()
-            .map(|&o| at[o])
-            .max()
-            .unwrap_or(0);
-        at[id] = start + node_depth(net, id);
-    }
-    at
-}
-
-struct Emitter<'a> {
-    net: &'a Netlist,
+struct Printer<'a> {
+    low: Lowering<'a>,
     header: String,
     unit: String,
     /// Module text (without name) -> module name, for sharing identical bodies.
     bodies: BTreeMap<String, String>,
     names_used: BTreeMap<String, usize>,
     files: Vec<RtlFile>,
-    users: Vec<Vec<NodeId>>,
-    outputs: BTreeSet<NodeId>,
+    modules: Vec<Module>,
 }
 
-impl Emitter<'_> {
+/// A module's body while it is printed.
+#[derive(Default)]
+struct Body {
+    decl: String,
+    logic: String,
+    regs: String,
+    unused: Vec<String>,
+    registers: Vec<Register>,
+    instances: Vec<Instance>,
+}
+
+impl Printer<'_> {
     fn unique_name(&mut self, kind: &str) -> String {
         let base = format!("{}_{kind}", self.unit);
         let n = self.names_used.entry(base.clone()).or_insert(0);
@@ -300,7 +262,7 @@ impl Emitter<'_> {
 
     /// Register a module body; identical bodies share one module. `{NAME}` in `body`
     /// stands for the module's name.
-    fn module(&mut self, kind: &str, body: String) -> String {
+    fn module(&mut self, kind: &str, body: String, data: Module) -> String {
         if let Some(n) = self.bodies.get(&body) {
             return n.clone();
         }
@@ -314,12 +276,24 @@ impl Emitter<'_> {
             module: name.clone(),
             text,
         });
+        self.modules.push(Module {
+            name: name.clone(),
+            instances: data
+                .instances
+                .into_iter()
+                .map(|i| Instance {
+                    module: i.module.replace("{NAME}", &name),
+                    ..i
+                })
+                .collect(),
+            ..data
+        });
         self.bodies.insert(body, name.clone());
         name
     }
 
     fn rom(&mut self, t: usize) -> String {
-        let table = &self.net.tables[t];
+        let table = &self.low.net.tables[t];
         let (a, w) = (table.addr_bits, table.fmt.width());
         let mut b = String::new();
         let _ = writeln!(
@@ -346,204 +320,303 @@ impl Emitter<'_> {
             hex(0, w)
         );
         let kind = format!("rom_{}", table.name);
-        self.module(&kind, b)
+        let data = Module {
+            name: String::new(),
+            kind: ModuleKind::Rom(table.name.clone()),
+            ports: vec![
+                Port {
+                    name: "addr".into(),
+                    dir: Dir::In,
+                    width: a,
+                },
+                Port {
+                    name: "data".into(),
+                    dir: Dir::Out,
+                    width: w,
+                },
+            ],
+            instances: Vec::new(),
+            registers: Vec::new(),
+            assigns: Vec::new(),
+            has_logic: true,
+        };
+        self.module(&kind, b, data)
     }
 
-    /// Emit the module for block `b` (all nodes within it); returns its name and its
-    /// input and output node lists.
-    fn block(&mut self, b: usize) -> (String, Vec<NodeId>, Vec<NodeId>) {
-        let net = self.net;
-        let inside = |id: NodeId| net.within(net.nodes[id].block, b);
-        let members: Vec<NodeId> = (0..net.nodes.len()).filter(|&i| inside(i)).collect();
-        let mut ins = BTreeSet::new();
-        let mut outs = BTreeSet::new();
-        for &id in &members {
-            for o in net.nodes[id].op.operands() {
-                if !inside(o) {
-                    ins.insert(o);
-                }
-            }
-            if self.outputs.contains(&id) || self.users[id].iter().any(|&u| !inside(u)) {
-                outs.insert(id);
-            }
-        }
-        let ins: Vec<NodeId> = ins.into_iter().collect();
-        let outs: Vec<NodeId> = outs.into_iter().collect();
-        let mut names: BTreeMap<NodeId, String> = BTreeMap::new();
-        for (k, &i) in ins.iter().enumerate() {
-            names.insert(i, format!("i{k}"));
-        }
-        let mut body = String::new();
+    /// Lower and print block `b` and everything below it; returns it as a child.
+    fn block(&mut self, b: usize) -> Child {
+        let kids: Vec<usize> = self.low.net.children(b);
+        let children: Vec<Child> = kids.into_iter().map(|c| self.block(c)).collect();
+        let plan = self.low.plan(b, children);
+        let net = self.low.net;
         let kind = net.blocks[b].kind;
-        let _ = writeln!(body, "// Block `{kind}`.");
-        let mut ports = Vec::new();
-        for (k, &i) in ins.iter().enumerate() {
-            let f = net.nodes[i].fmt;
-            ports.push((
-                format!("input  wire {} i{k}", range(f.width())),
-                fmt_comment(f),
-            ));
+        let mut ports: Vec<(String, String)> = Vec::new();
+        let mut port_data = Vec::new();
+        if plan.clocked {
+            ports.push(("input  wire clk".into(), String::new()));
+            port_data.push(Port {
+                name: "clk".into(),
+                dir: Dir::In,
+                width: 1,
+            });
         }
-        for (k, &o) in outs.iter().enumerate() {
-            let f = net.nodes[o].fmt;
-            ports.push((
-                format!("output wire {} o{k}", range(f.width())),
-                fmt_comment(f),
-            ));
+        for (dir, list) in [(Dir::In, &plan.inputs), (Dir::Out, &plan.outputs)] {
+            for p in list {
+                let f = net.nodes[p.tap.0].fmt;
+                let d = if dir == Dir::In {
+                    "input "
+                } else {
+                    "output"
+                };
+                ports.push((
+                    format!("{d} wire {} {}", range(f.width()), p.name),
+                    fmt_comment(f),
+                ));
+                port_data.push(Port {
+                    name: p.name.clone(),
+                    dir,
+                    width: f.width(),
+                });
+            }
         }
-        body += "module {NAME} ";
-        body += &port_list(&ports);
-        let (decl, logic, unused) = self.contents(b, &members, &mut names, &outs);
-        body += &decl;
-        body += &logic;
-        for (k, &o) in outs.iter().enumerate() {
-            let _ = writeln!(body, "    assign o{k} = {};", names[&o]);
+        let mut text = format!("// Block `{kind}`.\nmodule {{NAME}} ");
+        text += &port_list(&ports);
+        let mut body = Body::default();
+        let has_logic = self.contents(&plan, &mut body);
+        let mut assigns = Vec::new();
+        for p in &plan.outputs {
+            let src = plan.names[&p.tap].clone();
+            let _ = writeln!(body.logic, "    assign {} = {src};", p.name);
+            assigns.push((p.name.clone(), src));
         }
-        if !unused.is_empty() {
+        text += &body.decl;
+        text += &body.logic;
+        if !body.regs.is_empty() {
+            let _ = writeln!(text, "    always @(posedge clk) begin\n{}    end", body.regs);
+        }
+        if !body.unused.is_empty() {
             let _ = writeln!(
-                body,
+                text,
                 "    wire unused_ok = &{{1'b0, {}}};",
-                unused.join(", ")
+                body.unused.join(", ")
             );
         }
-        body += "endmodule\n";
-        let name = self.module(kind, body);
-        (name, ins, outs)
+        text += "endmodule\n";
+        let data = Module {
+            name: String::new(),
+            kind: ModuleKind::Block(kind.to_string()),
+            ports: port_data,
+            instances: body.instances,
+            registers: body.registers,
+            assigns,
+            has_logic,
+        };
+        let module = self.module(kind, text, data);
+        Child {
+            block: b,
+            module,
+            inputs: plan.inputs,
+            outputs: plan.outputs,
+            clocked: plan.clocked,
+        }
     }
 
-    /// Declarations and logic for the nodes directly in `b`, and instances of its children.
-    fn contents(
-        &mut self,
-        b: usize,
-        members: &[NodeId],
-        names: &mut BTreeMap<NodeId, String>,
-        outs: &[NodeId],
-    ) -> (String, String, Vec<String>) {
-        let net = self.net;
-        let children = net.children(b);
-        let built: Vec<(usize, String, Vec<NodeId>, Vec<NodeId>)> = children
-            .iter()
-            .map(|&c| {
-                let (m, i, o) = self.block(c);
-                (c, m, i, o)
-            })
-            .collect();
-        // Wires here: this block's own nodes and its children's outputs, named in id order.
-        let mut here: BTreeSet<NodeId> = members
-            .iter()
-            .copied()
-            .filter(|&id| net.nodes[id].block == b)
-            .collect();
-        for (_, _, _, couts) in &built {
-            here.extend(couts.iter().copied());
-        }
-        let mut decl = String::new();
-        let mut logic = String::new();
-        let mut unused = Vec::new();
-        for (local, &id) in here.iter().enumerate() {
-            let label = net.nodes[id]
-                .label
-                .as_deref()
-                .map(|l| format!("_{}", escape(l)))
-                .unwrap_or_default();
-            let name = format!("v_{local}{label}");
-            let f = net.nodes[id].fmt;
-            // Own logic is evaluated in one `always @(*)` in topological order, so an
-            // event-driven simulator computes each node once per input change.
-            let own = net.nodes[id].block == b && !matches!(net.nodes[id].op, Op::Lut(..));
-            let kind = if own { "reg " } else { "wire" };
-            let _ = writeln!(
-                decl,
-                "    {kind} {} {name};{}",
-                range(f.width()),
-                fmt_comment(f)
-            );
-            names.insert(id, name);
-        }
-        for (c, module, cins, couts) in &built {
-            let mut conns = Vec::new();
-            for (k, i) in cins.iter().enumerate() {
-                conns.push(format!(".i{k}({})", names[i]));
-            }
-            for (k, o) in couts.iter().enumerate() {
-                conns.push(format!(".o{k}({})", names[o]));
-            }
-            let _ = writeln!(
-                logic,
-                "    {module} u_{} ({});",
-                escape(&net.blocks[*c].name),
-                conns.join(", ")
-            );
-        }
-        // Level = instance crossings (ROMs, child blocks) on the way to a node. One
-        // `always @(*)` per level keeps each block free of a loop through an instance.
-        let mut level: BTreeMap<NodeId, usize> = BTreeMap::new();
-        let lv = |level: &BTreeMap<NodeId, usize>, x: NodeId| level.get(&x).copied().unwrap_or(0);
-        for &id in &here {
+    /// Declarations, child instances, logic and register chains of a plan; returns
+    /// whether the module computes anything itself.
+    fn contents(&mut self, plan: &Plan, body: &mut Body) -> bool {
+        let low_net = self.low.net;
+        let net: &Netlist = low_net;
+        let stage = &self.low.sched.stage;
+        let names = &plan.names;
+        let own_stage = |id: NodeId| (id, stage[id]);
+        // Declarations: own nodes (a `reg` when computed by an always block), register
+        // chains, child outputs.
+        for &id in &plan.own {
             let n = &net.nodes[id];
-            let l = if n.block == b {
-                let base =
-                    n.op.operands()
+            let f = n.fmt;
+            if !matches!(n.op, Op::Input(_)) {
+                let kind = if matches!(n.op, Op::Lut(..)) {
+                    "wire"
+                } else {
+                    "reg "
+                };
+                let _ = writeln!(
+                    body.decl,
+                    "    {kind} {} {};{}",
+                    range(f.width()),
+                    names[&own_stage(id)],
+                    fmt_comment(f)
+                );
+            }
+            for j in 1..=self.low.chain[id] {
+                let _ = writeln!(
+                    body.decl,
+                    "    reg  {} {};",
+                    range(f.width()),
+                    names[&(id, stage[id] + j)]
+                );
+            }
+        }
+        for c in &plan.children {
+            for p in &c.outputs {
+                let f = net.nodes[p.tap.0].fmt;
+                let _ = writeln!(
+                    body.decl,
+                    "    wire {} {};{}",
+                    range(f.width()),
+                    names[&p.tap],
+                    fmt_comment(f)
+                );
+            }
+        }
+        // Child instances.
+        for c in &plan.children {
+            let inst = format!("u_{}", escape(&net.blocks[c.block].name));
+            let mut conns: Vec<(String, String)> = Vec::new();
+            if c.clocked {
+                conns.push(("clk".into(), "clk".into()));
+            }
+            for p in c.inputs.iter().chain(&c.outputs) {
+                conns.push((p.name.clone(), names[&p.tap].clone()));
+            }
+            let text: Vec<String> = conns.iter().map(|(p, s)| format!(".{p}({s})")).collect();
+            let _ = writeln!(body.logic, "    {} {inst} ({});", c.module, text.join(", "));
+            body.instances.push(Instance {
+                module: c.module.clone(),
+                name: inst,
+                conns,
+            });
+        }
+        // Level = instance crossings (ROMs, child blocks) on the way to a signal; one
+        // `always @(*)` per level keeps a block free of a loop through an instance.
+        // Registered taps and input ports are level 0.
+        let mut level: BTreeMap<Tap, usize> = BTreeMap::new();
+        let lv = |level: &BTreeMap<Tap, usize>, t: &Tap| level.get(t).copied().unwrap_or(0);
+        let mut order: Vec<(NodeId, Option<usize>)> = plan.own.iter().map(|&i| (i, None)).collect();
+        for (k, c) in plan.children.iter().enumerate() {
+            order.extend(c.outputs.iter().map(|p| (p.tap.0, Some(k))));
+        }
+        order.sort();
+        for (id, child) in order {
+            match child {
+                None => {
+                    let n = &net.nodes[id];
+                    let base = n
+                        .op
+                        .operands()
                         .iter()
-                        .map(|&o| lv(&level, o))
+                        .map(|&o| lv(&level, &self.low.tap(o, stage[id])))
                         .max()
                         .unwrap_or(0);
-                base + matches!(n.op, Op::Lut(..)) as usize
-            } else {
-                let (_, _, cins, _) = built
-                    .iter()
-                    .find(|(_, _, _, o)| o.contains(&id))
-                    .expect("child output");
-                1 + cins.iter().map(|&i| lv(&level, i)).max().unwrap_or(0)
-            };
-            level.insert(id, l);
+                    level.insert(own_stage(id), base + matches!(n.op, Op::Lut(..)) as usize);
+                }
+                Some(k) => {
+                    let c = &plan.children[k];
+                    let l = 1 + c.inputs.iter().map(|p| lv(&level, &p.tap)).max().unwrap_or(0);
+                    for p in c.outputs.iter().filter(|p| p.tap.0 == id) {
+                        level.insert(p.tap, l);
+                    }
+                }
+            }
         }
         let levels = level.values().copied().max().unwrap_or(0);
         let mut comb = vec![String::new(); levels + 1];
-        for &id in members.iter().filter(|&&id| net.nodes[id].block == b) {
-            let l = lv(&level, id);
-            self.node(id, names, &mut decl, &mut logic, &mut comb[l], &mut unused);
+        let mut has_logic = false;
+        for &id in &plan.own {
+            let n = &net.nodes[id];
+            if matches!(n.op, Op::Input(_)) {
+                continue;
+            }
+            has_logic |= !matches!(n.op, Op::Scale(_) | Op::Slice(..));
+            let l = lv(&level, &own_stage(id));
+            let st = stage[id];
+            let operands: BTreeMap<NodeId, String> = n
+                .op
+                .operands()
+                .into_iter()
+                .map(|a| (a, names[&self.low.tap(a, st)].clone()))
+                .collect();
+            let nm = |a: NodeId| operands[&a].clone();
+            let y = names[&own_stage(id)].clone();
+            let mut logic = String::new();
+            self.node(
+                id,
+                &y,
+                &nm,
+                &mut body.decl,
+                &mut logic,
+                &mut comb[l],
+                &mut body.unused,
+            );
+            if let Op::Lut(a, t) = n.op {
+                let rom = self.rom(t);
+                body.instances.push(Instance {
+                    module: rom,
+                    name: format!("u_rom_{y}"),
+                    conns: vec![("addr".into(), nm(a)), ("data".into(), y.clone())],
+                });
+            }
+            body.logic += &logic;
         }
         for c in comb.iter().filter(|c| !c.is_empty()) {
-            let _ = write!(logic, "    always @(*) begin\n{c}    end\n");
+            let _ = write!(body.logic, "    always @(*) begin\n{c}    end\n");
         }
-        // Signals some of whose bits are dropped on purpose (read only through slices) go to
-        // the `unused_ok` sink; a sink of everything would slow event-driven simulation.
-        let child_inputs: BTreeSet<NodeId> = built
-            .iter()
-            .flat_map(|(_, _, i, _)| i.iter().copied())
-            .collect();
-        let candidates: Vec<NodeId> = names.keys().copied().collect();
-        for id in candidates {
-            let full = child_inputs.contains(&id)
-                || outs.contains(&id)
-                || members.iter().any(|&u| {
-                    net.nodes[u].block == b
-                        && !matches!(net.nodes[u].op, Op::Slice(..))
-                        && net.nodes[u].op.operands().contains(&id)
+        // Register chains.
+        for &(id, len) in &plan.chains {
+            let w = net.nodes[id].fmt.width();
+            for j in 1..=len {
+                let q = names[&(id, stage[id] + j)].clone();
+                let d = names[&(id, stage[id] + j - 1)].clone();
+                let _ = writeln!(body.regs, "        {q} <= {d};");
+                body.registers.push(Register {
+                    name: q,
+                    width: w,
+                    d,
                 });
-            if !full {
-                unused.push(names[&id].clone());
             }
         }
-        (decl, logic, unused)
+        // Signals some of whose bits are dropped on purpose (read only through slices,
+        // or not at all) go to the `unused_ok` sink; a sink of everything would slow
+        // event-driven simulation.
+        let mut full: BTreeSet<Tap> = BTreeSet::new();
+        for c in &plan.children {
+            full.extend(c.inputs.iter().map(|p| p.tap));
+        }
+        full.extend(plan.outputs.iter().map(|p| p.tap));
+        for &(id, len) in &plan.chains {
+            full.extend((0..len).map(|j| (id, stage[id] + j)));
+        }
+        for &u in &plan.own {
+            let n = &net.nodes[u];
+            if !matches!(n.op, Op::Slice(..)) {
+                for a in n.op.operands() {
+                    full.insert(self.low.tap(a, stage[u]));
+                }
+            }
+        }
+        for (tap, name) in names {
+            if !full.contains(tap) {
+                body.unused.push(name.clone());
+            }
+        }
+        has_logic
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn node(
         &mut self,
         id: NodeId,
-        names: &BTreeMap<NodeId, String>,
+        y: &str,
+        nm: &dyn Fn(NodeId) -> String,
         decl: &mut String,
         logic: &mut String,
         comb: &mut String,
         unused: &mut Vec<String>,
     ) {
-        let net = self.net;
+        let net = self.low.net;
         let n = &net.nodes[id];
-        let y = &names[&id];
         let f = n.fmt;
         let w = f.width();
-        let nm = |x: NodeId| names[&x].clone();
         let fa = |x: NodeId| net.nodes[x].fmt;
         let expr = match n.op {
             Op::Input(_) => unreachable!("inputs are ports of the top module"),
@@ -764,246 +837,148 @@ fn requant(
     }
 }
 
-/// Pipeline stage of each of the unit's top-level blocks, and the stage count.
-fn place_stages(
-    net: &Netlist,
-    cfg: &Resolved,
-    scope: usize,
-) -> (BTreeMap<usize, u32>, u32, u32, u32) {
-    let at = arrivals(net);
-    let total = net
-        .outputs
-        .iter()
-        .map(|&(_, id)| at[id])
-        .max()
-        .unwrap_or(0)
-        .max(1);
-    let stages = match cfg.pipeline_target_depth {
-        Some(t) => total.div_ceil(t).saturating_sub(1),
-        None => cfg.pipeline_stages,
-    };
-    let mut place = BTreeMap::new();
-    let mut bounds: BTreeMap<usize, (u32, u32)> = BTreeMap::new();
-    for c in net.children(scope) {
-        let mut start = u32::MAX;
-        let mut end = 0;
-        for (id, n) in net.nodes.iter().enumerate() {
-            if net.within(n.block, c) {
-                let s = n.op.operands().iter().map(|&o| at[o]).max().unwrap_or(0);
-                start = start.min(s);
-                end = end.max(at[id]);
-            }
-        }
-        bounds.insert(c, (start.min(end), end));
-    }
-    for (&c, &(s, e)) in &bounds {
-        let mid = (s + e) as u64;
-        // Monotone along every edge: a consumer starts after its producer ends.
-        let st = ((stages as u64 + 1) * mid / (2 * total as u64)).min(stages as u64) as u32;
-        place.insert(c, st);
-    }
-    // Deepest stage: per stage, the spread of arrival depths of its blocks.
-    let mut depth = 0;
-    for st in 0..=stages {
-        let (mut lo, mut hi) = (u32::MAX, 0);
-        for (&c, &(s, e)) in &bounds {
-            if place[&c] == st {
-                lo = lo.min(s);
-                hi = hi.max(e);
-            }
-        }
-        if hi >= lo && lo != u32::MAX {
-            depth = depth.max(hi - lo);
-        }
-    }
-    (place, stages, depth, total)
+/// Emit the RTL of one unit: place its registers by the config's `[pipeline]` section,
+/// then lower and print every module.
+pub fn emit(cfg: &Resolved, net: &Netlist) -> Result<Rtl, PipelineError> {
+    let sched = crate::pipeline::schedule(cfg, net)?;
+    Ok(emit_scheduled(cfg, net, sched))
 }
 
-/// Emit the RTL of one unit.
-pub fn emit(cfg: &Resolved, net: &Netlist) -> Rtl {
+/// Emit the RTL of one unit with a given register schedule.
+pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
     let unit = net.unit.name().to_string();
     let header = format!(
         "// Generated by {GENERATOR} from config `{}` (hash {}), unit `{unit}`.\n// Do not edit: regenerate with `bumpmux gen`.\n",
         cfg.name,
         cfg.hash()
     );
-    let mut users = vec![Vec::new(); net.nodes.len()];
-    for (id, n) in net.nodes.iter().enumerate() {
-        for o in n.op.operands() {
-            users[o].push(id);
-        }
-    }
-    let outputs: BTreeSet<NodeId> = net.outputs.iter().map(|&(_, id)| id).collect();
-    let mut em = Emitter {
-        net,
+    let low = Lowering::new(net, &sched);
+    let scope = low.scope();
+    assert!(
+        net.nodes.iter().all(|n| n.block != scope),
+        "every operation of a unit belongs to one of its blocks"
+    );
+    let stages = sched.latency;
+    let mut p = Printer {
+        low,
         header: header.clone(),
         unit: unit.clone(),
         bodies: BTreeMap::new(),
         names_used: BTreeMap::new(),
         files: Vec::new(),
-        users,
-        outputs,
+        modules: Vec::new(),
     };
-    // The unit's scope is block 1 (the first child of the root); its children are the
-    // pipelined blocks, instantiated directly by the top module.
-    let scope = net.children(0).first().copied().expect("unit scope");
-    assert!(
-        net.nodes.iter().all(|n| n.block != scope),
-        "every operation of a unit belongs to one of its blocks"
-    );
-    let (place, stages, stage_depth, total_depth) = place_stages(net, cfg, scope);
+    let children: Vec<Child> = net.children(scope).into_iter().map(|c| p.block(c)).collect();
+    let plan = p.low.plan(0, children);
     let mut top = String::new();
     let _ = writeln!(
         top,
         "{header}// module: {unit} (top)\n`default_nettype none\n"
     );
+    let clock = match sched.clock_ps {
+        Some(c) => format!(" for a {c} ps clock"),
+        None => String::new(),
+    };
     let _ = writeln!(
         top,
-        "// Unit `{unit}`: latency {stages} cycle(s); one vector per clock. Data registers have no\n// reset; `rst` clears the valid pipeline."
+        "// Unit `{unit}`: latency {stages} cycle(s){clock}; one vector per clock. Data registers\n// have no reset; `rst` clears the valid pipeline."
     );
-    let mut ports: Vec<(String, String)> = ["clk", "rst", "in_valid"]
-        .iter()
-        .map(|p| (format!("input  wire {p}"), String::new()))
-        .collect();
-    let mut names: BTreeMap<NodeId, String> = BTreeMap::new();
-    let mut stage_of: BTreeMap<NodeId, u32> = BTreeMap::new();
-    for (id, n) in net.nodes.iter().enumerate() {
+    let mut ports: Vec<(String, String)> = Vec::new();
+    let mut port_data = Vec::new();
+    let mut port = |ports: &mut Vec<(String, String)>, dir: Dir, name: String, f: Option<Format>| {
+        let d = if dir == Dir::In { "input " } else { "output" };
+        let width = f.map(|f| f.width()).unwrap_or(1);
+        match f {
+            Some(f) => ports.push((
+                format!("{d} wire {} {name}", range(width)),
+                fmt_comment(f),
+            )),
+            None => ports.push((format!("{d} wire {name}"), String::new())),
+        }
+        port_data.push(Port { name, dir, width });
+    };
+    for name in ["clk", "rst", "in_valid"] {
+        port(&mut ports, Dir::In, name.into(), None);
+    }
+    for n in net.nodes.iter() {
         if let Op::Input(i) = n.op {
-            let pname = escape(&net.inputs[i].0);
-            ports.push((
-                format!("input  wire {} {pname}", range(n.fmt.width())),
-                fmt_comment(n.fmt),
-            ));
-            names.insert(id, pname);
-            stage_of.insert(id, 0);
+            port(&mut ports, Dir::In, escape(&net.inputs[i].0), Some(n.fmt));
         }
     }
-    ports.push(("output wire out_valid".into(), String::new()));
+    port(&mut ports, Dir::Out, "out_valid".into(), None);
     for (oname, id) in &net.outputs {
-        let f = net.nodes[*id].fmt;
-        ports.push((
-            format!("output wire {} {}", range(f.width()), escape(oname)),
-            fmt_comment(f),
-        ));
+        port(&mut ports, Dir::Out, escape(oname), Some(net.nodes[*id].fmt));
     }
     top += &format!("module {unit} ");
     top += &port_list(&ports);
-    let mut decl = String::new();
-    let mut logic = String::new();
-    let mut unused: Vec<String> = Vec::new();
-    let mut regs: BTreeMap<(NodeId, u32), String> = BTreeMap::new();
-    let mut reg_logic = String::new();
-    // Delayed copy of node `id` by `k` stages (a shared chain per node).
-    let mut delayed =
-        |id: NodeId, k: u32, names: &BTreeMap<NodeId, String>, decl: &mut String| -> String {
-            let mut cur = names[&id].clone();
-            for j in 1..=k {
-                let key = (id, j);
-                if let Some(r) = regs.get(&key) {
-                    cur = r.clone();
-                    continue;
-                }
-                let r = format!("v_{}_d{j}", escape(&names[&id]));
-                let wdt = net.nodes[id].fmt.width();
-                let _ = writeln!(decl, "    reg  {} {r};", range(wdt));
-                let _ = writeln!(reg_logic, "        {r} <= {cur};");
-                regs.insert(key, r.clone());
-                cur = r;
-            }
-            cur
-        };
-    let mut local = 0;
-    for c in net.children(scope) {
-        let (module, cins, couts) = em.block(c);
-        // A block never runs before its producers, whatever the depth estimate says.
-        let st = cins
-            .iter()
-            .map(|i| stage_of[i])
-            .max()
-            .unwrap_or(0)
-            .max(place[&c]);
-        let mut conns = Vec::new();
-        for (k, i) in cins.iter().enumerate() {
-            let k_del = st - stage_of[i];
-            let src = delayed(*i, k_del, &names, &mut decl);
-            conns.push(format!(".i{k}({src})"));
-        }
-        for (k, o) in couts.iter().enumerate() {
-            let f = net.nodes[*o].fmt;
-            let nm = format!("v_{local}");
-            local += 1;
-            let _ = writeln!(
-                decl,
-                "    wire {} {nm};{}",
-                range(f.width()),
-                fmt_comment(f)
-            );
-            names.insert(*o, nm.clone());
-            stage_of.insert(*o, st);
-            conns.push(format!(".o{k}({nm})"));
-        }
-        let _ = writeln!(
-            logic,
-            "    {module} u_{} ({});",
-            escape(&net.blocks[c].name),
-            conns.join(", ")
-        );
-    }
+    let mut body = Body::default();
+    p.contents(&plan, &mut body);
+    let mut assigns = Vec::new();
     for (oname, id) in &net.outputs {
-        let src = delayed(*id, stages - stage_of[id], &names, &mut decl);
-        let _ = writeln!(logic, "    assign {} = {src};", escape(oname));
+        let src = plan.names[&p.low.tap(*id, stages)].clone();
+        let _ = writeln!(body.logic, "    assign {} = {src};", escape(oname));
+        assigns.push((escape(oname), src));
     }
     // Valid pipeline.
     if stages == 0 {
-        let _ = writeln!(logic, "    assign out_valid = in_valid;");
+        let _ = writeln!(body.logic, "    assign out_valid = in_valid;");
+        assigns.push(("out_valid".into(), "in_valid".into()));
+        // A combinational unit keeps the clock and reset ports for a uniform interface.
+        body.unused.extend(["clk".to_string(), "rst".to_string()]);
     } else {
-        let _ = writeln!(decl, "    reg  {} valid_pipe;", range(stages));
+        let _ = writeln!(body.decl, "    reg  {} valid_pipe;", range(stages));
         let shift = if stages == 1 {
             "in_valid".to_string()
         } else {
             format!("{{valid_pipe[{}:0], in_valid}}", stages - 2)
         };
         let _ = writeln!(
-            logic,
+            body.logic,
             "    always @(posedge clk) begin\n        if (rst) valid_pipe <= {};\n        else valid_pipe <= {shift};\n    end",
             hex(0, stages)
         );
-        let _ = writeln!(logic, "    assign out_valid = valid_pipe[{}];", stages - 1);
+        let _ = writeln!(body.logic, "    assign out_valid = valid_pipe[{}];", stages - 1);
+        body.registers.push(Register {
+            name: "valid_pipe".into(),
+            width: stages,
+            d: "in_valid".into(),
+        });
     }
-    if !reg_logic.is_empty() {
-        let _ = writeln!(logic, "    always @(posedge clk) begin\n{reg_logic}    end");
+    if !body.regs.is_empty() {
+        let _ = writeln!(body.logic, "    always @(posedge clk) begin\n{}    end", body.regs);
     }
-    for (id, n) in net.nodes.iter().enumerate() {
-        // An input no block reads (the exponent when max_exponent = 1) is kept as a port.
-        if matches!(n.op, Op::Input(_)) && em.users[id].is_empty() {
-            unused.push(names[&id].clone());
-        }
-    }
-    if stages == 0 {
-        // A combinational unit keeps the clock and reset ports for a uniform interface.
-        unused.extend(["clk".to_string(), "rst".to_string()]);
-    }
-    top += &decl;
-    top += &logic;
-    if !unused.is_empty() {
+    top += &body.decl;
+    top += &body.logic;
+    if !body.unused.is_empty() {
         let _ = writeln!(
             top,
             "    wire unused_ok = &{{1'b0, {}}};",
-            unused.join(", ")
+            body.unused.join(", ")
         );
     }
     top += "endmodule\n\n`default_nettype wire\n";
-    em.files.push(RtlFile {
+    p.files.push(RtlFile {
         module: unit.clone(),
         text: top,
     });
-    let mut files = em.files;
+    p.modules.push(Module {
+        name: unit.clone(),
+        kind: ModuleKind::Top,
+        ports: port_data,
+        instances: body.instances,
+        registers: body.registers,
+        assigns,
+        has_logic: false,
+    });
+    let mut files = p.files;
     files.sort_by(|a, b| a.module.cmp(&b.module));
+    let mut modules = p.modules;
+    modules.sort_by(|a, b| a.name.cmp(&b.name));
     Rtl {
         top: unit,
         files,
+        modules,
         latency: stages,
-        stage_depth,
-        total_depth,
+        schedule: sched,
     }
 }

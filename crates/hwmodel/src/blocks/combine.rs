@@ -15,6 +15,12 @@ pub fn combine<D: Datapath>(
     out: Quantizer,
 ) -> [D::Sig; 3] {
     d.block("combine", |d| {
+        let ka = &super::ports(d, ka, || "ka".into(), &super::RGB);
+        let kd = &super::ports(d, kd, || "kd".into(), &super::RGB);
+        let ks = ks.map(|ks| super::ports(d, ks, || "ks".into(), &super::RGB));
+        let diffuse = &d.port(diffuse.clone(), format_args!("diffuse"));
+        let specular = specular.map(|s| d.port(s.clone(), format_args!("specular")));
+        let (ks, specular) = (ks.as_ref(), specular.as_ref());
         std::array::from_fn(|c| {
             let t = d.mul(&kd[c], diffuse);
             let mut acc = d.add(&ka[c], &t);
@@ -22,7 +28,8 @@ pub fn combine<D: Datapath>(
                 let t = d.mul(&ks[c], spec);
                 acc = d.add(&acc, &t);
             }
-            d.requant(&acc, out)
+            let r = d.requant(&acc, out);
+            d.port(r, format_args!("colour_{}", super::RGB[c]))
         })
     })
 }

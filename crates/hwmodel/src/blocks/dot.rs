@@ -8,6 +8,8 @@ use crate::datapath::{CmpOp, Datapath, Quantizer};
 
 pub fn dot<D: Datapath>(d: &mut D, a: &[D::Sig; 3], b: &[D::Sig; 3], out: Quantizer) -> D::Sig {
     d.block("dot", |d| {
+        let a = &super::ports(d, a, || "a".into(), &super::XYZ);
+        let b = &super::ports(d, b, || "b".into(), &super::XYZ);
         let p0 = d.mul(&a[0], &b[0]);
         let p1 = d.mul(&a[1], &b[1]);
         let p2 = d.mul(&a[2], &b[2]);
@@ -17,6 +19,7 @@ pub fn dot<D: Datapath>(d: &mut D, a: &[D::Sig; 3], b: &[D::Sig; 3], out: Quanti
         let one = d.constant(1i128 << out.fmt.frac(), out.fmt);
         let over = d.cmp(CmpOp::Ge, &x, &one);
         let r = d.select(&over, &one, &x);
-        d.label(r, "dot_clamped")
+        let r = d.label(r, "dot_clamped");
+        d.port(r, format_args!("dot"))
     })
 }

@@ -14,6 +14,10 @@ pub fn interpolator<D: Datapath, const C: usize>(
     out: Quantizer,
 ) -> [D::Sig; C] {
     d.block("interpolator", |d| {
+        let a: [[D::Sig; C]; 3] =
+            std::array::from_fn(|v| super::ports(d, &a[v], || format!("vertex{v}"), &super::XYZ));
+        let w1 = &d.port(w1.clone(), format_args!("w1"));
+        let w2 = &d.port(w2.clone(), format_args!("w2"));
         std::array::from_fn(|c| {
             let d1 = d.sub(&a[1][c], &a[0][c]);
             let d2 = d.sub(&a[2][c], &a[0][c]);
@@ -21,7 +25,8 @@ pub fn interpolator<D: Datapath, const C: usize>(
             let t2 = d.mul(w2, &d2);
             let s = d.add(&t1, &t2);
             let s = d.add(&a[0][c], &s);
-            d.requant(&s, out)
+            let r = d.requant(&s, out);
+            d.port(r, format_args!("interp_{}", super::XYZ[c]))
         })
     })
 }

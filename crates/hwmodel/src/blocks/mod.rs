@@ -31,3 +31,23 @@ pub fn requant_all<D: Datapath, const C: usize>(
 ) -> [D::Sig; C] {
     std::array::from_fn(|c| d.requant(&v[c], q))
 }
+
+/// Component suffixes of a block's vector ports.
+pub const XYZ: [&str; 4] = ["x", "y", "z", "w"];
+/// Component suffixes of a colour port.
+pub const RGB: [&str; 3] = ["r", "g", "b"];
+
+/// Name each component of a vector as a port of the current block:
+/// `{name}_{comp}`, with the name built only by a reading that keeps names.
+pub fn ports<D: Datapath, const C: usize>(
+    d: &mut D,
+    v: &[D::Sig; C],
+    name: impl FnOnce() -> String,
+    comps: &[&str],
+) -> [D::Sig; C] {
+    if !d.names_ports() {
+        return v.clone();
+    }
+    let name = name();
+    std::array::from_fn(|c| d.port(v[c].clone(), format_args!("{name}_{}", comps[c])))
+}

@@ -10,9 +10,13 @@ pub fn normal_mux<D: Datapath>(
     n_interp: &[D::Sig; 3],
 ) -> [D::Sig; 3] {
     d.block("normal_mux", |d| {
+        let bump = &d.port(bump.clone(), format_args!("bump"));
+        let n_tex = super::ports(d, n_tex, || "n_tex".into(), &super::XYZ);
+        let n_interp = super::ports(d, n_interp, || "n_interp".into(), &super::XYZ);
         std::array::from_fn(|c| {
             let s = d.select(bump, &n_tex[c], &n_interp[c]);
-            d.label(s, "n_selected")
+            let s = d.label(s, "n_selected");
+            d.port(s, format_args!("n_selected_{}", super::XYZ[c]))
         })
     })
 }

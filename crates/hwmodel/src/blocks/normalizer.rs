@@ -19,6 +19,7 @@ use crate::fixed::{Format, Overflow, Quant};
 
 pub fn normalizer<D: Datapath>(d: &mut D, v: &[D::Sig; 3], p: &NormalizerParams) -> [D::Sig; 3] {
     d.block("normalizer", |d| {
+        let v = &super::ports(d, v, || "v".into(), &super::XYZ);
         let fv = d.fmt(&v[0]);
         let w = fv.width();
         let e = fv.int_bits();
@@ -78,7 +79,8 @@ pub fn normalizer<D: Datapath>(d: &mut D, v: &[D::Sig; 3], p: &NormalizerParams)
             // v·r·2^-E is below 2 in magnitude; shifting left by k restores v/|v|.
             let prod = d.scale(&prod, -e);
             let n = d.shl(&prod, &k);
-            d.requant(&n, p.out)
+            let n = d.requant(&n, p.out);
+            d.port(n, format_args!("n_{}", super::XYZ[c]))
         })
     })
 }

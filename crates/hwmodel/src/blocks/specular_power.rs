@@ -19,9 +19,14 @@ pub fn specular_power<D: Datapath>(
     exponent: &D::Sig,
     p: &SpecularParams,
 ) -> D::Sig {
-    d.block("specular_power", |d| match p.method {
-        SpecularMethod::Squaring => squaring(d, x, exponent, p),
-        SpecularMethod::Logexp => logexp(d, x, exponent, p),
+    d.block("specular_power", |d| {
+        let x = &d.port(x.clone(), format_args!("n_dot_h"));
+        let exponent = &d.port(exponent.clone(), format_args!("exponent"));
+        let r = match p.method {
+            SpecularMethod::Squaring => squaring(d, x, exponent, p),
+            SpecularMethod::Logexp => logexp(d, x, exponent, p),
+        };
+        d.port(r, format_args!("specular"))
     })
 }
 

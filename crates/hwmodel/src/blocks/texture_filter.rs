@@ -57,6 +57,41 @@ pub fn texture_filter<D: Datapath, const C: usize>(
     out: Quantizer,
 ) -> [D::Sig; C] {
     d.block("texture_filter", |d| {
+        let named;
+        let fetch = if !d.names_ports() {
+            fetch
+        } else {
+            named = Fetch {
+                levels: fetch
+                    .levels
+                    .iter()
+                    .enumerate()
+                    .map(|(l, lv)| Level {
+                        texels: lv
+                            .texels
+                            .iter()
+                            .enumerate()
+                            .map(|(k, t)| {
+                                super::ports(d, t, || format!("texel_{l}{k}"), &super::XYZ)
+                            })
+                            .collect(),
+                        fu: lv
+                            .fu
+                            .as_ref()
+                            .map(|f| d.port(f.clone(), format_args!("frac_u_{l}"))),
+                        fv: lv
+                            .fv
+                            .as_ref()
+                            .map(|f| d.port(f.clone(), format_args!("frac_v_{l}"))),
+                    })
+                    .collect(),
+                lod: fetch
+                    .lod
+                    .as_ref()
+                    .map(|f| d.port(f.clone(), format_args!("lod"))),
+            };
+            &named
+        };
         let blended: [D::Sig; C] = match filter {
             Filter::Nearest => {
                 std::array::from_fn(|c| d.requant(&fetch.levels[0].texels[0][c], stage))
@@ -69,6 +104,9 @@ pub fn texture_filter<D: Datapath, const C: usize>(
                 std::array::from_fn(|c| lerp(d, &fine[c], &coarse[c], lod, stage))
             }
         };
-        std::array::from_fn(|c| d.requant(&blended[c], out))
+        std::array::from_fn(|c| {
+            let r = d.requant(&blended[c], out);
+            d.port(r, format_args!("filtered_{}", super::XYZ[c]))
+        })
     })
 }

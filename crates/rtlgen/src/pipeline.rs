@@ -1,0 +1,264 @@
+//! Register placement: the stage of every node of a netlist, from a clock target or a
+//! stage count, at node granularity (inside blocks too), by the per-op delay model of
+//! [`crate::delay`].
+//!
+//! Stage `s` of a node means its value is computed combinationally in cycle `s` after
+//! the inputs are presented; an operand from an earlier stage reaches it through
+//! `s - s(operand)` registers, so every path from input to output crosses the same number
+//! of registers. Inputs are stage 0 and outputs are read at stage `latency`: a unit with
+//! latency 0 is combinational.
+//!
+//! Placement is as soon as possible: a node joins its latest operand's stage unless its
+//! arrival there would pass the clock budget, in which case it starts the next stage
+//! with all its operands registered. Constants (and nodes computed from constants only)
+//! are stage-free: they are never registered.
+
+use crate::delay::{op_delay_ps, CLK_TO_Q_PS};
+use crate::ir::{Netlist, NodeId, Op};
+use hwmodel::Resolved;
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PipelineError {
+    #[error(
+        "pipeline.clock_ps = {clock_ps} cannot be met: the {op} `{node}` in block `{block}` \
+         alone takes {delay_ps:.0} ps by the delay model, plus {CLK_TO_Q_PS:.0} ps of \
+         clock-to-Q; registers are not placed inside one op, so the clock must be at least \
+         {need:.0} ps",
+        need = delay_ps + CLK_TO_Q_PS
+    )]
+    OpTooSlow {
+        clock_ps: u32,
+        op: &'static str,
+        node: String,
+        block: String,
+        delay_ps: f64,
+    },
+    #[error(
+        "pipeline.stages = {stages} and pipeline.clock_ps = {clock_ps} contradict each other: \
+         the clock target needs {needed} stages for the {unit} unit; give more stages, a \
+         slower clock, or only one of the two"
+    )]
+    Contradiction {
+        stages: u32,
+        clock_ps: u32,
+        needed: u32,
+        unit: hwmodel::Unit,
+    },
+}
+
+/// Where the registers go.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Schedule {
+    /// Stage of every node.
+    pub stage: Vec<u32>,
+    /// Nodes that are constants or computed from constants only: never registered.
+    pub stage_free: Vec<bool>,
+    /// Register stages from inputs to outputs.
+    pub latency: u32,
+    /// The clock target, if one was given.
+    pub clock_ps: Option<u32>,
+    /// Model arrival time of each node within its stage (ps, clock-to-Q included).
+    pub arrival_ps: Vec<f64>,
+    /// The model's worst stage delay: the longest register-bounded path (ps).
+    pub stage_delay_ps: f64,
+    /// The model's delay of the whole unit without registers (ps, from the inputs).
+    pub unpipelined_ps: f64,
+}
+
+impl Schedule {
+    /// Register stages each node's value passes through before its last use.
+    pub fn chain_length(&self, net: &Netlist, users: &[Vec<NodeId>], id: NodeId) -> u32 {
+        if self.stage_free[id] {
+            return 0;
+        }
+        let mut last = self.stage[id];
+        for &u in &users[id] {
+            last = last.max(self.stage[u]);
+        }
+        if net.outputs.iter().any(|&(_, o)| o == id) {
+            last = last.max(self.latency);
+        }
+        last - self.stage[id]
+    }
+
+    /// Total pipeline register bits: every node's value held for its chain length.
+    pub fn register_bits(&self, net: &Netlist) -> u64 {
+        let users = users(net);
+        (0..net.nodes.len())
+            .map(|id| {
+                self.chain_length(net, &users, id) as u64 * net.nodes[id].fmt.width() as u64
+            })
+            .sum()
+    }
+}
+
+/// The users of every node.
+pub fn users(net: &Netlist) -> Vec<Vec<NodeId>> {
+    let mut users = vec![Vec::new(); net.nodes.len()];
+    for (id, n) in net.nodes.iter().enumerate() {
+        for o in n.op.operands() {
+            users[o].push(id);
+        }
+    }
+    users
+}
+
+fn stage_free(net: &Netlist) -> Vec<bool> {
+    let mut free = vec![false; net.nodes.len()];
+    for (id, n) in net.nodes.iter().enumerate() {
+        free[id] = match n.op {
+            Op::Const(_) => true,
+            Op::Input(_) => false,
+            _ => n.op.operands().iter().all(|&o| free[o]),
+        };
+    }
+    free
+}
+
+/// Arrival time of every node from the inputs, without registers (ps, inputs at 0).
+pub fn arrivals(net: &Netlist) -> Vec<f64> {
+    let mut at = vec![0.0f64; net.nodes.len()];
+    for id in 0..net.nodes.len() {
+        let start = net.nodes[id]
+            .op
+            .operands()
+            .iter()
+            .map(|&o| at[o])
+            .fold(0.0, f64::max);
+        at[id] = start + op_delay_ps(net, id);
+    }
+    at
+}
+
+/// Place registers for a budget of `clock_ps` per stage (clock-to-Q included).
+fn place_for_clock(net: &Netlist, clock_ps: f64) -> Result<(Vec<u32>, Vec<f64>), NodeId> {
+    let free = stage_free(net);
+    let n = net.nodes.len();
+    let mut stage = vec![0u32; n];
+    let mut at = vec![CLK_TO_Q_PS; n];
+    for id in 0..n {
+        let node = &net.nodes[id];
+        let d = op_delay_ps(net, id);
+        let ops: Vec<NodeId> = node
+            .op
+            .operands()
+            .into_iter()
+            .filter(|&o| !free[o])
+            .collect();
+        if free[id] || ops.is_empty() {
+            stage[id] = 0;
+            at[id] = CLK_TO_Q_PS + d;
+            continue;
+        }
+        let s0 = ops.iter().map(|&o| stage[o]).max().unwrap_or(0);
+        let arr = ops
+            .iter()
+            .filter(|&&o| stage[o] == s0)
+            .map(|&o| at[o])
+            .fold(CLK_TO_Q_PS, f64::max);
+        if arr + d <= clock_ps {
+            stage[id] = s0;
+            at[id] = arr + d;
+        } else if CLK_TO_Q_PS + d <= clock_ps {
+            stage[id] = s0 + 1;
+            at[id] = CLK_TO_Q_PS + d;
+        } else {
+            return Err(id);
+        }
+    }
+    Ok((stage, at))
+}
+
+fn latency_of(net: &Netlist, stage: &[u32]) -> u32 {
+    net.outputs
+        .iter()
+        .map(|&(_, id)| stage[id])
+        .max()
+        .unwrap_or(0)
+}
+
+fn describe(net: &Netlist, id: NodeId, clock_ps: u32) -> PipelineError {
+    let n = &net.nodes[id];
+    let node = n.label.clone().unwrap_or_else(|| format!("{} ({})", n.op.name(), n.fmt));
+    PipelineError::OpTooSlow {
+        clock_ps,
+        op: n.op.name(),
+        node,
+        block: net.blocks[n.block].name.clone(),
+        delay_ps: op_delay_ps(net, id),
+    }
+}
+
+/// The unit's schedule for the config's `[pipeline]` section: a clock target, a stage
+/// count, both (the stage count may pad the clock's placement, never shorten it), or
+/// neither (combinational).
+pub fn schedule(cfg: &Resolved, net: &Netlist) -> Result<Schedule, PipelineError> {
+    let unpipelined = arrivals(net);
+    let unpipelined_ps = net
+        .outputs
+        .iter()
+        .map(|&(_, id)| unpipelined[id])
+        .fold(0.0, f64::max);
+    let (stage, at, latency) = match (cfg.pipeline_clock_ps, cfg.pipeline_stages) {
+        (Some(clock), stages) => {
+            let (stage, at) =
+                place_for_clock(net, clock as f64).map_err(|id| describe(net, id, clock))?;
+            let needed = latency_of(net, &stage);
+            let latency = match stages {
+                Some(s) if s < needed => {
+                    return Err(PipelineError::Contradiction {
+                        stages: s,
+                        clock_ps: clock,
+                        needed,
+                        unit: net.unit,
+                    })
+                }
+                Some(s) => s,
+                None => needed,
+            };
+            (stage, at, latency)
+        }
+        (None, None) | (None, Some(0)) => {
+            let at: Vec<f64> = unpipelined.iter().map(|a| a + CLK_TO_Q_PS).collect();
+            (vec![0; net.nodes.len()], at, 0)
+        }
+        (None, Some(stages)) => {
+            // The fastest clock that needs no more than `stages` stages (bisection on the
+            // model), then pad at the outputs if the ops cannot be split that finely.
+            let slowest_op = (0..net.nodes.len())
+                .map(|id| op_delay_ps(net, id))
+                .fold(0.0, f64::max);
+            let (mut lo, mut hi) = (slowest_op + CLK_TO_Q_PS, unpipelined_ps + CLK_TO_Q_PS);
+            let fits = |c: f64| {
+                place_for_clock(net, c)
+                    .ok()
+                    .filter(|(st, _)| latency_of(net, st) <= stages)
+            };
+            let mut best = fits(hi).expect("the unpipelined clock needs no stage");
+            for _ in 0..40 {
+                if hi - lo < 0.5 {
+                    break;
+                }
+                let mid = (lo + hi) / 2.0;
+                match fits(mid) {
+                    Some(p) => {
+                        best = p;
+                        hi = mid;
+                    }
+                    None => lo = mid,
+                }
+            }
+            (best.0, best.1, stages)
+        }
+    };
+    let stage_delay_ps = at.iter().copied().fold(0.0, f64::max);
+    Ok(Schedule {
+        stage,
+        stage_free: stage_free(net),
+        latency,
+        clock_ps: cfg.pipeline_clock_ps,
+        arrival_ps: at,
+        stage_delay_ps,
+        unpipelined_ps,
+    })
+}

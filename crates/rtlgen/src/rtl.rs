@@ -1,0 +1,141 @@
+//! The emitted RTL as data: its modules with their ports, instances, registers and
+//! whole-signal assigns, beside each module's Verilog text. Area, synthesis, gate-level
+//! runs and timing read this structure; nothing downstream parses the text.
+
+use crate::pipeline::Schedule;
+
+/// One emitted file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RtlFile {
+    pub module: String,
+    pub text: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Dir {
+    In,
+    Out,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct Port {
+    pub name: String,
+    pub dir: Dir,
+    pub width: u32,
+}
+
+/// An instance of a module: every port connected to a whole local signal.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct Instance {
+    pub module: String,
+    pub name: String,
+    /// (port, local signal), in the module's port order.
+    pub conns: Vec<(String, String)>,
+}
+
+/// A pipeline register: `name <= d` on every rising clock edge (no reset on data).
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct Register {
+    pub name: String,
+    pub width: u32,
+    pub d: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub enum ModuleKind {
+    /// The unit's top module.
+    Top,
+    /// A block of the datapath (`normalizer`, `cross_product`, ...).
+    Block(String),
+    /// A ROM holding one table.
+    Rom(String),
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct Module {
+    pub name: String,
+    pub kind: ModuleKind,
+    pub ports: Vec<Port>,
+    pub instances: Vec<Instance>,
+    pub registers: Vec<Register>,
+    /// Whole-signal assigns `lhs = rhs` (output ports driven by a local signal).
+    pub assigns: Vec<(String, String)>,
+    /// Whether the module holds logic of its own (operators, constants or a ROM) beyond
+    /// wires, instances and registers.
+    pub has_logic: bool,
+}
+
+impl Module {
+    pub fn port(&self, name: &str) -> Option<&Port> {
+        self.ports.iter().find(|p| p.name == name)
+    }
+    pub fn register_bits(&self) -> u64 {
+        self.registers.iter().map(|r| r.width as u64).sum()
+    }
+}
+
+/// The RTL of one unit.
+#[derive(Debug, Clone)]
+pub struct Rtl {
+    pub top: String,
+    /// Sorted by module name.
+    pub files: Vec<RtlFile>,
+    /// The same modules as data, sorted by name.
+    pub modules: Vec<Module>,
+    /// Register stages from inputs to outputs.
+    pub latency: u32,
+    /// Where the registers went, and the delay model's figures for it.
+    pub schedule: Schedule,
+}
+
+impl Rtl {
+    pub fn module(&self, name: &str) -> Option<&Module> {
+        self.modules.iter().find(|m| m.name == name)
+    }
+    pub fn top_module(&self) -> &Module {
+        self.module(&self.top).expect("a unit's RTL has its top module")
+    }
+    /// The top module's block instances: (module, instance name without `u_`).
+    pub fn instances(&self) -> Vec<(String, String)> {
+        self.top_module()
+            .instances
+            .iter()
+            .map(|i| {
+                (
+                    i.module.clone(),
+                    i.name.trim_start_matches("u_").to_string(),
+                )
+            })
+            .collect()
+    }
+    /// The files a module needs: itself and every module it instantiates, transitively.
+    pub fn closure(&self, module: &str) -> Vec<RtlFile> {
+        let mut need = vec![module.to_string()];
+        let mut names = std::collections::BTreeSet::new();
+        while let Some(m) = need.pop() {
+            if !names.insert(m.clone()) {
+                continue;
+            }
+            if let Some(md) = self.module(&m) {
+                need.extend(md.instances.iter().map(|i| i.module.clone()));
+            }
+        }
+        self.files
+            .iter()
+            .filter(|f| names.contains(&f.module))
+            .cloned()
+            .collect()
+    }
+    /// Register bits in every module instance of the unit, counted through the hierarchy.
+    pub fn register_bits(&self) -> u64 {
+        fn bits(rtl: &Rtl, m: &str) -> u64 {
+            let Some(md) = rtl.module(m) else { return 0 };
+            md.register_bits()
+                + md.instances
+                    .iter()
+                    .map(|i| bits(rtl, &i.module))
+                    .sum::<u64>()
+        }
+        bits(self, &self.top)
+    }
+}
