@@ -106,14 +106,14 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
     for a in areas {
         let _ = writeln!(
             o,
-            "## {}\n\n| block | module | cells | GE | model GE | transistors | depth | delay ps |\n|---|---|---:|---:|---:|---:|---:|---:|",
+            "## {}\n\n| block | module | cells | GE | model GE | transistors | depth | delay ps | model ps |\n|---|---|---:|---:|---:|---:|---:|---:|---:|",
             a.unit
         );
         for b in &a.blocks {
             let c = &b.cost;
             let _ = writeln!(
                 o,
-                "| {} | {} | {} | {:.1} | {:.0} | {} | {} | {:.0} |",
+                "| {} | {} | {} | {:.1} | {:.0} | {} | {} | {:.0} | {:.0} |",
                 b.instance,
                 c.module,
                 c.cells,
@@ -121,21 +121,29 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
                 b.analytic_ge,
                 c.transistors,
                 c.depth,
-                c.delay_ps
+                c.delay_ps,
+                b.model_delay_ps
             );
         }
         if a.register_bits > 0 {
             let _ = writeln!(
                 o,
-                "| pipeline registers ({} bits, analytic) | | {} | {:.1} | {:.0} | | | |",
+                "| top-level registers ({} bits, at the DFF's area) | | {} | {:.1} | {:.0} | | | | |",
                 a.register_bits, a.register_bits, a.register_ge, a.register_ge
             );
         }
         let _ = writeln!(
             o,
-            "| **total** | | **{}** | **{:.1}** | {:.0} | **{}** | {} (deepest block) | {:.0} |\n",
-            a.cells, a.area_ge, a.analytic_ge, a.transistors, a.depth, a.delay_ps
+            "| **total** | | **{}** | **{:.1}** | {:.0} | **{}** | {} (critical path) | {:.0} | {:.0} |\n",
+            a.cells,
+            a.area_ge,
+            a.analytic_ge,
+            a.transistors,
+            a.depth,
+            a.delay_ps,
+            a.model_unpipelined_ps.max(a.model_stage_ps - rtlgen::delay::CLK_TO_Q_PS)
         );
+        o += &timing_markdown(a);
     }
     if let Some(h) = &run.head {
         let _ = writeln!(o, "## Headline\n\n| difference | texture filter shared (paper) | texture filter in full |\n|---|---:|---:|");
@@ -162,6 +170,59 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
             cfg.interp.out.fmt.width()
         );
     }
+    o
+}
+
+/// A unit's timing: the worst path of each kind across the hierarchy, the achieved
+/// stage delay against the clock target, and the delay model's prediction.
+fn timing_markdown(a: &UnitArea) -> String {
+    let t = &a.timing;
+    let mut o = format!(
+        "Timing of the mapped netlists stitched through the hierarchy (ps, logic only, as ABC's\n\
+         `stime` counts it; cells on the path):\n\n| path | delay ps | cells |\n|---|---:|---:|\n"
+    );
+    for (what, p) in [
+        ("input to register", t.in_to_reg),
+        ("register to register", t.reg_to_reg),
+        ("register to output", t.reg_to_out),
+        ("input to output", t.in_to_out),
+    ] {
+        if p.cells > 0 || p.delay_ps > 0.0 {
+            let _ = writeln!(o, "| {what} | {:.0} | {} |", p.delay_ps, p.cells);
+        }
+    }
+    let target = match a.clock_ps {
+        Some(c) => {
+            let verdict = if a.misses_clock().is_some() {
+                format!(
+                    "**missed** by more than the delay model's {:.0}% tolerance",
+                    rtlgen::delay::TOLERANCE * 100.0
+                )
+            } else if t.stage_ps <= c as f64 {
+                "met".to_string()
+            } else {
+                format!(
+                    "within the delay model's {:.0}% tolerance",
+                    rtlgen::delay::TOLERANCE * 100.0
+                )
+            };
+            format!(" against a target of {c} ps: {verdict}")
+        }
+        None => String::new(),
+    };
+    let _ = writeln!(
+        o,
+        "\nLatency {} cycle(s), {} register bits ({} in the blocks). Achieved stage delay {:.0} ps \
+         (critical path + {:.0} ps clock-to-Q){target}; the delay model predicted {:.0} ps. \
+         Throughput {:.1} M fragments/s.\n",
+        a.latency,
+        a.register_bits + a.block_register_bits,
+        a.block_register_bits,
+        t.stage_ps,
+        rtlgen::delay::CLK_TO_Q_PS,
+        a.model_stage_ps,
+        a.fragments_per_second() / 1e6
+    );
     o
 }
 
@@ -624,7 +685,7 @@ fn write_report(
 /// `bumpmux equiv`: prove one block's mapped netlist equal to its RTL.
 pub fn cmd_equiv(cfg: &Resolved, unit: Unit, kind: &str, limit: u64, work: &Path) -> Result<()> {
     let u = rtlgen::flow::build(cfg, unit)?;
-    let instances = area::instances(&u.rtl);
+    let instances = u.rtl.instances();
     let Some((module, _)) = instances.iter().find(|(_, inst)| {
         inst.trim_end_matches(|c: char| c.is_ascii_digit())
             .trim_end_matches('_')

@@ -1,10 +1,11 @@
-//! Area, transistors and depth of whole units, summed from the synthesis of each block
-//! instance's module (one synthesis per distinct body), plus the pipeline registers of the
-//! top module (counted analytically at the library's DFF area).
+//! Area, transistors and timing of whole units: area summed from the synthesis of each
+//! block instance's module (one synthesis per distinct body), plus the top module's
+//! pipeline registers at the library's DFF area; timing from the mapped netlists
+//! stitched through the hierarchy ([`crate::timing`]).
 
 use crate::flow::UnitRtl;
 use crate::synth::{self, ModuleCost, SynthError};
-use crate::verilog::Rtl;
+use crate::timing::{self, TimingError, UnitTiming};
 use hwmodel::Unit;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -24,23 +25,35 @@ pub struct BlockArea {
     pub cost: ModuleCost,
     /// The analytic model's estimate (`crate::analytic`), beside Yosys's figure.
     pub analytic_ge: f64,
+    /// The delay model's longest path in the block, beside ABC's `cost.delay_ps`.
+    pub model_delay_ps: f64,
 }
 
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct UnitArea {
     pub unit: Unit,
     pub blocks: Vec<BlockArea>,
-    /// Pipeline register bits in the top module, and their analytic area.
+    /// Pipeline register bits in the top module, and their area at the DFF's.
     pub register_bits: u64,
     pub register_ge: f64,
+    /// Register bits inside the blocks (mapped by Yosys, in the blocks' GE).
+    pub block_register_bits: u64,
     pub area_ge: f64,
     /// Analytic estimate of the whole unit, registers included.
     pub analytic_ge: f64,
     pub cells: u64,
     pub transistors: u64,
-    /// Deepest block (cells on its longest path) and its ABC delay estimate.
+    /// The unit's critical path across the hierarchy: cells on it and its delay (ps,
+    /// logic only, as ABC's `stime` counts it).
     pub depth: u64,
     pub delay_ps: f64,
+    /// Register stages, the clock target and the timing of the mapped netlists.
+    pub latency: u32,
+    pub clock_ps: Option<u32>,
+    pub timing: UnitTiming,
+    /// The delay model's figures for the same schedule (clock-to-Q included).
+    pub model_stage_ps: f64,
+    pub model_unpipelined_ps: f64,
 }
 
 impl UnitArea {
@@ -52,62 +65,39 @@ impl UnitArea {
             .map(|b| b.cost.area_ge)
             .sum()
     }
+    /// Whether a clock target is missed by more than the delay model's tolerance.
+    pub fn misses_clock(&self) -> Option<f64> {
+        let c = self.clock_ps? as f64;
+        (self.timing.stage_ps > c * (1.0 + crate::delay::TOLERANCE)).then_some(self.timing.stage_ps)
+    }
+    /// Fragments per second at the achieved clock (one per clock).
+    pub fn fragments_per_second(&self) -> f64 {
+        1e12 / self.timing.stage_ps.max(1.0)
+    }
 }
 
-fn top_text(rtl: &Rtl) -> &str {
-    &rtl.files
-        .iter()
-        .find(|f| f.module == rtl.top)
-        .expect("a unit's RTL has its top module")
-        .text
+#[derive(Debug, thiserror::Error)]
+pub enum AreaError {
+    #[error(transparent)]
+    Synth(#[from] SynthError),
+    #[error(transparent)]
+    Timing(#[from] TimingError),
 }
 
-/// The top-level block instances of a unit's top module: (module, instance).
-pub fn instances(rtl: &Rtl) -> Vec<(String, String)> {
-    top_text(rtl)
-        .lines()
-        .filter_map(|l| {
-            let w: Vec<&str> = l.split_whitespace().collect();
-            match w.as_slice() {
-                [m, inst, ..]
-                    if inst.starts_with("u_")
-                        && l.starts_with("    ")
-                        && !l.starts_with("     ") =>
-                {
-                    Some((m.to_string(), inst.trim_start_matches("u_").to_string()))
-                }
-                _ => None,
-            }
-        })
-        .collect()
-}
-
-fn register_bits(rtl: &Rtl) -> u64 {
-    top_text(rtl)
-        .lines()
-        .filter_map(|l| {
-            let l = l.trim();
-            let rest = l.strip_prefix("reg")?.trim_start();
-            let r = rest.strip_prefix('[')?;
-            let hi: u64 = r.split(':').next()?.parse().ok()?;
-            Some(hi + 1)
-        })
-        .sum()
-}
-
-/// Synthesize the distinct modules of several units (two at a time) and sum each unit.
+/// Synthesize the distinct modules of several units (two at a time), sum each unit's
+/// area and time it.
 pub fn units_area(
     units: &[&UnitRtl],
     liberty: &Path,
     work: &Path,
-) -> Result<Vec<UnitArea>, SynthError> {
+) -> Result<Vec<UnitArea>, AreaError> {
     // Distinct bodies across all units, each synthesized once.
     let mut jobs: BTreeMap<String, (String, Vec<crate::verilog::RtlFile>)> = BTreeMap::new();
     for rtl in units.iter().map(|u| &u.rtl) {
-        for (module, _) in instances(rtl) {
+        for (module, _) in rtl.instances() {
             let key = synth::body_key(rtl, &module);
             jobs.entry(key)
-                .or_insert_with(|| (module.clone(), synth::closure(rtl, &module)));
+                .or_insert_with(|| (module.clone(), rtl.closure(&module)));
         }
     }
     let queue = Mutex::new(
@@ -132,20 +122,36 @@ pub fn units_area(
     for (k, r) in std::mem::take(&mut done) {
         costs.insert(k, r?);
     }
+    let cells = timing::library(liberty)?;
     let mut out = Vec::new();
     for u in units {
         let rtl = &u.rtl;
         let analytic: BTreeMap<String, f64> =
             crate::analytic::block_ge(&u.net).into_iter().collect();
+        let scope = u.net.children(0).first().copied().expect("unit scope");
+        let block_of: BTreeMap<String, usize> = u
+            .net
+            .children(scope)
+            .into_iter()
+            .map(|b| (u.net.blocks[b].name.clone(), b))
+            .collect();
         let mut blocks = Vec::new();
-        for (module, instance) in instances(rtl) {
+        let mut netlists = BTreeMap::new();
+        for (module, instance) in rtl.instances() {
             let cost = costs[&synth::body_key(rtl, &module)].clone();
-            let kind = instance
-                .trim_end_matches(|c: char| c.is_ascii_digit())
-                .trim_end_matches('_')
-                .to_string();
+            let b = block_of[&instance];
+            let kind = u.net.blocks[b].kind.to_string();
             let analytic_ge = analytic.get(&instance).copied().unwrap_or(0.0);
+            netlists.insert(
+                module.clone(),
+                cost.netlist.replacen(
+                    &format!("module {}(", cost.module),
+                    &format!("module {module}("),
+                    1,
+                ),
+            );
             blocks.push(BlockArea {
+                model_delay_ps: crate::pipeline::block_path_ps(&u.net, &rtl.schedule, b),
                 instance,
                 kind,
                 module,
@@ -153,7 +159,8 @@ pub fn units_area(
                 analytic_ge,
             });
         }
-        let bits = register_bits(rtl);
+        let timing = timing::unit_timing(rtl, &netlists, &cells)?;
+        let bits = rtl.top_module().register_bits();
         let reg_ge = bits as f64 * DFF_GE;
         out.push(UnitArea {
             unit: u.net.unit,
@@ -161,12 +168,24 @@ pub fn units_area(
             analytic_ge: blocks.iter().map(|b| b.analytic_ge).sum::<f64>() + reg_ge,
             cells: blocks.iter().map(|b| b.cost.cells).sum::<u64>() + bits,
             transistors: blocks.iter().map(|b| b.cost.transistors).sum(),
-            depth: blocks.iter().map(|b| b.cost.depth).max().unwrap_or(0),
-            delay_ps: blocks.iter().map(|b| b.cost.delay_ps).fold(0.0, f64::max),
+            depth: timing.critical.cells,
+            delay_ps: timing.critical.delay_ps,
             register_bits: bits,
             register_ge: reg_ge,
+            block_register_bits: rtl.register_bits() - bits,
+            latency: rtl.latency,
+            clock_ps: rtl.schedule.clock_ps,
+            model_stage_ps: rtl.schedule.stage_delay_ps,
+            model_unpipelined_ps: rtl.schedule.unpipelined_ps,
+            timing,
             blocks,
         });
     }
     Ok(out)
+}
+
+/// The whole unit synthesized flattened (one Yosys run, ABC across block boundaries):
+/// the cross-check of [`units_area`]'s stitched timing.
+pub fn flat_synthesis(u: &UnitRtl, liberty: &Path, work: &Path) -> Result<ModuleCost, SynthError> {
+    synth::synthesize(&u.rtl.files, &u.rtl.top, liberty, work)
 }

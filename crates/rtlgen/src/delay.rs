@@ -37,15 +37,20 @@ fn interpolate(points: &[(f64, f64)], x: f64) -> f64 {
 }
 
 /// Yosys builds `$add`/`$sub` as ripple-carry chains: ABC times them at 24 ps a bit.
-const CARRY_PS_PER_BIT: f64 = 24.0;
+const CARRY_PS: f64 = 24.0;
+/// A sum bit after its carry; the subtractor's inverted operand costs less at the top.
+const SUM_PS: f64 = 24.0;
+const DIFF_PS: f64 = 16.0;
+/// The rounding increment's chain and the saturation flag-and-mux behind it.
+const INC_PS: f64 = 13.0;
+const SAT_PS: f64 = 34.0;
+const SAT_ONLY_PS: f64 = 60.0;
+const MUX_PS: f64 = 38.0;
+/// A multiplier's lowest product bit (an AND and a half adder).
+const MUL_LSB_PS: f64 = 40.0;
 
-/// A carry chain over `bits` result bits.
-fn carry(bits: u32) -> f64 {
-    CARRY_PS_PER_BIT * bits.max(1) as f64
-}
-
-/// Multiplier delay against the sum of the operand widths, measured (signed and mixed
-/// operands fall on one curve within about 10%).
+/// Multiplier delay to its top bit against the sum of the operand widths, measured
+/// (signed and mixed operands fall on one curve within about 10%).
 const MUL_PS: [(f64, f64); 7] = [
     (2.0, 40.0),
     (8.0, 284.0),
@@ -56,53 +61,165 @@ const MUL_PS: [(f64, f64); 7] = [
     (48.0, 1260.0),
 ];
 
-/// Critical-path delay of node `id` alone, in ps. Wiring ops (inputs, constants, scale,
-/// slice) cost nothing.
-pub fn op_delay_ps(net: &Netlist, id: NodeId) -> f64 {
+/// Arrival of each bit of a value (ps), least significant first. The model works per
+/// bit because ripple chains overlap: an adder fed by a multiplier starts on the
+/// product's early low bits, so a path is much shorter than the sum of its ops.
+pub type Profile = Vec<f64>;
+
+/// Operand `p` (format `fa`) as the bits of format `to`: below its LSB there is no
+/// bit (`None`), above its MSB the sign bit (signed) or a constant zero (unsigned).
+fn aligned(p: &[f64], fa: Format, to: Format) -> Vec<Option<f64>> {
+    let shift = to.frac() - fa.frac();
+    (0..to.width() as i64)
+        .map(|i| {
+            let j = i - shift as i64;
+            if j < 0 {
+                None
+            } else if (j as usize) < p.len() {
+                Some(p[j as usize])
+            } else if fa.signed {
+                p.last().copied()
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+fn latest(p: &[f64]) -> f64 {
+    p.iter().copied().fold(0.0, f64::max)
+}
+
+/// A ripple chain over `bits`: each output bit after the carry into it, `per_bit` a
+/// stage, starting from `carry_in`; bits before the chain starts pass through.
+fn ripple(bits: &[Option<f64>], starts: usize, carry_in: f64, per_bit: f64, sum: f64) -> Profile {
+    let mut c = carry_in;
+    bits.iter()
+        .enumerate()
+        .map(|(i, &b)| {
+            let x = b.unwrap_or(0.0);
+            if i < starts {
+                return x;
+            }
+            let t = c.max(x);
+            c = t + per_bit;
+            t + sum
+        })
+        .collect()
+}
+
+/// The bit arrivals of node `id`'s result, given its operands' (in operand order).
+pub fn profile(net: &Netlist, id: NodeId, ops: &[&[f64]]) -> Profile {
     let n = &net.nodes[id];
-    let w = n.fmt.width();
+    let f = n.fmt;
+    let w = f.width() as usize;
     let fmt = |x: NodeId| net.nodes[x].fmt;
+    let all = |t: f64| vec![t; w];
+    let top = |k: usize| ops[k].iter().copied().fold(0.0, f64::max);
     match n.op {
-        Op::Input(_) | Op::Const(_) | Op::Scale(_) | Op::Slice(..) => 0.0,
+        Op::Input(_) | Op::Const(_) => all(0.0),
+        Op::Scale(_) => ops[0].to_vec(),
+        Op::Slice(_, hi, lo) => ops[0][lo as usize..=hi as usize].to_vec(),
         Op::Add(a, b) | Op::Sub(a, b) => {
-            // The bits below the finer operand's overlap pass through without a carry.
-            let through = (fmt(a).frac() - fmt(b).frac()).unsigned_abs();
-            let sub = matches!(n.op, Op::Sub(..)) as u32;
-            carry(w.saturating_sub(through) + sub) - 8.0 * sub as f64
+            let (pa, pb) = (aligned(ops[0], fmt(a), f), aligned(ops[1], fmt(b), f));
+            let sub = matches!(n.op, Op::Sub(..));
+            // Below the other operand's LSB a bit passes through (a subtrahend's starts
+            // the borrow chain at once).
+            let starts = (0..w)
+                .find(|&i| (pa[i].is_some() && pb[i].is_some()) || (sub && pb[i].is_some()))
+                .unwrap_or(w);
+            let bits: Vec<Option<f64>> = (0..w)
+                .map(|i| match (pa[i], pb[i]) {
+                    (None, None) => None,
+                    (x, y) => Some(x.unwrap_or(0.0).max(y.unwrap_or(0.0))),
+                })
+                .collect();
+            let mut p = ripple(&bits, starts, 0.0, CARRY_PS, SUM_PS);
+            if sub {
+                if let Some(t) = p.last_mut() {
+                    *t -= SUM_PS - DIFF_PS;
+                }
+            }
+            p
         }
-        Op::Neg(_) => carry(w + 1) - 8.0,
+        Op::Neg(a) => {
+            let pa = aligned(ops[0], fmt(a), f);
+            let mut p = ripple(&pa, 0, 0.0, CARRY_PS, SUM_PS);
+            if let Some(t) = p.last_mut() {
+                *t -= SUM_PS - DIFF_PS;
+            }
+            p
+        }
         Op::Mul(a, b) => {
             let (wa, wb) = (fmt(a).width(), fmt(b).width());
+            let t0 = top(0).max(top(1));
             if wa.min(wb) <= 1 {
-                return 30.0;
+                return all(t0 + 30.0);
             }
-            interpolate(&MUL_PS, (wa + wb) as f64)
+            let full = interpolate(&MUL_PS, (wa + wb) as f64);
+            (0..w)
+                .map(|k| t0 + MUL_LSB_PS + (full - MUL_LSB_PS) * (k + 1) as f64 / w as f64)
+                .collect()
         }
-        Op::Requant(a, q) => requant_ps(fmt(a), q),
-        Op::Lzc(a) => 10.0 + 12.0 * fmt(a).width() as f64,
-        Op::Shl(_, s) | Op::Shr(_, s) => 6.0 + 38.0 * fmt(s).width() as f64,
+        Op::Requant(a, q) => requant_profile(ops[0], fmt(a), q),
+        Op::Lzc(a) => all(top(0) + 10.0 + 12.0 * fmt(a).width() as f64),
+        Op::Shl(_, s) | Op::Shr(_, s) => {
+            all(top(0).max(top(1)) + 6.0 + 38.0 * fmt(s).width() as f64)
+        }
         Op::Cmp(_, a, b) => {
             let c = Format::common(fmt(a), fmt(b))
                 .map(|f| f.width())
-                .unwrap_or(w);
-            20.0 + 42.0 * lg(c)
+                .unwrap_or(f.width());
+            all(top(0).max(top(1)) + 20.0 + 42.0 * lg(c))
         }
-        Op::Select(..) => 38.0,
-        Op::Lut(a, _) => 28.0 * fmt(a).width() as f64 - 8.0,
+        Op::Select(..) => {
+            let c = top(0);
+            (0..w)
+                .map(|i| c.max(ops[1][i]).max(ops[2][i]) + MUX_PS)
+                .collect()
+        }
+        Op::Lut(a, _) => all(top(0) + 28.0 * fmt(a).width() as f64 - 8.0),
     }
 }
 
-/// Requantization: the rounding increment ripples over the kept bits, then saturation
-/// muxes each bit on the overflow flags.
-fn requant_ps(fa: Format, q: Quantizer) -> f64 {
+/// Requantization: the rounding increment ripples up the kept bits from the half (and
+/// sticky) bit, then the overflow flag muxes every bit to the bound.
+fn requant_profile(pa: &[f64], fa: Format, q: Quantizer) -> Profile {
     let to = q.fmt;
+    let w = to.width() as usize;
     let d = to.frac() - fa.frac();
-    let s = (-d).max(0) as u32;
+    let s = (-d).max(0) as usize;
     let rounds = s > 0 && q.quant != Quant::Trn;
+    // The kept bits, extended to the rounded width.
     let wr = if d >= 0 {
-        fa.width() + d as u32
+        fa.width() as usize + d as usize
     } else {
-        fa.width().max(s + 1) - s + rounds as u32
+        fa.width().max(s as u32 + 1) as usize - s + rounds as usize
+    };
+    let bit = |j: usize| -> f64 {
+        let k = j as i64 - d as i64;
+        if k < 0 {
+            0.0
+        } else if (k as usize) < pa.len() {
+            pa[k as usize]
+        } else if fa.signed {
+            latest(pa[pa.len() - 1..].as_ref())
+        } else {
+            0.0
+        }
+    };
+    let kept: Vec<Option<f64>> = (0..wr).map(|j| Some(bit(j))).collect();
+    let r: Profile = if rounds {
+        let half = pa.get(s - 1).copied().unwrap_or(0.0);
+        let sticky_modes = !matches!(q.quant, Quant::Rnd | Quant::Trn);
+        let inc = if sticky_modes && s > 1 {
+            latest(&pa[..s - 1]).max(half) + 8.0 * (s as f64 - 8.0).max(0.0)
+        } else {
+            half
+        };
+        ripple(&kept, 0, inc, INC_PS, INC_PS)
+    } else {
+        kept.iter().map(|b| b.unwrap_or(0.0)).collect()
     };
     let rf = Format {
         signed: fa.signed,
@@ -112,19 +229,32 @@ fn requant_ps(fa: Format, q: Quantizer) -> f64 {
     let fits = rf.min_raw() >= to.min_raw()
         && rf.max_raw() <= to.max_raw()
         && q.overflow != Overflow::SatSym;
-    let saturates = !fits && q.overflow != Overflow::Wrap;
-    let mut t = if saturates { 34.0 } else { 0.0 };
-    if rounds {
-        t += 26.0 + 13.0 * to.width() as f64;
-        // Modes that read the sticky bit OR the dropped bits before the increment.
-        let sticky = !matches!(q.quant, Quant::Rnd | Quant::Trn);
-        if sticky && s > 8 {
-            t += 8.0 * (s - 8) as f64;
-        }
-    } else if saturates {
-        t += 26.0;
+    if fits || q.overflow == Overflow::Wrap {
+        return (0..w)
+            .map(|j| r.get(j).copied().unwrap_or_else(|| latest(&r)))
+            .collect();
     }
-    t
+    // Saturation: the flag reads the bits above the result; every bit waits for it.
+    let low = latest(&r[..w.min(r.len())]);
+    let flag = latest(&r[w.saturating_sub(1).min(r.len())..]);
+    let t = if rounds {
+        low.max(flag) + SAT_PS
+    } else {
+        low.max(flag) + SAT_ONLY_PS
+    };
+    vec![t; w]
+}
+
+/// Critical-path delay of node `id` alone, its operands all arriving at 0, in ps.
+pub fn op_delay_ps(net: &Netlist, id: NodeId) -> f64 {
+    let ops: Vec<Vec<f64>> = net.nodes[id]
+        .op
+        .operands()
+        .iter()
+        .map(|&o| vec![0.0; net.nodes[o].fmt.width() as usize])
+        .collect();
+    let refs: Vec<&[f64]> = ops.iter().map(|p| p.as_slice()).collect();
+    latest(&profile(net, id, &refs))
 }
 
 /// One calibration case: a named op alone in a unit.

@@ -17,5 +17,6 @@ pub mod rtl;
 pub mod sim;
 pub mod synth;
 pub mod testbench;
+pub mod timing;
 pub mod tools;
 pub mod verilog;

@@ -13,7 +13,7 @@
 //! with all its operands registered. Constants (and nodes computed from constants only)
 //! are stage-free: they are never registered.
 
-use crate::delay::{op_delay_ps, CLK_TO_Q_PS};
+use crate::delay::{op_delay_ps, profile, Profile, CLK_TO_Q_PS};
 use crate::ir::{Netlist, NodeId, Op};
 use hwmodel::Resolved;
 
@@ -115,19 +115,24 @@ fn stage_free(net: &Netlist) -> Vec<bool> {
     free
 }
 
-/// Arrival time of every node from the inputs, without registers (ps, inputs at 0).
-pub fn arrivals(net: &Netlist) -> Vec<f64> {
-    let mut at = vec![0.0f64; net.nodes.len()];
+/// Bit arrivals of every node from the inputs, without registers (ps, inputs at 0).
+pub fn arrivals(net: &Netlist) -> Vec<Profile> {
+    let mut at: Vec<Profile> = Vec::with_capacity(net.nodes.len());
     for id in 0..net.nodes.len() {
-        let start = net.nodes[id]
+        let ops: Vec<&[f64]> = net.nodes[id]
             .op
             .operands()
             .iter()
-            .map(|&o| at[o])
-            .fold(0.0, f64::max);
-        at[id] = start + op_delay_ps(net, id);
+            .map(|&o| at[o].as_slice())
+            .collect();
+        let p = profile(net, id, &ops);
+        at.push(p);
     }
     at
+}
+
+fn latest(p: &[f64]) -> f64 {
+    p.iter().copied().fold(0.0, f64::max)
 }
 
 /// Place registers for a budget of `clock_ps` per stage (clock-to-Q included).
@@ -135,38 +140,49 @@ fn place_for_clock(net: &Netlist, clock_ps: f64) -> Result<(Vec<u32>, Vec<f64>),
     let free = stage_free(net);
     let n = net.nodes.len();
     let mut stage = vec![0u32; n];
-    let mut at = vec![CLK_TO_Q_PS; n];
+    let mut at: Vec<Profile> = Vec::with_capacity(n);
+    let registered = |o: NodeId| vec![CLK_TO_Q_PS; net.nodes[o].fmt.width() as usize];
     for id in 0..n {
         let node = &net.nodes[id];
-        let d = op_delay_ps(net, id);
-        let ops: Vec<NodeId> = node
-            .op
-            .operands()
-            .into_iter()
-            .filter(|&o| !free[o])
-            .collect();
-        if free[id] || ops.is_empty() {
-            stage[id] = 0;
-            at[id] = CLK_TO_Q_PS + d;
+        let operands = node.op.operands();
+        let live: Vec<NodeId> = operands.iter().copied().filter(|&o| !free[o]).collect();
+        if matches!(node.op, Op::Input(_)) {
+            at.push(registered(id));
             continue;
         }
-        let s0 = ops.iter().map(|&o| stage[o]).max().unwrap_or(0);
-        let arr = ops
+        let s0 = live.iter().map(|&o| stage[o]).max().unwrap_or(0);
+        // Operands of the same stage arrive as computed; earlier ones from registers;
+        // constants at once.
+        let here: Vec<Profile> = operands
             .iter()
-            .filter(|&&o| stage[o] == s0)
-            .map(|&o| at[o])
-            .fold(CLK_TO_Q_PS, f64::max);
-        if arr + d <= clock_ps {
+            .map(|&o| {
+                if free[o] || stage[o] == s0 {
+                    at[o].clone()
+                } else {
+                    registered(o)
+                }
+            })
+            .collect();
+        let refs: Vec<&[f64]> = here.iter().map(|p| p.as_slice()).collect();
+        let p = profile(net, id, &refs);
+        if free[id] || live.is_empty() || latest(&p) <= clock_ps {
             stage[id] = s0;
-            at[id] = arr + d;
-        } else if CLK_TO_Q_PS + d <= clock_ps {
-            stage[id] = s0 + 1;
-            at[id] = CLK_TO_Q_PS + d;
-        } else {
+            at.push(p);
+            continue;
+        }
+        let regs: Vec<Profile> = operands
+            .iter()
+            .map(|&o| if free[o] { at[o].clone() } else { registered(o) })
+            .collect();
+        let refs: Vec<&[f64]> = regs.iter().map(|p| p.as_slice()).collect();
+        let p = profile(net, id, &refs);
+        if latest(&p) > clock_ps {
             return Err(id);
         }
+        stage[id] = s0 + 1;
+        at.push(p);
     }
-    Ok((stage, at))
+    Ok((stage, at.iter().map(|p| latest(p)).collect()))
 }
 
 fn latency_of(net: &Netlist, stage: &[u32]) -> u32 {
@@ -193,7 +209,7 @@ fn describe(net: &Netlist, id: NodeId, clock_ps: u32) -> PipelineError {
 /// count, both (the stage count may pad the clock's placement, never shorten it), or
 /// neither (combinational).
 pub fn schedule(cfg: &Resolved, net: &Netlist) -> Result<Schedule, PipelineError> {
-    let unpipelined = arrivals(net);
+    let unpipelined: Vec<f64> = arrivals(net).iter().map(|p| latest(p)).collect();
     let unpipelined_ps = net
         .outputs
         .iter()
@@ -261,4 +277,33 @@ pub fn schedule(cfg: &Resolved, net: &Netlist) -> Result<Schedule, PipelineError
         stage_delay_ps,
         unpipelined_ps,
     })
+}
+
+/// The delay model's longest register-bounded path inside block `b` alone, as ABC's
+/// `stime` times the block's module: its inputs and register outputs at 0 (ps, no
+/// clock-to-Q).
+pub fn block_path_ps(net: &Netlist, sched: &Schedule, b: usize) -> f64 {
+    let inside = |id: NodeId| net.within(net.nodes[id].block, b);
+    let mut at: Vec<Option<Profile>> = vec![None; net.nodes.len()];
+    let mut worst = 0.0f64;
+    for id in 0..net.nodes.len() {
+        if !inside(id) {
+            continue;
+        }
+        let st = sched.stage[id];
+        let ops: Vec<Profile> = net.nodes[id]
+            .op
+            .operands()
+            .iter()
+            .map(|&o| match &at[o] {
+                Some(p) if sched.stage_free[o] || sched.stage[o] == st => p.clone(),
+                _ => vec![0.0; net.nodes[o].fmt.width() as usize],
+            })
+            .collect();
+        let refs: Vec<&[f64]> = ops.iter().map(|p| p.as_slice()).collect();
+        let p = profile(net, id, &refs);
+        worst = worst.max(latest(&p));
+        at[id] = Some(p);
+    }
+    worst
 }

@@ -10,7 +10,6 @@
 
 use crate::tools::{self, Tool, ToolError};
 use crate::verilog::{Rtl, RtlFile};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The library's path in the repository.
@@ -134,16 +133,23 @@ pub fn synthesize(
         what,
         log: dir.join("yosys.log").display().to_string(),
     };
-    let area_ge: f64 = number_after(&area, "Chip area for module")
-        .and_then(|s| s.rsplit(':').next())
-        .and_then(|s| s.trim().parse().ok())
-        .ok_or_else(|| parse("a chip area"))?;
     if !netlist.contains(&format!("module {top}(")) {
         return Err(parse("a mapped netlist (mapped.v)"));
     }
     let cells: u64 = number_after(&area, "Number of cells:")
         .and_then(|s| s.parse().ok())
         .ok_or_else(|| parse("a cell count"))?;
+    // A module that is only wiring (a nearest-texel filter) maps to no cell, and Yosys
+    // then prints no chip area.
+    let area_ge: f64 = match number_after(&area, "Chip area for module") {
+        Some(s) => s
+            .rsplit(':')
+            .next()
+            .and_then(|s| s.trim().parse().ok())
+            .ok_or_else(|| parse("a chip area"))?,
+        None if cells == 0 => 0.0,
+        None => return Err(parse("a chip area")),
+    };
     let transistors: u64 = number_after(&cmos, "Estimated number of transistors:")
         .map(|s| s.trim_end_matches('+'))
         .and_then(|s| s.parse().ok())
@@ -196,31 +202,13 @@ pub fn synthesize(
 
 /// The files a module needs: itself and every module it instantiates, transitively.
 pub fn closure(rtl: &Rtl, module: &str) -> Vec<RtlFile> {
-    let by_name: BTreeMap<&str, &RtlFile> =
-        rtl.files.iter().map(|f| (f.module.as_str(), f)).collect();
-    let mut need = vec![module.to_string()];
-    let mut out: BTreeMap<String, RtlFile> = BTreeMap::new();
-    while let Some(m) = need.pop() {
-        if out.contains_key(&m) {
-            continue;
-        }
-        let Some(f) = by_name.get(m.as_str()) else {
-            continue;
-        };
-        for other in by_name.keys() {
-            if *other != m && f.text.contains(&format!("    {other} u_")) {
-                need.push(other.to_string());
-            }
-        }
-        out.insert(m, (*f).clone());
-    }
-    out.into_values().collect()
+    rtl.closure(module)
 }
 
 /// A module's body without its name and header: equal bodies have equal cost.
 pub fn body_key(rtl: &Rtl, module: &str) -> String {
     let mut key = String::new();
-    for f in closure(rtl, module) {
+    for f in rtl.closure(module) {
         let body: String = f
             .text
             .lines()
