@@ -16,6 +16,10 @@ pub enum HeightField {
         h: usize,
         texels: Vec<f64>,
     },
+    /// F = (1 + sin 2πs · sin 2πt) / 2: smooth everywhere, with closed-form derivatives.
+    /// Not a scene-file kind: [`crate::analytic`] builds maps from it to check them
+    /// against exact normals.
+    Waves,
 }
 
 fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
@@ -94,6 +98,10 @@ impl HeightField {
                     amp *= 0.5;
                 }
                 v / 1.05
+            }
+            HeightField::Waves => {
+                let tau = 2.0 * std::f64::consts::PI;
+                0.5 + 0.5 * (tau * s).sin() * (tau * t).sin()
             }
             HeightField::Image { w, h, texels } => {
                 let (x, y) = (s * *w as f64 - 0.5, t * *h as f64 - 0.5);

@@ -5,8 +5,11 @@
 //! the f64 reference over them.
 //!
 //! Flow: `format::load` -> `surface::tessellate` -> `maps::build` -> `raster::rasterize`
-//! -> `render::shade` (per unit, per frame) -> images and `render::metrics`.
+//! -> `render::shade` (per unit, per frame) -> images and `render::metrics`. `analytic`
+//! holds the exact normals of closed-form surfaces and fields that the maps are checked
+//! against.
 
+pub mod analytic;
 pub mod format;
 pub mod height;
 pub mod maps;

@@ -56,13 +56,33 @@ fn filter_rank(f: Filter) -> FilterNeed {
 }
 
 pub fn prepare<'a>(scene: &'a Scene, cfg: &'a Resolved) -> Result<Prepared<'a>, RenderError> {
+    prepare_inner(scene, cfg, None)
+}
+
+/// [`prepare`] with `height` in place of the field the scene's `[bump]` names: for the
+/// smooth fields of [`crate::analytic`], which are not scene-file kinds. A scene without
+/// a `[bump]` ignores it.
+pub fn prepare_with_height<'a>(
+    scene: &'a Scene,
+    cfg: &'a Resolved,
+    height: HeightField,
+) -> Result<Prepared<'a>, RenderError> {
+    prepare_inner(scene, cfg, Some(height))
+}
+
+fn prepare_inner<'a>(
+    scene: &'a Scene,
+    cfg: &'a Resolved,
+    given: Option<HeightField>,
+) -> Result<Prepared<'a>, RenderError> {
     // The scene's own faults first (geometry, light, height map), then its fit to the config.
     let g = Geometry::new(&scene.surface);
     let mesh = surface::tessellate(&g);
     check_light(scene, &mesh)?;
-    let height = match &scene.bump {
-        Some(b) => Some(HeightField::from_bump(b, &scene.dir)?),
-        None => None,
+    let height = match (&scene.bump, given) {
+        (Some(_), Some(h)) => Some(h),
+        (Some(b), None) => Some(HeightField::from_bump(b, &scene.dir)?),
+        (None, _) => None,
     };
     if let Some(b) = &scene.bump {
         if filter_rank(cfg.texture.filter) < b.filter {
@@ -136,7 +156,8 @@ fn check_light(scene: &Scene, mesh: &surface::Mesh) -> Result<(), RenderError> {
 }
 
 impl Prepared<'_> {
-    fn inputs(&self) -> Inputs<'_> {
+    /// Everything constant over the render that each fragment's inputs need.
+    pub fn inputs(&self) -> Inputs<'_> {
         Inputs {
             scene: self.scene,
             cfg: self.cfg,
