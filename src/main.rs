@@ -60,11 +60,12 @@ pub fn limits() -> config::Limits {
     }
 }
 
-/// The analytic GE of a config's unit (its blocks; the estimate the size bound, `fit` and
-/// `attribute` use).
+/// The analytic GE of a config's unit, its pipeline registers included (the estimate the
+/// size bound, `fit` and `attribute` use).
 pub fn unit_ge(cfg: &Resolved, unit: Unit) -> Result<f64> {
     let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-    Ok(rtlgen::analytic::unit_ge(&net))
+    let sched = rtlgen::pipeline::schedule(cfg, &net)?;
+    Ok(rtlgen::analytic::pipelined_unit_ge(&net, &sched))
 }
 
 /// A unit estimated past this many gate equivalents is refused without --allow-large.

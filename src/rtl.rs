@@ -170,12 +170,13 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
             out += &explain_mismatch(m, &layout);
             out += &format!("  reproduce: {}\n", r.command);
             if o.vcd {
-                let idx: u64 = m
+                // "MISMATCH vector V cycle C: ..." names the cycle the output was seen.
+                let cycle: u64 = m
                     .split_whitespace()
-                    .nth(2)
-                    .and_then(|x| x.parse().ok())
+                    .skip_while(|w| *w != "cycle")
+                    .nth(1)
+                    .and_then(|x| x.trim_end_matches(':').parse().ok())
                     .unwrap_or(0);
-                let cycle = idx + 2 + u.rtl.latency as u64;
                 let job = SimJob {
                     vcd: Some((cycle.saturating_sub(16), cycle + 16)),
                     work: &o.work.join("vcd"),

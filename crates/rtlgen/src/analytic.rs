@@ -112,6 +112,30 @@ pub fn unit_ge(net: &Netlist) -> f64 {
     block_ge(net).iter().map(|(_, g)| g).sum()
 }
 
+/// Analytic GE of a unit with its pipeline registers at the DFF's area.
+pub fn pipelined_unit_ge(net: &Netlist, sched: &crate::pipeline::Schedule) -> f64 {
+    unit_ge(net) + sched.register_bits(net) as f64 * DFF_GE
+}
+
+/// Pipeline register GE inside each top-level block instance, by instance name (the
+/// chains of the nodes the block computes).
+pub fn block_register_ge(net: &Netlist, sched: &crate::pipeline::Schedule) -> Vec<(String, f64)> {
+    let users = crate::pipeline::users(net);
+    let scope = net.children(0).first().copied().expect("unit scope");
+    net.children(scope)
+        .into_iter()
+        .map(|c| {
+            let bits: u64 = (0..net.nodes.len())
+                .filter(|&i| net.within(net.nodes[i].block, c))
+                .map(|i| {
+                    sched.chain_length(net, &users, i) as u64 * net.nodes[i].fmt.width() as u64
+                })
+                .sum();
+            (net.blocks[c].name.clone(), bits as f64 * DFF_GE)
+        })
+        .collect()
+}
+
 /// Analytic GE of each top-level block instance, by instance name, in port order.
 pub fn block_ge(net: &Netlist) -> Vec<(String, f64)> {
     let scope = net.children(0).first().copied().expect("unit scope");

@@ -126,8 +126,16 @@ pub fn units_area(
     let mut out = Vec::new();
     for u in units {
         let rtl = &u.rtl;
-        let analytic: BTreeMap<String, f64> =
-            crate::analytic::block_ge(&u.net).into_iter().collect();
+        let regs: BTreeMap<String, f64> = crate::analytic::block_register_ge(&u.net, &rtl.schedule)
+            .into_iter()
+            .collect();
+        let analytic: BTreeMap<String, f64> = crate::analytic::block_ge(&u.net)
+            .into_iter()
+            .map(|(b, g)| {
+                let r = regs.get(&b).copied().unwrap_or(0.0);
+                (b, g + r)
+            })
+            .collect();
         let scope = u.net.children(0).first().copied().expect("unit scope");
         let block_of: BTreeMap<String, usize> = u
             .net

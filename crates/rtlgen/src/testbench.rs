@@ -1,7 +1,9 @@
-//! The plain Verilog testbench: reads `bumpmux vectors` files with `$readmemh`, drives one
-//! vector per clock, compares each output with the expected one (qualified by `out_valid`,
-//! so any latency works), prints the first mismatch with its inputs, and ends with the
-//! line `N passed, N failed`.
+//! The plain Verilog testbench: reads `bumpmux vectors` files with `$readmemh`, drives the
+//! vectors with random bubbles on `in_valid` and random data while it is low, resets the
+//! unit once in mid-stream (the vectors in flight are sent again), and compares each
+//! output with the expected one, qualified by `out_valid` so any latency works. An X on
+//! a valid output, or a valid output after the last vector, is a failure. It prints the
+//! first mismatch with its inputs and ends with the line `N passed, N failed`.
 
 use crate::verilog::{escape, RtlFile, GENERATOR};
 use hwmodel::vectors::Layout;
@@ -49,9 +51,23 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
         "    {top} dut (\n        {}\n    );",
         conns.join(",\n        ")
     );
-    t += r#"    initial begin
+    let junk_words = iw.div_ceil(32);
+    let _ = writeln!(
+        t,
+        "    // Stimulus noise: a xorshift32 stream drives bubbles and the data seen while\n    // in_valid is low, the same in every simulator.\n    reg [31:0] rng;\n    reg [{}:0] junk;\n    integer bubble, reset_at, resets, tail;",
+        32 * junk_words - 1
+    );
+    t += r#"    function [31:0] xorshift(input [31:0] x);
+        reg [31:0] y;
+        begin
+            y = x ^ (x << 13);
+            y = y ^ (y >> 17);
+            xorshift = y ^ (y << 5);
+        end
+    endfunction
+    initial begin
         sent = 0; seen = 0; passed = 0; failed = 0; first_fail = -1; cycle = 0;
-        vcd_from = -1; vcd_to = -1;
+        vcd_from = -1; vcd_to = -1; resets = 0; tail = 0;
         cur = {IW{1'b0}};
         if (!$value$plusargs("VEC=%s", vec_file)) begin
             $display("error: +VEC=<inputs.hex> is missing");
@@ -61,55 +77,93 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
             $display("error: +EXP=<expected.hex> is missing");
             $finish;
         end
+        // +BUBBLE=k: a bubble before a vector with probability k/256 (default 32);
+        // +RESET_AT=v: reset once after v vectors are out (default N/2; -1: never).
+        if (!$value$plusargs("BUBBLE=%d", bubble)) bubble = 32;
+        if (!$value$plusargs("RESET_AT=%d", reset_at)) reset_at = N / 2;
+        if (!$value$plusargs("SEED=%d", rng)) rng = 32'h2545f491;
+        if (rng == 0) rng = 32'h2545f491;
         $readmemh(vec_file, vin);
         $readmemh(exp_file, vexp);
 `ifdef BUMPMUX_VCD
         if (!$value$plusargs("VCD_FROM=%d", vcd_from)) vcd_from = 0;
-        if (!$value$plusargs("VCD_TO=%d", vcd_to)) vcd_to = N + LAT + 8;
+        if (!$value$plusargs("VCD_TO=%d", vcd_to)) vcd_to = 2 * N + LAT + 128;
         $dumpfile("wave.vcd");
 `endif
         repeat (2) @(posedge clk);
         rst <= 1'b0;
     end
+    task fail(input [8*48-1:0] why);
+        begin
+            failed = failed + 1;
+            if (first_fail < 0) begin
+                first_fail = seen;
+                $display("MISMATCH vector %0d cycle %0d: %0s; inputs %h expected %h got %h", seen, cycle, why, vin[seen < N ? seen : N - 1], vexp[seen < N ? seen : N - 1], got);
+            end
+        end
+    endtask
     always @(posedge clk) begin
         cycle = cycle + 1;
+        rng = xorshift(rng);
+        junk = {JUNK_WORDS{rng}};
 `ifdef BUMPMUX_VCD
         if (cycle == vcd_from) $dumpvars(0, dut);
         if (cycle == vcd_to) $dumpoff;
 `endif
         if (!rst) begin
-            if (out_valid) begin
-                if (got === vexp[seen]) begin
+            if (out_valid === 1'bx) begin
+                fail("out_valid is X");
+            end else if (out_valid && seen >= N) begin
+                fail("out_valid after the last vector");
+            end else if (out_valid) begin
+                if (^got === 1'bx) begin
+                    fail("X on a valid output");
+                end else if (got === vexp[seen]) begin
                     passed = passed + 1;
                 end else begin
-                    failed = failed + 1;
-                    if (first_fail < 0) begin
-                        first_fail = seen;
-                        $display("MISMATCH vector %0d cycle %0d: inputs %h expected %h got %h", seen, cycle, vin[seen], vexp[seen], got);
-                    end
+                    fail("output differs");
                 end
                 seen = seen + 1;
-                if (seen == N) begin
+            end
+            if (seen == N) begin
+                // Drain: nothing may come out after the last vector.
+                tail = tail + 1;
+                if (tail > LAT + 8) begin
                     $display("%0d passed, %0d failed", passed, failed);
                     $finish;
                 end
             end
-            if (sent < N) begin
+            if (resets == 0 && reset_at >= 0 && seen >= reset_at && LAT > 0) begin
+                // A reset in mid-stream: vectors in flight are dropped and sent again.
+                resets = 1;
+                rst <= 1'b1;
+                in_valid <= 1'b0;
+                cur <= junk[IW-1:0];
+                sent = seen;
+            end else if (sent < N && (rng[31:24] >= bubble)) begin
                 cur <= vin[sent];
                 in_valid <= 1'b1;
                 sent = sent + 1;
             end else begin
+                cur <= junk[IW-1:0];
                 in_valid <= 1'b0;
             end
-            if (cycle > N + LAT + 64) begin
+            if (cycle > 2 * N + LAT + 256) begin
                 $display("TIMEOUT: %0d of %0d outputs seen", seen, N);
                 $display("%0d passed, %0d failed", passed, N - passed);
                 $finish;
             end
+        end else if (resets == 1) begin
+            // Two cycles of reset, then the stream resumes.
+            resets = 2;
+        end else if (resets == 2) begin
+            resets = 3;
+            rst <= 1'b0;
         end
     end
 endmodule
 "#;
+    let t = t.replace("JUNK_WORDS", &junk_words.to_string());
     RtlFile {
         module: tb,
         text: t,
