@@ -413,7 +413,7 @@ height = {size}
 ka = [0.05, 0.05, 0.05]
 kd = [0.8, 0.8, 0.8]
 ks = [0.3, 0.3, 0.3]
-exponent = 16
+exponent = 8
 [light]
 kind = "directional"
 direction = [-0.4, -0.5, 0.75]
