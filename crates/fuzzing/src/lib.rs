@@ -24,8 +24,11 @@ pub fn config_parse(data: &[u8]) {
     }
 }
 
-/// Scene text through parse and validation; a small valid scene is also prepared
-/// (tessellated, its maps built and rasterized) against the minimal config.
+/// Scene text through parse and validation. A small valid scene must also prepare
+/// (tessellated, its maps built and rasterized) against a config that accepts every
+/// feature a scene can ask for (`accepting.toml`), so that the one refusal left is the
+/// scene's own fault that only geometry reveals: a point light on the surface. A
+/// prepared scene's maps must be finite and of the size it asked for.
 pub fn scene_parse(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
@@ -48,13 +51,39 @@ pub fn scene_parse(data: &[u8]) {
     static CFG: std::sync::OnceLock<hwmodel::Resolved> = std::sync::OnceLock::new();
     let cfg = CFG.get_or_init(|| {
         hwmodel::config::parse(
-            include_str!("../../../configs/minimal.toml"),
-            "minimal.toml",
-            "minimal",
+            include_str!("accepting.toml"),
+            "accepting.toml",
+            "accepting",
         )
-        .expect("the shipped minimal config is valid")
+        .expect("the fuzz target's accepting config is valid")
     });
-    let _ = scene::render::prepare(&s, cfg);
+    match scene::render::prepare(&s, cfg) {
+        Ok(p) => {
+            assert_eq!(
+                p.maps.is_some(),
+                s.bump.is_some(),
+                "a bumped scene has maps, an unbumped one none"
+            );
+            assert_eq!(
+                p.raster.samples.len(),
+                (s.image.width * s.image.height) as usize,
+                "one sample slot per pixel"
+            );
+            if let (Some(m), Some(b)) = (&p.maps, &s.bump) {
+                assert_eq!(m.normal[0].size, b.map_size as usize, "map size");
+                for t in &m.normal[0].texels {
+                    let len = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+                    assert!(
+                        t.iter().all(|x| x.is_finite()) && len <= 1.0 + 1e-9,
+                        "a level-0 normal texel {t:?} is not a unit (or zero) vector"
+                    );
+                }
+            }
+        }
+        Err(scene::render::RenderError::Scene(scene::SceneError::Invalid { key, .. }))
+            if key == "light.position" => {}
+        Err(e) => panic!("a small valid scene failed to prepare: {e}\n{text}"),
+    }
 }
 
 /// Bit `i` of the input stream, little-endian within bytes.
