@@ -502,6 +502,81 @@ pub struct AreaOpts<'a> {
     pub series: Vec<i64>,
     /// The config file, for the width series.
     pub config_path: &'a Path,
+    /// Cross-check the stitched timing against flattened synthesis.
+    pub flat_check: bool,
+}
+
+/// How far the stitched per-block timing may lie from flattened synthesis.
+pub const FLAT_AGREEMENT: f64 = 0.10;
+
+/// One unit's stitched critical path against the flattened unit's ABC `stime`.
+#[derive(serde::Serialize, Clone, Debug)]
+pub struct FlatCheck {
+    pub unit: Unit,
+    pub stitched_ps: f64,
+    pub stitched_cells: u64,
+    pub flat_ps: f64,
+    pub flat_ge: f64,
+}
+
+impl FlatCheck {
+    pub fn ratio(&self) -> f64 {
+        self.stitched_ps / self.flat_ps.max(1e-9)
+    }
+    pub fn agrees(&self) -> bool {
+        (self.ratio() - 1.0).abs() <= FLAT_AGREEMENT
+    }
+}
+
+/// Synthesize every unit of a run whole and flattened, two at a time.
+pub fn flat_checks(run: &AreaRun, work: &Path) -> Result<Vec<FlatCheck>> {
+    let lib = rtlgen::synth::default_liberty();
+    let results: Vec<Result<FlatCheck>> = std::thread::scope(|s| {
+        let handles: Vec<_> = run
+            .built
+            .iter()
+            .zip(&run.areas)
+            .map(|(u, a)| {
+                let lib = &lib;
+                s.spawn(move || -> Result<FlatCheck> {
+                    let c = area::flat_synthesis(u, lib, &work.join(format!("flat_{}", a.unit)))?;
+                    Ok(FlatCheck {
+                        unit: a.unit,
+                        stitched_ps: a.timing.critical.delay_ps,
+                        stitched_cells: a.timing.critical.cells,
+                        flat_ps: c.delay_ps,
+                        flat_ge: c.area_ge,
+                    })
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("flat synthesis thread"))
+            .collect()
+    });
+    results.into_iter().collect()
+}
+
+fn flat_markdown(checks: &[FlatCheck]) -> String {
+    let mut o = String::from(
+        "## Stitched timing against flattened synthesis\n\nEach unit synthesized whole, flattened, with the same ABC script; its `stime` critical path\n\
+         beside the per-block netlists stitched through the hierarchy.\n\n\
+         | unit | stitched ps | cells | flattened ps | ratio | flattened GE |\n|---|---:|---:|---:|---:|---:|\n",
+    );
+    for c in checks {
+        let _ = writeln!(
+            o,
+            "| {} | {:.0} | {} | {:.0} | {:.3} | {:.0} |",
+            c.unit,
+            c.stitched_ps,
+            c.stitched_cells,
+            c.flat_ps,
+            c.ratio(),
+            c.flat_ge
+        );
+    }
+    o
 }
 
 pub fn cmd_area(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
@@ -524,7 +599,12 @@ pub fn cmd_area(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
         }
         None => None,
     };
-    let bad = checks.iter().flatten().find(|c| c.failed > 0).map(|c| {
+    let flat = if o.flat_check {
+        Some(flat_checks(&run, o.work)?)
+    } else {
+        None
+    };
+    let mut bad = checks.iter().flatten().find(|c| c.failed > 0).map(|c| {
         format!(
             "gate-level {} in {}: {} of {} vectors mismatched; first: {}\n  reproduce: {}",
             c.unit,
@@ -546,9 +626,35 @@ pub fn cmd_area(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
                 text += "\n";
                 text += &gate_markdown(c);
             }
+            if let (Some(f), "md") = (&flat, o.format) {
+                text += "\n";
+                text += &flat_markdown(f);
+            }
             crate::print_out(&text);
         }
         Some(path) => write_report(&run, checks.as_deref(), path, o)?,
+    }
+    if let Some(f) = flat.iter().flatten().find(|f| !f.agrees()) {
+        bad.get_or_insert(format!(
+            "{}: the stitched critical path ({:.0} ps) and flattened synthesis ({:.0} ps) differ by more than {:.0}%",
+            f.unit,
+            f.stitched_ps,
+            f.flat_ps,
+            FLAT_AGREEMENT * 100.0
+        ));
+    }
+    // A clock target that Yosys's netlists miss by more than the delay model's tolerance.
+    if let Some((a, t)) = run
+        .areas
+        .iter()
+        .find_map(|a| a.misses_clock().map(|t| (a, t)))
+    {
+        bad.get_or_insert(format!(
+            "{}: the mapped netlists run at {t:.0} ps a stage, slower than the pipeline.clock_ps target of {} ps by more than the delay model's {:.0}% tolerance",
+            a.unit,
+            a.clock_ps.unwrap_or(0),
+            rtlgen::delay::TOLERANCE * 100.0
+        ));
     }
     if let Some(b) = bad {
         bail!(b);

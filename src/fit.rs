@@ -31,6 +31,9 @@ pub struct FitOpts<'a> {
     /// Fit this unit instead of the one the scenes imply (classic, for a comparison at
     /// the same bound).
     pub unit: Option<Unit>,
+    /// A clock target the fitted config must also meet (`pipeline.clock_ps`): every
+    /// trial is pipelined for it, and its registers count in its GE.
+    pub clock_ps: Option<u32>,
 }
 
 /// How one config does on the scenes: worst max LSB, worst PSNR.
@@ -340,6 +343,14 @@ pub struct FitResult {
     pub labelled: Vec<NodeRange>,
     /// The config keys narrowed, with their base values.
     pub narrowed: Vec<(String, String)>,
+    /// The clock target, the fitted unit's register stages and the delay model's stage
+    /// delay for it (ps, clock-to-Q included).
+    #[serde(default)]
+    pub clock_ps: Option<u32>,
+    #[serde(default)]
+    pub latency: u32,
+    #[serde(default)]
+    pub model_stage_ps: f64,
 }
 
 pub fn run(o: &FitOpts) -> Result<FitResult> {
@@ -438,6 +449,12 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     ];
     if specular && base_cfg.specular.is_some() {
         start.push(("specular.max_exponent".into(), exp_cap.to_string()));
+    }
+    if let Some(c) = o.clock_ps {
+        start.push(("pipeline.clock_ps".into(), c.to_string()));
+        if base_text.contains("\nstages") {
+            start.push(("pipeline.stages".into(), "none".into()));
+        }
     }
     let mut text = crate::sweep::point_text(&base_text, &start)?;
     let parse = |t: &str| config::parse_with(t, "fit", "fitted", crate::limits());
@@ -718,7 +735,12 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     }
     hwmodel::outfile::write_atomic(o.out, text.as_bytes())
         .with_context(|| format!("writing {}", o.out.display()))?;
+    let net = rtlgen::ir::Netlist::build(&cfg, unit)?;
+    let sched = rtlgen::pipeline::schedule(&cfg, &net)?;
     Ok(FitResult {
+        clock_ps: o.clock_ps,
+        latency: sched.latency,
+        model_stage_ps: sched.stage_delay_ps,
         scenes: names,
         config: o.out.display().to_string(),
         config_hash: cfg.hash(),
@@ -755,6 +777,13 @@ pub fn summary(o: &FitOpts, r: &FitResult) -> String {
         r.trials,
         r.rtl_vectors
     );
+    if let Some(c) = r.clock_ps {
+        let _ = writeln!(
+            s,
+            "pipelined for a {c} ps clock: {} register stage(s), {:.0} ps a stage by the delay model (`bumpmux area` measures it on Yosys's netlists)",
+            r.latency, r.model_stage_ps
+        );
+    }
     s += &ranges_markdown(r);
     s
 }

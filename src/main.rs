@@ -214,6 +214,11 @@ enum Cmd {
         /// Vector widths of the report's width series (14 is configs/default.toml).
         #[arg(long, value_delimiter = ',', default_value = "8,10,12,14,16")]
         series: Vec<i64>,
+        /// Also synthesize each unit whole and flattened (ABC across block boundaries) and
+        /// compare its ABC `stime` critical path with the stitched per-block timing; exits
+        /// non-zero when they differ by more than 10%. Takes a minute or more per unit.
+        #[arg(long)]
+        flat_check: bool,
     },
     /// Formally prove a block's mapped netlist equal to its RTL.
     ///
@@ -291,6 +296,10 @@ enum Cmd {
         /// netlist in Verilator (0: never).
         #[arg(long, default_value_t = 100)]
         gate_every: u64,
+        /// Also run at gate level, for each texture filter, specular method and
+        /// normalizer method the gate-level set misses, the smallest config that has it.
+        #[arg(long)]
+        gate_cover: bool,
         /// Model against interpreter only; no simulator or synthesis.
         #[arg(long)]
         no_sim: bool,
@@ -414,6 +423,11 @@ enum Cmd {
         /// at the same bound, for a comparison at equal error.
         #[arg(long)]
         unit: Option<Unit>,
+        /// Also meet this clock target (ps, the cell library's delay unit): every trial is
+        /// pipelined for it, registers inside blocks included, and its registers count in
+        /// its GE; a speed-for-accuracy fit.
+        #[arg(long, value_name = "PS")]
+        clock_ps: Option<u32>,
         /// Also write the result (GE, saving, error, measured ranges) as JSON.
         #[arg(long, value_name = "FILE.json")]
         json: Option<PathBuf>,
@@ -468,6 +482,7 @@ enum Cmd {
 
 fn load(path: &Path) -> Result<Resolved> {
     let cfg = config::load_with(path, limits())?;
+    check_pipeline(&cfg, path)?;
     if !allow_large() {
         for &unit in &cfg.units {
             let ge = unit_ge(&cfg, unit)?;
@@ -484,6 +499,25 @@ fn load(path: &Path) -> Result<Resolved> {
         }
     }
     Ok(cfg)
+}
+
+/// Refuse a `[pipeline]` section no unit can meet, naming the key and its line.
+fn check_pipeline(cfg: &Resolved, path: &Path) -> Result<()> {
+    for &unit in &cfg.units {
+        let net = rtlgen::ir::Netlist::build(cfg, unit)?;
+        if let Err(e) = rtlgen::pipeline::schedule(cfg, &net) {
+            let key = match e {
+                rtlgen::pipeline::PipelineError::OpTooSlow { .. } => "pipeline.clock_ps",
+                rtlgen::pipeline::PipelineError::Contradiction { .. } => "pipeline.stages",
+            };
+            let text = std::fs::read_to_string(path).unwrap_or_default();
+            let line = config::key_line(&text, key)
+                .map(|l| l.to_string())
+                .unwrap_or_else(|| "?".into());
+            anyhow::bail!("{}:{line}: key `{key}`: {e}", path.display());
+        }
+    }
+    Ok(())
 }
 
 fn config_arg(pos: &Option<PathBuf>, flag: &Option<PathBuf>) -> Result<PathBuf> {
@@ -692,6 +726,7 @@ fn main() {
             gate_level,
             report,
             series,
+            flat_check,
         } => config_arg(config_pos, config).and_then(|c| {
             let cfg = load(&c)?;
             let units = if units.is_empty() {
@@ -707,6 +742,7 @@ fn main() {
                 report: report.clone(),
                 series: series.clone(),
                 config_path: &c,
+                flat_check: *flat_check,
             };
             area::cmd_area(&cfg, &units, &opts)
         }),
@@ -725,6 +761,7 @@ fn main() {
             jobs,
             icarus_every,
             gate_every,
+            gate_cover,
             no_sim,
             work,
             keep,
@@ -739,6 +776,7 @@ fn main() {
                 jobs: *jobs,
                 icarus_every: *icarus_every,
                 gate_every: *gate_every,
+                gate_cover: *gate_cover,
                 no_sim: *no_sim,
                 work: work.clone(),
                 keep: *keep,
@@ -814,8 +852,10 @@ fn main() {
             out,
             unit,
             json,
+            clock_ps,
         } => {
             let o = fit::FitOpts {
+                clock_ps: *clock_ps,
                 scenes: scene,
                 base,
                 max_lsb: *max_lsb,

@@ -27,6 +27,10 @@ pub struct SoakOpts {
     pub icarus_every: u64,
     /// Synthesis plus gate-level Verilator on every k-th config (0: never).
     pub gate_every: u64,
+    /// Also synthesize and run at gate level, for every texture filter, specular method
+    /// and normalizer method that the gate-level set would otherwise miss, the smallest
+    /// config of the soak (or of the next 200 of its stream) that has it.
+    pub gate_cover: bool,
     /// Skip the simulators: model against interpreter only.
     pub no_sim: bool,
     pub work: PathBuf,
@@ -46,6 +50,7 @@ struct ConfigResult {
     verilator_vectors: u64,
     icarus_vectors: u64,
     gate_vectors: u64,
+    gate_methods: Vec<String>,
     failures: Vec<String>,
 }
 
@@ -64,17 +69,105 @@ pub struct SoakSummary {
     pub icarus_vectors: u64,
     pub gate_configs: u64,
     pub gate_vectors: u64,
+    /// The methods whose blocks were synthesized and run at gate level, and those the
+    /// soak had no config for.
+    pub gate_coverage: Vec<String>,
+    pub gate_uncovered: Vec<String>,
     pub disagreements: Vec<String>,
     pub tools: Vec<String>,
     pub seconds: f64,
 }
 
 /// Config `k` of a soak with `seed`: its own random stream, so any one config can be
-/// regenerated alone.
+/// regenerated alone. A config whose `[pipeline]` clock target no unit can meet is
+/// drawn again from the same stream.
 pub fn soak_config(seed: u64, k: u64) -> (String, Resolved) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(k);
-    random_valid(&mut rng, &format!("soak{k:05}"))
+    loop {
+        let (text, cfg) = random_valid(&mut rng, &format!("soak{k:05}"));
+        let schedulable = cfg.units.iter().all(|&u| {
+            rtlgen::ir::Netlist::build(&cfg, u)
+                .ok()
+                .is_some_and(|net| rtlgen::pipeline::schedule(&cfg, &net).is_ok())
+        });
+        if schedulable {
+            return (text, cfg);
+        }
+    }
+}
+
+/// The unit config `k` simulates (they rotate through the config's units).
+fn sim_unit(cfg: &Resolved, k: u64) -> hwmodel::Unit {
+    cfg.units[(k as usize) % cfg.units.len()]
+}
+
+/// The methods a unit's gate-level run exercises.
+fn methods(cfg: &Resolved, unit: hwmodel::Unit) -> Vec<String> {
+    let mut m = vec![format!("normalizer {:?}", cfg.normalizer.method).to_lowercase()];
+    if let Some(s) = &cfg.specular {
+        m.push(format!("specular {:?}", s.method).to_lowercase());
+    }
+    if unit != hwmodel::Unit::Phong {
+        m.push(format!("filter {:?}", cfg.texture.filter).to_lowercase());
+    }
+    m
+}
+
+/// Every method a gate-level run should cover.
+const ALL_METHODS: [&str; 7] = [
+    "filter nearest",
+    "filter bilinear",
+    "filter trilinear",
+    "specular squaring",
+    "specular logexp",
+    "normalizer newton",
+    "normalizer linear",
+];
+
+/// The configs to synthesize: every `gate_every`-th, plus with `gate_cover` the smallest
+/// config (by analytic GE) for each method the others miss. Returns the set and the
+/// methods no config in reach has.
+fn gate_plan(o: &SoakOpts) -> (std::collections::BTreeSet<u64>, Vec<String>) {
+    let range = o.first..o.first + o.configs;
+    let mut set: std::collections::BTreeSet<u64> = range
+        .clone()
+        .filter(|k| o.gate_every > 0 && k.is_multiple_of(o.gate_every))
+        .collect();
+    if !o.gate_cover {
+        return (set, Vec::new());
+    }
+    let candidates: Vec<(u64, Vec<String>, f64)> = (o.first..o.first + o.configs + 200)
+        .map(|k| {
+            let (_, cfg) = soak_config(o.seed, k);
+            let u = sim_unit(&cfg, k);
+            let ge = crate::unit_ge(&cfg, u).unwrap_or(f64::INFINITY);
+            (k, methods(&cfg, u), ge)
+        })
+        .collect();
+    let mut covered: std::collections::BTreeSet<String> = candidates
+        .iter()
+        .filter(|(k, _, _)| set.contains(k))
+        .flat_map(|(_, m, _)| m.iter().cloned())
+        .collect();
+    let mut missing = Vec::new();
+    for want in ALL_METHODS {
+        if covered.contains(want) {
+            continue;
+        }
+        match candidates
+            .iter()
+            .filter(|(_, m, _)| m.iter().any(|x| x == want))
+            .min_by(|a, b| a.2.total_cmp(&b.2))
+        {
+            Some((k, m, _)) => {
+                set.insert(*k);
+                covered.extend(m.iter().cloned());
+            }
+            None => missing.push(want.to_string()),
+        }
+    }
+    (set, missing)
 }
 
 fn reproduce(o: &SoakOpts, k: u64) -> String {
@@ -138,7 +231,7 @@ fn corrupt_expected(path: &Path) -> Result<()> {
     Ok(())
 }
 
-fn soak_one(o: &SoakOpts, k: u64) -> ConfigResult {
+fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
     let mut res = ConfigResult {
         index: k,
         ..Default::default()
@@ -149,8 +242,7 @@ fn soak_one(o: &SoakOpts, k: u64) -> ConfigResult {
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         hwmodel::outfile::write_atomic(&dir.join("config.toml"), text.as_bytes())
             .with_context(|| format!("writing {}", dir.display()))?;
-        // The simulated unit rotates through the config's units.
-        let sim_unit = cfg.units[(k as usize) % cfg.units.len()];
+        let sim_unit = sim_unit(&cfg, k);
         for &unit in &cfg.units {
             res.units.push(unit.name().to_string());
             let u = flow::build(&cfg, unit)?;
@@ -180,7 +272,7 @@ fn soak_one(o: &SoakOpts, k: u64) -> ConfigResult {
                     None => res.icarus_vectors += layout.vectors,
                 }
             }
-            if o.gate_every > 0 && k.is_multiple_of(o.gate_every) {
+            if gate {
                 let lib = rtlgen::synth::default_liberty();
                 let areas = rtlgen::area::units_area(&[&u], &lib, &w.join("synth"))?;
                 let checks = rtlgen::gates::verify_gate_level(
@@ -203,6 +295,7 @@ fn soak_one(o: &SoakOpts, k: u64) -> ConfigResult {
                         ));
                     } else {
                         res.gate_vectors += c.vectors;
+                        res.gate_methods = methods(&cfg, unit);
                     }
                 }
             }
@@ -241,7 +334,7 @@ pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
         if o.icarus_every > 0 {
             need.extend([Tool::Iverilog, Tool::Vvp]);
         }
-        if o.gate_every > 0 {
+        if o.gate_every > 0 || o.gate_cover {
             need.push(Tool::Yosys);
         }
         for t in need {
@@ -268,11 +361,22 @@ pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
         .num_threads(o.jobs.max(1))
         .build()
         .context("starting the worker threads")?;
+    let (gate_set, uncovered) = gate_plan(o);
+    // Configs past the soak's range that the method coverage brought in.
+    let extra: Vec<u64> = gate_set
+        .iter()
+        .copied()
+        .filter(|&k| k >= o.first + o.configs)
+        .collect();
+    let all: Vec<u64> = (o.first..o.first + o.configs)
+        .chain(extra.iter().copied())
+        .collect();
+    let total = all.len() as u64;
+    pb.set_length(total);
     let results: Vec<ConfigResult> = pool.install(|| {
-        (o.first..o.first + o.configs)
-            .into_par_iter()
-            .map(|k| {
-                let r = soak_one(o, k);
+        all.par_iter()
+            .map(|&k| {
+                let r = soak_one(o, k, gate_set.contains(&k));
                 if !r.failures.is_empty() {
                     let mut n = failures.lock().expect("count");
                     *n += r.failures.len();
@@ -285,14 +389,13 @@ pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
                 }
                 pb.inc(1);
                 let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                if !tty && (n * 20 / o.configs) != ((n - 1) * 20 / o.configs) {
+                if !tty && (n * 20 / total) != ((n - 1) * 20 / total) {
                     let t = start.elapsed().as_secs_f64();
                     eprintln!(
-                        "soak: {n}/{} configs, {} disagreements, {:.0} s, eta {:.0} s",
-                        o.configs,
+                        "soak: {n}/{total} configs, {} disagreements, {:.0} s, eta {:.0} s",
                         failures.lock().expect("count"),
                         t,
-                        t / n as f64 * (o.configs - n) as f64
+                        t / n as f64 * (total - n) as f64
                     );
                 }
                 r
@@ -303,8 +406,9 @@ pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
     let mut s = SoakSummary {
         seed: o.seed,
         first: o.first,
-        configs: o.configs,
+        configs: total,
         vectors_per_config: o.vectors,
+        gate_uncovered: uncovered,
         tools,
         ..Default::default()
     };
@@ -317,6 +421,11 @@ pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
         s.icarus_configs += (r.icarus_vectors > 0) as u64;
         s.gate_vectors += r.gate_vectors;
         s.gate_configs += (r.gate_vectors > 0) as u64;
+        for m in &r.gate_methods {
+            if !s.gate_coverage.contains(m) {
+                s.gate_coverage.push(m.clone());
+            }
+        }
         s.disagreements.extend(r.failures.iter().cloned());
     }
     s.seconds = start.elapsed().as_secs_f64();
@@ -354,5 +463,16 @@ pub fn print(s: &SoakSummary) {
         s.gate_configs,
         s.disagreements.len()
     );
+    if !s.gate_coverage.is_empty() {
+        let mut c = s.gate_coverage.clone();
+        c.sort();
+        t += &format!("  methods run at gate level: {}\n", c.join(", "));
+    }
+    if !s.gate_uncovered.is_empty() {
+        t += &format!(
+            "  methods no config of the soak had: {}\n",
+            s.gate_uncovered.join(", ")
+        );
+    }
     crate::print_out(&t);
 }

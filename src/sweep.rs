@@ -162,6 +162,11 @@ pub fn point_text(base: &str, settings: &[(String, String)]) -> Result<String> {
         let t = item
             .as_table_like_mut()
             .with_context(|| format!("--vary `{key}`: its parent is not a table"))?;
+        // `pipeline.clock_ps=0` (or `none`) is the unpipelined point of a clock axis.
+        if key.starts_with("pipeline.") && (v == "0" && key == "pipeline.clock_ps" || v == "none") {
+            t.remove(last);
+            continue;
+        }
         t.insert(last, toml_edit::Item::Value(toml_value(v)));
     }
     if let Some((_, m)) = settings.iter().find(|(k, _)| k == "specular.method") {
@@ -239,9 +244,14 @@ pub struct SceneError {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct UnitPoint {
     pub unit: String,
-    /// Gate equivalents and depth in gate levels, from `area_source`.
+    /// Gate equivalents, and the cells on the unit's critical path, from `area_source`.
     pub ge: f64,
     pub depth: u64,
+    /// The clock the unit runs at (ps): its critical path across the hierarchy, or its
+    /// achieved stage delay when pipelined, clock-to-Q included; from Yosys's netlists,
+    /// or the delay model with `--analytic`.
+    #[serde(default)]
+    pub delay_ps: f64,
     pub area_source: String,
     pub analytic_ge: f64,
     pub latency: u32,
@@ -334,10 +344,10 @@ fn measure(o: &SweepOpts, cfg: &Resolved, work: &Path) -> Result<Vec<UnitPoint>>
         .collect::<Result<_, _>>()?;
     let mut out = Vec::new();
     for (k, (&unit, u)) in units.iter().zip(&built).enumerate() {
-        let analytic: f64 = rtlgen::analytic::unit_ge(&u.net);
-        let (ge, depth, source) = match &areas {
-            Some(a) => (a[k].area_ge, a[k].depth, "yosys"),
-            None => (analytic, 0, "analytic"),
+        let analytic: f64 = rtlgen::analytic::pipelined_unit_ge(&u.net, &u.rtl.schedule);
+        let (ge, depth, delay_ps, source) = match &areas {
+            Some(a) => (a[k].area_ge, a[k].depth, a[k].timing.stage_ps, "yosys"),
+            None => (analytic, 0, u.rtl.schedule.stage_delay_ps, "analytic"),
         };
         // Vector-level error: the extremes plus random vectors against the f64 reference.
         let mut model = vectors::Model::new(cfg, unit);
@@ -372,6 +382,7 @@ fn measure(o: &SweepOpts, cfg: &Resolved, work: &Path) -> Result<Vec<UnitPoint>>
             unit: unit.name().to_string(),
             ge,
             depth,
+            delay_ps,
             area_source: source.to_string(),
             analytic_ge: analytic,
             latency: u.rtl.latency,
@@ -541,7 +552,7 @@ pub fn csv(pts: &[Point]) -> String {
     for k in &keys {
         let _ = write!(o, "{k},");
     }
-    o += "config_hash,unit,ge,depth,area_source,analytic_ge,latency,vectors,max_lsb,mean_lsb,exact_pct,model_vs_f32";
+    o += "config_hash,unit,ge,depth,delay_ps,area_source,analytic_ge,latency,vectors,max_lsb,mean_lsb,exact_pct,model_vs_f32";
     for s in &scenes {
         let _ = write!(o, ",{s}_psnr_db,{s}_max_lsb,{s}_max_angle_deg");
     }
@@ -557,7 +568,7 @@ pub fn csv(pts: &[Point]) -> String {
         if let Some(e) = &p.invalid {
             let _ = writeln!(
                 o,
-                "{head},,,,,,,,,,,{}\"{}\"",
+                "{head},,,,,,,,,,,,{}\"{}\"",
                 ",,,".repeat(scenes.len()),
                 e.replace('"', "'").replace('\n', " ")
             );
@@ -566,11 +577,12 @@ pub fn csv(pts: &[Point]) -> String {
         for u in &p.units {
             let _ = write!(
                 o,
-                "{head}{},{},{:.1},{},{},{:.1},{},{},{},{:.4},{:.2},{:.4}",
+                "{head}{},{},{:.1},{},{:.0},{},{:.1},{},{},{},{:.4},{:.2},{:.4}",
                 p.config_hash,
                 u.unit,
                 u.ge,
                 u.depth,
+                u.delay_ps,
                 u.area_source,
                 u.analytic_ge,
                 u.latency,
@@ -602,7 +614,7 @@ impl ParetoChart {
         let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
         for p in pts {
             for u in &p.units {
-                let x = if by_depth { u.depth as f64 } else { u.ge };
+                let x = if by_depth { u.delay_ps } else { u.ge };
                 let y = u.mean_lsb.max(1e-4);
                 match series.iter_mut().find(|(n, _)| *n == u.unit) {
                     Some((_, v)) => v.push((x, y)),
@@ -614,7 +626,7 @@ impl ParetoChart {
             bail!("no valid point to plot");
         }
         let title = if by_depth {
-            "mean error vs depth, Pareto front per unit"
+            "mean error vs clock period, Pareto front per unit"
         } else {
             "mean error vs area, Pareto front per unit"
         };
@@ -659,7 +671,7 @@ impl crate::plot::Figure for ParetoChart {
             .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
         root.fill(&WHITE).map_err(err)?;
         let xlabel = if self.by_depth {
-            "depth (gate levels, deepest block)"
+            "clock period (ps: critical path, or achieved stage delay)"
         } else {
             "area (GE)"
         };
@@ -739,8 +751,8 @@ pub fn write_results(pts: &[Point], out: &Path) -> Result<()> {
     w("points.csv", csv(pts).as_bytes())?;
     if pts.iter().any(|p| !p.units.is_empty()) {
         let mut charts = vec![("pareto-ge", ParetoChart::new(pts, false)?)];
-        if pts.iter().flat_map(|p| &p.units).any(|u| u.depth > 0) {
-            charts.push(("pareto-depth", ParetoChart::new(pts, true)?));
+        if pts.iter().flat_map(|p| &p.units).any(|u| u.delay_ps > 0.0) {
+            charts.push(("pareto-delay", ParetoChart::new(pts, true)?));
         }
         for (name, c) in charts {
             w(&format!("{name}.svg"), crate::plot::svg(&c)?.as_bytes())?;
@@ -797,14 +809,14 @@ pub fn merge(inputs: &[PathBuf]) -> Result<Vec<Point>> {
 }
 
 pub fn print(pts: &[Point]) {
-    let mut o = String::from("| point | settings | unit | GE | depth | latency | max LSB | mean LSB | exact % |\n|---:|---|---|---:|---:|---:|---:|---:|---:|\n");
+    let mut o = String::from("| point | settings | unit | GE | depth | clock ps | latency | max LSB | mean LSB | exact % |\n|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for p in pts {
         let set: Vec<String> = p.settings.iter().map(|(k, v)| format!("{k}={v}")).collect();
         if let Some(e) = &p.invalid {
             let first = e.lines().next().unwrap_or("");
             let _ = writeln!(
                 o,
-                "| {} | {} | refused | {first} | | | | | |",
+                "| {} | {} | refused | {first} | | | | | | |",
                 p.index,
                 set.join(" ")
             );
@@ -813,12 +825,13 @@ pub fn print(pts: &[Point]) {
         for u in &p.units {
             let _ = writeln!(
                 o,
-                "| {} | {} | {} | {:.0} | {} | {} | {} | {:.4} | {:.2} |",
+                "| {} | {} | {} | {:.0} | {} | {:.0} | {} | {} | {:.4} | {:.2} |",
                 p.index,
                 set.join(" "),
                 u.unit,
                 u.ge,
                 u.depth,
+                u.delay_ps,
                 u.latency,
                 u.max_lsb,
                 u.mean_lsb,

@@ -218,9 +218,9 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
         )?;
     }
     writeln!(o)?;
-    for (name, by_depth) in [("pareto-ge", false), ("pareto-depth", true)] {
+    for (name, by_depth) in [("pareto-ge", false), ("pareto-delay", true)] {
         let chart = ParetoChart::new(&pts, by_depth)?.titled(if by_depth {
-            "width series: vector mean error vs depth"
+            "width series: vector mean error vs clock period"
         } else {
             "width series: vector mean error vs area"
         });

@@ -201,7 +201,7 @@ fn sweep_with_yosys_reports_area_and_depth() {
             "--base",
             "configs/minimal.toml",
             "--vary",
-            "rsqrt.newton=0|1",
+            "rsqrt.newton=0|1,pipeline.clock_ps=0|1500",
             "--units",
             "proposed",
             "-n",
@@ -210,7 +210,9 @@ fn sweep_with_yosys_reports_area_and_depth() {
         dir.path(),
     );
     let pts = points(dir.path());
-    for p in pts.as_array().unwrap() {
+    let pts = pts.as_array().unwrap();
+    assert_eq!(pts.len(), 4);
+    for p in pts {
         let u = &p["units"][0];
         assert_eq!(u["area_source"], "yosys");
         assert!(u["depth"].as_u64().unwrap() > 5, "{u}");
@@ -218,7 +220,28 @@ fn sweep_with_yosys_reports_area_and_depth() {
         let r = u["ge"].as_f64().unwrap() / u["analytic_ge"].as_f64().unwrap();
         assert!((0.5..2.0).contains(&r), "{u}");
     }
-    assert!(dir.path().join("pareto-depth.svg").exists());
+    // The clock axis: the pipelined point of each newton setting has registers and runs
+    // at a faster clock, near its target, than the unpipelined one.
+    let at = |newton: &str, clock: &str| {
+        pts.iter()
+            .find(|p| p["settings"][0][1] == newton && p["settings"][1][1] == clock)
+            .map(|p| p["units"][0].clone())
+            .unwrap()
+    };
+    for newton in ["0", "1"] {
+        let (flat, piped) = (at(newton, "0"), at(newton, "1500"));
+        assert_eq!(flat["latency"], 0, "{flat}");
+        assert!(piped["latency"].as_u64().unwrap() >= 1, "{piped}");
+        let (d0, d1) = (
+            flat["delay_ps"].as_f64().unwrap(),
+            piped["delay_ps"].as_f64().unwrap(),
+        );
+        assert!(
+            d1 < d0 && d1 <= 1500.0 * 1.2,
+            "unpipelined {d0} ps, pipelined {d1} ps"
+        );
+    }
+    assert!(dir.path().join("pareto-delay.svg").exists());
 }
 
 #[test]

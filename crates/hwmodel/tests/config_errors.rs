@@ -158,13 +158,19 @@ const CASES: &[(&str, &str, &[&str], &str)] = &[
         "interp_bits = 4",
     ),
     (
-        "stages = 0",
-        "stages = 2\ntarget_depth = 10",
-        &["pipeline.target_depth", "not both"],
+        "# clock_ps = 3500",
+        "clock_ps = 5",
+        &["pipeline.clock_ps", "outside 16..=10000000"],
+        "clock_ps = 5",
+    ),
+    (
+        "# clock_ps = 3500",
+        "target_depth = 40",
+        &["unknown field `target_depth`", "clock_ps"],
         "target_depth",
     ),
     (
-        "stages = 0",
+        "# stages = 4",
         "stages = 65",
         &["pipeline.stages"],
         "stages = 65",

@@ -46,20 +46,35 @@ const INC_PS: f64 = 13.0;
 const SAT_PS: f64 = 34.0;
 const SAT_ONLY_PS: f64 = 60.0;
 const MUX_PS: f64 = 38.0;
+/// The share of a multiplier's delay that a requantization dropping its low bits hides.
+const MUL_REQUANT_OVERLAP: f64 = 0.17;
 /// A multiplier's lowest product bit (an AND and a half adder).
 const MUL_LSB_PS: f64 = 40.0;
 
-/// Multiplier delay to its top bit against the sum of the operand widths, measured
-/// (signed and mixed operands fall on one curve within about 10%).
-const MUL_PS: [(f64, f64); 7] = [
-    (2.0, 40.0),
-    (8.0, 284.0),
-    (16.0, 574.0),
-    (24.0, 720.0),
-    (32.0, 968.0),
-    (40.0, 1104.0),
-    (48.0, 1260.0),
+/// Multiplier delay to its top bit: `A(s) + B(s)·l` for the narrower operand's width
+/// `s` and the wider's `l` (points (s, A, B), measured; an array's rows for `s`, then the
+/// final carry along `l`, which a wider tree shortens).
+const MUL_PS: [(f64, f64, f64); 8] = [
+    (2.0, 2.0, 24.0),
+    (4.0, 165.0, 24.0),
+    (6.0, 330.0, 22.8),
+    (8.0, 388.0, 23.2),
+    (12.0, 610.0, 13.5),
+    (16.0, 698.0, 16.9),
+    (20.0, 804.0, 15.0),
+    (24.0, 942.0, 14.0),
 ];
+
+/// A squarer (`x·x`) against a multiplier of the same widths: Yosys and ABC fold the
+/// symmetric partial products, which pays off at small widths.
+const SQUARE_FACTOR: [(f64, f64); 4] = [(6.0, 0.64), (8.0, 0.93), (12.0, 0.98), (16.0, 0.98)];
+
+fn mul_ps(s: u32, l: u32) -> f64 {
+    let a: Vec<(f64, f64)> = MUL_PS.iter().map(|&(s, a, _)| (s, a)).collect();
+    let b: Vec<(f64, f64)> = MUL_PS.iter().map(|&(s, _, b)| (s, b)).collect();
+    let (s, l) = (s as f64, l as f64);
+    interpolate(&a, s) + interpolate(&b, s).max(8.0) * l
+}
 
 /// Arrival of each bit of a value (ps), least significant first. The model works per
 /// bit because ripple chains overlap: an adder fed by a multiplier starts on the
@@ -156,12 +171,28 @@ pub fn profile(net: &Netlist, id: NodeId, ops: &[&[f64]]) -> Profile {
             if wa.min(wb) <= 1 {
                 return all(t0 + 30.0);
             }
-            let full = interpolate(&MUL_PS, (wa + wb) as f64);
+            let mut full = mul_ps(wa.min(wb), wa.max(wb));
+            if a == b {
+                let w = (wa as f64).clamp(SQUARE_FACTOR[0].0, SQUARE_FACTOR[3].0);
+                full *= interpolate(&SQUARE_FACTOR, w);
+            }
             (0..w)
                 .map(|k| t0 + MUL_LSB_PS + (full - MUL_LSB_PS) * (k + 1) as f64 / w as f64)
                 .collect()
         }
-        Op::Requant(a, q) => requant_profile(ops[0], fmt(a), q),
+        Op::Requant(a, q) => {
+            // A product whose low bits are rounded away: ABC folds the increment into the
+            // multiplier's final adder and restructures it for the top bits alone
+            // (measured: u16.14 · u28.28 to u16.14 takes 1,042 ps, the product alone 1,148).
+            let drops = q.fmt.frac() < fmt(a).frac();
+            if drops && matches!(net.nodes[a].op, Op::Mul(..)) {
+                let early = MUL_REQUANT_OVERLAP * op_delay_ps(net, a);
+                let p: Vec<f64> = ops[0].iter().map(|t| (t - early).max(0.0)).collect();
+                requant_profile(&p, fmt(a), q)
+            } else {
+                requant_profile(ops[0], fmt(a), q)
+            }
+        }
         Op::Lzc(a) => all(top(0) + 10.0 + 12.0 * fmt(a).width() as f64),
         Op::Shl(_, s) | Op::Shr(_, s) => {
             all(top(0).max(top(1)) + 6.0 + 38.0 * fmt(s).width() as f64)
@@ -264,6 +295,14 @@ pub struct Case {
 }
 
 /// Trace a unit of one block that holds `f`'s ops, reading its inputs as ports.
+pub fn one_op_case(
+    name: String,
+    ins: &[Format],
+    f: impl FnOnce(&mut Trace, &[crate::ir::TraceSig]) -> crate::ir::TraceSig,
+) -> Case {
+    one_op(name, ins, f)
+}
+
 fn one_op(
     name: String,
     ins: &[Format],
@@ -293,29 +332,57 @@ pub fn calibration_cases() -> Vec<Case> {
     let s = |w: u32, f: i32| Format::signed(w, f);
     let u = |w: u32, f: i32| Format::unsigned(w, f);
     for w in [4u32, 8, 12, 16, 24, 32] {
-        v.push(one_op(format!("add s{w}+s{w}"), &[s(w, 0), s(w, 0)], |t, i| {
-            t.add(&i[0], &i[1])
-        }));
-        v.push(one_op(format!("sub u{w}-u{w}"), &[u(w, 0), u(w, 0)], |t, i| {
-            t.sub(&i[0], &i[1])
-        }));
-        v.push(one_op(format!("cmp s{w}<s{w}"), &[s(w, 0), s(w, 0)], |t, i| {
-            t.cmp(CmpOp::Lt, &i[0], &i[1])
-        }));
-        v.push(one_op(format!("select {w}"), &[u(1, 0), s(w, 0), s(w, 0)], |t, i| {
-            t.select(&i[0], &i[1], &i[2])
-        }));
+        v.push(one_op(
+            format!("add s{w}+s{w}"),
+            &[s(w, 0), s(w, 0)],
+            |t, i| t.add(&i[0], &i[1]),
+        ));
+        v.push(one_op(
+            format!("sub u{w}-u{w}"),
+            &[u(w, 0), u(w, 0)],
+            |t, i| t.sub(&i[0], &i[1]),
+        ));
+        v.push(one_op(
+            format!("cmp s{w}<s{w}"),
+            &[s(w, 0), s(w, 0)],
+            |t, i| t.cmp(CmpOp::Lt, &i[0], &i[1]),
+        ));
+        v.push(one_op(
+            format!("select {w}"),
+            &[u(1, 0), s(w, 0), s(w, 0)],
+            |t, i| t.select(&i[0], &i[1], &i[2]),
+        ));
         v.push(one_op(format!("lzc u{w}"), &[u(w, 0)], |t, i| t.lzc(&i[0])));
     }
     for w in [4u32, 8, 12, 16, 20, 24] {
-        v.push(one_op(format!("mul s{w}*s{w}"), &[s(w, 0), s(w, 0)], |t, i| {
-            t.mul(&i[0], &i[1])
+        v.push(one_op(
+            format!("mul s{w}*s{w}"),
+            &[s(w, 0), s(w, 0)],
+            |t, i| t.mul(&i[0], &i[1]),
+        ));
+    }
+    for w in [6u32, 8, 12, 16] {
+        v.push(one_op(format!("square u{w}"), &[u(w, 0)], |t, i| {
+            t.mul(&i[0], &i[0])
         }));
     }
-    for (a, b) in [(8u32, 16u32), (12, 24), (4, 20), (16, 32)] {
-        v.push(one_op(format!("mul u{a}*s{b}"), &[u(a, 0), s(b, 0)], |t, i| {
-            t.mul(&i[0], &i[1])
-        }));
+    for (a, b) in [
+        (8u32, 16u32),
+        (12, 24),
+        (4, 20),
+        (16, 32),
+        (3, 9),
+        (4, 10),
+        (4, 16),
+        (6, 12),
+        (2, 12),
+        (6, 24),
+    ] {
+        v.push(one_op(
+            format!("mul u{a}*s{b}"),
+            &[u(a, 0), s(b, 0)],
+            |t, i| t.mul(&i[0], &i[1]),
+        ));
     }
     for (w, to) in [(16u32, 8u32), (24, 12), (32, 16), (48, 24), (20, 16)] {
         for (quant, overflow) in [
@@ -339,12 +406,16 @@ pub fn calibration_cases() -> Vec<Case> {
         }
     }
     for (w, sb) in [(8u32, 3u32), (16, 4), (24, 5), (32, 5), (48, 6)] {
-        v.push(one_op(format!("shl u{w} by u{sb}"), &[u(w, 0), u(sb, 0)], |t, i| {
-            t.shl(&i[0], &i[1])
-        }));
-        v.push(one_op(format!("shr s{w} by u{sb}"), &[s(w, 0), u(sb, 0)], |t, i| {
-            t.shr(&i[0], &i[1])
-        }));
+        v.push(one_op(
+            format!("shl u{w} by u{sb}"),
+            &[u(w, 0), u(sb, 0)],
+            |t, i| t.shl(&i[0], &i[1]),
+        ));
+        v.push(one_op(
+            format!("shr s{w} by u{sb}"),
+            &[s(w, 0), u(sb, 0)],
+            |t, i| t.shr(&i[0], &i[1]),
+        ));
     }
     for (a, dw) in [(4u32, 12u32), (6, 12), (8, 14), (10, 16)] {
         let table = Arc::new(Table::from_fn(
@@ -354,9 +425,122 @@ pub fn calibration_cases() -> Vec<Case> {
             Quant::Rnd,
             |x| 1.0 / (1.0 + x as f64 / (1u64 << a) as f64).sqrt(),
         ));
-        v.push(one_op(format!("lut {a} -> {dw}"), &[u(a, 0)], move |t, i| {
-            t.lut(&i[0], &table)
-        }));
+        v.push(one_op(
+            format!("lut {a} -> {dw}"),
+            &[u(a, 0)],
+            move |t, i| t.lut(&i[0], &table),
+        ));
     }
     v
+}
+
+/// One calibration measurement: the model's delay of a case against ABC's.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Measured {
+    pub name: String,
+    pub model_ps: f64,
+    pub abc_ps: f64,
+}
+
+impl Measured {
+    pub fn ratio(&self) -> f64 {
+        self.model_ps / self.abc_ps.max(1e-9)
+    }
+}
+
+/// Synthesize each case alone (two at a time) and time it with ABC's `stime`, beside the
+/// model's delay for it.
+pub fn measure(
+    cases: &[Case],
+    cfg: &hwmodel::Resolved,
+    liberty: &std::path::Path,
+    work: &std::path::Path,
+) -> Result<Vec<Measured>, crate::synth::SynthError> {
+    let queue = std::sync::Mutex::new((0..cases.len()).collect::<Vec<_>>());
+    let out = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| loop {
+                let Some(k) = queue.lock().expect("queue").pop() else {
+                    break;
+                };
+                let c = &cases[k];
+                let sched = crate::pipeline::Schedule::combinational(&c.net);
+                let rtl = crate::verilog::emit_scheduled(cfg, &c.net, sched.clone());
+                let r = crate::synth::synthesize(
+                    &rtl.files,
+                    &rtl.top,
+                    liberty,
+                    &work.join(format!("case{k:03}")),
+                )
+                .map(|cost| Measured {
+                    name: c.name.clone(),
+                    model_ps: sched.unpipelined_ps,
+                    abc_ps: cost.delay_ps,
+                });
+                out.lock().expect("results").push((k, r));
+            });
+        }
+    });
+    let mut v = out.into_inner().expect("results");
+    v.sort_by_key(|(k, _)| *k);
+    v.into_iter().map(|(_, r)| r).collect()
+}
+
+/// Ops in the chains the blocks are made of, timed together: what the model's
+/// composition (bit arrivals, the rounding that folds into a product) is held to.
+pub fn chain_cases() -> Vec<Case> {
+    let u = |w: u32, f: i32| Format::unsigned(w, f);
+    let s = |w: u32, f: i32| Format::signed(w, f);
+    let rnd = |f: Format| Quantizer::new(f, Quant::Rnd, Overflow::Sat);
+    vec![
+        one_op("u6.5 squared, rounded".into(), &[u(6, 5)], move |t, i| {
+            let m = t.mul(&i[0], &i[0]);
+            t.requant(&m, rnd(u(6, 5)))
+        }),
+        one_op("three squarings of u6.5".into(), &[u(6, 5)], move |t, i| {
+            let mut x = i[0];
+            for _ in 0..3 {
+                let m = t.mul(&x, &x);
+                x = t.requant(&m, rnd(u(6, 5)));
+            }
+            x
+        }),
+        one_op(
+            "u16.14 * u28.28, rounded".into(),
+            &[u(16, 14), u(28, 28)],
+            move |t, i| {
+                let m = t.mul(&i[0], &i[1]);
+                t.requant(&m, rnd(u(16, 14)))
+            },
+        ),
+        one_op(
+            "dot3 s14.12, rounded".into(),
+            &[s(14, 12); 6],
+            move |t, i| {
+                let a = t.mul(&i[0], &i[1]);
+                let b = t.mul(&i[2], &i[3]);
+                let c = t.mul(&i[4], &i[5]);
+                let s1 = t.add(&a, &b);
+                let s2 = t.add(&s1, &c);
+                t.requant(&s2, rnd(s(15, 14)))
+            },
+        ),
+        one_op(
+            "lerp u8.8 by u6.6".into(),
+            &[u(8, 8), u(8, 8), u(6, 6)],
+            move |t, i| {
+                let d = t.sub(&i[1], &i[0]);
+                let m = t.mul(&i[2], &d);
+                let r = t.add(&i[0], &m);
+                t.requant(&r, rnd(s(10, 8)))
+            },
+        ),
+        one_op("cross term s16.14".into(), &[s(16, 14); 4], move |t, i| {
+            let p = t.mul(&i[0], &i[1]);
+            let m = t.mul(&i[2], &i[3]);
+            let d = t.sub(&p, &m);
+            t.requant(&d, rnd(s(20, 14)))
+        }),
+    ]
 }

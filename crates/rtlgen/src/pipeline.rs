@@ -66,6 +66,25 @@ pub struct Schedule {
 }
 
 impl Schedule {
+    /// No registers: every node in stage 0.
+    pub fn combinational(net: &Netlist) -> Schedule {
+        let at: Vec<f64> = arrivals(net).iter().map(|p| latest(p)).collect();
+        let unpipelined_ps = net
+            .outputs
+            .iter()
+            .map(|&(_, id)| at[id])
+            .fold(0.0, f64::max);
+        Schedule {
+            stage: vec![0; net.nodes.len()],
+            stage_free: stage_free(net),
+            latency: 0,
+            clock_ps: None,
+            stage_delay_ps: unpipelined_ps + CLK_TO_Q_PS,
+            arrival_ps: at.iter().map(|a| a + CLK_TO_Q_PS).collect(),
+            unpipelined_ps,
+        }
+    }
+
     /// Register stages each node's value passes through before its last use.
     pub fn chain_length(&self, net: &Netlist, users: &[Vec<NodeId>], id: NodeId) -> u32 {
         if self.stage_free[id] {
@@ -85,9 +104,7 @@ impl Schedule {
     pub fn register_bits(&self, net: &Netlist) -> u64 {
         let users = users(net);
         (0..net.nodes.len())
-            .map(|id| {
-                self.chain_length(net, &users, id) as u64 * net.nodes[id].fmt.width() as u64
-            })
+            .map(|id| self.chain_length(net, &users, id) as u64 * net.nodes[id].fmt.width() as u64)
             .sum()
     }
 }
@@ -172,7 +189,13 @@ fn place_for_clock(net: &Netlist, clock_ps: f64) -> Result<(Vec<u32>, Vec<f64>),
         }
         let regs: Vec<Profile> = operands
             .iter()
-            .map(|&o| if free[o] { at[o].clone() } else { registered(o) })
+            .map(|&o| {
+                if free[o] {
+                    at[o].clone()
+                } else {
+                    registered(o)
+                }
+            })
             .collect();
         let refs: Vec<&[f64]> = regs.iter().map(|p| p.as_slice()).collect();
         let p = profile(net, id, &refs);
@@ -195,7 +218,10 @@ fn latency_of(net: &Netlist, stage: &[u32]) -> u32 {
 
 fn describe(net: &Netlist, id: NodeId, clock_ps: u32) -> PipelineError {
     let n = &net.nodes[id];
-    let node = n.label.clone().unwrap_or_else(|| format!("{} ({})", n.op.name(), n.fmt));
+    let node = n
+        .label
+        .clone()
+        .unwrap_or_else(|| format!("{} ({})", n.op.name(), n.fmt));
     PipelineError::OpTooSlow {
         clock_ps,
         op: n.op.name(),

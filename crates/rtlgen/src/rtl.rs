@@ -93,7 +93,8 @@ impl Rtl {
         self.modules.iter().find(|m| m.name == name)
     }
     pub fn top_module(&self) -> &Module {
-        self.module(&self.top).expect("a unit's RTL has its top module")
+        self.module(&self.top)
+            .expect("a unit's RTL has its top module")
     }
     /// The top module's block instances: (module, instance name without `u_`).
     pub fn instances(&self) -> Vec<(String, String)> {

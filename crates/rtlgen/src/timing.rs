@@ -11,7 +11,6 @@
 use crate::rtl::{Dir, Rtl};
 use std::collections::{BTreeMap, HashMap};
 
-
 #[derive(Debug, thiserror::Error)]
 pub enum TimingError {
     #[error("cannot read the cell library `{path}`")]
@@ -57,13 +56,20 @@ pub fn library(liberty: &std::path::Path) -> Result<BTreeMap<String, CellTiming>
     let unit_ps = match text
         .lines()
         .find_map(|l| l.trim().strip_prefix("time_unit"))
-        .map(|r| r.trim_start_matches([' ', ':']).trim().trim_matches([';', '"']))
-    {
+        .map(|r| {
+            r.trim_start_matches([' ', ':'])
+                .trim()
+                .trim_matches([';', '"'])
+        }) {
         Some("1ns") | None => 1000.0,
         Some("1ps") => 1.0,
         Some("10ps") => 10.0,
         Some("100ps") => 100.0,
-        Some(u) => return Err(bad(format!("time_unit {u} is not one of 1ns, 1ps, 10ps, 100ps"))),
+        Some(u) => {
+            return Err(bad(format!(
+                "time_unit {u} is not one of 1ns, 1ps, 10ps, 100ps"
+            )))
+        }
     };
     let group = |line: &str, name: &str| -> Option<String> {
         let t = line.trim_start();
@@ -426,23 +432,36 @@ pub fn unit_timing(
     let mut reg_starts: Vec<usize> = Vec::new();
     let mut reg_ends: Vec<usize> = Vec::new();
     let top = rtl.top_module();
-    let bits = |name: &str, w: u32| -> Vec<Bit> { (0..w as i64).map(|k| Bit::Net(name.to_string(), k)).collect() };
+    let bits = |name: &str, w: u32| -> Vec<Bit> {
+        (0..w as i64)
+            .map(|k| Bit::Net(name.to_string(), k))
+            .collect()
+    };
     let width_of = |name: &str| -> u32 {
         top.port(name)
             .map(|p| p.width)
-            .or_else(|| top.registers.iter().find(|r| r.name == name).map(|r| r.width))
+            .or_else(|| {
+                top.registers
+                    .iter()
+                    .find(|r| r.name == name)
+                    .map(|r| r.width)
+            })
             .unwrap_or(0)
     };
     let mut parsed: BTreeMap<String, Mapped> = BTreeMap::new();
     for inst in &top.instances {
-        let module = rtl.module(&inst.module).ok_or_else(|| TimingError::Netlist {
-            module: inst.module.clone(),
-            reason: "not a module of this unit".into(),
-        })?;
-        let text = netlists.get(&inst.module).ok_or_else(|| TimingError::Netlist {
-            module: inst.module.clone(),
-            reason: "no mapped netlist".into(),
-        })?;
+        let module = rtl
+            .module(&inst.module)
+            .ok_or_else(|| TimingError::Netlist {
+                module: inst.module.clone(),
+                reason: "not a module of this unit".into(),
+            })?;
+        let text = netlists
+            .get(&inst.module)
+            .ok_or_else(|| TimingError::Netlist {
+                module: inst.module.clone(),
+                reason: "no mapped netlist".into(),
+            })?;
         if !parsed.contains_key(&inst.module) {
             parsed.insert(inst.module.clone(), parse_mapped(&inst.module, text)?);
         }
@@ -588,7 +607,13 @@ pub fn unit_timing(
     };
     let critical = [t.in_to_reg, t.reg_to_reg, t.reg_to_out, t.in_to_out]
         .into_iter()
-        .fold(TimedPath::default(), |a, b| if b.delay_ps > a.delay_ps { b } else { a });
+        .fold(TimedPath::default(), |a, b| {
+            if b.delay_ps > a.delay_ps {
+                b
+            } else {
+                a
+            }
+        });
     // The flip-flops the netlists use (the library's fastest when there are none).
     let used: Vec<f64> = parsed
         .values()

@@ -16,8 +16,8 @@
 use crate::ir::{Netlist, NodeId, Op};
 use crate::lower::{Child, Lowering, Plan, Tap};
 use crate::pipeline::{PipelineError, Schedule};
-pub use crate::rtl::{Rtl, RtlFile};
 use crate::rtl::{Dir, Instance, Module, ModuleKind, Port, Register};
+pub use crate::rtl::{Rtl, RtlFile};
 use hwmodel::datapath::{CmpOp, Quantizer};
 use hwmodel::fixed::{Format, Overflow, Quant};
 use hwmodel::Resolved;
@@ -363,11 +363,7 @@ impl Printer<'_> {
         for (dir, list) in [(Dir::In, &plan.inputs), (Dir::Out, &plan.outputs)] {
             for p in list {
                 let f = net.nodes[p.tap.0].fmt;
-                let d = if dir == Dir::In {
-                    "input "
-                } else {
-                    "output"
-                };
+                let d = if dir == Dir::In { "input " } else { "output" };
                 ports.push((
                     format!("{d} wire {} {}", range(f.width()), p.name),
                     fmt_comment(f),
@@ -392,7 +388,11 @@ impl Printer<'_> {
         text += &body.decl;
         text += &body.logic;
         if !body.regs.is_empty() {
-            let _ = writeln!(text, "    always @(posedge clk) begin\n{}    end", body.regs);
+            let _ = writeln!(
+                text,
+                "    always @(posedge clk) begin\n{}    end",
+                body.regs
+            );
         }
         if !body.unused.is_empty() {
             let _ = writeln!(
@@ -501,18 +501,22 @@ impl Printer<'_> {
             match child {
                 None => {
                     let n = &net.nodes[id];
-                    let base = n
-                        .op
-                        .operands()
-                        .iter()
-                        .map(|&o| lv(&level, &self.low.tap(o, stage[id])))
-                        .max()
-                        .unwrap_or(0);
+                    let base =
+                        n.op.operands()
+                            .iter()
+                            .map(|&o| lv(&level, &self.low.tap(o, stage[id])))
+                            .max()
+                            .unwrap_or(0);
                     level.insert(own_stage(id), base + matches!(n.op, Op::Lut(..)) as usize);
                 }
                 Some(k) => {
                     let c = &plan.children[k];
-                    let l = 1 + c.inputs.iter().map(|p| lv(&level, &p.tap)).max().unwrap_or(0);
+                    let l = 1 + c
+                        .inputs
+                        .iter()
+                        .map(|p| lv(&level, &p.tap))
+                        .max()
+                        .unwrap_or(0);
                     for p in c.outputs.iter().filter(|p| p.tap.0 == id) {
                         level.insert(p.tap, l);
                     }
@@ -530,12 +534,11 @@ impl Printer<'_> {
             has_logic |= !matches!(n.op, Op::Scale(_) | Op::Slice(..));
             let l = lv(&level, &own_stage(id));
             let st = stage[id];
-            let operands: BTreeMap<NodeId, String> = n
-                .op
-                .operands()
-                .into_iter()
-                .map(|a| (a, names[&self.low.tap(a, st)].clone()))
-                .collect();
+            let operands: BTreeMap<NodeId, String> =
+                n.op.operands()
+                    .into_iter()
+                    .map(|a| (a, names[&self.low.tap(a, st)].clone()))
+                    .collect();
             let nm = |a: NodeId| operands[&a].clone();
             let y = names[&own_stage(id)].clone();
             let mut logic = String::new();
@@ -868,7 +871,11 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
         files: Vec::new(),
         modules: Vec::new(),
     };
-    let children: Vec<Child> = net.children(scope).into_iter().map(|c| p.block(c)).collect();
+    let children: Vec<Child> = net
+        .children(scope)
+        .into_iter()
+        .map(|c| p.block(c))
+        .collect();
     let plan = p.low.plan(0, children);
     let mut top = String::new();
     let _ = writeln!(
@@ -885,14 +892,14 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
     );
     let mut ports: Vec<(String, String)> = Vec::new();
     let mut port_data = Vec::new();
-    let mut port = |ports: &mut Vec<(String, String)>, dir: Dir, name: String, f: Option<Format>| {
+    let mut port = |ports: &mut Vec<(String, String)>,
+                    dir: Dir,
+                    name: String,
+                    f: Option<Format>| {
         let d = if dir == Dir::In { "input " } else { "output" };
         let width = f.map(|f| f.width()).unwrap_or(1);
         match f {
-            Some(f) => ports.push((
-                format!("{d} wire {} {name}", range(width)),
-                fmt_comment(f),
-            )),
+            Some(f) => ports.push((format!("{d} wire {} {name}", range(width)), fmt_comment(f))),
             None => ports.push((format!("{d} wire {name}"), String::new())),
         }
         port_data.push(Port { name, dir, width });
@@ -907,7 +914,12 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
     }
     port(&mut ports, Dir::Out, "out_valid".into(), None);
     for (oname, id) in &net.outputs {
-        port(&mut ports, Dir::Out, escape(oname), Some(net.nodes[*id].fmt));
+        port(
+            &mut ports,
+            Dir::Out,
+            escape(oname),
+            Some(net.nodes[*id].fmt),
+        );
     }
     top += &format!("module {unit} ");
     top += &port_list(&ports);
@@ -937,7 +949,11 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
             "    always @(posedge clk) begin\n        if (rst) valid_pipe <= {};\n        else valid_pipe <= {shift};\n    end",
             hex(0, stages)
         );
-        let _ = writeln!(body.logic, "    assign out_valid = valid_pipe[{}];", stages - 1);
+        let _ = writeln!(
+            body.logic,
+            "    assign out_valid = valid_pipe[{}];",
+            stages - 1
+        );
         body.registers.push(Register {
             name: "valid_pipe".into(),
             width: stages,
@@ -945,7 +961,11 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
         });
     }
     if !body.regs.is_empty() {
-        let _ = writeln!(body.logic, "    always @(posedge clk) begin\n{}    end", body.regs);
+        let _ = writeln!(
+            body.logic,
+            "    always @(posedge clk) begin\n{}    end",
+            body.regs
+        );
     }
     top += &body.decl;
     top += &body.logic;
