@@ -1,7 +1,8 @@
 //! The malformed-input corpus, `tests/bad_inputs/`: every config and scene there must be
 //! refused with a non-zero exit, no panic, a message that names the file and carries the
-//! fragment the file records (`# expect: ...` on its second line, or in `<file>.expect`
-//! for files that cannot hold a comment), and no output file left behind.
+//! fragments the file records (`# expect: ...` on its second line, and on the lines right
+//! after it when the reason needs more than one fragment, or in `<file>.expect` for files
+//! that cannot hold a comment), and no output file left behind.
 //!
 //! With `BUMPMUX_CORPUS_REPORT=FILE.md` the test also writes a table of every case and the
 //! first line of its error, which `reports/reliability.md` includes.
@@ -17,7 +18,9 @@ struct Case {
     kind: &'static str,
     file: PathBuf,
     what: String,
+    /// The first fragment; `also` the further ones, all of which must appear.
     expect: String,
+    also: Vec<String>,
 }
 
 fn header(text: &str, tag: &str) -> Option<String> {
@@ -47,11 +50,20 @@ fn cases() -> Vec<Case> {
             let expect = header(&meta, "# expect:")
                 .unwrap_or_else(|| panic!("{} records no `# expect:` line", file.display()));
             let what = header(&meta, "# case:").unwrap_or_default();
+            // Further `# expect:` lines directly after the first.
+            let also = meta
+                .lines()
+                .skip_while(|l| !l.starts_with("# expect:"))
+                .skip(1)
+                .map_while(|l| l.strip_prefix("# expect:"))
+                .map(|x| x.trim().to_string())
+                .collect();
             out.push(Case {
                 kind,
                 file,
                 what,
                 expect,
+                also,
             });
         }
     }
@@ -103,8 +115,10 @@ fn run(case: &Case, work: &Path) -> (String, Vec<String>) {
     {
         bad.push("the message does not name the file".to_string());
     }
-    if !stderr.contains(&case.expect) {
-        bad.push(format!("the message lacks `{}`", case.expect));
+    for e in std::iter::once(&case.expect).chain(&case.also) {
+        if !stderr.contains(e) {
+            bad.push(format!("the message lacks `{e}`"));
+        }
     }
     let left = files_under(&out);
     if !left.is_empty() {

@@ -129,6 +129,12 @@ fn read_png(p: &Path) -> Result<HeightField, SceneError> {
     if !p.exists() {
         return Err(err("no such file".into()));
     }
+    if p.is_dir() {
+        return Err(err("is a directory, not a PNG file".into()));
+    }
+    if std::fs::metadata(p).is_ok_and(|m| m.len() == 0) {
+        return Err(err("is empty (0 bytes), not a PNG file".into()));
+    }
     let img = image::ImageReader::open(p)
         .map_err(|e| err(format!("cannot open: {e}")))?
         .with_guessed_format()
