@@ -135,7 +135,8 @@ fn convergence(o: &mut String, cases: &[Case]) {
                 for (k, f) in FILTERS.iter().enumerate() {
                     let lod = if *f == Filter::Trilinear { 1.5 } else { -1.0 };
                     let c = with_filter(&base, *f);
-                    let e = analytic::map_error(&c, &mp, &s.surface, &h, b, lod, &pts);
+                    let e = analytic::map_error(&c, &mp, &s.surface, &h, b, lod, &pts)
+                        .expect("analytic");
                     rows[k + 1].1.push(e.mean());
                 }
             }
@@ -167,7 +168,11 @@ fn convergence(o: &mut String, cases: &[Case]) {
         let b = s.bump.as_ref().expect("bumped");
         for (k, f) in [Filter::Nearest, Filter::Bilinear].iter().enumerate() {
             let c = with_filter(&base, *f);
-            errs[k].push(analytic::map_error(&c, &mp, &s.surface, &h, b, -1.0, &pts).mean());
+            errs[k].push(
+                analytic::map_error(&c, &mp, &s.surface, &h, b, -1.0, &pts)
+                    .expect("analytic")
+                    .mean(),
+            );
         }
     }
     writeln!(
@@ -221,7 +226,7 @@ fn departures(o: &mut String, cases: &[Case]) {
         let s11 = scene_of(case, Space::Tangent, MapKind::Square, m as u32);
         let (m9, m11) = (build(&s9, &h), build(&s11, &h));
         let b = s9.bump.as_ref().expect("bumped");
-        let scale = analytic::square_scale(&s9.surface, m);
+        let scale = analytic::square_scale(&s9.surface, m).expect("analytic");
         let (mut pred, mut first, mut meas, mut diff, mut own) = (
             Angles::default(),
             Angles::default(),
@@ -242,7 +247,7 @@ fn departures(o: &mut String, cases: &[Case]) {
             let (a, c) = (f.pu.length() / scale, f.pv.length() / scale);
             pu = [pu[0].min(a), pu[1].max(a)];
             pv = [pv[0].min(c), pv[1].max(c)];
-            let p = analytic::eq11_departure(&s9.surface, &h, b, scale, u, v);
+            let p = analytic::eq11_departure(&s9.surface, &h, b, scale, u, v).expect("analytic");
             let t9 = DVec3::from(m9.normal[0].texels[k]);
             let t11 = DVec3::from(m11.normal[0].texels[k]);
             let x = angle_deg(t9, t11);
@@ -252,14 +257,10 @@ fn departures(o: &mut String, cases: &[Case]) {
                 .max(angle_deg(t9, truth.tangent))
                 .max(angle_deg(t11, DVec3::new(-hu / scale, -hv / scale, 1.0)));
             pred.add(p);
-            first.add(analytic::eq11_departure_first_order(
-                &s9.surface,
-                &h,
-                b,
-                scale,
-                u,
-                v,
-            ));
+            first.add(
+                analytic::eq11_departure_first_order(&s9.surface, &h, b, scale, u, v)
+                    .expect("analytic"),
+            );
             meas.add(x);
             diff = diff.max((x - p).abs());
         }
@@ -298,7 +299,7 @@ struct Row {
 
 fn split(p: &render::Prepared, case: &Case, unit: Unit) -> Row {
     let h = HeightField::Waves;
-    let px = analytic::pixels(p, &h, unit, 0);
+    let px = analytic::pixels(p, &h, unit, 0).expect("analytic");
     let w = case.window;
     let inside = |q: &&analytic::Pixel| {
         q.uv[0] >= w[0][0] && q.uv[0] <= w[0][1] && q.uv[1] >= w[1][0] && q.uv[1] <= w[1][1]

@@ -227,7 +227,7 @@ pub fn f64_normal(cfg: &Resolved, m: &Maps, u: f64, v: f64, lod: f64) -> DVec3 {
 }
 
 /// Map and filter error: the f64 path at each point (fixed `lod`) against the truth in
-/// the map's space.
+/// the map's space. `None` if the surface or the field has no closed form.
 pub fn map_error(
     cfg: &Resolved,
     m: &Maps,
@@ -236,18 +236,15 @@ pub fn map_error(
     b: &Bump,
     lod: f64,
     points: &[[f64; 2]],
-) -> Angles {
-    points
+) -> Option<Angles> {
+    let angles = points
         .par_iter()
         .map(|&[u, v]| {
-            let want = truth(s, h, b, u, v)
-                .expect("an analytic surface and field")
-                .in_space(b.space);
-            angle_deg(f64_normal(cfg, m, u, v, lod), want)
+            let want = truth(s, h, b, u, v)?.in_space(b.space);
+            Some(angle_deg(f64_normal(cfg, m, u, v, lod), want))
         })
-        .collect::<Vec<f64>>()
-        .into_iter()
-        .collect()
+        .collect::<Option<Vec<f64>>>()?;
+    Some(angles.into_iter().collect())
 }
 
 /// The departure of eq. 11 from the truth that the square-patch assumption predicts at
@@ -256,10 +253,21 @@ pub fn map_error(
 /// perpendicular to Pv. For orthogonal Pu, Pv the truth is `(-hu/|Pu|, -hv/|Pv|, 1)`
 /// (normalized), so for small slopes the departure is about
 /// `|(hu (1/s - 1/|Pu|), hv (1/s - 1/|Pv|))|` radians ([`eq11_departure_first_order`]).
-pub fn eq11_departure(s: &Surface, h: &HeightField, b: &Bump, scale: f64, u: f64, v: f64) -> f64 {
-    let t = truth(s, h, b, u, v).expect("an analytic surface and field");
-    let [hu, hv] = height_gradient(h, b, u, v).expect("an analytic field");
-    angle_deg(t.tangent, DVec3::new(-hu / scale, -hv / scale, 1.0))
+/// Degrees; `None` without closed forms.
+pub fn eq11_departure(
+    s: &Surface,
+    h: &HeightField,
+    b: &Bump,
+    scale: f64,
+    u: f64,
+    v: f64,
+) -> Option<f64> {
+    let t = truth(s, h, b, u, v)?;
+    let [hu, hv] = height_gradient(h, b, u, v)?;
+    Some(angle_deg(
+        t.tangent,
+        DVec3::new(-hu / scale, -hv / scale, 1.0),
+    ))
 }
 
 /// The small-slope form of [`eq11_departure`], in degrees (orthogonal Pu, Pv).
@@ -270,29 +278,29 @@ pub fn eq11_departure_first_order(
     scale: f64,
     u: f64,
     v: f64,
-) -> f64 {
-    let f = exact_frame(s, u, v).expect("an analytic surface");
-    let [hu, hv] = height_gradient(h, b, u, v).expect("an analytic field");
+) -> Option<f64> {
+    let f = exact_frame(s, u, v)?;
+    let [hu, hv] = height_gradient(h, b, u, v)?;
     let (a, c) = (
         hu * (1.0 / scale - 1.0 / f.pu.length()),
         hv * (1.0 / scale - 1.0 / f.pv.length()),
     );
-    a.hypot(c).to_degrees()
+    Some(a.hypot(c).to_degrees())
 }
 
 /// The scale eq. 11 assumes for |Pu| = |Pv| over an m × m map: the mean of
 /// sqrt|Pu × Pv| over the texel centres, from the exact derivatives.
-pub fn square_scale(s: &Surface, m: usize) -> f64 {
+pub fn square_scale(s: &Surface, m: usize) -> Option<f64> {
     let mut sum = 0.0;
     for k in 0..m * m {
         let (u, v) = (
             ((k % m) as f64 + 0.5) / m as f64,
             ((k / m) as f64 + 0.5) / m as f64,
         );
-        let f = exact_frame(s, u, v).expect("an analytic surface");
+        let f = exact_frame(s, u, v)?;
         sum += f.pu.cross(f.pv).length().sqrt();
     }
-    sum / (m * m) as f64
+    Some(sum / (m * m) as f64)
 }
 
 /// One covered pixel of a render, read three ways.
@@ -330,8 +338,10 @@ impl Pixel {
 
 /// Every covered pixel of frame `frame` of a prepared scene with an analytic surface and
 /// field, for the `proposed` unit (truth in the map's space) or `classic` (world space).
-pub fn pixels(p: &Prepared, h: &HeightField, unit: Unit, frame: u32) -> Vec<Pixel> {
-    let b = p.scene.bump.as_ref().expect("a bumped scene");
+/// `None` for a scene without a bump, or whose surface or field has no closed form.
+pub fn pixels(p: &Prepared, h: &HeightField, unit: Unit, frame: u32) -> Option<Vec<Pixel>> {
+    let b = p.scene.bump.as_ref()?;
+    truth(&p.scene.surface, h, b, 0.5, 0.5)?;
     let space = match unit {
         Unit::Proposed => b.space,
         _ => Space::Object,
@@ -361,8 +371,7 @@ pub fn pixels(p: &Prepared, h: &HeightField, unit: Unit, frame: u32) -> Vec<Pixe
             |model, &(index, s)| {
                 let t = p.mesh.triangles[s.tri as usize];
                 let uv = p.mesh.uv_at(t, s.b);
-                let tr = truth(&p.scene.surface, h, b, uv[0], uv[1])
-                    .expect("an analytic surface and field");
+                let tr = truth(&p.scene.surface, h, b, uv[0], uv[1])?;
                 let ins = inp.fragment(unit, &vd, &s);
                 let r = reference::shade_inputs(p.cfg, unit, &ins);
                 let raws = model.quantize(&ins);
@@ -372,7 +381,7 @@ pub fn pixels(p: &Prepared, h: &HeightField, unit: Unit, frame: u32) -> Vec<Pixe
                     LightKind::Directional => directional,
                 }
                 .normalize();
-                Pixel {
+                Some(Pixel {
                     index,
                     uv,
                     lod: s.lod,
@@ -382,7 +391,7 @@ pub fn pixels(p: &Prepared, h: &HeightField, unit: Unit, frame: u32) -> Vec<Pixe
                     diffuse_reference: r.diffuse,
                     diffuse_exact: tr.world.dot(l).clamp(0.0, 1.0),
                     inputs: ins,
-                }
+                })
             },
         )
         .collect()

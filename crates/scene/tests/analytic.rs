@@ -231,7 +231,8 @@ fn map_error_falls_at_the_order_of_each_filter() {
                 for (k, &(filter, lod, _, _)) in filters.iter().enumerate() {
                     let c = with_filter(&base, filter);
                     let e =
-                        analytic::map_error(&c, &mp, &s.surface, &HeightField::Waves, b, lod, &pts);
+                        analytic::map_error(&c, &mp, &s.surface, &HeightField::Waves, b, lod, &pts)
+                            .unwrap();
                     errs[k].push(e.mean());
                 }
             }
@@ -280,7 +281,7 @@ fn eq11_departs_from_eq9_as_the_square_patch_assumption_predicts() {
         let s11 = scene_of(&case, Space::Tangent, MapKind::Square, m as u32);
         let (m9, m11) = (build(&s9), build(&s11));
         let b = s9.bump.as_ref().unwrap();
-        let scale = analytic::square_scale(&s9.surface, m);
+        let scale = analytic::square_scale(&s9.surface, m).unwrap();
         assert!(
             (m11.square_scale - scale).abs() <= 1e-8 * scale,
             "{}: eq. 11's scale {} vs the mean sqrt|Pu × Pv| {scale}",
@@ -305,7 +306,7 @@ fn eq11_departs_from_eq9_as_the_square_patch_assumption_predicts() {
             own = own.max(e9).max(e11);
             let (a, p) = (
                 angle_deg(t9, t11),
-                analytic::eq11_departure(&s9.surface, h, b, scale, u, v),
+                analytic::eq11_departure(&s9.surface, h, b, scale, u, v).unwrap(),
             );
             assert!(
                 (a - p).abs() <= e9 + e11 + 1e-9,
@@ -494,7 +495,7 @@ fn renders_are_within_derived_bounds_of_the_truth() {
             for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear] {
                 let c = with_filter(&base, filter);
                 let p = render::prepare_with_height(&s, &c, HeightField::Waves).unwrap();
-                let px = analytic::pixels(&p, &HeightField::Waves, Unit::Proposed, 0);
+                let px = analytic::pixels(&p, &HeightField::Waves, Unit::Proposed, 0).unwrap();
                 let (mut n, mut worst_map, mut worst_dp, mut worst_l) = (0, 0.0f64, 0.0f64, 0.0f64);
                 for q in &px {
                     let r = footprint(filter, q.lod, m);
