@@ -11,6 +11,7 @@ mod area;
 mod attribute;
 mod bench;
 mod check_config;
+mod clocks;
 mod fit;
 mod plot;
 mod reliability;
@@ -470,6 +471,44 @@ enum Cmd {
         #[arg(long, default_value = "reports/tradeoff.md")]
         out: PathBuf,
     },
+    /// Compare phong, proposed and classic at equal clock: pipeline each unit for one
+    /// clock target after another, synthesize it, and report stages, register bits, GE
+    /// with the registers, the achieved stage delay and the throughput, with the headline
+    /// (classic − phong) / (proposed − phong) at each clock.
+    ///
+    /// The default series runs from unpipelined down to the fastest clock the cell
+    /// library allows (the slowest single op, which registers do not split). Each point
+    /// synthesizes every unit: about a minute a point at the default config on 2 cores.
+    Clocks {
+        /// Width config (TOML); its own [pipeline] section is replaced at each point.
+        #[arg(long, short)]
+        config: PathBuf,
+        /// Clock targets in ps, comma-separated; 0 is the unpipelined point.
+        #[arg(long, value_delimiter = ',')]
+        clocks: Vec<u32>,
+        /// Write the report here (markdown) instead of printing it.
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Work directory for Yosys runs.
+        #[arg(long, default_value = "out/clocks")]
+        work: PathBuf,
+    },
+    /// Calibrate the delay model against Yosys and ABC: every op alone, the chains blocks
+    /// are made of, and every block of the given configs (scripts/gen-reports.sh delay).
+    #[command(hide = true)]
+    DelayCalibration {
+        /// Configs whose blocks to time.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "configs/minimal.toml,configs/default.toml,configs/wide.toml"
+        )]
+        configs: Vec<PathBuf>,
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        #[arg(long, default_value = "out/delay-calibration")]
+        work: PathBuf,
+    },
     /// Validate a config and print the resolved format of every node of each unit.
     CheckConfig {
         /// Width config (TOML).
@@ -910,6 +949,41 @@ fn main() {
             soak,
             out,
         } => reliability::write(corpus, fuzz, soak, out),
+        Cmd::Clocks {
+            config,
+            clocks,
+            out,
+            work,
+        } => load(config).and_then(|cfg| {
+            let base = std::fs::read_to_string(config)
+                .map_err(|e| anyhow::anyhow!("cannot read config `{}`: {e}", config.display()))?;
+            let series = if clocks.is_empty() {
+                clocks::default_series(&cfg)?
+            } else {
+                clocks.iter().map(|&c| (c > 0).then_some(c)).collect()
+            };
+            let pts = clocks::run(&base, &cfg.name, &cfg.units, &series, &work.join(&cfg.name))?;
+            let yosys = rtlgen::tools::find(rtlgen::tools::Tool::Yosys)?.version;
+            let md = clocks::markdown(&cfg.name, &cfg.hash(), &yosys, &pts);
+            match out {
+                Some(p) => hwmodel::outfile::write_atomic(p, md.as_bytes())
+                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display())),
+                None => {
+                    print_out(&md);
+                    Ok(())
+                }
+            }
+        }),
+        Cmd::DelayCalibration { configs, out, work } => {
+            clocks::calibrate(configs, work).and_then(|md| match out {
+                Some(p) => hwmodel::outfile::write_atomic(p, md.as_bytes())
+                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display())),
+                None => {
+                    print_out(&md);
+                    Ok(())
+                }
+            })
+        }
         Cmd::TradeoffReport {
             sweep,
             fits,

@@ -96,4 +96,106 @@ fn analytic_model_tracks_yosys_at_default() {
         }
     }
     eprintln!("worst ratio {:.2} at {}", worst.0, worst.1);
+    // Timing: the unit's critical path runs through its blocks in series, so it is longer
+    // than its deepest block; the delay model predicts each block, and the unit, within
+    // the bands docs/delay-model.md records (worst block 19%, worst unit 10%).
+    for u in &a {
+        let deepest = u.blocks.iter().map(|b| b.cost.delay_ps).fold(0.0, f64::max);
+        assert!(
+            u.delay_ps > 2.0 * deepest,
+            "{}: critical path {} ps, deepest block {deepest} ps",
+            u.unit,
+            u.delay_ps
+        );
+        let r = u.model_unpipelined_ps / u.timing.critical.delay_ps;
+        assert!(
+            (0.9..=1.1).contains(&r),
+            "{}: unit model/netlist {r:.2}",
+            u.unit
+        );
+        for b in &u.blocks {
+            let r = b.model_delay_ps / b.cost.delay_ps.max(1.0);
+            assert!(
+                b.cost.delay_ps < 100.0 || (0.75..=1.25).contains(&r),
+                "{} {}: delay model {:.0} ps against ABC {:.0} ps",
+                u.unit,
+                b.instance,
+                b.model_delay_ps,
+                b.cost.delay_ps
+            );
+        }
+    }
+}
+
+/// The stitched per-block timing agrees with the whole unit synthesized flattened (ABC
+/// across block boundaries) within 10%, unpipelined and pipelined; a pipelined unit's
+/// achieved stage delay is within the delay model's tolerance of its target.
+#[test]
+fn stitched_timing_matches_flattened_synthesis() {
+    if !yosys_here() {
+        return;
+    }
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let base = std::fs::read_to_string(root.join("configs/minimal.toml")).unwrap();
+    let work = tempfile::tempdir().unwrap();
+    let lib = rtlgen::synth::default_liberty();
+    for (tag, clock) in [("flat", None), ("piped", Some(1500u32))] {
+        let text = match clock {
+            Some(c) => base.replace("# clock_ps = 3500", &format!("clock_ps = {c}")),
+            None => base.clone(),
+        };
+        let cfg = config::parse(&text, tag, tag).unwrap();
+        for unit in [Unit::Proposed, Unit::Classic] {
+            let u = rtlgen::flow::build(&cfg, unit).unwrap();
+            let dir = work.path().join(format!("{tag}_{unit}"));
+            let a = &area::units_area(&[&u], &lib, &dir.join("blocks")).unwrap()[0];
+            let flat = area::flat_synthesis(&u, &lib, &dir.join("flat")).unwrap();
+            let r = a.timing.critical.delay_ps / flat.delay_ps;
+            eprintln!(
+                "{tag} {unit}: stitched {:.0} ps, flattened {:.0} ps ({r:.3}); latency {}",
+                a.timing.critical.delay_ps, flat.delay_ps, a.latency
+            );
+            assert!((0.9..=1.1).contains(&r), "{tag} {unit}: ratio {r:.3}");
+            if let Some(c) = clock {
+                assert!(a.latency >= 2, "{tag} {unit}");
+                assert!(
+                    a.timing.reg_to_reg.cells > 0,
+                    "{tag} {unit}: {:?}",
+                    a.timing
+                );
+                assert!(
+                    a.misses_clock().is_none(),
+                    "{tag} {unit}: stage {:.0} ps against {c} ps",
+                    a.timing.stage_ps
+                );
+            } else {
+                assert_eq!(a.timing.in_to_out, a.timing.critical);
+            }
+        }
+    }
+}
+
+/// A nearest-texel filter is only wiring: its module maps to no cell, counts 0 GE and
+/// still goes through area and timing.
+#[test]
+fn a_block_without_logic_has_zero_area() {
+    if !yosys_here() {
+        return;
+    }
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("configs/minimal.toml"))
+        .unwrap()
+        .replace("filter = \"bilinear\"", "filter = \"nearest\"");
+    let cfg = config::parse(&text, "nearest", "nearest").unwrap();
+    let u = rtlgen::flow::build(&cfg, Unit::Proposed).unwrap();
+    let work = tempfile::tempdir().unwrap();
+    let a = &area::units_area(&[&u], &rtlgen::synth::default_liberty(), work.path()).unwrap()[0];
+    let tf = a
+        .blocks
+        .iter()
+        .find(|b| b.kind == "texture_filter")
+        .unwrap();
+    assert_eq!(tf.cost.cells, 0);
+    assert_eq!(tf.cost.area_ge, 0.0);
+    assert!(a.area_ge > 0.0 && a.delay_ps > 0.0);
 }

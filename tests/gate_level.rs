@@ -87,6 +87,24 @@ fn minimal_netlists_pass_the_model_vectors() {
     gate_level(&load("minimal"), 100, 100_000);
 }
 
+/// The minimal config pipelined for a clock target: the mapped netlists hold the
+/// registers inside the blocks (DFF cells), and the testbench's bubbles and mid-stream
+/// reset run through them.
+#[test]
+fn pipelined_minimal_netlists_pass_the_model_vectors() {
+    if !tools_here() {
+        return;
+    }
+    let text = std::fs::read_to_string(root().join("configs/minimal.toml"))
+        .unwrap()
+        .replace("# clock_ps = 3500", "clock_ps = 1200");
+    let cfg = config::parse(&text, "minimal_pipelined", "minimal_pipelined").unwrap();
+    for u in Unit::ALL {
+        assert!(build(&cfg, u).unwrap().rtl.latency >= 2, "{u}");
+    }
+    gate_level(&cfg, 60, 20_000);
+}
+
 /// A real gate-level bug: the first two-input gate becomes its complement (NAND2 into
 /// AND2, XOR2 into XNOR2, ...), or, in a netlist of muxes only, the first MUX2 has its
 /// data inputs swapped.

@@ -1,7 +1,9 @@
 //! Cross-checks of the RTL against the model in real simulators: the shipped configs with
-//! 100,000 random vectors plus the extremes in Verilator and 25,000 in Icarus Verilog, lint
-//! of every emitted module, the committed `rtl_out/`, determinism, and a deliberate 1-LSB
-//! error that must be caught. Random configs are soaked by `tests/soak.rs`.
+//! 100,000 random vectors plus the extremes in Verilator and 25,000 in Icarus Verilog, the
+//! pipelined config with 20,000 and 4,000 (bubbles, random idle data and a reset in
+//! mid-stream), lint of every emitted module, the committed `rtl_out/`, determinism, and
+//! deliberate faults that must be caught: a 1-LSB error, a valid pipeline that ignores
+//! reset, an X on a valid output. Random configs are soaked by `tests/soak.rs`.
 //!
 //! Under CI=true a missing simulator fails these tests; elsewhere they are skipped with a
 //! message naming the package.
@@ -145,7 +147,21 @@ fn shipped_configs_are_bit_exact_in_icarus_and_verilator() {
             }
         }
     }
-    assert_eq!(jobs.len(), 18);
+    // Pipelined for a clock target, registers inside the blocks: the testbench's bubbles,
+    // random data while in_valid is low and reset in mid-stream run through every stage.
+    let cfg = load("pipelined");
+    for unit in cfg.units.clone() {
+        for (count, sim) in [(20_000, Simulator::Verilator), (4_000, Simulator::Icarus)] {
+            jobs.push(Job {
+                cfg: cfg.clone(),
+                unit,
+                count,
+                sims: vec![sim],
+                text: None,
+            });
+        }
+    }
+    assert_eq!(jobs.len(), 24);
     let failures = run_jobs(jobs, work.path());
     if !failures.is_empty() {
         let _ = work.keep();
@@ -208,6 +224,176 @@ fn testbench_catches_a_one_lsb_error() {
         wave.contains("$enddefinitions") && wave.contains("#"),
         "wave.vcd has no samples"
     );
+}
+
+/// Simulate `u` with its RTL edited by `edit`; returns (passed, failed, first mismatch).
+fn simulate_edited(
+    u: &rtlgen::flow::UnitRtl,
+    edit: impl Fn(&str, &str) -> String,
+    count: u64,
+    s: Simulator,
+    dir: &Path,
+) -> (u64, u64, String, u64) {
+    let cfg_name = "pipelined";
+    let cfg = load(cfg_name);
+    let vec_dir = dir.join("vectors");
+    let (layout, _) = vectors::write_set(&cfg, u.net.unit, count, 5, &vec_dir, &|_| {}).unwrap();
+    let mut rtl = u.rtl.clone();
+    for f in &mut rtl.files {
+        f.text = edit(&f.module, &f.text);
+    }
+    let j = SimJob {
+        rtl: &rtl,
+        testbench: &u.testbench,
+        inputs_hex: &vec_dir.join("inputs.hex"),
+        expected_hex: &vec_dir.join("expected.hex"),
+        vectors: layout.vectors,
+        work: &dir.join(s.name()),
+        vcd: None,
+    };
+    let r = sim::simulate(s, &j).unwrap();
+    (
+        r.passed,
+        r.failed,
+        r.first_mismatch.unwrap_or_default(),
+        layout.vectors,
+    )
+}
+
+#[test]
+fn testbench_catches_a_lost_reset_and_an_x_on_a_valid_output() {
+    if !simulators() {
+        return;
+    }
+    let cfg = load("pipelined");
+    let u = build(&cfg, Unit::Phong).unwrap();
+    assert!(u.rtl.latency >= 2, "latency {}", u.rtl.latency);
+    let top = u.rtl.top.clone();
+    let dir = tempfile::tempdir().unwrap();
+    for s in [Simulator::Icarus, Simulator::Verilator] {
+        // The unmodified unit passes with bubbles, random idle data and a mid-stream reset.
+        let (p, f, m, n) =
+            simulate_edited(&u, |_, t| t.to_string(), 300, s, &dir.path().join("ok"));
+        assert_eq!((p, f), (n, 0), "{}: {m}", s.name());
+        // A valid pipeline that ignores reset: the vectors in flight come out twice.
+        let no_reset = |module: &str, t: &str| {
+            if module == top {
+                t.replace("if (rst) valid_pipe <=", "if (1'b0) valid_pipe <=")
+            } else {
+                t.to_string()
+            }
+        };
+        let (_, f, m, _) = simulate_edited(&u, no_reset, 300, s, &dir.path().join("rst"));
+        assert!(f > 0, "{}: a valid pipeline without reset passed", s.name());
+        assert!(m.starts_with("MISMATCH"), "{m}");
+        // An X forced onto one output bit: Icarus is four-state (Verilator has no X).
+        if s != Simulator::Icarus {
+            continue;
+        }
+        let x_bit = |module: &str, t: &str| {
+            if module == top {
+                t.replacen("    assign r = ", "    assign r = 8'b0000000x ^ ", 1)
+            } else {
+                t.to_string()
+            }
+        };
+        let (_, f, m, _) = simulate_edited(&u, x_bit, 100, s, &dir.path().join("x"));
+        assert!(f > 0, "{}: an X on a valid output passed", s.name());
+        assert!(m.contains("X on a valid output"), "{}: {m}", s.name());
+    }
+}
+
+/// The pipelined config: registers inside the normalizer, every node no earlier than its
+/// operands, the delay model's stage delay within the target, and identical bodies with
+/// identical cuts sharing a module.
+#[test]
+fn a_clock_target_places_registers_inside_the_blocks() {
+    let cfg = load("pipelined");
+    let clock = cfg.pipeline_clock_ps.expect("pipelined.toml sets clock_ps") as f64;
+    let u = build(&cfg, Unit::Proposed).unwrap();
+    let s = &u.rtl.schedule;
+    assert!(
+        (4..=6).contains(&u.rtl.latency),
+        "latency {}",
+        u.rtl.latency
+    );
+    assert!(s.stage_delay_ps <= clock, "{} > {clock}", s.stage_delay_ps);
+    for (id, n) in u.net.nodes.iter().enumerate() {
+        for o in n.op.operands() {
+            assert!(s.stage_free[o] || s.stage[o] <= s.stage[id], "node {id}");
+        }
+    }
+    let normalizers: Vec<_> = u
+        .rtl
+        .modules
+        .iter()
+        .filter(|m| m.kind == rtlgen::rtl::ModuleKind::Block("normalizer".into()))
+        .collect();
+    assert!(
+        normalizers.iter().any(|m| !m.registers.is_empty()),
+        "no register inside a normalizer"
+    );
+    assert!(normalizers
+        .iter()
+        .all(|m| m.port("clk").is_some() == !m.registers.is_empty()));
+    // Three normalizer instances; L's and H's see the same cuts and share a module.
+    let inst = u.rtl.instances();
+    let nmods: std::collections::BTreeSet<_> = inst
+        .iter()
+        .filter(|(_, i)| i.starts_with("normalizer"))
+        .map(|(m, _)| m.clone())
+        .collect();
+    assert_eq!(
+        inst.iter()
+            .filter(|(_, i)| i.starts_with("normalizer"))
+            .count(),
+        3
+    );
+    assert!(nmods.len() < 3, "{nmods:?}");
+    // Ports carry the blocks' own names.
+    let tf = u.rtl.module("proposed_texture_filter").unwrap();
+    for p in ["texel_00_x", "lod", "frac_u_0", "filtered_x"] {
+        assert!(
+            tf.ports.iter().any(|q| q.name.starts_with(p)),
+            "{p}: {:?}",
+            tf.ports
+        );
+    }
+    let mux = u.rtl.module("proposed_normal_mux").unwrap();
+    assert!(mux.port("bump").is_some() || mux.ports.iter().any(|p| p.name.starts_with("bump")));
+}
+
+/// A stage count, or a clock target and a stage count: placement honours both, and a
+/// clock target faster than one op is refused with the op's name.
+#[test]
+fn stage_counts_and_impossible_targets() {
+    let base = std::fs::read_to_string(root().join("configs/minimal.toml")).unwrap();
+    let with = |p: &str| {
+        let t = base.replace("# stages = 4\n# clock_ps = 3500", p);
+        assert_ne!(t, base);
+        config::parse(&t, "t", "t").unwrap()
+    };
+    for stages in [1u32, 3, 6] {
+        let cfg = with(&format!("stages = {stages}"));
+        let u = build(&cfg, Unit::Classic).unwrap();
+        assert_eq!(u.rtl.latency, stages);
+        assert_eq!(u.rtl.schedule.latency, stages);
+    }
+    let cfg = with("clock_ps = 2000\nstages = 6");
+    let u = build(&cfg, Unit::Phong).unwrap();
+    assert_eq!(u.rtl.latency, 6);
+    let cfg = with("clock_ps = 2000\nstages = 1");
+    let e = build(&cfg, Unit::Phong)
+        .err()
+        .expect("contradiction refused")
+        .to_string();
+    assert!(e.contains("contradict"), "{e}");
+    let cfg = with("clock_ps = 100");
+    let e = build(&cfg, Unit::Phong)
+        .err()
+        .expect("impossible clock refused")
+        .to_string();
+    assert!(e.contains("cannot be met") && e.contains("ps"), "{e}");
 }
 
 #[test]

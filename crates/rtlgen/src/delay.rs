@@ -43,9 +43,12 @@ const SUM_PS: f64 = 24.0;
 const DIFF_PS: f64 = 16.0;
 /// The rounding increment's chain and the saturation flag-and-mux behind it.
 const INC_PS: f64 = 13.0;
-const SAT_PS: f64 = 34.0;
+const SAT_PS: f64 = 16.0;
 const SAT_ONLY_PS: f64 = 60.0;
 const MUX_PS: f64 = 38.0;
+/// What summing two products costs beyond the later one, measured on a cross-product term
+/// (s16.14 · s16.14 − s16.14 · s16.14: 1,162 ps against 968 ps for one product).
+const PRODUCT_PAIR_PS: f64 = 110.0;
 /// The share of a multiplier's delay that a requantization dropping its low bits hides.
 const MUL_REQUANT_OVERLAP: f64 = 0.17;
 /// A multiplier's lowest product bit (an AND and a half adder).
@@ -150,6 +153,12 @@ pub fn profile(net: &Netlist, id: NodeId, ops: &[&[f64]]) -> Profile {
                 })
                 .collect();
             let mut p = ripple(&bits, starts, 0.0, CARRY_PS, SUM_PS);
+            // Two products summed: Yosys merges them into one `$macc` whose reduction
+            // rows and final adder are slower than a ripple over the products' outputs.
+            let is_mul = |x: NodeId| matches!(net.nodes[x].op, Op::Mul(..));
+            if is_mul(a) && is_mul(b) {
+                p.iter_mut().for_each(|t| *t += PRODUCT_PAIR_PS);
+            }
             if sub {
                 if let Some(t) = p.last_mut() {
                     *t -= SUM_PS - DIFF_PS;
@@ -201,7 +210,14 @@ pub fn profile(net: &Netlist, id: NodeId, ops: &[&[f64]]) -> Profile {
             let c = Format::common(fmt(a), fmt(b))
                 .map(|f| f.width())
                 .unwrap_or(f.width());
-            all(top(0).max(top(1)) + 20.0 + 42.0 * lg(c))
+            // Against a constant the comparison is a tree over the operand's bits.
+            let constant = |x: NodeId| matches!(net.nodes[x].op, Op::Const(_));
+            let per_level = if constant(a) || constant(b) {
+                20.0
+            } else {
+                42.0
+            };
+            all(top(0).max(top(1)) + 20.0 + per_level * lg(c))
         }
         Op::Select(..) => {
             let c = top(0);
@@ -248,7 +264,8 @@ fn requant_profile(pa: &[f64], fa: Format, q: Quantizer) -> Profile {
         } else {
             half
         };
-        ripple(&kept, 0, inc, INC_PS, INC_PS)
+        // The increment's logic, then its chain up the kept bits.
+        ripple(&kept, 0, inc + 2.0 * INC_PS, INC_PS, INC_PS)
     } else {
         kept.iter().map(|b| b.unwrap_or(0.0)).collect()
     };
@@ -265,13 +282,19 @@ fn requant_profile(pa: &[f64], fa: Format, q: Quantizer) -> Profile {
             .map(|j| r.get(j).copied().unwrap_or_else(|| latest(&r)))
             .collect();
     }
-    // Saturation: the flag reads the bits above the result; every bit waits for it.
+    // Saturation: the flag reads the carry into the result's top bit and the bits above
+    // it, which ABC computes beside the chain; every bit waits for it.
     let low = latest(&r[..w.min(r.len())]);
-    let flag = latest(&r[w.saturating_sub(1).min(r.len())..]);
+    let above = latest(
+        &kept[w.min(kept.len())..]
+            .iter()
+            .map(|b| b.unwrap_or(0.0))
+            .collect::<Vec<_>>(),
+    );
     let t = if rounds {
-        low.max(flag) + SAT_PS
+        low.max(above) + SAT_PS
     } else {
-        low.max(flag) + SAT_ONLY_PS
+        low.max(above) + SAT_ONLY_PS
     };
     vec![t; w]
 }

@@ -2,7 +2,8 @@
 //! vectors with random bubbles on `in_valid` and random data while it is low, resets the
 //! unit once in mid-stream (the vectors in flight are sent again), and compares each
 //! output with the expected one, qualified by `out_valid` so any latency works. An X on
-//! a valid output, or a valid output after the last vector, is a failure. It prints the
+//! a valid output (Icarus is four-state; Verilator has no X), or a valid output after
+//! the last vector, is a failure. It prints the
 //! first mismatch with its inputs and ends with the line `N passed, N failed`.
 
 use crate::verilog::{escape, RtlFile, GENERATOR};
