@@ -1,0 +1,8 @@
+phong.v
+phong_combine.v
+phong_dot.v
+phong_dot_1.v
+phong_interpolator.v
+phong_normalizer.v
+phong_rom_rsqrt_seed.v
+phong_specular_power.v
