@@ -149,8 +149,8 @@ type Target = fn(&[u8]);
 /// default) runs for `BUMPMUX_FUZZ_SECONDS` seconds of wall time, all at once as libFuzzer
 /// runs them, on batches of random and mutated inputs, each batch from a fresh seed, until
 /// the time is up. The executions per target go to `BUMPMUX_FUZZ_SUMMARY` (the same JSON
-/// shape as the libFuzzer run, with `"engine": "proptest"`), and each failing input,
-/// shrunk by proptest, to `BUMPMUX_FUZZ_ARTIFACTS/<target>/`. Without
+/// shape as the libFuzzer run, with `"engine": "proptest"`), and each failing input (the
+/// one proptest reports after its shrinking) to `BUMPMUX_FUZZ_ARTIFACTS/<target>/`. Without
 /// `BUMPMUX_FUZZ_SECONDS` it returns at once, so `cargo test` stays bounded.
 #[test]
 fn timed_fuzz() {
@@ -246,10 +246,15 @@ fn timed_fuzz() {
                                 runs += cases as u64;
                                 crashes += 1;
                                 let _ = std::fs::create_dir_all(&artifacts);
-                                let file = artifacts.join(format!("proptest-{base}-{batch}"));
+                                // Named by content (FNV-1a), so one fault found by many
+                                // batches leaves one file, as libFuzzer's crash-<hash> do.
+                                let hash = input.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+                                    (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
+                                });
+                                let file = artifacts.join(format!("crash-proptest-{hash:016x}"));
                                 let _ = std::fs::write(&file, &input);
                                 eprintln!(
-                                    "timed_fuzz {name}: failing input (shrunk) in {}: {why}",
+                                    "timed_fuzz {name}: failing input in {}: {why}",
                                     file.display()
                                 );
                             }
