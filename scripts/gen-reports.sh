@@ -7,7 +7,11 @@
 # reports/tradeoff.md (a Yosys width sweep of the proposed and classic units, `fit` on every
 # shipped scene, classic fitted to the same bound, and the speed-versus-fidelity table;
 # about 25 minutes).
-# Usage: scripts/gen-reports.sh [area|scenes|reliability|tradeoff]   (default: area and scenes)
+# reports/clocks.md (phong, proposed and classic at a series of clock targets), and
+# docs/delay-model.md (the delay model's calibration against ABC).
+# reports/analytic-normals.md (the normal maps against exact normals, about 15 s).
+# Usage: scripts/gen-reports.sh [area|scenes|analytic|reliability|tradeoff|clocks|delay]
+#   (default: area, scenes and analytic)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
@@ -21,6 +25,10 @@ if [[ "$what" == all || "$what" == scenes ]]; then
     cp "out/render/$n/contact_sheet.png" "out/render/$n/metrics.md" "out/render/$n/metrics.json" "reports/scenes/$n/"
     echo "reports/scenes/$n"
   done
+fi
+if [[ "$what" == all || "$what" == analytic ]]; then
+  cargo run --release --quiet -p scene --example analytic_report -- reports/analytic-normals.md
+  echo reports/analytic-normals.md
 fi
 if [[ "$what" == all || "$what" == area ]]; then
   bash scripts/ensure-tools.sh
@@ -60,4 +68,18 @@ if [[ "$what" == tradeoff ]]; then
     --area-proposed "$T/area-proposed.json" --area-classic "$T/area-classic.json" \
     --fidelity "$T/fidelity.md" --out reports/tradeoff.md
   echo reports/tradeoff.md
+fi
+if [[ "$what" == clocks ]]; then
+  # The three units at equal clock: unpipelined down to the fastest clock the library
+  # allows, each point synthesized (about 10 minutes on 2 cores).
+  bash scripts/ensure-tools.sh
+  $B clocks --config configs/default.toml --out reports/clocks.md --work out/clocks
+  echo reports/clocks.md
+fi
+if [[ "$what" == delay ]]; then
+  # The delay model against ABC: every op alone, chains, every block of the shipped
+  # configs (about 10 minutes on 2 cores).
+  bash scripts/ensure-tools.sh
+  $B delay-calibration --out docs/delay-model.md --work out/delay-calibration
+  echo docs/delay-model.md
 fi

@@ -96,6 +96,31 @@ fn analytic_model_tracks_yosys_at_default() {
         }
     }
     eprintln!("worst ratio {:.2} at {}", worst.0, worst.1);
+    // The calibrated band: each distinct block module against its recorded ratio.
+    let mut calibrated = 0;
+    for u in &a {
+        for b in &u.blocks {
+            let Some(&(_, want)) = rtlgen::analytic::DEFAULT_CALIBRATION
+                .iter()
+                .find(|(m, _)| *m == b.cost.module)
+            else {
+                panic!(
+                    "{}: no calibration recorded for module {}",
+                    u.unit, b.cost.module
+                );
+            };
+            let r = b.cost.area_ge / b.analytic_ge;
+            assert!(
+                (r / want - 1.0).abs() <= rtlgen::analytic::CALIBRATED_BAND,
+                "{} {} ({}): Yosys / analytic {r:.3}, calibrated {want:.3}",
+                u.unit,
+                b.instance,
+                b.cost.module
+            );
+            calibrated += 1;
+        }
+    }
+    assert!(calibrated >= 30, "{calibrated} blocks checked");
     // Timing: the unit's critical path runs through its blocks in series, so it is longer
     // than its deepest block; the delay model predicts each block, and the unit, within
     // the bands docs/delay-model.md records (worst block 19%, worst unit 10%).

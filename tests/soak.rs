@@ -1,6 +1,8 @@
-//! `bumpmux soak` in CI: a short differential soak of random valid configs through the
-//! model, the IR interpreter, Verilator (every config) and Icarus (every fourth), and a
-//! check that an injected disagreement is reported with its reproduction command.
+//! `bumpmux soak` in CI: a short differential soak of random valid configs (some with
+//! clock targets) through the model, the IR interpreter, Verilator (every config) and
+//! Icarus (every fourth), the smallest configs that cover every texture filter, specular
+//! method and normalizer method at gate level, and a check that an injected disagreement
+//! is reported with its reproduction command.
 //! `reports/reliability.md` quotes a long soak (`scripts/gen-reports.sh reliability`).
 
 use std::path::PathBuf;
@@ -60,6 +62,7 @@ fn short_soak_finds_no_disagreement() {
             "4",
             "--gate-every",
             "0",
+            "--gate-cover",
         ],
         work.path(),
     );
@@ -67,9 +70,33 @@ fn short_soak_finds_no_disagreement() {
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(work.path().join("soak.json")).unwrap())
             .unwrap();
-    assert_eq!(s["configs"], 16, "{text}");
-    assert_eq!(s["verilator_configs"], 16, "{text}");
-    assert_eq!(s["icarus_configs"], 4, "{text}");
+    // Method coverage may bring in configs past the 16 (from the same stream).
+    let configs = s["configs"].as_u64().unwrap();
+    assert!((16..=23).contains(&configs), "{text}");
+    assert_eq!(s["verilator_configs"], configs, "{text}");
+    assert!(s["icarus_configs"].as_u64().unwrap() >= 4, "{text}");
+    // Every texture filter, specular method and normalizer method was synthesized and
+    // run at gate level.
+    let covered: Vec<&str> = s["gate_coverage"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap())
+        .collect();
+    for m in [
+        "filter nearest",
+        "filter bilinear",
+        "filter trilinear",
+        "specular squaring",
+        "specular logexp",
+        "normalizer newton",
+        "normalizer linear",
+    ] {
+        assert!(
+            covered.contains(&m),
+            "{m} not run at gate level: {covered:?}\n{text}"
+        );
+    }
     assert!(s["units"].as_u64().unwrap() >= 16, "{text}");
     // Each unit runs the extremes set plus the 1000 random vectors.
     assert!(s["interp_vectors"].as_u64().unwrap() >= 16 * 1000, "{text}");

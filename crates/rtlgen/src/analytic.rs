@@ -18,6 +18,27 @@ use hwmodel::fixed::{Overflow, Quant};
 /// power being the one the model under-counts most).
 pub const AGREEMENT_FACTOR: f64 = 2.0;
 
+/// The calibration at `configs/default.toml`: Yosys GE / analytic GE of every distinct
+/// block module, as Yosys 0.23 and `lib/bumpmux_ge.lib` give it (`bumpmux area
+/// configs/default.toml --format json`). `tests/area.rs` holds each block to its ratio
+/// within [`CALIBRATED_BAND`], so a 15% drift of the model, or of synthesis, fails.
+pub const DEFAULT_CALIBRATION: &[(&str, f64)] = &[
+    ("phong_interpolator", 1.118),
+    ("phong_normalizer", 1.203),
+    ("phong_dot", 1.219),
+    ("phong_specular_power", 1.546),
+    ("phong_combine", 0.975),
+    ("proposed_texture_filter", 1.169),
+    ("proposed_normal_mux", 1.000),
+    ("classic_interpolator_1", 1.190),
+    ("classic_texture_filter", 1.218),
+    ("classic_classic_perturb", 1.197),
+    ("classic_normalizer", 1.253),
+];
+
+/// How far a block's Yosys / analytic ratio may move from its calibration.
+pub const CALIBRATED_BAND: f64 = 0.07;
+
 pub const FULL_ADDER_GE: f64 = 6.33;
 pub const HALF_ADDER_GE: f64 = 3.33;
 pub const MUX2_GE: f64 = 2.333;
