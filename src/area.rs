@@ -177,9 +177,9 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
 /// stage delay against the clock target, and the delay model's prediction.
 fn timing_markdown(a: &UnitArea) -> String {
     let t = &a.timing;
-    let mut o = format!(
+    let mut o = String::from(
         "Timing of the mapped netlists stitched through the hierarchy (ps, logic only, as ABC's\n\
-         `stime` counts it; cells on the path):\n\n| path | delay ps | cells |\n|---|---:|---:|\n"
+         `stime` counts it; cells on the path):\n\n| path | delay ps | cells |\n|---|---:|---:|\n",
     );
     for (what, p) in [
         ("input to register", t.in_to_reg),

@@ -335,7 +335,7 @@ fn a_clock_target_places_registers_inside_the_blocks() {
     );
     assert!(normalizers
         .iter()
-        .all(|m| m.port("clk").is_some() == !m.registers.is_empty()));
+        .all(|m| m.port("clk").is_some() != m.registers.is_empty()));
     // Three normalizer instances; L's and H's see the same cuts and share a module.
     let inst = u.rtl.instances();
     let nmods: std::collections::BTreeSet<_> = inst
