@@ -608,14 +608,45 @@ mod tests {
     }
 
     #[test]
-    fn quantize_f64_matches_integer_rounding() {
-        let f = Format::signed(10, 3);
-        for q in Quant::ALL {
-            for raw in -4000i128..4000 {
-                let x = raw as f64 / 64.0; // six fraction bits, three of them dropped
-                let want = overflow(shift_round(raw, 3, q), f, Overflow::Sat);
-                assert_eq!(quantize_f64(x, f, q, Overflow::Sat), want, "{q:?} {x}");
-            }
+    fn quantize_f64_by_hand() {
+        // s8.2, one LSB = 0.25. Expected codes worked out by hand from each mode's
+        // definition, not from the rounder; the exhaustive sweep against exact rationals is
+        // in tests/fixed_exhaustive.rs.
+        let f = Format::signed(8, 2);
+        let sat = Overflow::Sat;
+        // Ties at -2.5, -1.5, 1.5, 2.5 LSB; then 1.5 LSB + 2^-40 and -1.5 LSB - 2^-40.
+        let above = 0.375 + 2f64.powi(-40);
+        let cases: [(Quant, [i128; 6]); 8] = [
+            (Quant::Trn, [-3, -2, 1, 2, 1, -2]),
+            (Quant::TrnZero, [-2, -1, 1, 2, 1, -1]),
+            (Quant::Rnd, [-2, -1, 2, 3, 2, -2]),
+            (Quant::RndZero, [-2, -1, 1, 2, 2, -2]),
+            (Quant::RndInf, [-3, -2, 2, 3, 2, -2]),
+            (Quant::RndMinInf, [-3, -2, 1, 2, 2, -2]),
+            (Quant::RndConv, [-2, -2, 2, 2, 2, -2]),
+            (Quant::RndConvOdd, [-3, -1, 1, 3, 2, -2]),
+        ];
+        for (q, want) in cases {
+            let got =
+                [-0.625, -0.375, 0.375, 0.625, above, -above].map(|x| quantize_f64(x, f, q, sat));
+            assert_eq!(got, want, "{q:?}");
+            assert_eq!(quantize_f64(0.0, f, q, sat), 0);
+            assert_eq!(quantize_f64(-0.0, f, q, sat), 0);
+            assert_eq!(quantize_f64(f64::NAN, f, q, sat), 0);
         }
+        // ±40.0 is ±160 LSB, outside [-128, 127]; WRAP keeps the low 8 bits (160 - 256).
+        let rnd = Quant::Rnd;
+        let out = [
+            (Overflow::Wrap, -96, 96),
+            (Overflow::Sat, 127, -128),
+            (Overflow::SatZero, 0, 0),
+            (Overflow::SatSym, 127, -127),
+        ];
+        for (o, hi, lo) in out {
+            assert_eq!(quantize_f64(40.0, f, rnd, o), hi, "{o:?}");
+            assert_eq!(quantize_f64(-40.0, f, rnd, o), lo, "{o:?}");
+        }
+        assert_eq!(quantize_f64(f64::INFINITY, f, rnd, sat), 127);
+        assert_eq!(quantize_f64(f64::NEG_INFINITY, f, rnd, sat), -128);
     }
 }
