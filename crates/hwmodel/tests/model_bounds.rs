@@ -1,14 +1,17 @@
 //! Per-block error bounds against f64, and unit-level properties of the model.
 //!
 //! Blocks whose only error is one final requantization are checked for *equality* with the
-//! exactly computed value sent through the same quantizer. The normalizer and the specular
-//! power are checked against bounds derived from their tables and formats (not measured):
+//! exactly computed value sent through the same quantizer. The normalizer, the specular
+//! power and the bilinear filter are checked against bounds derived from their methods and
+//! formats (not measured, and not from the model's tables; see `derived/mod.rs`):
 //! exhaustively where the input space is at most 2^18, randomly elsewhere.
+
+mod derived;
 
 use hwmodel::blocks;
 use hwmodel::config::{self, Resolved};
 use hwmodel::datapath::{Eval, Quantizer};
-use hwmodel::fixed::{quantize_f64, Format, Fx, Quant};
+use hwmodel::fixed::{quantize_f64, Format, Fx};
 use hwmodel::units::{read_inputs, Unit};
 use hwmodel::vectors::{self, Model, Stats};
 use rand::{Rng, SeedableRng};
@@ -133,103 +136,100 @@ fn classic_perturb_cross_products_are_exact_before_rounding() {
     }
 }
 
-/// Relative error bound of the rsqrt a normalizer produces for m in [0.25, 1),
-/// derived from its table and formats.
-fn rsqrt_bound(c: &Resolved) -> f64 {
-    let p = &c.normalizer;
-    let n = 1u64 << p.lut_bits;
-    let lsb = p.rsqrt.fmt.lsb();
-    let round = if matches!(p.rsqrt.quant, Quant::Trn | Quant::TrnZero) {
-        1.0
-    } else {
-        0.5
-    };
-    let mut e: f64 = 0.0;
-    for a in n / 4..n {
-        let (lo, hi) = (a as f64 / n as f64, (a + 1) as f64 / n as f64);
-        match &p.slope {
-            None => {
-                let y = p.table.fmt.to_f64(p.table.values[a as usize]);
-                e = e
-                    .max((y * lo.sqrt() - 1.0).abs())
-                    .max((y * hi.sqrt() - 1.0).abs());
-            }
-            Some(drop) => {
-                // Sample the chord densely; add the truncation of d to interp_bits.
-                let b = p.table.fmt.to_f64(p.table.values[a as usize]);
-                let s = drop.fmt.to_f64(drop.values[a as usize]);
-                let mut seg: f64 = 0.0;
-                for k in 0..=256 {
-                    let t = k as f64 / 256.0;
-                    let m = lo + t * (hi - lo);
-                    let y = b - s * t;
-                    seg = seg.max((y * m.sqrt() - 1.0).abs());
-                }
-                e = e.max(seg + s * (-(p.interp_bits as f64)).exp2() + round * lsb);
-            }
-        }
-    }
-    for _ in 0..p.newton_steps {
-        // y(1+e) -> y(1 - 1.5e² - 0.5e³), then three requantizations of values below 4.
-        e = 1.5 * e * e + 0.5 * e.powi(3) + round * lsb * 6.0;
-    }
-    e
+/// The normalizer's output on `v` and its error per component against v/|v| (clamped to
+/// the output range), in output LSBs.
+fn normalizer_error(c: &Resolved, v: &[Fx; 3]) -> ([Fx; 3], [f64; 3]) {
+    let mut d = Eval::new();
+    let got = blocks::normalizer(&mut d, v, &c.normalizer);
+    let x: Vec<f64> = v.iter().map(|c| c.to_f64()).collect();
+    let len = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+    let out = c.normalizer.out.fmt;
+    let err = std::array::from_fn(|i| {
+        let want = if len == 0.0 { 0.0 } else { x[i] / len };
+        let want = want.clamp(out.min_value(), out.max_value());
+        (got[i].to_f64() - want).abs() / out.lsb()
+    });
+    (got, err)
 }
 
 fn check_normalizer(c: &Resolved, v: [Fx; 3], bound_lsb: f64, worst: &mut f64) {
-    let mut d = Eval::new();
-    let got = blocks::normalizer(&mut d, &v, &c.normalizer);
-    let x: Vec<f64> = v.iter().map(|c| c.to_f64()).collect();
-    let len = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
-    let lsb = c.normalizer.out.fmt.lsb();
+    let (got, err) = normalizer_error(c, &v);
+    let zero = v.iter().all(|x| x.raw == 0);
     for i in 0..3 {
-        let want = if len == 0.0 { 0.0 } else { x[i] / len };
-        let want = want.clamp(
-            c.normalizer.out.fmt.min_value(),
-            c.normalizer.out.fmt.max_value(),
-        );
-        let err = (got[i].to_f64() - want).abs() / lsb;
-        *worst = worst.max(err);
+        *worst = worst.max(err[i]);
         assert!(
-            err <= bound_lsb,
-            "normalizer({v:?}) component {i}: {} vs {want}, {err:.3} LSB > bound {bound_lsb:.3}",
-            got[i].to_f64()
+            err[i] <= bound_lsb,
+            "normalizer({v:?}) component {i}: {:?}, {:.3} LSB > bound {bound_lsb:.3}",
+            got[i],
+            err[i]
         );
-        if len == 0.0 {
+        if zero {
             assert_eq!(got[i].raw, 0, "a zero vector normalizes to zero");
         }
     }
 }
 
+/// Every input vector of a config whose three components fit in 18 bits together.
+fn every_vector(c: &Resolved) -> Vec<[Fx; 3]> {
+    let f = c.interp.out.fmt;
+    assert!(3 * f.width() <= 18, "exhaustive only for small inputs");
+    let codes = f.min_raw()..=f.max_raw();
+    let mut v = Vec::new();
+    for a in codes.clone() {
+        for b in codes.clone() {
+            for z in codes.clone() {
+                v.push([Fx::new(a, f), Fx::new(b, f), Fx::new(z, f)]);
+            }
+        }
+    }
+    v
+}
+
+/// The normalizer's per-component bound in output LSBs, derived from its method, LUT size
+/// and formats alone (`derived::normalizer_bound`), never from the table it uses: a wrong
+/// table entry cannot raise its own bound.
 fn normalizer_bound_lsb(c: &Resolved) -> f64 {
-    let round = if matches!(c.normalizer.out.quant, Quant::Trn | Quant::TrnZero) {
-        1.0
-    } else {
-        0.5
-    };
-    rsqrt_bound(c) / c.normalizer.out.fmt.lsb() + round
+    derived::normalizer_bound(&c.normalizer) / c.normalizer.out.fmt.lsb()
 }
 
 #[test]
 fn normalizer_exhaustive_on_minimal() {
     let c = cfg("minimal");
-    let f = c.interp.out.fmt;
-    assert!(3 * f.width() <= 18, "exhaustive only for small inputs");
     let bound = normalizer_bound_lsb(&c);
     let mut worst = 0.0;
-    for a in f.min_raw()..=f.max_raw() {
-        for b in f.min_raw()..=f.max_raw() {
-            for z in f.min_raw()..=f.max_raw() {
-                check_normalizer(
-                    &c,
-                    [Fx::new(a, f), Fx::new(b, f), Fx::new(z, f)],
-                    bound,
-                    &mut worst,
-                );
-            }
+    for v in every_vector(&c) {
+        check_normalizer(&c, v, bound, &mut worst);
+    }
+    eprintln!("minimal normalizer: worst {worst:.3} LSB, derived bound {bound:.3} LSB");
+}
+
+/// The bound is independent of the table, so a corrupted table fails it: on minimal (no
+/// Newton step, so a seed error reaches the output undamped) every seed entry moved by 4
+/// LSB, either way, breaks the derived bound on some input. (One LSB stays within it; the
+/// entries themselves are checked against f64 one by one in `methods_vs_reference.rs`.)
+#[test]
+fn normalizer_bound_rejects_a_corrupted_seed_table() {
+    let c = cfg("minimal");
+    assert_eq!(c.normalizer.newton_steps, 0);
+    let bound = normalizer_bound_lsb(&c);
+    let vectors = every_vector(&c);
+    let n = 1usize << c.normalizer.lut_bits;
+    for a in n / 4..n {
+        for delta in [4i128, -4] {
+            let mut bad = c.clone();
+            let mut table = (*bad.normalizer.table).clone();
+            table.values[a] += delta;
+            bad.normalizer.table = std::sync::Arc::new(table);
+            let worst = vectors
+                .iter()
+                .flat_map(|v| normalizer_error(&bad, v).1)
+                .fold(0.0, f64::max);
+            assert!(
+                worst > bound,
+                "seed entry {a} moved by {delta}: worst {worst:.3} LSB within bound {bound:.3}"
+            );
         }
     }
-    eprintln!("minimal normalizer: worst {worst:.3} LSB, bound {bound:.3} LSB");
 }
 
 #[test]
@@ -267,7 +267,7 @@ fn normalizer_random_on_default_wide_and_linear() {
             check_normalizer(&c, v, bound, &mut worst);
         }
         eprintln!(
-            "{} normalizer: worst {worst:.3} LSB, bound {bound:.3} LSB",
+            "{} normalizer: worst {worst:.3} LSB, derived bound {bound:.3} LSB",
             c.name
         );
     }
@@ -334,12 +334,18 @@ fn specular_logexp_error_within_derived_bound() {
 }
 
 #[test]
-fn bilinear_filter_within_three_roundings() {
+fn bilinear_filter_within_two_roundings() {
     let c = cfg("default");
     let t = &c.texture;
     let mut rng = ChaCha8Rng::seed_from_u64(13);
     let mut d = Eval::new();
     let stage_lsb = t.filtered.fmt.lsb();
+    // Two requantizations to the stage format (the rows, then the column) pass through a
+    // convex blend no larger, and the output keeps the stage's format: 2 r(stage), 1 LSB
+    // for a rounding mode (derived::filter_bound).
+    let bound = derived::filter_bound(config::Filter::Bilinear, t.texel, t.filtered, t.filtered)
+        / stage_lsb;
+    let mut worst: f64 = 0.0;
     for _ in 0..50_000 {
         let lv = blocks::Level {
             texels: (0..4).map(|_| [rand_fx(&mut rng, t.texel)]).collect(),
@@ -362,10 +368,13 @@ fn bilinear_filter_within_three_roundings() {
         let lerp = |a: f64, b: f64, f: f64| a + f * (b - a);
         let want = lerp(lerp(v(0), v(1), fu), lerp(v(2), v(3), fu), fv);
         let err = (got.to_f64() - want).abs() / stage_lsb;
-        // Two roundings of 1/2 LSB propagate through a convex blend, plus the last one and
-        // the final conversion into the same format.
-        assert!(err <= 1.5 + 1e-9, "bilinear error {err} LSB");
+        worst = worst.max(err);
+        assert!(
+            err <= bound + 1e-9,
+            "bilinear error {err} LSB > derived {bound}"
+        );
     }
+    eprintln!("default bilinear: worst {worst:.3} LSB, derived bound {bound:.3} LSB");
 }
 
 /// Collects the port index of every input.
