@@ -8,10 +8,16 @@
 //!    steps `y ← y·(3/2 - m·y²/2)`, or piecewise-linear `base - drop·d` between entries.
 //! 4. `n = (v · r) << k`, requantized to the output format.
 //!
-//! A zero vector gives the zero vector. Error: the seed's relative error is about
-//! 2^-(lut_bits+1)/... (halved in bits by each Newton step, down to the `rsqrt` format's
-//! LSB); linear interpolation errs by at most the curve's sag over a segment. The tests
-//! assert the measured bound per config against f64 (`tests/model_bounds.rs`).
+//! A zero vector gives the zero vector. Error of `r`, relative, with L = 2^lut_bits and
+//! r_q one rounding of the `rsqrt` format: the seed errs by at most 1/(L + 1) + r_q (the
+//! largest error is at the bottom of the lowest used segment, [1/4, 1/4 + 1/L), and
+//! approaches 1/(L + 1) as L grows); each Newton step takes an error e to
+//! 3e²/2 + e³/2 + (2 + e)·r_q; piecewise-linear interpolation errs by the chord's sag,
+//! 3/L², plus 4/L · 2^-interp_bits for the dropped bits of the position, plus 2 r_q. Each
+//! output component is within that plus one rounding of `output` of v_c/|v|. The
+//! derivation is `rsqrt_rel_bound` in `tests/derived/mod.rs`; `tests/model_bounds.rs`
+//! and `tests/methods_vs_reference.rs` check the block against it, and the tables against
+//! f64 entry by entry.
 
 use crate::config::{NormalizerParams, RsqrtMethod};
 use crate::datapath::{Datapath, Quantizer};

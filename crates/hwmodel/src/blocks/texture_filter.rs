@@ -2,10 +2,14 @@
 //! texture unit does it. Texel fetch and addressing are outside the pixel unit: the
 //! inputs are the fetched texels and the blend fractions.
 //!
-//! Error: each lerp `a + f·(b - a)` is exact before one requantization to `stage`, so a
-//! bilinear result is within 3 roundings (1.5 LSB of `stage` with a rounding mode) of the
-//! exact blend of the stored texels, trilinear within 7, plus the final requantization
-//! to `out`.
+//! Error: each lerp `a + f·(b - a)` is exact before one requantization to `stage`, and
+//! with f in [0, 1] the errors of its operands pass through the blend no larger. So a
+//! bilinear result is within 2 roundings of `stage` of the exact blend of the stored
+//! texels (the rows, then the column: 1 LSB of `stage` with a rounding mode, and reached),
+//! trilinear within 3 (two bilinear results, then the LOD blend), nearest within one
+//! (none if `stage` keeps the texel's fraction bits); plus the final requantization to
+//! `out` (none if `out` keeps the stage's fraction bits). The derivation is
+//! `filter_bound` in `tests/derived/mod.rs`, checked in `tests/methods_vs_reference.rs`.
 
 use crate::config::Filter;
 use crate::datapath::{Datapath, Quantizer};
