@@ -3,12 +3,58 @@
 //! (tests/bad_inputs.rs), the fuzz summary (scripts/fuzz.sh) and a long soak's totals
 //! (`bumpmux soak --json`). It carries no timings beyond the soak's and fuzz's own.
 
-use anyhow::{Context, Result};
-use std::fmt::Write as _;
+use anyhow::{bail, Context, Result};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::fmt::{self, Write as _};
 use std::path::Path;
 
 fn read(p: &Path) -> Result<String> {
     std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))
+}
+
+/// The engine that ran a fuzz target: libFuzzer (nightly, coverage-guided) or the proptest
+/// fallback of `scripts/fuzz.sh` (random and mutated inputs, no coverage guidance).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum Engine {
+    Libfuzzer,
+    Proptest,
+}
+
+impl fmt::Display for Engine {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Engine::Libfuzzer => "libFuzzer",
+            Engine::Proptest => "proptest",
+        })
+    }
+}
+
+/// One target's entry in `out/fuzz/summary.json`, as `scripts/fuzz.sh` (libFuzzer) and the
+/// `timed_fuzz` test (proptest) write it. `coverage` is 0 under proptest, which does not
+/// measure it.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FuzzTarget {
+    engine: Engine,
+    executions: u64,
+    per_second: u64,
+    coverage: u64,
+    crashes: u64,
+    seconds: u64,
+}
+
+/// The fuzz summary: target name to its run, in name order.
+fn parse_fuzz(text: &str) -> Result<BTreeMap<String, FuzzTarget>> {
+    let targets: BTreeMap<String, FuzzTarget> = serde_json::from_str(text).context(
+        "parsing the fuzz summary: expected {\"<target>\": {\"engine\", \"executions\", \
+         \"per_second\", \"coverage\", \"crashes\", \"seconds\"}, ...} as scripts/fuzz.sh writes it",
+    )?;
+    if targets.is_empty() {
+        bail!("the fuzz summary lists no targets");
+    }
+    Ok(targets)
 }
 
 /// Faults that the corpus, the fuzzers and the soak found in bumpmux, and their fixes.
@@ -25,8 +71,8 @@ const FOUND: &str = "\
 
 pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> {
     let table = read(corpus)?;
-    let fz: serde_json::Value =
-        serde_json::from_str(&read(fuzz)?).context("parsing the fuzz summary")?;
+    let targets =
+        parse_fuzz(&read(fuzz)?).with_context(|| format!("reading {}", fuzz.display()))?;
     let sk: serde_json::Value =
         serde_json::from_str(&read(soak)?).context("parsing the soak summary")?;
     let rows = table.lines().filter(|l| l.starts_with("| ")).count() - 1;
@@ -45,18 +91,11 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
         "| check | inputs | faults |\n|---|---:|---:|\n\
          | malformed inputs refused cleanly | {rows} ({configs} configs, {scenes} scenes) | 0 |"
     )?;
-    let mut targets: Vec<(&String, &serde_json::Value)> = match fz.as_object() {
-        Some(m) => m.iter().collect(),
-        None => Vec::new(),
-    };
-    targets.sort_by_key(|(k, _)| k.as_str());
     for (t, v) in &targets {
         writeln!(
             o,
-            "| fuzz `{t}`, {} s | {} executions | {} |",
-            u(&v["seconds"]),
-            u(&v["executions"]),
-            u(&v["crashes"])
+            "| fuzz `{t}` ({}), {} s | {} executions | {} |",
+            v.engine, v.seconds, v.executions, v.crashes
         )?;
     }
     writeln!(
@@ -126,9 +165,21 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
         "`scripts/fuzz.sh SECONDS` runs each target under libFuzzer (nightly, coverage\n\
          instrumentation, debug assertions and overflow checks on) from the seeds in\n\
          `fuzz/seeds/`. The bodies are in `crates/fuzzing`, and `cargo test -p fuzzing` runs\n\
-         them under proptest too and replays `fuzz/regressions/`.\n\n\
-         | target | what must hold | seconds | executions | per second | coverage (edges) | crashes |\n\
-         |---|---|---:|---:|---:|---:|---:|"
+         them under proptest too and replays `fuzz/regressions/`."
+    )?;
+    if targets.values().any(|v| v.engine == Engine::Proptest) {
+        writeln!(
+            o,
+            "\nWhere the engine is proptest, the script ran its fallback (no nightly toolchain, a\n\
+             failed libFuzzer build, or `BUMPMUX_FUZZ_ENGINE=proptest`) for the same wall time:\n\
+             random and mutated inputs, a fresh seed per batch, no coverage guidance, so no\n\
+             coverage is measured."
+        )?;
+    }
+    writeln!(
+        o,
+        "\n| target | what must hold | engine | seconds | executions | per second | coverage (edges) | crashes |\n\
+         |---|---|---|---:|---:|---:|---:|---:|"
     )?;
     for (t, v) in &targets {
         let what = match t.as_str() {
@@ -137,14 +188,14 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
             "model_vs_interp" => "model and IR interpreter agree on any input bits",
             _ => "",
         };
+        let coverage = match v.engine {
+            Engine::Libfuzzer => v.coverage.to_string(),
+            Engine::Proptest => "–".to_string(),
+        };
         writeln!(
             o,
-            "| `{t}` | {what} | {} | {} | {} | {} | {} |",
-            u(&v["seconds"]),
-            u(&v["executions"]),
-            u(&v["per_second"]),
-            u(&v["coverage"]),
-            u(&v["crashes"])
+            "| `{t}` | {what} | {} | {} | {} | {} | {coverage} | {} |",
+            v.engine, v.seconds, v.executions, v.per_second, v.crashes
         )?;
     }
     writeln!(o)?;
@@ -163,4 +214,39 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
         .with_context(|| format!("writing {}", out.display()))?;
     println!("wrote {}", out.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fuzz_summary_of_either_engine_parses() {
+        let text = r#"{
+  "scene_parse": {"engine": "proptest", "executions": 279552, "per_second": 55831, "coverage": 0, "crashes": 0, "seconds": 5},
+  "config_parse": {"engine": "libfuzzer", "executions": 8576, "per_second": 1712, "coverage": 913, "crashes": 1, "seconds": 60}
+}"#;
+        let t = parse_fuzz(text).unwrap();
+        let names: Vec<&str> = t.keys().map(String::as_str).collect();
+        assert_eq!(names, ["config_parse", "scene_parse"]);
+        assert_eq!(t["config_parse"].engine, Engine::Libfuzzer);
+        assert_eq!(t["config_parse"].coverage, 913);
+        assert_eq!(t["config_parse"].crashes, 1);
+        assert_eq!(t["scene_parse"].engine, Engine::Proptest);
+        assert_eq!(t["scene_parse"].executions, 279552);
+        assert_eq!(t["scene_parse"].engine.to_string(), "proptest");
+    }
+
+    #[test]
+    fn old_and_malformed_fuzz_summaries_are_refused() {
+        // The fallback's former top-level shape must not read as targets "engine" and "seconds".
+        for bad in [
+            r#"{"engine": "proptest", "seconds": 60}"#,
+            "{}",
+            r#"{"a": {"engine": "afl", "executions": 1, "per_second": 1, "coverage": 0, "crashes": 0, "seconds": 1}}"#,
+            r#"{"a": {"engine": "proptest", "executions": 1}}"#,
+        ] {
+            assert!(parse_fuzz(bad).is_err(), "{bad}");
+        }
+    }
 }
