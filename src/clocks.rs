@@ -25,10 +25,10 @@ pub fn with_clock(base: &str, clock_ps: Option<u32>) -> Result<String> {
 /// registers do not split, plus clock-to-Q.
 pub fn fastest_clock(cfg: &Resolved, unit: Unit) -> Result<f64> {
     let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-    Ok((0..net.nodes.len())
+    let slowest = (0..net.nodes.len())
         .map(|id| delay::op_delay_ps(&net, id))
-        .fold(0.0, f64::max)
-        + delay::CLK_TO_Q_PS)
+        .fold(0.0, f64::max);
+    Ok((slowest + delay::CLK_TO_Q_PS) / (1.0 - rtlgen::pipeline::GUARD_BAND))
 }
 
 /// One clock target's synthesis of every unit.
@@ -44,6 +44,17 @@ impl ClockPoint {
     /// Register GE: the top module's at the DFF's area, the blocks' inside their GE.
     fn register_ge(a: &UnitArea) -> f64 {
         (a.register_bits + a.block_register_bits) as f64 * area::DFF_GE
+    }
+    /// Flip-flops outside the texture filter (Yosys's, plus the top module's), the ones
+    /// the shared-filter headline counts.
+    fn registers_outside_filter(a: &UnitArea) -> i64 {
+        let blocks: u64 = a
+            .blocks
+            .iter()
+            .filter(|b| b.kind != "texture_filter")
+            .map(|b| b.cost.flip_flops)
+            .sum();
+        (a.register_bits + blocks) as i64
     }
 }
 
@@ -120,9 +131,11 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
          `lib/bumpmux_ge.lib`, flip-flops mapped to the library's DFF, and timed across its\n\
          hierarchy from the mapped netlists. **Achieved** is that timing: the worst\n\
          register-bounded path plus the DFF's {:.0} ps clock-to-Q. Throughput is one fragment a\n\
-         clock at the achieved clock. The fastest target is the delay model's slowest single op\n\
-         plus clock-to-Q: registers are not placed inside an op.\n",
-        delay::CLK_TO_Q_PS
+         clock at the achieved clock. Registers are placed for {guard:.0}% less than the target\n\
+         (the delay model's guard band), and the fastest target is the slowest single op plus\n\
+         clock-to-Q within that band: registers are not placed inside an op.\n",
+        delay::CLK_TO_Q_PS,
+        guard = rtlgen::pipeline::GUARD_BAND * 100.0
     );
     let _ = writeln!(
         o,
@@ -160,8 +173,8 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
          texture filter shared with colour texturing (the paper's assumption) and counted in\n\
          full. The proposed unit's extra registers are those that delay its texel path and\n\
          the bump flag to the normal mux's stage, beside phong's.\n\n\
-         | clock target | proposed − phong (shared) | classic − phong (shared) | ratio (shared) | ratio (full) | proposed − phong registers | of it, GE | classic − phong registers |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|"
+         | clock target | proposed − phong (shared) | of it, the normal mux | of it, registers | classic − phong (shared) | ratio (shared) | ratio (full) |\n\
+         |---|---:|---:|---:|---:|---:|---:|"
     );
     let mut holds = Vec::new();
     for p in pts {
@@ -177,8 +190,9 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
         let cs = cl.area_ge - tf(cl) - ph.area_ge;
         let pf = pr.area_ge - ph.area_ge;
         let cf = cl.area_ge - ph.area_ge;
-        let bits = |a: &UnitArea| (a.register_bits + a.block_register_bits) as i64;
-        let pr_regs = bits(pr) - bits(ph);
+        let regs = ClockPoint::registers_outside_filter(pr) - ClockPoint::registers_outside_filter(ph);
+        let reg_ge = regs as f64 * area::DFF_GE;
+        let mux = pr.kind_ge("normal_mux");
         let ratio = |a: f64, b: f64| {
             if b.abs() > 0.0 {
                 format!("{:.1}x", a / b)
@@ -188,38 +202,40 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
         };
         let _ = writeln!(
             o,
-            "| {} | {ps:.0} GE | {cs:.0} GE | {} | {} | {pr_regs} bits | {:.0} | {} bits |",
+            "| {} | {ps:.0} GE | {mux:.0} GE | {regs} bits, {reg_ge:.0} GE | {cs:.0} GE | {} | {} |",
             clock_label(p.clock_ps),
             ratio(cs, ps),
             ratio(cf, pf),
-            pr_regs as f64 * area::DFF_GE,
-            bits(cl) - bits(ph)
         );
-        holds.push((p.clock_ps, ps, cs, pr_regs as f64 * area::DFF_GE));
+        holds.push((p.clock_ps, ps, cs, mux, reg_ge));
     }
     if !holds.is_empty() {
-        let small = holds
-            .iter()
-            .all(|&(_, ps, cs, _)| ps > 0.0 && cs / ps >= 10.0);
-        let (worst_clock, worst_ps, _, worst_reg) = holds
+        // The claim: classic's extra hardware dwarfs proposed's at every clock.
+        let dwarfs = holds.iter().all(|&(_, ps, cs, _, _)| cs >= 10.0 * ps.abs());
+        let (worst_clock, worst_ps, worst_cs, _, _) = holds
             .iter()
             .copied()
-            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .max_by(|a, b| (a.1.abs() / a.2).total_cmp(&(b.1.abs() / b.2)))
             .expect("a point");
+        let (_, _, _, mux0, _) = holds[0];
         let _ = writeln!(
             o,
-            "\n**{}** At every clock the proposed unit stays phong plus a normal mux plus the \
-             registers that carry its texel path, the bump flag and the normal map's fraction \
-             inputs to the stage where the mux reads them; its extra GE is largest at {} \
-             ({worst_ps:.0} GE, of which {worst_reg:.0} GE of registers). The classic unit's \
-             extra blocks (two wide interpolators, a gradient filter, two cross products) need \
-             their own register stages as well, so its difference grows with the clock too.",
-            if small {
-                "The one-multiplexer claim holds at equal clock:"
+            "\n**{}** Unpipelined, proposed − phong is exactly the normal mux ({mux0:.0} GE). At \
+             equal clock the proposed unit also pays for the registers that carry its texels, \
+             fractions and bump flag to the mux's stage, and its later blocks' cuts fall \
+             elsewhere than phong's (its N path is longer by the filter and the mux), which \
+             moves their synthesized GE either way; the rest of the difference is that. The \
+             closest the two differences come is at {} ({worst_ps:.0} GE against classic's \
+             {worst_cs:.0} GE, {:.0}x). So bump mapping by the proposed unit stays nearly free \
+             beside the classic unit's, but at equal clock it is no longer exactly one \
+             multiplexer.",
+            if dwarfs {
+                "The paper's comparison holds at equal clock:"
             } else {
-                "The one-multiplexer claim weakens at equal clock:"
+                "The paper's comparison does not hold at every clock:"
             },
-            clock_label(worst_clock)
+            clock_label(worst_clock),
+            worst_cs / worst_ps.abs().max(1.0)
         );
     }
     o

@@ -551,23 +551,46 @@ pub fn quantize_f64(x: f64, fmt: Format, q: Quant, o: Overflow) -> i128 {
     if x.is_nan() {
         return 0;
     }
-    let scaled = x * (fmt.frac() as f64).exp2();
-    let limit = 2f64.powi(125);
-    if scaled >= limit || scaled <= -limit {
-        let big = if scaled < 0.0 {
+    let huge = |negative: bool| {
+        let big = if negative {
             -(1i128 << 125)
         } else {
             1i128 << 125
         };
-        return overflow(big, fmt, o);
+        overflow(big, fmt, o)
+    };
+    if x.is_infinite() {
+        return huge(x < 0.0);
     }
-    // Split into an integer part and an exact binary remainder, then reuse the integer rounder
-    // with 60 extra fraction bits (more than an f64 mantissa can carry below the point).
-    let fl = scaled.floor();
-    let rem = scaled - fl; // exact in f64
-    let rem_raw = (rem * 2f64.powi(60)) as i128; // exact: rem has at most 53 significant bits
-    let raw60 = ((fl as i128) << 60) + rem_raw;
-    overflow(shift_round(raw60, 60, q), fmt, o)
+    // x = m · 2^e exactly, from the IEEE-754 fields; |m| < 2^53.
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = (bits & ((1u64 << 52) - 1)) as i128;
+    let (m, e) = if biased == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1i128 << 52), biased - 1075)
+    };
+    let m = if x < 0.0 { -m } else { m };
+    // x · 2^frac = m · 2^k: an integer to saturate or wrap, or an exact binary fraction to
+    // round by the integer rounder, with no f64 arithmetic that could round first.
+    let k = e + fmt.frac();
+    if k >= 0 {
+        // Held exactly up to 2^125; beyond, out of range of every format up to 72 bits,
+        // and WRAP keeps the low bits.
+        if k <= 72 {
+            return overflow(m << k, fmt, o);
+        }
+        if o == Overflow::Wrap {
+            return if k >= 127 {
+                0
+            } else {
+                wrap(m.wrapping_shl(k as u32), fmt)
+            };
+        }
+        return if m == 0 { 0 } else { huge(m < 0) };
+    }
+    overflow(shift_round(m, (-k) as u32, q), fmt, o)
 }
 
 #[cfg(test)]

@@ -317,31 +317,12 @@ fn grid_values(frac: i32) -> Vec<f64> {
     v
 }
 
-/// Where `quantize_f64` is known to differ from the exact value (the result is then only
-/// checked to be in range). Both are faults in `quantize_f64`
-/// (see `quantize_f64_is_exact_everywhere`, ignored until they are fixed):
-///
-/// * `x · 2^frac` in [2^67, 2^125) in magnitude: its integer part is shifted left by 60 in
-///   an i128 and loses its top bits, so a large positive value can even saturate to the
-///   most negative code;
-/// * `x · 2^frac` in (-1, 0) with bits below 2^-53: the remainder `1 + x · 2^frac` is
-///   rounded in f64 (and for a subnormal `x`, `x · 2^frac` itself may underflow), so the
-///   rounder sees a nearby value: -(1/2 - 2^-54) is taken for the tie -1/2, and a tiny
-///   negative value for 0 (TRN gives 0 instead of -1).
-fn known_deviation(m: i128, k: i32) -> bool {
-    let bits = (128 - m.unsigned_abs().leading_zeros()) as i32; // |m| in [2^(bits-1), 2^bits)
-    let huge = m != 0 && bits - 1 + k >= 67 && bits + k <= 125;
-    let fine_negative = m < 0 && bits + k <= 0 && k + (m.trailing_zeros() as i32) < -53;
-    huge || fine_negative
-}
-
-/// Every format up to 8 bits, every mode, on the global and grid values; returns the
-/// number of checks and of tolerated deviations. With `tolerate` false every result must
-/// be exact.
-fn sweep_quantize_f64(tolerate: bool) -> (u64, u64) {
+/// Every format up to 8 bits, every mode, on the global and grid values: every result
+/// must be exact. Returns the number of checks.
+fn sweep_quantize_f64() -> u64 {
     let all = formats(8);
     let global = global_values();
-    let (mut checked, mut deviations) = (0u64, 0u64);
+    let mut checked = 0u64;
     for frac in -2..=10 {
         let fmts: Vec<Format> = all.iter().copied().filter(|f| f.frac() == frac).collect();
         for &x in global.iter().chain(grid_values(frac).iter()) {
@@ -354,17 +335,13 @@ fn sweep_quantize_f64(tolerate: bool) -> (u64, u64) {
                         let got = quantize_f64(x, to, q, o);
                         let want = overflow_oracle(rounded[qi], to, o);
                         checked += 1;
-                        if got == want {
-                            continue;
-                        }
-                        let tolerated = tolerate && known_deviation(m, k) && to.contains_raw(got);
-                        assert!(
-                            tolerated,
-                            "quantize_f64({x:e} = {m}·2^{e}) to {to} {} {}: got {got}, want {want}",
+                        assert_eq!(
+                            got,
+                            want,
+                            "quantize_f64({x:e} = {m}·2^{e}) to {to} {} {}",
                             q.name(),
                             o.name()
                         );
-                        deviations += 1;
                     }
                 }
             }
@@ -392,7 +369,7 @@ fn sweep_quantize_f64(tolerate: bool) -> (u64, u64) {
             }
         }
     }
-    (checked, deviations)
+    checked
 }
 
 #[test]
@@ -404,17 +381,11 @@ fn quantize_f64_agrees_with_exact_rationals() {
     }
     assert_eq!(exact_f64(f64::from_bits(1)), (1, -1074));
     assert_eq!(exact_f64(-0.0), (0, -1074));
-    let (checked, deviations) = sweep_quantize_f64(true);
+    let checked = sweep_quantize_f64();
     assert!(checked > 10_000_000, "{checked}");
-    eprintln!("quantize_f64: {checked} checks, {deviations} known deviations tolerated");
+    eprintln!("quantize_f64: {checked} checks, all exact");
 }
 
-#[test]
-#[ignore = "quantize_f64 is inexact for |x·2^frac| in [2^67, 2^125) and for tiny negatives under TRN"]
-fn quantize_f64_is_exact_everywhere() {
-    let (checked, deviations) = sweep_quantize_f64(false);
-    assert!(checked > 10_000_000 && deviations == 0);
-}
 
 #[test]
 fn unrepresentable_formats_are_errors() {

@@ -9,11 +9,16 @@
 //! latency 0 is combinational.
 //!
 //! Placement is as soon as possible: a node joins its latest operand's stage unless its
-//! arrival there would pass the clock budget, in which case it starts the next stage
-//! with all its operands registered. Constants (and nodes computed from constants only)
+//! arrival there would pass the clock budget (the target less [`GUARD_BAND`]), in which
+//! case it starts the next stage with all its operands registered. Constants (and nodes computed from constants only)
 //! are stage-free: they are never registered.
 
 use crate::delay::{op_delay_ps, profile, Profile, CLK_TO_Q_PS};
+
+/// Registers are placed for this much less than the clock target: the delay model's
+/// worst stage-level underestimate against Yosys's netlists over the clock series of
+/// `reports/clocks.md` was 11.7%, and a target should be met, not nearly met.
+pub const GUARD_BAND: f64 = 0.12;
 use crate::ir::{Netlist, NodeId, Op};
 use hwmodel::Resolved;
 
@@ -22,9 +27,10 @@ pub enum PipelineError {
     #[error(
         "pipeline.clock_ps = {clock_ps} cannot be met: the {op} `{node}` in block `{block}` \
          alone takes {delay_ps:.0} ps by the delay model, plus {CLK_TO_Q_PS:.0} ps of \
-         clock-to-Q; registers are not placed inside one op, so the clock must be at least \
-         {need:.0} ps",
-        need = delay_ps + CLK_TO_Q_PS
+         clock-to-Q and the {guard:.0}% guard band; registers are not placed inside one op, so \
+         the clock must be at least {need:.0} ps",
+        guard = GUARD_BAND * 100.0,
+        need = (delay_ps + CLK_TO_Q_PS) / (1.0 - GUARD_BAND)
     )]
     OpTooSlow {
         clock_ps: u32,
@@ -244,7 +250,8 @@ pub fn schedule(cfg: &Resolved, net: &Netlist) -> Result<Schedule, PipelineError
     let (stage, at, latency) = match (cfg.pipeline_clock_ps, cfg.pipeline_stages) {
         (Some(clock), stages) => {
             let (stage, at) =
-                place_for_clock(net, clock as f64).map_err(|id| describe(net, id, clock))?;
+                place_for_clock(net, clock as f64 * (1.0 - GUARD_BAND))
+                    .map_err(|id| describe(net, id, clock))?;
             let needed = latency_of(net, &stage);
             let latency = match stages {
                 Some(s) if s < needed => {
