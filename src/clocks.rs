@@ -268,7 +268,9 @@ pub fn calibration_markdown(
          - shifters {shift} ps per shift-amount bit, leading-zero counters 12 ps a bit, ROMs 28 ps\n  \
            per address bit, muxes 38 ps, comparators logarithmic in width;\n\
          - saturation: a flag over the dropped top bits, then a mux on every bit.\n\n\
-         A stage's budget is the clock target less the DFF's {cq:.0} ps clock-to-Q. `bumpmux area`\n\
+         A stage's budget is the clock target less a {guard:.0}% guard band (the model's worst\n\
+         stage-level shortfall against the netlists over the clock series of\n\
+         `reports/clocks.md`), clock-to-Q ({cq:.0} ps) included. `bumpmux area`\n\
          exits non-zero when Yosys's netlists miss a target by more than the model's stated\n\
          tolerance of {tol:.0}%. Regenerate this page with `scripts/gen-reports.sh delay`;\n\
          `crates/rtlgen/tests/delay_model.rs` holds the model to a sample of the op table.\n",
@@ -276,6 +278,7 @@ pub fn calibration_markdown(
         overlap = 17,
         shift = 38,
         cq = delay::CLK_TO_Q_PS,
+        guard = rtlgen::pipeline::GUARD_BAND * 100.0,
         tol = delay::TOLERANCE * 100.0
     );
     let table = |o: &mut String, title: &str, rows: &[delay::Measured]| {
