@@ -173,7 +173,7 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
          texture filter shared with colour texturing (the paper's assumption) and counted in\n\
          full. The proposed unit's extra registers are those that delay its texel path and\n\
          the bump flag to the normal mux's stage, beside phong's.\n\n\
-         | clock target | proposed − phong (shared) | of it, the normal mux | of it, registers | classic − phong (shared) | ratio (shared) | ratio (full) |\n\
+         | clock target | proposed − phong (shared) | normal mux block, its registers included | flip-flops outside the filter, proposed − phong | classic − phong (shared) | ratio (shared) | ratio (full) |\n\
          |---|---:|---:|---:|---:|---:|---:|"
     );
     let mut holds = Vec::new();
