@@ -190,7 +190,8 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
         let cs = cl.area_ge - tf(cl) - ph.area_ge;
         let pf = pr.area_ge - ph.area_ge;
         let cf = cl.area_ge - ph.area_ge;
-        let regs = ClockPoint::registers_outside_filter(pr) - ClockPoint::registers_outside_filter(ph);
+        let regs =
+            ClockPoint::registers_outside_filter(pr) - ClockPoint::registers_outside_filter(ph);
         let reg_ge = regs as f64 * area::DFF_GE;
         let mux = pr.kind_ge("normal_mux");
         let ratio = |a: f64, b: f64| {

@@ -386,7 +386,6 @@ fn quantize_f64_agrees_with_exact_rationals() {
     eprintln!("quantize_f64: {checked} checks, all exact");
 }
 
-
 #[test]
 fn unrepresentable_formats_are_errors() {
     assert!(Format::new(true, 0, 0, "t").is_err());

@@ -249,9 +249,8 @@ pub fn schedule(cfg: &Resolved, net: &Netlist) -> Result<Schedule, PipelineError
         .fold(0.0, f64::max);
     let (stage, at, latency) = match (cfg.pipeline_clock_ps, cfg.pipeline_stages) {
         (Some(clock), stages) => {
-            let (stage, at) =
-                place_for_clock(net, clock as f64 * (1.0 - GUARD_BAND))
-                    .map_err(|id| describe(net, id, clock))?;
+            let (stage, at) = place_for_clock(net, clock as f64 * (1.0 - GUARD_BAND))
+                .map_err(|id| describe(net, id, clock))?;
             let needed = latency_of(net, &stage);
             let latency = match stages {
                 Some(s) if s < needed => {
