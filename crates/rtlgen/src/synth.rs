@@ -133,12 +133,18 @@ pub fn synthesize(
         what,
         log: dir.join("yosys.log").display().to_string(),
     };
-    if !netlist.contains(&format!("module {top}(")) {
+    let counted: Option<u64> =
+        number_after(&area, "Number of cells:").and_then(|s| s.parse().ok());
+    // A block that passes its input through (x^1 from a specular power with
+    // max_exponent = 1) has no port and no cell: Yosys writes no module and no
+    // statistics for it.
+    let (netlist, cells) = if netlist.contains(&format!("module {top}(")) {
+        (netlist, counted.ok_or_else(|| parse("a cell count"))?)
+    } else if counted.unwrap_or(0) == 0 {
+        (format!("module {top}();\nendmodule\n"), 0)
+    } else {
         return Err(parse("a mapped netlist (mapped.v)"));
-    }
-    let cells: u64 = number_after(&area, "Number of cells:")
-        .and_then(|s| s.parse().ok())
-        .ok_or_else(|| parse("a cell count"))?;
+    };
     // A module that is only wiring (a nearest-texel filter) maps to no cell, and Yosys
     // then prints no chip area.
     let area_ge: f64 = match number_after(&area, "Chip area for module") {
