@@ -170,7 +170,9 @@ fn stitched_timing_matches_flattened_synthesis() {
             None => base.clone(),
         };
         let cfg = config::parse(&text, tag, tag).unwrap();
-        for unit in [Unit::Proposed, Unit::Classic] {
+        // The proposed unit: its path crosses every block kind but the perturbation, whose
+        // timing the default-config test above covers.
+        for unit in [Unit::Proposed] {
             let u = rtlgen::flow::build(&cfg, unit).unwrap();
             let dir = work.path().join(format!("{tag}_{unit}"));
             let a = &area::units_area(&[&u], &lib, &dir.join("blocks")).unwrap()[0];

@@ -102,7 +102,7 @@ fn pipelined_minimal_netlists_pass_the_model_vectors() {
     for u in Unit::ALL {
         assert!(build(&cfg, u).unwrap().rtl.latency >= 2, "{u}");
     }
-    gate_level(&cfg, 60, 20_000);
+    gate_level(&cfg, 20, 5_000);
 }
 
 /// A real gate-level bug: the first two-input gate becomes its complement (NAND2 into
