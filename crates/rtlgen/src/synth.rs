@@ -133,8 +133,7 @@ pub fn synthesize(
         what,
         log: dir.join("yosys.log").display().to_string(),
     };
-    let counted: Option<u64> =
-        number_after(&area, "Number of cells:").and_then(|s| s.parse().ok());
+    let counted: Option<u64> = number_after(&area, "Number of cells:").and_then(|s| s.parse().ok());
     // A block that passes its input through (x^1 from a specular power with
     // max_exponent = 1) has no port and no cell: Yosys writes no module and no
     // statistics for it.
