@@ -172,6 +172,7 @@ fn stitched_timing_matches_flattened_synthesis() {
         let cfg = config::parse(&text, tag, tag).unwrap();
         // The proposed unit: its path crosses every block kind but the perturbation, whose
         // timing the default-config test above covers.
+        #[allow(clippy::single_element_loop)]
         for unit in [Unit::Proposed] {
             let u = rtlgen::flow::build(&cfg, unit).unwrap();
             let dir = work.path().join(format!("{tag}_{unit}"));
