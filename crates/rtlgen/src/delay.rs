@@ -104,7 +104,8 @@ fn aligned(p: &[f64], fa: Format, to: Format) -> Vec<Option<f64>> {
         .collect()
 }
 
-fn latest(p: &[f64]) -> f64 {
+/// The latest bit of a profile.
+pub fn latest(p: &[f64]) -> f64 {
     p.iter().copied().fold(0.0, f64::max)
 }
 
@@ -318,14 +319,6 @@ pub struct Case {
 }
 
 /// Trace a unit of one block that holds `f`'s ops, reading its inputs as ports.
-pub fn one_op_case(
-    name: String,
-    ins: &[Format],
-    f: impl FnOnce(&mut Trace, &[crate::ir::TraceSig]) -> crate::ir::TraceSig,
-) -> Case {
-    one_op(name, ins, f)
-}
-
 fn one_op(
     name: String,
     ins: &[Format],

@@ -13,7 +13,7 @@
 //! case it starts the next stage with all its operands registered. Constants (and nodes computed from constants only)
 //! are stage-free: they are never registered.
 
-use crate::delay::{op_delay_ps, profile, Profile, CLK_TO_Q_PS};
+use crate::delay::{latest, op_delay_ps, profile, Profile, CLK_TO_Q_PS};
 
 /// Registers are placed for this much less than the clock target: the delay model's
 /// worst stage-level underestimate against Yosys's netlists over the clock series of
@@ -80,13 +80,14 @@ impl Schedule {
             .iter()
             .map(|&(_, id)| at[id])
             .fold(0.0, f64::max);
+        let arrival_ps: Vec<f64> = at.iter().map(|a| a + CLK_TO_Q_PS).collect();
         Schedule {
             stage: vec![0; net.nodes.len()],
             stage_free: stage_free(net),
             latency: 0,
             clock_ps: None,
-            stage_delay_ps: unpipelined_ps + CLK_TO_Q_PS,
-            arrival_ps: at.iter().map(|a| a + CLK_TO_Q_PS).collect(),
+            stage_delay_ps: latest(&arrival_ps),
+            arrival_ps,
             unpipelined_ps,
         }
     }
@@ -152,10 +153,6 @@ pub fn arrivals(net: &Netlist) -> Vec<Profile> {
         at.push(p);
     }
     at
-}
-
-fn latest(p: &[f64]) -> f64 {
-    p.iter().copied().fold(0.0, f64::max)
 }
 
 /// Place registers for a budget of `clock_ps` per stage (clock-to-Q included).
@@ -241,12 +238,8 @@ fn describe(net: &Netlist, id: NodeId, clock_ps: u32) -> PipelineError {
 /// count, both (the stage count may pad the clock's placement, never shorten it), or
 /// neither (combinational).
 pub fn schedule(cfg: &Resolved, net: &Netlist) -> Result<Schedule, PipelineError> {
-    let unpipelined: Vec<f64> = arrivals(net).iter().map(|p| latest(p)).collect();
-    let unpipelined_ps = net
-        .outputs
-        .iter()
-        .map(|&(_, id)| unpipelined[id])
-        .fold(0.0, f64::max);
+    let flat = Schedule::combinational(net);
+    let unpipelined_ps = flat.unpipelined_ps;
     let (stage, at, latency) = match (cfg.pipeline_clock_ps, cfg.pipeline_stages) {
         (Some(clock), stages) => {
             let (stage, at) = place_for_clock(net, clock as f64 * (1.0 - GUARD_BAND))
@@ -266,10 +259,7 @@ pub fn schedule(cfg: &Resolved, net: &Netlist) -> Result<Schedule, PipelineError
             };
             (stage, at, latency)
         }
-        (None, None) | (None, Some(0)) => {
-            let at: Vec<f64> = unpipelined.iter().map(|a| a + CLK_TO_Q_PS).collect();
-            (vec![0; net.nodes.len()], at, 0)
-        }
+        (None, None) | (None, Some(0)) => return Ok(flat),
         (None, Some(stages)) => {
             // The fastest clock that needs no more than `stages` stages (bisection on the
             // model), then pad at the outputs if the ops cannot be split that finely.
