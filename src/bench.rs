@@ -35,7 +35,10 @@ pub fn run(
         .map(|r| float_shader::prepare(cfg, unit, r))
         .collect();
     let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-    let mut interp = rtlgen::interp::Interpreter::new(&net);
+    let mut interp = rtlgen::compiled::Compiled::new(&net);
+    let mut flat = Vec::new();
+    // Prepared once, like the float shader's inputs: codes in columns.
+    let cols = interp.columns_of(&frags);
     let (mut t_float, mut t_model, mut t_interp) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..rounds {
         let t = Instant::now();
@@ -49,9 +52,8 @@ pub fn run(
         }
         t_model.push(frags.len() as f64 / t.elapsed().as_secs_f64());
         let t = Instant::now();
-        for batch in frags.chunks(256) {
-            black_box(interp.eval(black_box(batch)));
-        }
+        interp.run_columns(black_box(&cols), &mut flat);
+        black_box(&flat);
         t_interp.push(frags.len() as f64 / t.elapsed().as_secs_f64());
     }
     let mut r = vec![
@@ -66,9 +68,15 @@ pub fn run(
             note: "hwmodel Eval".into(),
         },
         Reading {
-            name: "IR interpreter",
+            name: "compiled netlist",
             per_sec: median(t_interp),
-            note: "rtlgen, batches of 256".into(),
+            note: format!(
+                "rtlgen compiled reading: {} instructions ({} on i128 lanes), batches of {}, {}",
+                interp.size().0,
+                interp.size().1,
+                rtlgen::compiled::LANES,
+                hwmodel::simd::name()
+            ),
         },
     ];
     if let Some(n) = sims {
@@ -160,7 +168,9 @@ pub fn fidelity(
         .map(|r| float_shader::prepare(cfg, unit, r))
         .collect();
     let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-    let mut interp = rtlgen::interp::Interpreter::new(&net);
+    let mut interp = rtlgen::compiled::Compiled::new(&net);
+    let mut flat = Vec::new();
+    let cols = interp.columns_of(frags);
     let mut t: [Vec<f64>; 4] = Default::default();
     let n = frags.len() as f64;
     for _ in 0..rounds.max(1) {
@@ -183,9 +193,8 @@ pub fn fidelity(
         }
         t[2].push(n / s.elapsed().as_secs_f64());
         let s = Instant::now();
-        for batch in frags.chunks(256) {
-            black_box(interp.eval(black_box(batch)));
-        }
+        interp.run_columns(black_box(&cols), &mut flat);
+        black_box(&flat);
         t[3].push(n / s.elapsed().as_secs_f64());
     }
     let compare = |codes: &mut dyn Iterator<Item = [i128; 3]>| {
@@ -209,11 +218,8 @@ pub fn fidelity(
             .iter()
             .map(|r| reference::output_codes(cfg, &reference::shade(cfg, unit, r))),
     );
-    let interp_out: Vec<[i128; 3]> = frags
-        .chunks(256)
-        .flat_map(|b| interp.eval(b))
-        .map(|v| [v[0], v[1], v[2]])
-        .collect();
+    interp.run(frags, &mut flat);
+    let interp_out: Vec<[i128; 3]> = flat.chunks(3).map(|v| [v[0], v[1], v[2]]).collect();
     let (ir_d, ir_m) = compare(&mut interp_out.into_iter());
     let nf = frags.len() as u64;
     let mut rows = vec![
@@ -242,12 +248,18 @@ pub fn fidelity(
             note: "hwmodel Eval: the hardware result, by definition".into(),
         },
         Fidelity {
-            name: "IR interpreter",
+            name: "compiled netlist",
             per_sec: median(t[3].clone()),
             checked: nf,
             differ: ir_d,
             max_lsb: Some(ir_m),
-            note: "rtlgen netlist, batches of 256".into(),
+            note: format!(
+                "rtlgen compiled reading: {} instructions ({} on i128 lanes), batches of {}, {}",
+                interp.size().0,
+                interp.size().1,
+                rtlgen::compiled::LANES,
+                hwmodel::simd::name()
+            ),
         },
     ];
     if let Some(count) = sim_count {

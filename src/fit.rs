@@ -136,8 +136,8 @@ fn measure_ranges(
     scenes: &[scene::Scene],
 ) -> Result<(Vec<KeyRange>, Vec<NodeRange>)> {
     let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-    let mut interp = rtlgen::interp::Interpreter::new(&net);
-    let mut ranges = rtlgen::interp::Ranges::new(&net);
+    let mut interp = rtlgen::compiled::Compiled::for_ranges(&net);
+    let mut ranges = rtlgen::compiled::Ranges::new(&net);
     for sc in scenes {
         let prep = scene::render::prepare(sc, cfg)?;
         for chunk in prep.vectors(unit).chunks(8192) {

@@ -105,8 +105,8 @@ impl Bits<'_> {
 }
 
 /// A random valid config (from the first 8 bytes) and one input vector (from the rest,
-/// any bit pattern, as the RTL's ports accept) through the bit-true model and the IR
-/// interpreter of every unit; they must agree bit for bit.
+/// any bit pattern, as the RTL's ports accept) through the bit-true model and the compiled
+/// netlist reading of every unit; they must agree bit for bit.
 pub fn model_vs_interp(data: &[u8]) {
     if data.len() < 8 {
         return;
@@ -136,10 +136,10 @@ pub fn model_vs_interp(data: &[u8]) {
             .collect();
         let want = model.eval(&raws).to_vec();
         let net = rtlgen::ir::Netlist::build(&cfg, unit).expect("a valid config traces");
-        let got = rtlgen::interp::Interpreter::new(&net).eval(std::slice::from_ref(&raws));
+        let got = rtlgen::compiled::Compiled::new(&net).eval(std::slice::from_ref(&raws));
         assert_eq!(
             got[0], want,
-            "{unit}: the IR interpreter disagrees with the model on inputs {raws:?}\nconfig (seed {seed}):\n{text}"
+            "{unit}: the compiled netlist reading disagrees with the model on inputs {raws:?}\nconfig (seed {seed}):\n{text}"
         );
     }
 }

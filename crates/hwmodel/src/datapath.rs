@@ -124,6 +124,9 @@ pub trait Datapath: InputSource {
     fn label(&mut self, s: Self::Sig, _name: &str) -> Self::Sig {
         s
     }
+    /// Mark an internal signal that a reading may export beside the outputs (the shading
+    /// normal a render compares with its reference). No port, no hardware.
+    fn observe(&mut self, _name: &str, _s: &Self::Sig) {}
     /// Name a signal as a port of the current block: an input right after the block is
     /// entered, an output just before it returns. The name is the block's own (`v_x`,
     /// `texel_00_x`, `lod`), so identical blocks keep identical module ports.

@@ -341,30 +341,37 @@ fn split(raw: i128, s: u32) -> (i128, Remainder) {
     )
 }
 
+/// The rounding decision, the one definition every reading uses: whether `floor(x)` goes
+/// up by one, for `x` negative or not, `floor(x)` odd or not, the dropped fraction
+/// against one half, and whether the dropped fraction is nonzero.
+#[inline(always)]
+pub fn rounds_up(
+    q: Quant,
+    negative: bool,
+    floor_odd: bool,
+    vs_half: Ordering,
+    nonzero: bool,
+) -> bool {
+    let (gt, eq) = (vs_half == Ordering::Greater, vs_half == Ordering::Equal);
+    match q {
+        Quant::Trn => false,
+        Quant::TrnZero => negative & nonzero,
+        Quant::Rnd => gt | eq,
+        Quant::RndZero => gt | (eq & negative),
+        Quant::RndInf => gt | (eq & !negative),
+        Quant::RndMinInf => gt,
+        Quant::RndConv => gt | (eq & floor_odd),
+        Quant::RndConvOdd => gt | (eq & !floor_odd),
+    }
+}
+
 /// `raw / 2^s` rounded by `q`.
 pub fn shift_round(raw: i128, s: u32, q: Quant) -> i128 {
     if s == 0 {
         return raw;
     }
     let (floor, r) = split(raw, s);
-    let up = match q {
-        Quant::Trn => false,
-        Quant::TrnZero => raw < 0 && r.nonzero,
-        Quant::Rnd => r.vs_half != Ordering::Less,
-        Quant::RndZero => {
-            r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && raw < 0)
-        }
-        Quant::RndInf => {
-            r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && raw >= 0)
-        }
-        Quant::RndMinInf => r.vs_half == Ordering::Greater,
-        Quant::RndConv => {
-            r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && floor & 1 == 1)
-        }
-        Quant::RndConvOdd => {
-            r.vs_half == Ordering::Greater || (r.vs_half == Ordering::Equal && floor & 1 == 0)
-        }
-    };
+    let up = rounds_up(q, raw < 0, floor & 1 == 1, r.vs_half, r.nonzero);
     floor + up as i128
 }
 
@@ -593,9 +600,193 @@ pub fn quantize_f64(x: f64, fmt: Format, q: Quant, o: Overflow) -> i128 {
     overflow(shift_round(m, (-k) as u32, q), fmt, o)
 }
 
+/// [`quantize_f64`] for one format and mode, with the scale resolved once: round to
+/// nearest and saturate (how every input port is quantized) by one multiply and a floor,
+/// which is exact where it is taken, and the exact path otherwise.
+#[derive(Debug, Clone, Copy)]
+pub struct RealQuantizer {
+    fmt: Format,
+    q: Quant,
+    o: Overflow,
+    scale: f64,
+    lo: i64,
+    hi: i64,
+    fast: bool,
+}
+
+impl RealQuantizer {
+    pub fn new(fmt: Format, q: Quant, o: Overflow) -> RealQuantizer {
+        RealQuantizer {
+            fmt,
+            q,
+            o,
+            scale: (2f64).powi(fmt.frac()),
+            lo: fmt.min_raw().max(i64::MIN as i128) as i64,
+            hi: fmt.max_raw().min(i64::MAX as i128) as i64,
+            // 2^frac >= 1 scales every finite f64 exactly (no underflow); formats up to 52
+            // bits have bounds that are exact f64 integers.
+            fast: q == Quant::Rnd && o == Overflow::Sat && fmt.frac() >= 0 && fmt.width() <= 52,
+        }
+    }
+    #[inline]
+    pub fn code(&self, x: f64) -> i128 {
+        if self.fast {
+            let y = x * self.scale;
+            // Below 2^52 in magnitude, floor(y) and y - floor(y) are exact (y + 1/2 is
+            // not: 0.49999999999999994 + 0.5 rounds to 1), so RND is floor plus one when
+            // the dropped fraction is at least a half. The floor is taken by truncation
+            // and a correction, without a libm call. Above 2^52, y is an integer beyond
+            // every bound of a 52-bit format and only saturation remains.
+            if y.abs() < 4503599627370496.0 {
+                let t = y as i64;
+                let floor = t - ((t as f64) > y) as i64;
+                let up = (y - floor as f64 >= 0.5) as i64;
+                return (floor + up).clamp(self.lo, self.hi) as i128;
+            }
+            if y.is_finite() {
+                return if y < 0.0 { self.lo } else { self.hi } as i128;
+            }
+        }
+        quantize_f64(x, self.fmt, self.q, self.o)
+    }
+
+    /// [`RealQuantizer::code`] over lanes, into `i64` codes (formats up to 62 bits).
+    pub fn codes(&self, xs: &[f64], out: &mut [i64]) {
+        debug_assert!(self.fmt.width() <= 62);
+        if !self.fast {
+            for (o, &x) in out.iter_mut().zip(xs) {
+                *o = self.code(x) as i64;
+            }
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            match crate::simd::level() {
+                // SAFETY: the CPU was checked for these features.
+                2 => unsafe { self.codes_avx512(xs, out) },
+                1 => unsafe { self.codes_avx2(xs, out) },
+                _ => self.codes_fast(xs, out, false),
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.codes_fast(xs, out, false);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+    unsafe fn codes_avx512(&self, xs: &[f64], out: &mut [i64]) {
+        self.codes_fast(xs, out, true)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn codes_avx2(&self, xs: &[f64], out: &mut [i64]) {
+        self.codes_fast(xs, out, true)
+    }
+
+    /// The fast path without branches, so it vectorizes: below 2^52, floor(y) and
+    /// y - floor(y) are exact, so RND is the floor plus one when that fraction is at least
+    /// a half; above, y is an integer beyond every bound of a 52-bit format and saturates;
+    /// an infinity saturates (its fraction is NaN, so no increment) and NaN becomes 0, as
+    /// in `quantize_f64`. `floor` is a libm call without SSE4.1, so the baseline build
+    /// takes the scalar path instead.
+    #[inline(always)]
+    fn codes_fast(&self, xs: &[f64], out: &mut [i64], has_floor: bool) {
+        let (lo, hi) = (self.lo as f64, self.hi as f64);
+        if has_floor {
+            for (o, &x) in out.iter_mut().zip(xs) {
+                let y = x * self.scale;
+                let f = y.floor();
+                let up = if y - f >= 0.5 { 1.0 } else { 0.0 };
+                *o = (f + up).clamp(lo, hi) as i64;
+            }
+        } else {
+            for (o, &x) in out.iter_mut().zip(xs) {
+                *o = self.code(x) as i64;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The resolved quantizer is `quantize_f64`, value for value: halfway points, values
+    /// either side of them, the bounds, huge, tiny, subnormal, infinite and NaN inputs.
+    #[test]
+    fn real_quantizer_is_quantize_f64() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut checked = 0;
+        for signed in [false, true] {
+            for width in [1u32, 2, 7, 12, 31, 52, 53, 62] {
+                for frac in [-3i64, 0, 1, 5, 11, 40, 60] {
+                    let Ok(f) = Format::new(signed, width as i64, frac, "t") else {
+                        continue;
+                    };
+                    for (q, o) in [
+                        (Quant::Rnd, Overflow::Sat),
+                        (Quant::Trn, Overflow::Wrap),
+                        (Quant::RndConv, Overflow::Sat),
+                    ] {
+                        let rq = RealQuantizer::new(f, q, o);
+                        let lsb = f.lsb();
+                        let mut xs = vec![
+                            0.0,
+                            -0.0,
+                            f64::NAN,
+                            f64::INFINITY,
+                            -f64::INFINITY,
+                            f64::MIN_POSITIVE,
+                            -f64::MIN_POSITIVE,
+                            5e-324,
+                            -5e-324,
+                            f64::MAX,
+                            f64::MIN,
+                            1e300,
+                            -1e300,
+                        ];
+                        for k in -40i64..40 {
+                            let h = (k as f64 + 0.5) * lsb;
+                            xs.extend([h, h.next_up(), h.next_down(), k as f64 * lsb]);
+                        }
+                        for b in [f.min_raw(), f.max_raw()] {
+                            let v = b as f64 * lsb;
+                            xs.extend([
+                                v,
+                                v + lsb / 2.0,
+                                v - lsb / 2.0,
+                                v.next_up(),
+                                v.next_down(),
+                            ]);
+                        }
+                        for _ in 0..2000 {
+                            let mag = f.max_value().abs().max(lsb) * 4.0;
+                            xs.push(rng.gen_range(-mag..mag));
+                            xs.push(f64::from_bits(rng.gen()));
+                        }
+                        let mut lanes = vec![0i64; xs.len()];
+                        if f.width() <= 62 {
+                            rq.codes(&xs, &mut lanes);
+                        }
+                        for (k, &x) in xs.iter().enumerate() {
+                            let want = quantize_f64(x, f, q, o);
+                            assert_eq!(rq.code(x), want, "{f} {q:?} {o:?} x = {x:e}");
+                            if f.width() <= 62 {
+                                assert_eq!(
+                                    lanes[k] as i128, want,
+                                    "lanes: {f} {q:?} {o:?} x = {x:e}"
+                                );
+                            }
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 100_000, "{checked}");
+    }
 
     #[test]
     fn formats_compose_exactly() {

@@ -19,6 +19,7 @@ pub mod float_shader;
 pub mod outfile;
 pub mod random_config;
 pub mod reference;
+pub mod simd;
 pub mod tables;
 pub mod units;
 pub mod vectors;

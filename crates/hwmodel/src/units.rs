@@ -231,6 +231,9 @@ impl<T> FragmentInputs<T> {
 }
 
 /// The unit's datapath: reads its inputs, writes `r`, `g`, `b`.
+/// The observed names of the shading normal's components (see `Datapath::observe`).
+pub const SHADING_NORMAL: [&str; 3] = ["shading_normal_x", "shading_normal_y", "shading_normal_z"];
+
 pub fn shade<D: Datapath>(d: &mut D, cfg: &Resolved, unit: Unit) {
     let ins = read_inputs(d, cfg, unit);
     let rgb = d.block(unit.name(), |d| shade_inputs(d, cfg, unit, &ins));
@@ -290,6 +293,9 @@ fn shade_inputs<D: Datapath>(
 ) -> [D::Sig; 3] {
     let ip = &cfg.interp;
     let n = shading_normal(d, cfg, unit, ins);
+    for (c, name) in n.iter().zip(SHADING_NORMAL) {
+        d.observe(name, c);
+    }
     let l_interp = blocks::interpolator(d, &ins.l, &ins.w1, &ins.w2, ip.out);
     let l = blocks::normalizer(d, &l_interp, &cfg.normalizer);
     let diffuse = blocks::dot(d, &n, &l, cfg.dot);

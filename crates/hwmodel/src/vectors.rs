@@ -13,7 +13,7 @@
 
 use crate::config::{Resolved, SpecularMethod};
 use crate::datapath::Eval;
-use crate::fixed::{quantize_f64, Format, Overflow, Quant};
+use crate::fixed::{Format, Overflow, Quant};
 use crate::reference;
 use crate::units::{shade, FragmentInputs, Ports, Unit};
 use glam::DVec3;
@@ -24,20 +24,30 @@ use serde::Serialize;
 pub use crate::blocks::{Fetch, Level};
 
 /// A unit ready to evaluate: config, port list and a reusable evaluator.
+#[derive(Clone)]
 pub struct Model<'a> {
     pub cfg: &'a Resolved,
     pub unit: Unit,
     pub ports: Ports,
     eval: Eval,
+    /// Each input port's quantizer, resolved once.
+    quantizers: Vec<crate::fixed::RealQuantizer>,
 }
 
 impl<'a> Model<'a> {
     pub fn new(cfg: &'a Resolved, unit: Unit) -> Self {
+        let ports = Ports::of(cfg, unit);
+        let quantizers = ports
+            .inputs
+            .iter()
+            .map(|&(_, f)| crate::fixed::RealQuantizer::new(f, Quant::Rnd, Overflow::Sat))
+            .collect();
         Model {
             cfg,
             unit,
-            ports: Ports::of(cfg, unit),
+            ports,
             eval: Eval::new(),
+            quantizers,
         }
     }
     /// The bit-true output codes for one vector of input codes.
@@ -57,14 +67,22 @@ impl<'a> Model<'a> {
     /// Quantize real-valued inputs into codes, in port order (round to nearest, saturate).
     pub fn quantize(&self, ins: &FragmentInputs<f64>) -> Vec<i128> {
         let mut raws = Vec::with_capacity(self.ports.inputs.len());
+        self.quantize_each(ins, |_, code| raws.push(code));
+        raws
+    }
+    /// Input port `port`'s quantizer.
+    pub fn quantizer(&self, port: usize) -> &crate::fixed::RealQuantizer {
+        &self.quantizers[port]
+    }
+    /// [`Model::quantize`], handing each port's code to `put(port, code)` in port order,
+    /// so a batch reading can take them straight into its columns.
+    pub fn quantize_each(&self, ins: &FragmentInputs<f64>, mut put: impl FnMut(usize, i128)) {
         let mut i = 0;
         ins.each(|x| {
-            let fmt = self.ports.inputs[i].1;
-            raws.push(quantize_f64(*x, fmt, Quant::Rnd, Overflow::Sat));
+            put(i, self.quantizers[i].code(*x));
             i += 1;
         });
-        debug_assert_eq!(raws.len(), self.ports.inputs.len());
-        raws
+        debug_assert_eq!(i, self.ports.inputs.len());
     }
 }
 

@@ -1,7 +1,7 @@
 //! The whole flow for one unit: trace, emit RTL and testbench, write them, and check the
-//! IR interpreter against the model's vector files.
+//! compiled netlist reading against the model's vector files.
 
-use crate::interp::Interpreter;
+use crate::compiled::Compiled;
 use crate::ir::Netlist;
 use crate::{sim, testbench, verilog};
 use hwmodel::fixed::Format;
@@ -104,7 +104,7 @@ pub fn port_formats(ports: &[vectors::PortLayout]) -> Vec<Format> {
         .collect()
 }
 
-/// Model vs IR interpreter over every vector of a set; returns (checked, first mismatch).
+/// Model vs compiled netlist reading over every vector of a set; returns (checked, first mismatch).
 pub fn check_interpreter(
     net: &Netlist,
     dir: &Path,
@@ -119,7 +119,7 @@ pub fn check_interpreter(
         ))
     };
     let (ins, exp) = (open("inputs.hex")?, open("expected.hex")?);
-    let mut interp = Interpreter::new(net);
+    let mut interp = Compiled::new(net);
     let mut batch = Vec::with_capacity(256);
     let mut want = Vec::with_capacity(256);
     let mut n = 0u64;
@@ -147,7 +147,7 @@ pub fn check_interpreter(
                 return Ok((
                     n + k as u64,
                     Some(format!(
-                        "vector {}: inputs {:?} model {:?} interpreter {:?}",
+                        "vector {}: inputs {:?} model {:?} compiled reading {:?}",
                         n + k as u64,
                         batch[k],
                         want[k],

@@ -104,6 +104,8 @@ pub struct Netlist {
     /// The block's own name for a signal that crosses its boundary, keyed by (block,
     /// node): inputs named as the block is entered, outputs as it returns.
     pub port_names: BTreeMap<(usize, NodeId), String>,
+    /// Internal signals marked with `Datapath::observe`, in order (not ports).
+    pub observed: Vec<(String, NodeId)>,
 }
 
 impl Netlist {
@@ -115,6 +117,13 @@ impl Netlist {
             return Err(e);
         }
         Ok(t.net)
+    }
+    /// The node marked with `Datapath::observe` under `name`.
+    pub fn observed(&self, name: &str) -> Option<NodeId> {
+        self.observed
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|&(_, id)| id)
     }
     /// Depth of a block in the hierarchy (root = 0).
     pub fn depth(&self, b: usize) -> usize {
@@ -177,6 +186,7 @@ impl Trace {
                 }],
                 tables: Vec::new(),
                 port_names: BTreeMap::new(),
+                observed: Vec::new(),
             },
             scope: vec![0],
             siblings: vec![BTreeMap::new()],
@@ -297,6 +307,9 @@ impl Datapath for Trace {
     }
     fn names_ports(&self) -> bool {
         true
+    }
+    fn observe(&mut self, name: &str, s: &TraceSig) {
+        self.net.observed.push((name.to_string(), s.id));
     }
     fn label(&mut self, s: TraceSig, name: &str) -> TraceSig {
         self.net.nodes[s.id].label = Some(name.to_string());

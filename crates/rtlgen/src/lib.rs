@@ -6,10 +6,10 @@
 
 pub mod analytic;
 pub mod area;
+pub mod compiled;
 pub mod delay;
 pub mod flow;
 pub mod gates;
-pub mod interp;
 pub mod ir;
 pub mod lower;
 pub mod pipeline;

@@ -248,20 +248,17 @@ pub fn shade(
     let vd = raster::vertex_data(p.scene, &p.mesh, frame);
     let inp = p.inputs();
     let (w, h) = (p.raster.width, p.raster.height);
+    let bit_true = BitTrue::new(p.cfg, unit);
     let mut px: Vec<([i128; 3], glam::DVec3)> = vec![([0; 3], glam::DVec3::ZERO); w * h];
     px.par_chunks_mut(w * TILE_ROWS).enumerate().for_each_init(
-        || Model::new(p.cfg, unit),
-        |model, (tile, rows)| {
-            for (i, out) in rows.iter_mut().enumerate() {
-                let Some(s) = &p.raster.samples[tile * w * TILE_ROWS + i] else {
-                    continue;
-                };
-                let raws = model.quantize(&inp.fragment(unit, &vd, s));
-                *out = (
-                    model.eval(&raws),
-                    glam::DVec3::from(model.eval_normal(&raws)),
-                );
-            }
+        || bit_true.tile(),
+        |tile_state, (tile, rows)| {
+            let at = tile * w * TILE_ROWS;
+            bit_true.shade_tile(tile_state, rows, |i| {
+                p.raster.samples[at + i]
+                    .as_ref()
+                    .map(|s| inp.fragment(unit, &vd, s))
+            });
             progress(rows.len() as u64);
         },
     );
@@ -291,6 +288,141 @@ pub fn shade(
             bit_true_s,
         },
     )
+}
+
+/// The bit-true pass of a render: the unit's netlist compiled once, with the shading
+/// normal as an extra output, so each fragment is evaluated once. Every
+/// [`SAMPLE_EVERY`]th fragment is also run through the model (`Eval`, the definition) and
+/// must agree bit for bit.
+pub struct BitTrue<'a> {
+    model: Model<'a>,
+    compiled: rtlgen::compiled::Compiled,
+    normal_fmts: [hwmodel::fixed::Format; 3],
+}
+
+/// One fragment in this many is checked against the model in every render.
+pub const SAMPLE_EVERY: usize = 1021;
+
+/// Per-thread state of [`BitTrue::shade_tile`].
+pub struct TileState<'a> {
+    model: Model<'a>,
+    compiled: rtlgen::compiled::Compiled,
+    out: Vec<i128>,
+    at: Vec<usize>,
+    /// Codes of the fragments checked against the model.
+    sampled: Vec<i128>,
+    /// Per input port, the batch's real-valued inputs.
+    reals: Vec<[f64; rtlgen::compiled::LANES]>,
+}
+
+impl<'a> BitTrue<'a> {
+    pub fn new(cfg: &'a Resolved, unit: Unit) -> Self {
+        // A config that resolved traces (the model itself runs the same datapath).
+        let net = rtlgen::ir::Netlist::build(cfg, unit).expect("a resolved config traces");
+        let normal = hwmodel::units::SHADING_NORMAL.map(|n| {
+            net.observed(n)
+                .expect("every unit observes its shading normal")
+        });
+        let compiled = rtlgen::compiled::Compiled::with_extra_outputs(&net, &normal);
+        let normal_fmts = normal.map(|id| net.nodes[id].fmt);
+        BitTrue {
+            model: Model::new(cfg, unit),
+            compiled,
+            normal_fmts,
+        }
+    }
+
+    pub fn tile(&self) -> TileState<'a> {
+        TileState {
+            model: self.model.clone(),
+            compiled: self.compiled.clone(),
+            out: Vec::new(),
+            at: Vec::new(),
+            sampled: Vec::new(),
+            reals: vec![[0.0; rtlgen::compiled::LANES]; self.model.ports.inputs.len()],
+        }
+    }
+
+    /// Shade the pixels of `rows` whose fragment `frag(i)` gives: output codes and the
+    /// shading normal (pixels without a fragment are left as they are).
+    pub fn shade_tile(
+        &self,
+        t: &mut TileState,
+        rows: &mut [([i128; 3], glam::DVec3)],
+        frag: impl Fn(usize) -> Option<hwmodel::units::FragmentInputs<f64>>,
+    ) {
+        let lanes = rtlgen::compiled::LANES;
+        let ports = t.model.ports.inputs.len();
+        let mut next = 0;
+        let mut checked = 0usize;
+        while next < rows.len() {
+            // Up to one batch of covered pixels: their real inputs port by port, then each
+            // port's column quantized at once, straight into the batch.
+            t.at.clear();
+            while next < rows.len() && t.at.len() < lanes {
+                if let Some(ins) = frag(next) {
+                    let lane = t.at.len();
+                    let reals = &mut t.reals;
+                    let mut p = 0;
+                    ins.each(|x| {
+                        reals[p][lane] = *x;
+                        p += 1;
+                    });
+                    t.at.push(next);
+                }
+                next += 1;
+            }
+            let m = t.at.len();
+            if m == 0 {
+                break;
+            }
+            for p in 0..ports {
+                let q = t.model.quantizer(p);
+                if !t.compiled.reads_input(p) {
+                    continue;
+                }
+                match t.compiled.input_lanes(p) {
+                    Some(col) => q.codes(&t.reals[p][..m], &mut col[..m]),
+                    None => {
+                        for lane in 0..m {
+                            let code = q.code(t.reals[p][lane]);
+                            t.compiled.set_input(lane, p, code);
+                        }
+                    }
+                }
+            }
+            // The fragments checked against the model, quantized by the scalar path.
+            t.sampled.clear();
+            for k in 0..m {
+                if (checked + k) % SAMPLE_EVERY == 0 {
+                    for p in 0..ports {
+                        t.sampled.push(t.model.quantizer(p).code(t.reals[p][k]));
+                    }
+                }
+            }
+            t.out.clear();
+            t.compiled.run_lanes(m, &mut t.out);
+            let n = t.compiled.output_count();
+            let mut sample = t.sampled.chunks(ports);
+            for (k, &i) in t.at.iter().enumerate() {
+                let o = &t.out[k * n..k * n + n];
+                let codes = [o[0], o[1], o[2]];
+                let normal: [f64; 3] =
+                    std::array::from_fn(|c| self.normal_fmts[c].to_f64(o[3 + c]));
+                if (checked + k) % SAMPLE_EVERY == 0 {
+                    let raws = sample.next().expect("a sampled fragment's codes");
+                    let (want, want_n) = (t.model.eval(raws), t.model.eval_normal(raws));
+                    assert!(
+                        want == codes && want_n == normal,
+                        "internal error: the compiled netlist reading disagrees with the model on \
+                         inputs {raws:?}: model {want:?} {want_n:?}, compiled {codes:?} {normal:?}"
+                    );
+                }
+                rows[i] = (codes, glam::DVec3::from(normal));
+            }
+            checked += m;
+        }
+    }
 }
 
 #[derive(Debug, Clone, Default, Serialize, PartialEq)]

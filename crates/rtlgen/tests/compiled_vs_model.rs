@@ -1,14 +1,15 @@
-//! The IR interpreter (rtlgen's reading of the traced netlist) against the model (hwmodel's
-//! Eval) on 100 seeded random configs, every unit, random vectors and the extremes.
+//! The compiled reading of the traced netlist against the model (hwmodel's Eval) on 100
+//! seeded random configs, every unit, random vectors and the extremes, batches both full
+//! and partial.
 
 use hwmodel::random_config::random_valid;
 use hwmodel::vectors::{self, Model};
 use rand::SeedableRng;
-use rtlgen::interp::Interpreter;
+use rtlgen::compiled::{Compiled, Ranges};
 use rtlgen::ir::Netlist;
 
 #[test]
-fn interpreter_matches_model_on_random_configs() {
+fn compiled_reading_matches_model_on_random_configs() {
     let seed = 77;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut checked = 0;
@@ -17,10 +18,10 @@ fn interpreter_matches_model_on_random_configs() {
         for &unit in &cfg.units {
             let mut m = Model::new(&cfg, unit);
             let net = Netlist::build(&cfg, unit).unwrap();
-            let mut interp = Interpreter::new(&net);
+            let mut interp = Compiled::new(&net);
             let mut vs: Vec<Vec<i128>> =
                 vectors::extremes(&m).into_iter().map(|e| e.raws).collect();
-            vs.extend(vectors::random_chunk(&m, seed, k, 512));
+            vs.extend(vectors::random_chunk(&m, seed, k, 517));
             for (v, got) in vs.iter().zip(interp.eval(&vs)) {
                 assert_eq!(
                     m.eval(v).to_vec(),
@@ -46,14 +47,14 @@ fn node_ranges_cover_exactly_what_was_computed() {
         for &unit in &cfg.units {
             let m = Model::new(&cfg, unit);
             let net = Netlist::build(&cfg, unit).unwrap();
-            let mut interp = Interpreter::new(&net);
+            let mut interp = Compiled::for_ranges(&net);
             let mut vs: Vec<Vec<i128>> =
                 vectors::extremes(&m).into_iter().map(|e| e.raws).collect();
             vs.extend(vectors::random_chunk(&m, seed, k, 300));
-            let outs = interp.eval(&vs);
-            let mut whole = rtlgen::interp::Ranges::new(&net);
+            let outs = Compiled::new(&net).eval(&vs);
+            let mut whole = Ranges::new(&net);
             interp.eval_ranges(&vs, &mut whole);
-            let mut split = rtlgen::interp::Ranges::new(&net);
+            let mut split = Ranges::new(&net);
             for part in vs.chunks(77) {
                 interp.eval_ranges(part, &mut split);
             }
