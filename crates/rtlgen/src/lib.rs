@@ -19,4 +19,5 @@ pub mod synth;
 pub mod testbench;
 pub mod timing;
 pub mod tools;
+pub mod verilator_main;
 pub mod verilog;
