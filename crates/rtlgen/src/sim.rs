@@ -1,10 +1,12 @@
 //! Writing a unit's RTL to disk, linting it, and simulating it against vector files in
-//! Icarus Verilog or Verilator.
+//! Icarus Verilog (the Verilog testbench) or Verilator (its C++ twin,
+//! [`crate::verilator_main`], whose compiled simulator is cached by content).
 
 use crate::tools::{self, Found, Tool, ToolError};
+use crate::verilator_main::Harness;
 use crate::verilog::{Rtl, RtlFile};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant, SystemTime};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Simulator {
@@ -35,6 +37,8 @@ pub enum SimError {
         "{sim}: the testbench did not print its `N passed, N failed` line; output was:\n{output}"
     )]
     NoVerdict { sim: &'static str, output: String },
+    #[error("cannot make the Verilator harness: {0}")]
+    Harness(String),
 }
 
 /// Result of one simulation run.
@@ -48,6 +52,9 @@ pub struct SimResult {
     pub first_mismatch: Option<String>,
     pub build_secs: f64,
     pub run_secs: f64,
+    /// The compiled simulator came from the build cache (Verilator): `build_secs` is then
+    /// the time to find and copy it.
+    pub cached: bool,
     /// Reproduction: the command that reruns the simulation.
     pub command: String,
 }
@@ -170,7 +177,11 @@ pub fn simulate_vectors(
 pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
     let dir = job.work.join(sim.name());
     let mut files = job.rtl.files.clone();
-    files.push(job.testbench.clone());
+    match sim {
+        Simulator::Icarus => files.push(job.testbench.clone()),
+        // The harness drives the top directly; the testbench is not compiled.
+        Simulator::Verilator => {}
+    }
     let paths = write_files(&files, &dir)?;
     // Tools run inside `dir`, so every path handed to them must be absolute.
     let dir = std::fs::canonicalize(&dir).map_err(|source| SimError::Io {
@@ -191,7 +202,7 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
     let exp_arg = format!("+EXP={}", abs(job.expected_hex));
     let tb = job.testbench.module.as_str();
     let t0 = Instant::now();
-    let (version, out, command, build_secs) = match sim {
+    let (version, out, command, build_secs, cached) = match sim {
         Simulator::Icarus => {
             let iv = tools::find(Tool::Iverilog)?;
             let vvp = tools::find(Tool::Vvp)?;
@@ -216,49 +227,38 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
             let ra: Vec<&str> = run_args.iter().map(String::as_str).collect();
             let out = tools::run(&vvp, &ra, &dir, "vvp.log")?;
             let cmd = format!("cd {} && vvp {}", dir.display(), run_args.join(" "));
-            (iv.version, out, cmd, build)
+            (iv.version, out, cmd, build, false)
         }
         Simulator::Verilator => {
             let v = tools::find(Tool::Verilator)?;
-            let param = format!("-GN={}", job.vectors);
-            let mut args = vec![
-                "--binary",
-                "-j",
-                "2",
-                "--top-module",
-                tb,
-                "-Mdir",
-                "obj",
-                "-o",
-                "sim",
-                "-Wno-fatal",
-                "-O1",
-                // Verilator 5.006's bit-op-tree constant folding mis-simulates mapped
-                // gate-level netlists (XOR/adder trees; cf. verilator#4709 and #4842):
-                // 876 of 2019 minimal phong vectors wrong with it, none without.
-                "-fno-const-bit-op-tree",
-                param.as_str(),
-            ];
-            // ccache, when present, keeps Verilator's runtime library and unchanged
-            // modules compiled across builds: a build drops from about 5 s to under 3 s.
-            if ccache_present() {
-                args.extend(["-MAKEFLAGS", "OBJCACHE=ccache"]);
-            }
-            if FAST_BUILDS.load(std::sync::atomic::Ordering::Relaxed) {
-                args.extend(["-MAKEFLAGS", "OPT_FAST=-O0"]);
-            }
-            args.extend(names.iter().map(String::as_str));
-            tools::run(&v, &args, &dir, "verilator.log")?;
+            let harness = Harness::from_testbench(job.testbench).map_err(SimError::Harness)?;
+            let main_cpp = harness.main_cpp();
+            let main_path = dir.join(HARNESS_FILE);
+            hwmodel::outfile::write_atomic(&main_path, main_cpp.as_bytes()).map_err(|source| {
+                SimError::Io {
+                    path: main_path.display().to_string(),
+                    source,
+                }
+            })?;
+            let cached = verilator_binary(&v, &harness.top, &files, &main_cpp, &names, &dir)?;
             let build = t0.elapsed().as_secs_f64();
-            let sim_bin = dir.join("obj").join("sim");
             let bin = Found {
                 tool: Tool::Verilator,
-                path: sim_bin.clone(),
+                path: dir.join(VERILATOR_BIN),
                 version: v.version.clone(),
             };
-            let out = tools::run(&bin, &[vec_arg.as_str(), exp_arg.as_str()], &dir, "run.log")?;
-            let cmd = format!("cd {} && obj/sim {vec_arg} {exp_arg}", dir.display());
-            (v.version, out, cmd, build)
+            let n_arg = format!("+N={}", job.vectors);
+            let out = tools::run(
+                &bin,
+                &[vec_arg.as_str(), exp_arg.as_str(), n_arg.as_str()],
+                &dir,
+                "run.log",
+            )?;
+            let cmd = format!(
+                "cd {} && {VERILATOR_BIN} {vec_arg} {exp_arg} {n_arg}",
+                dir.display()
+            );
+            (v.version, out, cmd, build, cached)
         }
     };
     let run_secs = t0.elapsed().as_secs_f64() - build_secs;
@@ -273,6 +273,318 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
         first_mismatch,
         build_secs,
         run_secs,
+        cached,
         command,
     })
+}
+
+/// The harness's source, beside the RTL in the Verilator work directory.
+const HARNESS_FILE: &str = "main.cpp";
+/// The compiled simulator, relative to the Verilator work directory.
+const VERILATOR_BIN: &str = "obj/sim";
+/// Compiled simulators kept in the cache; the least recently used go first.
+const CACHE_ENTRIES: usize = 32;
+
+/// Verilator's arguments, less the source files.
+fn verilator_flags(top: &str) -> Vec<String> {
+    let mut args: Vec<String> = [
+        "--cc",
+        "--exe",
+        "--build",
+        "-j",
+        "2",
+        "--top-module",
+        top,
+        "-Mdir",
+        "obj",
+        "-o",
+        "sim",
+        "-Wno-fatal",
+        "-O1",
+        // Verilator 5.006's bit-op-tree constant folding mis-simulates mapped
+        // gate-level netlists (XOR/adder trees; cf. verilator#4709 and #4842):
+        // 876 of 2019 minimal phong vectors wrong with it, none without.
+        "-fno-const-bit-op-tree",
+    ]
+    .map(String::from)
+    .into();
+    // ccache, when present, keeps Verilator's runtime library and unchanged
+    // modules compiled across builds: a build drops from about 5 s to under 3 s.
+    if ccache_present() {
+        args.extend(["-MAKEFLAGS".into(), "OBJCACHE=ccache".into()]);
+    }
+    if FAST_BUILDS.load(std::sync::atomic::Ordering::Relaxed) {
+        args.extend(["-MAKEFLAGS".into(), "OPT_FAST=-O0".into()]);
+    }
+    args
+}
+
+/// Put the compiled simulator for these sources at `dir/obj/sim`: copied from the cache
+/// when an identical build is there, else built in `dir` and then published to the cache.
+/// Returns whether it came from the cache.
+fn verilator_binary(
+    v: &Found,
+    top: &str,
+    files: &[RtlFile],
+    main_cpp: &str,
+    names: &[String],
+    dir: &Path,
+) -> Result<bool, SimError> {
+    let flags = verilator_flags(top);
+    let key = cache_key(v, &flags, files, main_cpp);
+    let io = |p: &Path| {
+        let path = p.display().to_string();
+        move |source| SimError::Io { path, source }
+    };
+    let bin = dir.join(VERILATOR_BIN);
+    let root = verilator_cache();
+    let entry = root.as_ref().map(|r| r.join(&key));
+    if let Some(entry) = &entry {
+        if let Ok(()) = copy_from_cache(entry, &bin) {
+            return Ok(true);
+        }
+    }
+    // A stale binary from an earlier build must not pass for this one.
+    match std::fs::remove_file(&bin) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&bin)(e)),
+        _ => {}
+    }
+    let mut args: Vec<&str> = flags.iter().map(String::as_str).collect();
+    args.push(HARNESS_FILE);
+    args.extend(names.iter().map(String::as_str));
+    tools::run(v, &args, dir, "verilator.log")?;
+    if let (Some(root), Some(entry)) = (&root, &entry) {
+        // The cache is an optimization: failing to fill it fails nothing.
+        let _ = publish(root, entry, &bin);
+    }
+    Ok(false)
+}
+
+/// The cache's directory for Verilator builds, created; `None` if it cannot be.
+fn verilator_cache() -> Option<PathBuf> {
+    let root = cache_dir().join("verilator");
+    std::fs::create_dir_all(&root).ok()?;
+    Some(root)
+}
+
+/// Where bumpmux keeps compiled simulators: `$BUMPMUX_CACHE_DIR`, else
+/// `$XDG_CACHE_HOME/bumpmux`, else `$HOME/.cache/bumpmux`, else under the temp dir.
+pub fn cache_dir() -> PathBuf {
+    let var = |k: &str| std::env::var_os(k).map(PathBuf::from);
+    cache_dir_from(
+        var("BUMPMUX_CACHE_DIR"),
+        var("XDG_CACHE_HOME"),
+        var("HOME"),
+        std::env::temp_dir(),
+    )
+}
+
+fn cache_dir_from(
+    explicit: Option<PathBuf>,
+    xdg: Option<PathBuf>,
+    home: Option<PathBuf>,
+    temp: PathBuf,
+) -> PathBuf {
+    let set = |p: &Option<PathBuf>| p.clone().filter(|p| !p.as_os_str().is_empty());
+    if let Some(p) = set(&explicit) {
+        // Tools run in other directories: a relative path is made absolute now.
+        return std::path::absolute(&p).unwrap_or(p);
+    }
+    // The XDG spec says to ignore a relative XDG_CACHE_HOME.
+    if let Some(p) = set(&xdg).filter(|p| p.is_absolute()) {
+        return p.join("bumpmux");
+    }
+    if let Some(p) = set(&home) {
+        return p.join(".cache").join("bumpmux");
+    }
+    temp.join("bumpmux-cache")
+}
+
+/// FNV-1a, 128 bits: a stable hash without a dependency; the cache key is not a security
+/// boundary, and 128 bits make an accidental collision between builds implausible.
+struct Fnv128(u128);
+
+impl Fnv128 {
+    fn new() -> Self {
+        Fnv128(0x6c62272e07bb014262b821756295c58d)
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            self.0 ^= x as u128;
+            self.0 = self.0.wrapping_mul(0x0000000001000000000000000000013b);
+        }
+    }
+    /// A length-prefixed field, so that field boundaries cannot shift.
+    fn field(&mut self, b: &[u8]) {
+        self.bytes(&(b.len() as u64).to_le_bytes());
+        self.bytes(b);
+    }
+}
+
+/// The key of a build: everything that goes into the binary. ccache's presence only
+/// changes how fast the same binary is made, so it is left out.
+fn cache_key(v: &Found, flags: &[String], files: &[RtlFile], main_cpp: &str) -> String {
+    let mut h = Fnv128::new();
+    h.field(b"bumpmux verilator harness 1");
+    h.field(v.version.as_bytes());
+    h.field(v.path.as_os_str().as_encoded_bytes());
+    for f in flags.iter().filter(|f| !f.starts_with("OBJCACHE=")) {
+        h.field(f.as_bytes());
+    }
+    // The compiler and make settings Verilator's makefile reads from the environment.
+    for k in [
+        "CXX",
+        "CXXFLAGS",
+        "CPPFLAGS",
+        "LDFLAGS",
+        "LDLIBS",
+        "MAKEFLAGS",
+        "VERILATOR_ROOT",
+    ] {
+        let val = std::env::var_os(k).unwrap_or_default();
+        h.field(k.as_bytes());
+        h.field(val.as_encoded_bytes());
+    }
+    for f in files {
+        h.field(f.module.as_bytes());
+        h.field(f.text.as_bytes());
+    }
+    h.field(main_cpp.as_bytes());
+    format!("{:032x}", h.0)
+}
+
+/// Copy a cached simulator to `bin` and mark the entry used. An entry being evicted by
+/// another run may vanish under us; the caller then builds.
+fn copy_from_cache(entry: &Path, bin: &Path) -> std::io::Result<()> {
+    let cached = entry.join("sim");
+    if !cached.is_file() {
+        return Err(std::io::ErrorKind::NotFound.into());
+    }
+    std::fs::create_dir_all(bin.parent().expect("obj/sim has a parent"))?;
+    // Through a temporary name: a reader of `bin` never sees a partial copy.
+    let tmp = bin.with_file_name(format!(".sim.tmp{}", std::process::id()));
+    std::fs::copy(&cached, &tmp)?;
+    std::fs::rename(&tmp, bin).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })?;
+    touch(entry);
+    Ok(())
+}
+
+/// Mark a cache entry as just used (eviction drops the least recently used).
+fn touch(entry: &Path) {
+    let _ = std::fs::write(entry.join("last-used"), b"");
+}
+
+fn last_used(entry: &Path) -> SystemTime {
+    std::fs::metadata(entry.join("last-used"))
+        .or_else(|_| std::fs::metadata(entry))
+        .and_then(|m| m.modified())
+        .unwrap_or(SystemTime::UNIX_EPOCH)
+}
+
+/// Put a freshly built simulator into the cache. It is assembled in a temporary directory
+/// and renamed into place, so a parallel run sees either no entry or a whole one; if a
+/// parallel run published the same key first, its entry stays.
+fn publish(root: &Path, entry: &Path, bin: &Path) -> std::io::Result<()> {
+    static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let seq = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let name = entry.file_name().expect("key").to_string_lossy();
+    let tmp = root.join(format!(".tmp-{name}-{}-{seq}", std::process::id()));
+    let result = (|| {
+        std::fs::create_dir_all(&tmp)?;
+        std::fs::copy(bin, tmp.join("sim"))?;
+        touch(&tmp);
+        std::fs::rename(&tmp, entry)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    evict(root, CACHE_ENTRIES);
+    result
+}
+
+/// Keep the `keep` most recently used entries; also drop temporary directories left by
+/// runs that died a day ago or more.
+fn evict(root: &Path, keep: usize) {
+    let Ok(rd) = std::fs::read_dir(root) else {
+        return;
+    };
+    let mut entries = Vec::new();
+    for e in rd.flatten() {
+        let path = e.path();
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with(".tmp-") {
+            let age = std::fs::metadata(&path)
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.elapsed().ok())
+                .unwrap_or_default();
+            if age > Duration::from_secs(24 * 3600) {
+                let _ = std::fs::remove_dir_all(&path);
+            }
+        } else if path.is_dir() {
+            entries.push((last_used(&path), path));
+        }
+    }
+    entries.sort_by_key(|e| std::cmp::Reverse(e.0));
+    for (_, path) in entries.into_iter().skip(keep) {
+        let _ = std::fs::remove_dir_all(path);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cache_dir_follows_the_documented_order() {
+        let p = |s: &str| Some(PathBuf::from(s));
+        let tmp = PathBuf::from("/tmp");
+        let d = |a, b, c| cache_dir_from(a, b, c, tmp.clone());
+        assert_eq!(d(p("/c"), p("/x"), p("/h")), PathBuf::from("/c"));
+        assert_eq!(d(None, p("/x"), p("/h")), PathBuf::from("/x/bumpmux"));
+        assert_eq!(
+            d(p(""), p("rel"), p("/h")),
+            PathBuf::from("/h/.cache/bumpmux")
+        );
+        assert_eq!(d(None, None, None), PathBuf::from("/tmp/bumpmux-cache"));
+        assert!(d(p("rel/cache"), None, None).is_absolute());
+    }
+
+    #[test]
+    fn eviction_keeps_the_most_recently_used_entries() {
+        let root = tempfile::tempdir().unwrap();
+        for k in 0..5 {
+            let e = root.path().join(format!("{k:032x}"));
+            std::fs::create_dir_all(&e).unwrap();
+            touch(&e);
+            // Distinct, increasing use times.
+            let t = SystemTime::UNIX_EPOCH + Duration::from_secs(1_000_000 + k);
+            std::fs::File::options()
+                .write(true)
+                .open(e.join("last-used"))
+                .unwrap()
+                .set_modified(t)
+                .unwrap();
+        }
+        evict(root.path(), 2);
+        let mut left: Vec<String> = std::fs::read_dir(root.path())
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, vec![format!("{:032x}", 3), format!("{:032x}", 4)]);
+    }
+
+    #[test]
+    fn the_fnv_hash_matches_its_reference_values() {
+        // FNV-1a 128 of "" and "a" (the published test vectors).
+        let mut h = Fnv128::new();
+        h.bytes(b"");
+        assert_eq!(h.0, 0x6c62272e07bb014262b821756295c58d);
+        h.bytes(b"a");
+        assert_eq!(h.0, 0xd228cb696f1a8caf78912b704e4a8964);
+    }
 }
