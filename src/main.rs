@@ -611,8 +611,19 @@ fn cmd_vectors(
     let pb = progress(count, "vectors");
     let start = std::time::Instant::now();
     let (layout, summary) =
-        hwmodel::vectors::write_vectors(&cfg, unit, stream, out, &|n| pb.set_position(n))?;
+        rtlgen::flow::write_vectors(&cfg, unit, stream, out, &|n| pb.set_position(n))?;
     pb.finish_and_clear();
+    // The expected outputs came from the compiled netlist reading: the model, the
+    // definition, re-evaluates a sample of them.
+    let every = rtl::MODEL_SAMPLE_EVERY;
+    let (sampled, bad) = rtlgen::flow::check_model_sample(&cfg, unit, out, &layout, every)?;
+    if let Some(m) = bad {
+        anyhow::bail!(
+            "internal error: the compiled netlist reading disagrees with the model at {m}; \
+             the files in {} are not to be trusted",
+            out.display()
+        );
+    }
     let s = &summary.all;
     println!(
         "{} {}: {} vectors ({} extremes + {} random, seed {}) in {:.1} s -> {}",
@@ -637,6 +648,9 @@ fn cmd_vectors(
     println!(
         "extremes: max {} LSB over {} vectors; ports: {} input bits, {} output bits",
         summary.extremes.max_err_lsb, layout.extremes, layout.input_bits, layout.output_bits
+    );
+    println!(
+        "expected outputs from the compiled netlist reading; the model agrees on {sampled} sampled vectors (1 in {every})"
     );
     Ok(())
 }

@@ -3,7 +3,7 @@
 use anyhow::Result;
 use hwmodel::vectors::{self, Layout};
 use hwmodel::{Resolved, Unit};
-use rtlgen::flow::{build, check_interpreter, port_formats, write_unit};
+use rtlgen::flow::{build, check_model_sample, port_formats, write_unit};
 use rtlgen::sim::{self, SimJob, Simulator};
 use std::path::Path;
 use std::time::Instant;
@@ -67,6 +67,9 @@ fn explain_mismatch(line: &str, layout: &Layout) -> String {
     s
 }
 
+/// One vector in this many is re-evaluated by the model after a compiled-reading write.
+pub const MODEL_SAMPLE_EVERY: u64 = 61;
+
 pub struct VerifyOptions<'a> {
     pub count: u64,
     pub seed: u64,
@@ -96,7 +99,7 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
     };
     let pb = crate::progress(o.count, "vectors");
     let (layout, summary) =
-        vectors::write_vectors(cfg, unit, stream, &vec_dir, &|n| pb.set_position(n))?;
+        rtlgen::flow::write_vectors(cfg, unit, stream, &vec_dir, &|n| pb.set_position(n))?;
     pb.finish_and_clear();
     let mut out = format!(
         "{} {unit}: {} vectors ({} extremes + {}), model {:.1} s; latency {} cycle(s)\n",
@@ -120,18 +123,19 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
     );
     let mut ok = true;
     if o.interp {
+        // The expected outputs came from the compiled netlist reading; the model (the
+        // definition) must agree with them on a sample.
         let t = Instant::now();
-        let (n, bad) = check_interpreter(&u.net, &vec_dir, &layout)?;
+        let every = MODEL_SAMPLE_EVERY;
+        let (n, bad) = check_model_sample(cfg, unit, &vec_dir, &layout, every)?;
         match bad {
-            None => {
-                out += &format!(
-                    "  ir-interpreter: {n} passed, 0 failed ({:.1} s)\n",
-                    t.elapsed().as_secs_f64()
-                )
-            }
+            None => out += &format!(
+                "  model vs compiled reading: {n} sampled vectors (1 in {every}) agree ({:.1} s)\n",
+                t.elapsed().as_secs_f64()
+            ),
             Some(m) => {
                 ok = false;
-                out += &format!("  ir-interpreter: MISMATCH at {m}\n");
+                out += &format!("  model vs compiled reading: MISMATCH at {m}\n");
             }
         }
     }

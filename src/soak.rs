@@ -179,7 +179,7 @@ fn reproduce(o: &SoakOpts, k: u64) -> String {
 
 /// Check the model against the interpreter on one vector set; `None` when they agree.
 fn interp_check(u: &UnitRtl, dir: &Path, layout: &vectors::Layout) -> Result<Option<String>> {
-    let (n, bad) = flow::check_interpreter(&u.net, dir, layout)?;
+    let (n, bad) = flow::check_compiled(&u.net, dir, layout)?;
     if let Some(m) = bad {
         return Ok(Some(format!(
             "IR interpreter disagrees with the model at {m}"

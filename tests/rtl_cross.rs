@@ -9,7 +9,7 @@
 //! message naming the package.
 
 use hwmodel::{config, vectors, Resolved, Unit};
-use rtlgen::flow::{build, check_interpreter};
+use rtlgen::flow::{build, check_compiled};
 use rtlgen::sim::{self, SimJob, Simulator};
 use rtlgen::tools::{self, Tool};
 use std::path::{Path, PathBuf};
@@ -81,10 +81,12 @@ fn run_job(job: &Job, dir: &Path) -> Result<(), String> {
     let vec_dir = dir.join("vectors");
     let (layout, _) = vectors::write_set(&job.cfg, job.unit, job.count, 11, &vec_dir, &|_| {})
         .map_err(|e| e.to_string())?;
-    // Third reading: the IR interpreter on every vector.
-    let (n, bad) = check_interpreter(&u.net, &vec_dir, &layout).map_err(|e| e.to_string())?;
+    // Third reading: the compiled netlist reading on every vector.
+    let (n, bad) = check_compiled(&u.net, &vec_dir, &layout).map_err(|e| e.to_string())?;
     if let Some(m) = bad {
-        return Err(format!("IR interpreter disagrees with the model at {m}"));
+        return Err(format!(
+            "the compiled netlist reading disagrees with the model at {m}"
+        ));
     }
     assert_eq!(n, layout.vectors);
     sim::lint(&u.rtl, &dir.join("lint")).map_err(|e| format!("lint: {e}"))?;

@@ -698,7 +698,12 @@ impl RealQuantizer {
                 let y = x * self.scale;
                 let f = y.floor();
                 let up = if y - f >= 0.5 { 1.0 } else { 0.0 };
-                *o = (f + up).clamp(lo, hi) as i64;
+                let v = (f + up).clamp(lo, hi);
+                let v = if v.is_nan() { 0.0 } else { v };
+                // SAFETY: v is finite and within lo..=hi, which are i64 values. (`as`
+                // would also check for NaN and range lane by lane, which stops the loop
+                // from vectorizing.)
+                *o = unsafe { v.to_int_unchecked::<i64>() };
             }
         } else {
             for (o, &x) in out.iter_mut().zip(xs) {

@@ -430,55 +430,70 @@ pub fn pack_hex(fields: impl IntoIterator<Item = (i128, u32)>, total_bits: u32, 
     let mut pos = total_bits;
     for (raw, w) in fields {
         pos -= w;
-        let bits = (raw as u128)
-            & if w >= 128 {
-                u128::MAX
-            } else {
-                (1u128 << w) - 1
-            };
-        for b in 0..w {
-            if (bits >> b) & 1 == 1 {
-                let p = (pos + b) as usize;
-                acc[p / 64] |= 1 << (p % 64);
-            }
-        }
+        put_bits(&mut acc, pos as usize, w, raw as u128);
     }
+    const HEX: &[u8; 16] = b"0123456789abcdef";
     let digits = (total_bits as usize).div_ceil(4);
+    out.reserve(digits);
     for d in (0..digits).rev() {
-        let nib = (acc[d * 4 / 64] >> ((d * 4) % 64)) & 0xf;
-        out.push(char::from_digit(nib as u32, 16).expect("nibble"));
+        let nib = (acc[d / 16] >> ((d % 16) * 4)) & 0xf;
+        out.push(HEX[nib as usize] as char);
+    }
+}
+
+/// The low `w` bits of `bits` into the bit string `acc` at `pos` (bit 0 = LSB of word 0),
+/// a word at a time.
+fn put_bits(acc: &mut [u64], pos: usize, w: u32, bits: u128) {
+    let mut done = 0u32;
+    while done < w {
+        let p = pos + done as usize;
+        let off = (p % 64) as u32;
+        let take = (64 - off).min(w - done);
+        let chunk = (bits >> done) as u64 & low_mask(take);
+        acc[p / 64] |= chunk << off;
+        done += take;
+    }
+}
+
+/// `w` bits of the bit string `acc` from `pos`.
+fn get_bits(acc: &[u64], pos: usize, w: u32) -> u128 {
+    let (mut v, mut done) = (0u128, 0u32);
+    while done < w {
+        let p = pos + done as usize;
+        let off = (p % 64) as u32;
+        let take = (64 - off).min(w - done);
+        v |= (((acc[p / 64] >> off) & low_mask(take)) as u128) << done;
+        done += take;
+    }
+    v
+}
+
+fn low_mask(bits: u32) -> u64 {
+    if bits >= 64 {
+        u64::MAX
+    } else {
+        (1u64 << bits) - 1
     }
 }
 
 /// Unpack a line written by [`pack_hex`] into raw codes for the given formats.
 pub fn unpack_hex(line: &str, fmts: &[Format]) -> Option<Vec<i128>> {
     let total: u32 = fmts.iter().map(|f| f.width()).sum();
-    let line = line.trim();
+    let line = line.trim().as_bytes();
     if line.len() != (total as usize).div_ceil(4) {
         return None;
     }
-    let mut bits = Vec::with_capacity(line.len() * 4);
-    for ch in line.chars().rev() {
-        let v = ch.to_digit(16)?;
-        for b in 0..4 {
-            bits.push((v >> b) & 1 == 1);
-        }
+    let mut acc = vec![0u64; line.len().div_ceil(16)];
+    for (d, &ch) in line.iter().rev().enumerate() {
+        let v = (ch as char).to_digit(16)? as u64;
+        acc[d / 16] |= v << ((d % 16) * 4);
     }
     let mut pos = total;
     let mut out = Vec::with_capacity(fmts.len());
     for f in fmts {
         pos -= f.width();
-        let mut raw: i128 = 0;
-        for b in (0..f.width()).rev() {
-            raw = (raw << 1) | bits[(pos + b) as usize] as i128;
-        }
-        out.push(crate::fixed::wrap(
-            raw,
-            Format {
-                signed: f.signed,
-                ..*f
-            },
-        ));
+        let raw = get_bits(&acc, pos as usize, f.width()) as i128;
+        out.push(crate::fixed::wrap(raw, *f));
     }
     Some(out)
 }
@@ -657,7 +672,9 @@ pub struct Summary {
 }
 
 /// One chunk of random vectors with their bit-true outputs, and its error statistics.
-type EvaluatedChunk = (Vec<(Vec<i128>, [i128; 3])>, Stats);
+/// One chunk of random vectors packed as the lines of `inputs.hex` and `expected.hex`,
+/// its vector count, and its error statistics.
+type EvaluatedChunk = (String, String, u64, Stats);
 
 /// Generate, evaluate and write `count` random vectors after the extremes set, streaming
 /// in chunks so memory stays flat for any count. `progress` is told how many vectors are
@@ -681,13 +698,45 @@ pub enum Stream<'a> {
     Given(&'a [Vec<i128>]),
 }
 
-/// [`write_set`] for any [`Stream`].
+/// A reading that evaluates many fragments at once (the compiled netlist in rtlgen): one
+/// per worker thread, made by the factory [`write_vectors_with`] is given.
+pub trait BatchReading {
+    /// The output codes of each row of input codes, in order.
+    fn eval_batch(&mut self, rows: &[Vec<i128>]) -> Vec<[i128; 3]>;
+}
+
+impl BatchReading for Model<'_> {
+    fn eval_batch(&mut self, rows: &[Vec<i128>]) -> Vec<[i128; 3]> {
+        rows.iter().map(|r| self.eval(r)).collect()
+    }
+}
+
+/// Makes one [`BatchReading`] per worker thread.
+pub type ReadingFactory<'a> = dyn Fn() -> Box<dyn BatchReading + 'a> + Sync + 'a;
+
+/// [`write_set`] for any [`Stream`], with the model as the reading.
 pub fn write_vectors(
     cfg: &Resolved,
     unit: Unit,
     stream: Stream,
     dir: &std::path::Path,
     progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Layout, Summary), VectorsError> {
+    write_vectors_with(cfg, unit, stream, dir, progress, &|| {
+        Box::new(Model::new(cfg, unit))
+    })
+}
+
+/// [`write_vectors`] with the expected outputs from another reading of the unit (which
+/// must be bit-identical to the model: the caller checks it). The extremes always come
+/// from the model itself.
+pub fn write_vectors_with(
+    cfg: &Resolved,
+    unit: Unit,
+    stream: Stream,
+    dir: &std::path::Path,
+    progress: &(dyn Fn(u64) + Sync),
+    reading: &ReadingFactory,
 ) -> Result<(Layout, Summary), VectorsError> {
     let (count, seed, given) = match stream {
         Stream::Random { count, seed } => (count, seed, None),
@@ -769,8 +818,8 @@ pub fn write_vectors(
         let results: Vec<EvaluatedChunk> = (c0..c1)
             .into_par_iter()
             .map_init(
-                || Model::new(cfg, unit),
-                |m, c| {
+                || (Model::new(cfg, unit), reading()),
+                |(m, r), c| {
                     let len = (count - c * CHUNK as u64).min(CHUNK as u64) as usize;
                     let mut st = Stats::default();
                     let raws = match given {
@@ -780,23 +829,33 @@ pub fn write_vectors(
                         }
                         None => random_chunk(m, seed, c, len),
                     };
-                    let rows = raws
-                        .into_iter()
-                        .map(|raws| {
-                            let (got, want) = evaluate(m, &raws);
-                            st.add(&got, &want);
-                            (raws, got)
-                        })
-                        .collect();
-                    (rows, st)
+                    let got = r.eval_batch(&raws);
+                    // Packed here, in parallel: the main thread only writes.
+                    let (mut tin, mut texp) = (String::new(), String::new());
+                    for (raws, got) in raws.iter().zip(&got) {
+                        let want = reference::output_codes(cfg, &reference::shade(cfg, unit, raws));
+                        st.add(got, &want);
+                        pack_hex(
+                            raws.iter().copied().zip(in_w.iter().copied()),
+                            in_bits,
+                            &mut tin,
+                        );
+                        tin.push('\n');
+                        pack_hex(
+                            got.iter().copied().zip(out_w.iter().copied()),
+                            out_bits,
+                            &mut texp,
+                        );
+                        texp.push('\n');
+                    }
+                    (tin, texp, raws.len() as u64, st)
                 },
             )
             .collect();
-        for (rows, st) in results {
-            for (raws, got) in &rows {
-                emit(raws, got, &mut fin, &mut fexp).map_err(io(&in_path))?;
-            }
-            done += rows.len() as u64;
+        for (tin, texp, n, st) in results {
+            fin.write_all(tin.as_bytes()).map_err(io(&in_path))?;
+            fexp.write_all(texp.as_bytes()).map_err(io(&exp_path))?;
+            done += n;
             rand_stats.merge(&st);
         }
         progress(done);

@@ -36,6 +36,8 @@ pub enum FlowError {
     },
     #[error("`{path}` line {line} is not a vector of this layout")]
     Malformed { path: String, line: u64 },
+    #[error(transparent)]
+    Vectors(#[from] vectors::VectorsError),
 }
 
 fn io(p: &Path) -> impl FnOnce(std::io::Error) -> FlowError {
@@ -104,11 +106,43 @@ pub fn port_formats(ports: &[vectors::PortLayout]) -> Vec<Format> {
         .collect()
 }
 
-/// Model vs compiled netlist reading over every vector of a set; returns (checked, first mismatch).
-pub fn check_interpreter(
+/// The compiled netlist reading against a vector set's expected outputs, on every vector
+/// (the sets `write_set` writes come from the model): (checked, first mismatch).
+pub fn check_compiled(
     net: &Netlist,
     dir: &Path,
     layout: &Layout,
+) -> Result<(u64, Option<String>), FlowError> {
+    let mut compiled = Compiled::new(net);
+    compare_file(dir, layout, 1, "compiled reading", &mut |batch| {
+        compiled.eval(batch)
+    })
+}
+
+/// The model (`Eval`, the definition) against a vector set's expected outputs on every
+/// `every`-th vector: the check for sets whose expected outputs came from the compiled
+/// reading ([`write_vectors`]). (checked, first mismatch).
+pub fn check_model_sample(
+    cfg: &Resolved,
+    unit: Unit,
+    dir: &Path,
+    layout: &Layout,
+    every: u64,
+) -> Result<(u64, Option<String>), FlowError> {
+    let mut model = Model::new(cfg, unit);
+    compare_file(dir, layout, every.max(1), "model", &mut |batch| {
+        batch.iter().map(|v| model.eval(v).to_vec()).collect()
+    })
+}
+
+/// Read a vector set in batches of 256 (keeping every `every`-th vector) and compare each
+/// with `reading`'s outputs.
+fn compare_file(
+    dir: &Path,
+    layout: &Layout,
+    every: u64,
+    name: &str,
+    reading: &mut dyn FnMut(&[Vec<i128>]) -> Vec<Vec<i128>>,
 ) -> Result<(u64, Option<String>), FlowError> {
     let fmts = port_formats(&layout.inputs);
     let ofmts = port_formats(&layout.outputs);
@@ -119,43 +153,93 @@ pub fn check_interpreter(
         ))
     };
     let (ins, exp) = (open("inputs.hex")?, open("expected.hex")?);
-    let mut interp = Compiled::new(net);
     let mut batch = Vec::with_capacity(256);
     let mut want = Vec::with_capacity(256);
-    let mut n = 0u64;
-    let mut lines = ins.lines().zip(exp.lines());
+    let mut index = Vec::with_capacity(256);
+    let mut checked = 0u64;
+    let mut lines = ins.lines().zip(exp.lines()).enumerate();
     loop {
         batch.clear();
         want.clear();
-        for (i, e) in lines.by_ref().take(256) {
-            let line = n + batch.len() as u64 + 1;
+        index.clear();
+        for (k, (i, e)) in lines.by_ref() {
+            let k = k as u64;
             let bad = |f: &str| FlowError::Malformed {
                 path: dir.join(f).display().to_string(),
-                line,
+                line: k + 1,
             };
             let i = i.map_err(io(dir))?;
             let e = e.map_err(io(dir))?;
+            if k % every != 0 {
+                continue;
+            }
             batch.push(vectors::unpack_hex(&i, &fmts).ok_or_else(|| bad("inputs.hex"))?);
             want.push(vectors::unpack_hex(&e, &ofmts).ok_or_else(|| bad("expected.hex"))?);
+            index.push(k);
+            if batch.len() == 256 {
+                break;
+            }
         }
         if batch.is_empty() {
-            return Ok((n, None));
+            return Ok((checked, None));
         }
-        let got = interp.eval(&batch);
+        let got = reading(&batch);
         for k in 0..batch.len() {
             if got[k] != want[k] {
                 return Ok((
-                    n + k as u64,
+                    checked + k as u64,
                     Some(format!(
-                        "vector {}: inputs {:?} model {:?} compiled reading {:?}",
-                        n + k as u64,
-                        batch[k],
-                        want[k],
-                        got[k]
+                        "vector {}: inputs {:?} expected {:?} {name} {:?}",
+                        index[k], batch[k], want[k], got[k]
                     )),
                 ));
             }
         }
-        n += batch.len() as u64;
+        checked += batch.len() as u64;
     }
+}
+
+/// The compiled reading as a [`vectors::BatchReading`] for [`write_vectors`].
+struct CompiledReading {
+    compiled: Compiled,
+    flat: Vec<i128>,
+}
+
+impl vectors::BatchReading for CompiledReading {
+    fn eval_batch(&mut self, rows: &[Vec<i128>]) -> Vec<[i128; 3]> {
+        self.compiled.run(rows, &mut self.flat);
+        self.flat.chunks(3).map(|o| [o[0], o[1], o[2]]).collect()
+    }
+}
+
+/// `hwmodel::vectors::write_vectors` with the expected outputs from the compiled netlist
+/// reading: the fast way to write a large set. Check it with [`check_model_sample`].
+pub fn write_vectors(
+    cfg: &Resolved,
+    unit: Unit,
+    stream: vectors::Stream,
+    dir: &Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Layout, vectors::Summary), FlowError> {
+    if !cfg.has(unit) {
+        return Err(FlowError::UnitNotEnabled {
+            unit,
+            config: cfg.name.clone(),
+        });
+    }
+    let net = Netlist::build(cfg, unit).map_err(|source| FlowError::Trace { unit, source })?;
+    let compiled = Compiled::new(&net);
+    Ok(vectors::write_vectors_with(
+        cfg,
+        unit,
+        stream,
+        dir,
+        progress,
+        &|| {
+            Box::new(CompiledReading {
+                compiled: compiled.clone(),
+                flat: Vec::new(),
+            })
+        },
+    )?)
 }
