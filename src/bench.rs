@@ -56,6 +56,15 @@ pub fn run(
         black_box(&flat);
         t_interp.push(frags.len() as f64 / t.elapsed().as_secs_f64());
     }
+    // The compiled reading must be the model, on every fragment timed.
+    for (k, raws) in frags.iter().enumerate() {
+        let want = model.eval(raws);
+        anyhow::ensure!(
+            flat[3 * k..3 * k + 3] == want,
+            "internal error: the compiled netlist reading disagrees with the model on inputs {raws:?}: model {want:?}, compiled {:?}",
+            &flat[3 * k..3 * k + 3]
+        );
+    }
     let mut r = vec![
         Reading {
             name: "f32 glam shader",

@@ -121,9 +121,10 @@ enum Cmd {
     },
     /// Run bit-true vectors through the RTL in Icarus Verilog and/or Verilator.
     ///
-    /// Writes vectors (extremes + COUNT random), checks the IR interpreter against the
-    /// model on every vector, lints the RTL with `verilator --lint-only -Wall`, simulates,
-    /// and compares every output bit for bit. Exits non-zero on any mismatch, printing the
+    /// Writes vectors (extremes + COUNT random) with the expected outputs from the compiled
+    /// netlist reading, re-evaluates one in 61 with the model (the definition), lints the
+    /// RTL with `verilator --lint-only -Wall`, simulates, and compares every output bit
+    /// for bit. Exits non-zero on any mismatch, printing the
     /// first one with its inputs and the command that reproduces it.
     Verify {
         /// Width config (TOML); may also be given with --config.
@@ -147,7 +148,7 @@ enum Cmd {
         /// On a mismatch, dump a VCD around the first failure (Icarus).
         #[arg(long)]
         vcd: bool,
-        /// Skip the IR-interpreter reading.
+        /// Skip re-evaluating a sample of the expected outputs with the model.
         #[arg(long)]
         no_interp: bool,
         /// Run a scene's fragments (real scene traffic) instead of random vectors.
@@ -261,17 +262,17 @@ enum Cmd {
         #[arg(long)]
         sims: Option<u64>,
         /// The speed-versus-fidelity table on a scene's fragments instead: every reading
-        /// (f32, f64, model, interpreter, and with --sims N Verilator and Icarus on the
+        /// (f32, f64, model, compiled reading, and with --sims N Verilator and Icarus on the
         /// first N fragments) with its error against the bit-true result.
         #[arg(long)]
         scene: Option<PathBuf>,
     },
-    /// Differential soak: random valid configs through model, interpreter and simulators.
+    /// Differential soak: random valid configs through model, compiled netlist reading and simulators.
     ///
     /// Config k is drawn from its own random stream of --seed, written as TOML text and
     /// parsed, so the parser and validator are soaked too. Every unit of every config runs
-    /// the extremes plus --vectors random vectors through the bit-true model and the IR
-    /// interpreter; one unit per config (rotating) runs them in Verilator after a -Wall
+    /// the extremes plus --vectors random vectors through the bit-true model and the
+    /// compiled netlist reading; one unit per config (rotating) runs them in Verilator after a -Wall
     /// lint; every --icarus-every-th config also in Icarus, and every --gate-every-th is
     /// synthesized and its gate-level netlist simulated. Each disagreement prints with the
     /// command that reproduces it, its work directory is kept, and the exit is non-zero.
@@ -301,7 +302,7 @@ enum Cmd {
         /// normalizer method the gate-level set misses, the smallest config that has it.
         #[arg(long)]
         gate_cover: bool,
-        /// Model against interpreter only; no simulator or synthesis.
+        /// Model against the compiled netlist reading only; no simulator or synthesis.
         #[arg(long)]
         no_sim: bool,
         /// Work directory; a config's directory is kept only when it disagrees.

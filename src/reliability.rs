@@ -100,7 +100,7 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
     }
     writeln!(
         o,
-        "| soak, {} random configs (seed {}) | {} model-vs-interpreter vectors | {} |\n",
+        "| soak, {} random configs (seed {}) | {} model-vs-compiled-reading vectors | {} |\n",
         u(&sk["configs"]),
         u(&sk["seed"]),
         u(&sk["interp_vectors"]),
@@ -112,7 +112,7 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
         o,
         "`bumpmux soak --configs {} --vectors {} --seed {}`: each random valid config (written as\n\
          TOML and parsed) runs the extremes set plus {} random vectors per unit through the\n\
-         bit-true model and the IR interpreter; one unit per config, rotating, runs them in\n\
+         bit-true model and the compiled netlist reading; one unit per config, rotating, runs them in\n\
          Verilator after a `-Wall` lint; every 10th config also in Icarus, and every 100th is\n\
          synthesized with Yosys and its gate-level netlist simulated in Verilator.\n",
         u(&sk["configs"]),
@@ -123,7 +123,7 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
     writeln!(
         o,
         "| reading | configs | units | vectors | disagreements |\n|---|---:|---:|---:|---:|\n\
-         | model vs IR interpreter | {} | {} | {} | 0 |\n\
+         | model vs compiled netlist reading | {} | {} | {} | 0 |\n\
          | Verilator (RTL) | {} | {} | {} | 0 |\n\
          | Icarus Verilog (RTL) | {} | {} | {} | 0 |\n\
          | Verilator (gate-level netlist) | {} | {} | {} | 0 |\n",
@@ -185,7 +185,7 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
         let what = match t.as_str() {
             "config_parse" => "no panic; a config that validates traces and emits Verilog",
             "scene_parse" => "no panic; a small valid scene prepares (mesh, maps, raster)",
-            "model_vs_interp" => "model and IR interpreter agree on any input bits",
+            "model_vs_interp" => "model and compiled netlist reading agree on any input bits",
             _ => "",
         };
         let coverage = match v.engine {

@@ -102,7 +102,7 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
         rtlgen::flow::write_vectors(cfg, unit, stream, &vec_dir, &|n| pb.set_position(n))?;
     pb.finish_and_clear();
     let mut out = format!(
-        "{} {unit}: {} vectors ({} extremes + {}), model {:.1} s; latency {} cycle(s)\n",
+        "{} {unit}: {} vectors ({} extremes + {}) in {:.1} s; latency {} cycle(s)\n",
         cfg.name,
         layout.vectors,
         layout.extremes,
@@ -129,10 +129,12 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
         let every = MODEL_SAMPLE_EVERY;
         let (n, bad) = check_model_sample(cfg, unit, &vec_dir, &layout, every)?;
         match bad {
-            None => out += &format!(
+            None => {
+                out += &format!(
                 "  model vs compiled reading: {n} sampled vectors (1 in {every}) agree ({:.1} s)\n",
                 t.elapsed().as_secs_f64()
-            ),
+            )
+            }
             Some(m) => {
                 ok = false;
                 out += &format!("  model vs compiled reading: MISMATCH at {m}\n");

@@ -1,6 +1,6 @@
 //! `bumpmux soak`: large-scale differential testing. Random valid configs (written as TOML
 //! text, so the parser and validator are exercised too) go through every reading of the
-//! datapath: the bit-true model, the IR interpreter, the emitted RTL in Verilator, and on a
+//! datapath: the bit-true model, the compiled netlist reading, the emitted RTL in Verilator, and on a
 //! subset Icarus Verilog and the synthesized gate-level netlist. Any disagreement is
 //! reported with the command that reproduces it.
 
@@ -31,7 +31,7 @@ pub struct SoakOpts {
     /// and normalizer method that the gate-level set would otherwise miss, the smallest
     /// config of the soak (or of the next 200 of its stream) that has it.
     pub gate_cover: bool,
-    /// Skip the simulators: model against interpreter only.
+    /// Skip the simulators: model against the compiled netlist reading only.
     pub no_sim: bool,
     pub work: PathBuf,
     pub keep: bool,
@@ -177,17 +177,17 @@ fn reproduce(o: &SoakOpts, k: u64) -> String {
     )
 }
 
-/// Check the model against the interpreter on one vector set; `None` when they agree.
+/// Check the compiled netlist reading against the model on one vector set (every vector); `None` when they agree.
 fn interp_check(u: &UnitRtl, dir: &Path, layout: &vectors::Layout) -> Result<Option<String>> {
     let (n, bad) = flow::check_compiled(&u.net, dir, layout)?;
     if let Some(m) = bad {
         return Ok(Some(format!(
-            "IR interpreter disagrees with the model at {m}"
+            "compiled netlist reading disagrees with the model at {m}"
         )));
     }
     if n != layout.vectors {
         return Ok(Some(format!(
-            "IR interpreter checked {n} of {} vectors",
+            "compiled netlist reading checked {n} of {} vectors",
             layout.vectors
         )));
     }
@@ -452,7 +452,7 @@ pub fn print(s: &SoakSummary) {
         t += &format!("  {tool}\n");
     }
     t += &format!(
-        "  model vs IR interpreter: {} vectors over {} units\n  verilator: {} vectors over {} configs\n  icarus: {} vectors over {} configs\n  gate-level netlist (verilator): {} vectors over {} configs\n  disagreements: {}\n",
+        "  model vs compiled netlist reading: {} vectors over {} units\n  verilator: {} vectors over {} configs\n  icarus: {} vectors over {} configs\n  gate-level netlist (verilator): {} vectors over {} configs\n  disagreements: {}\n",
         s.interp_vectors,
         s.units,
         s.verilator_vectors,

@@ -350,21 +350,7 @@ fn measure(o: &SweepOpts, cfg: &Resolved, work: &Path) -> Result<Vec<UnitPoint>>
             None => (analytic, 0, u.rtl.schedule.stage_delay_ps, "analytic"),
         };
         // Vector-level error: the extremes plus random vectors against the f64 reference.
-        let mut model = vectors::Model::new(cfg, unit);
-        let mut stats = vectors::Stats::default();
-        for e in vectors::extremes(&model) {
-            let (g, w) = vectors::evaluate(&mut model, &e.raws);
-            stats.add(&g, &w);
-        }
-        let chunks = o.vectors.div_ceil(vectors::CHUNK as u64);
-        for c in 0..chunks {
-            let len = (o.vectors - c * vectors::CHUNK as u64).min(vectors::CHUNK as u64);
-            for raws in vectors::random_chunk(&model, 1, c, len as usize) {
-                let (g, w) = vectors::evaluate(&mut model, &raws);
-                stats.add(&g, &w);
-            }
-        }
-        stats.finish();
+        let stats = rtlgen::flow::error_stats(cfg, unit, o.vectors, 1, 61)?;
         let mut scene_errs = Vec::new();
         for s in &scenes {
             let prep = scene::render::prepare(s, cfg)

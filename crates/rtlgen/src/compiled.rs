@@ -97,38 +97,33 @@ fn overflow_lanes(o: &mut Col, ov: Overflow, b: Bounds) {
     }
 }
 
-/// Drop `s >= 1` fraction bits of each lane, rounding by `q` (as `fixed::requantize`).
+/// Drop `s >= 1` fraction bits of each lane, rounding by `q`: the decision is
+/// `fixed::rounds_up`, the one definition, called with `q` a constant in each arm so the
+/// loop vectorizes.
 #[inline(always)]
 fn round_lanes(o: &mut Col, a: &Col, s: u32, q: Quant) {
     let half = 1i64 << (s - 1);
     let mask = (1i64 << s) - 1;
     macro_rules! each {
-        (|$x:ident, $floor:ident, $rem:ident| $up:expr) => {
+        ($q:expr) => {
             for i in 0..LANES {
-                let $x = a[i];
-                let $floor = $x >> s;
-                let $rem = $x & mask;
-                o[i] = $floor + ($up) as i64;
+                let x = a[i];
+                let floor = x >> s;
+                let rem = x & mask;
+                let up = fixed::rounds_up($q, x < 0, floor & 1 == 1, rem.cmp(&half), rem != 0);
+                o[i] = floor + up as i64;
             }
         };
     }
     match q {
-        Quant::Trn => {
-            for i in 0..LANES {
-                o[i] = a[i] >> s;
-            }
-        }
-        Quant::Rnd => {
-            for i in 0..LANES {
-                o[i] = (a[i] + half) >> s;
-            }
-        }
-        Quant::TrnZero => each!(|x, _f, rem| (x < 0) & (rem != 0)),
-        Quant::RndZero => each!(|x, _f, rem| (rem > half) | ((rem == half) & (x < 0))),
-        Quant::RndInf => each!(|x, _f, rem| (rem > half) | ((rem == half) & (x >= 0))),
-        Quant::RndMinInf => each!(|_x, _f, rem| rem > half),
-        Quant::RndConv => each!(|_x, f, rem| (rem > half) | ((rem == half) & (f & 1 == 1))),
-        Quant::RndConvOdd => each!(|_x, f, rem| (rem > half) | ((rem == half) & (f & 1 == 0))),
+        Quant::Trn => each!(Quant::Trn),
+        Quant::TrnZero => each!(Quant::TrnZero),
+        Quant::Rnd => each!(Quant::Rnd),
+        Quant::RndZero => each!(Quant::RndZero),
+        Quant::RndInf => each!(Quant::RndInf),
+        Quant::RndMinInf => each!(Quant::RndMinInf),
+        Quant::RndConv => each!(Quant::RndConv),
+        Quant::RndConvOdd => each!(Quant::RndConvOdd),
     }
 }
 
@@ -995,18 +990,20 @@ impl Compiled {
                 }
                 Ins::RndSat { a, s, lo, hi, o } => {
                     let (a, o) = (col(a), out(o));
-                    let half = 1i64 << (s - 1);
-                    for i in 0..LANES {
-                        o[i] = ((a[i] + half) >> s).clamp(lo, hi);
+                    round_lanes(o, a, s, Quant::Rnd);
+                    for x in o.iter_mut() {
+                        *x = (*x).clamp(lo, hi);
                     }
                 }
                 Ins::TrnSat { a, s, lo, hi, o } => {
                     let (a, o) = (col(a), out(o));
-                    for i in 0..LANES {
-                        o[i] = (a[i] >> s).clamp(lo, hi);
+                    round_lanes(o, a, s, Quant::Trn);
+                    for x in o.iter_mut() {
+                        *x = (*x).clamp(lo, hi);
                     }
                 }
                 Ins::TrnWrap { a, s, k, signed, o } => {
+                    // Truncation is the floor: no rounding decision to make.
                     let (a, o) = (col(a), out(o));
                     if signed {
                         for i in 0..LANES {

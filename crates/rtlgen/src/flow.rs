@@ -38,6 +38,8 @@ pub enum FlowError {
     Malformed { path: String, line: u64 },
     #[error(transparent)]
     Vectors(#[from] vectors::VectorsError),
+    #[error("internal error: the {unit} unit's compiled netlist reading disagrees with the model on {detail}")]
+    Disagree { unit: Unit, detail: String },
 }
 
 fn io(p: &Path) -> impl FnOnce(std::io::Error) -> FlowError {
@@ -242,4 +244,52 @@ pub fn write_vectors(
             })
         },
     )?)
+}
+
+/// The error of the bit-true unit against the f64 reference over the extremes set and
+/// `count` seeded random vectors (`vectors::random_chunk`), evaluated by the compiled
+/// reading, with one vector in `model_every` re-evaluated by the model, which must agree.
+pub fn error_stats(
+    cfg: &Resolved,
+    unit: Unit,
+    count: u64,
+    seed: u64,
+    model_every: usize,
+) -> Result<vectors::Stats, FlowError> {
+    let net = Netlist::build(cfg, unit).map_err(|source| FlowError::Trace { unit, source })?;
+    let mut compiled = Compiled::new(&net);
+    let mut model = Model::new(cfg, unit);
+    let mut stats = vectors::Stats::default();
+    let mut flat = Vec::new();
+    let mut rows: Vec<Vec<i128>> = vectors::extremes(&model)
+        .into_iter()
+        .map(|e| e.raws)
+        .collect();
+    let chunks = count.div_ceil(vectors::CHUNK as u64);
+    let mut seen = 0usize;
+    for c in 0..=chunks {
+        if c > 0 {
+            let len = (count - (c - 1) * vectors::CHUNK as u64).min(vectors::CHUNK as u64);
+            rows = vectors::random_chunk(&model, seed, c - 1, len as usize);
+        }
+        compiled.run(&rows, &mut flat);
+        for (k, raws) in rows.iter().enumerate() {
+            let got = [flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]];
+            if seen % model_every.max(1) == 0 {
+                let want = model.eval(raws);
+                if want != got {
+                    return Err(FlowError::Disagree {
+                        unit,
+                        detail: format!("inputs {raws:?}: model {want:?}, compiled {got:?}"),
+                    });
+                }
+            }
+            seen += 1;
+            let reference =
+                hwmodel::reference::output_codes(cfg, &hwmodel::reference::shade(cfg, unit, raws));
+            stats.add(&got, &reference);
+        }
+    }
+    stats.finish();
+    Ok(stats)
 }

@@ -80,3 +80,29 @@ fn node_ranges_cover_exactly_what_was_computed() {
         }
     }
 }
+
+/// `flow::error_stats` (the compiled reading, as `sweep` uses it) gives the statistics
+/// the model gives on the same vectors, figure for figure.
+#[test]
+fn error_stats_from_the_compiled_reading_are_the_models() {
+    let cfg = hwmodel::config::load(std::path::Path::new("../../configs/minimal.toml")).unwrap();
+    for &unit in &cfg.units {
+        let got = rtlgen::flow::error_stats(&cfg, unit, 5000, 4, 7).unwrap();
+        let mut m = Model::new(&cfg, unit);
+        let mut want = vectors::Stats::default();
+        let mut rows: Vec<Vec<i128>> = vectors::extremes(&m).into_iter().map(|e| e.raws).collect();
+        rows.extend(vectors::random_chunk(&m, 4, 0, 4096));
+        rows.extend(vectors::random_chunk(&m, 4, 1, 5000 - 4096));
+        for r in &rows {
+            let (g, w) = vectors::evaluate(&mut m, r);
+            want.add(&g, &w);
+        }
+        want.finish();
+        assert_eq!(
+            serde_json::to_string(&got).unwrap(),
+            serde_json::to_string(&want).unwrap(),
+            "{unit}"
+        );
+        assert!(got.vectors > 5000);
+    }
+}
