@@ -1,4 +1,5 @@
-//! Normal-map precomputation (paper eq. 9 and eq. 11, DESIGN.md §2), the gradient map the
+//! Normal-map precomputation (the paper's eq. 9 and eq. 11; README "Scenes and rendered
+//! images"), the gradient map the
 //! classic unit reads, their box-filtered mip chains, and the texel fetch a fragment
 //! issues (nearest, bilinear or trilinear).
 

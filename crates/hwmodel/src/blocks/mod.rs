@@ -1,4 +1,4 @@
-//! The pixel unit's blocks (DESIGN.md §3), each written once against [`Datapath`] so that
+//! The pixel unit's blocks (the table in ARCHITECTURE.md, "Where each concept lives"), each written once against [`Datapath`] so that
 //! the same code is the bit-true model and the netlist. Each block documents its error.
 //!
 //! [`Datapath`]: crate::datapath::Datapath
