@@ -105,7 +105,14 @@ pub fn run(
                 layout.vectors,
                 &work,
             )?;
-            anyhow::ensure!(res.failed == 0, "{} disagrees with the model", s.name());
+            anyhow::ensure!(
+                res.passed_all(layout.vectors),
+                "{} disagrees with the model: {} of {} vectors passed; first mismatch: {}",
+                s.name(),
+                res.passed,
+                layout.vectors,
+                res.first_mismatch.clone().unwrap_or_default()
+            );
             r.push(Reading {
                 name: if s == rtlgen::sim::Simulator::Verilator {
                     "Verilator"
@@ -303,7 +310,7 @@ pub fn fidelity(
                 },
                 per_sec: layout.vectors as f64 / res.run_secs,
                 checked: layout.vectors,
-                differ: res.failed + layout.vectors.saturating_sub(res.passed + res.failed),
+                differ: res.not_passed(layout.vectors),
                 max_lsb: None,
                 note: format!(
                     "emitted RTL; the first {take} fragments plus the extremes; build {:.1} s not counted",

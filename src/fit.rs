@@ -583,7 +583,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             layout.vectors,
             o.work,
         )?;
-        if r.failed != 0 || r.passed != layout.vectors {
+        if !r.passed_all(layout.vectors) {
             bail!(
                 "the fitted RTL disagrees with the model in Verilator: {} of {} failed; first: {}\nreproduce: {}",
                 r.failed,

@@ -160,7 +160,7 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
             vcd: None,
         };
         let r = sim::simulate(s, &job)?;
-        let pass = r.failed == 0 && r.passed == layout.vectors;
+        let pass = r.passed_all(layout.vectors);
         ok &= pass;
         out += &format!(
             "  {:<9} {} passed, {} failed  (build {:.1} s, run {:.1} s; {})\n",

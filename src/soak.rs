@@ -203,7 +203,7 @@ fn sim_check(
     work: &Path,
 ) -> Result<Option<String>> {
     let r = sim::simulate_vectors(s, rtl, &u.testbench, vec_dir, layout.vectors, work)?;
-    if r.failed != 0 || r.passed != layout.vectors {
+    if !r.passed_all(layout.vectors) {
         return Ok(Some(format!(
             "{}: {} passed, {} failed of {}; first mismatch: {}\n    rerun the simulation: {}",
             s.name(),

@@ -111,7 +111,7 @@ fn run_job(job: &Job, dir: &Path) -> Result<(), String> {
             r.build_secs,
             r.run_secs
         );
-        if r.failed != 0 || r.passed != layout.vectors {
+        if !r.passed_all(layout.vectors) {
             return Err(format!(
                 "{}: {} passed, {} failed of {}; first mismatch: {}\nreproduce: {}",
                 s.name(),

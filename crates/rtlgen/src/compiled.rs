@@ -594,8 +594,8 @@ impl Compiled {
                 narrow_ins(net, id, &ops, a, o)
             } else {
                 let mut args = [Loc::N(0); 3];
-                for k in 0..ops.len() {
-                    args[k] = arg(k);
+                for (k, slot) in args.iter_mut().enumerate().take(ops.len()) {
+                    *slot = arg(k);
                 }
                 Ins::Wide {
                     node: id,
@@ -742,7 +742,7 @@ impl Compiled {
     /// their outputs to `out`.
     pub fn run_lanes(&mut self, m: usize, out: &mut Vec<i128>) {
         assert!(
-            m >= 1 && m <= LANES,
+            (1..=LANES).contains(&m),
             "a batch holds 1..={LANES} fragments, not {m}"
         );
         if m < LANES {

@@ -137,6 +137,9 @@ pub fn check_model_sample(
     })
 }
 
+/// A reading of a batch of input rows: each row's outputs.
+type BatchFn<'a> = dyn FnMut(&[Vec<i128>]) -> Vec<Vec<i128>> + 'a;
+
 /// Read a vector set in batches of 256 (keeping every `every`-th vector) and compare each
 /// with `reading`'s outputs.
 fn compare_file(
@@ -144,7 +147,7 @@ fn compare_file(
     layout: &Layout,
     every: u64,
     name: &str,
-    reading: &mut dyn FnMut(&[Vec<i128>]) -> Vec<Vec<i128>>,
+    reading: &mut BatchFn,
 ) -> Result<(u64, Option<String>), FlowError> {
     let fmts = port_formats(&layout.inputs);
     let ofmts = port_formats(&layout.outputs);
@@ -172,7 +175,7 @@ fn compare_file(
             };
             let i = i.map_err(io(dir))?;
             let e = e.map_err(io(dir))?;
-            if k % every != 0 {
+            if !k.is_multiple_of(every) {
                 continue;
             }
             batch.push(vectors::unpack_hex(&i, &fmts).ok_or_else(|| bad("inputs.hex"))?);
@@ -275,7 +278,7 @@ pub fn error_stats(
         compiled.run(&rows, &mut flat);
         for (k, raws) in rows.iter().enumerate() {
             let got = [flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]];
-            if seen % model_every.max(1) == 0 {
+            if seen.is_multiple_of(model_every.max(1)) {
                 let want = model.eval(raws);
                 if want != got {
                     return Err(FlowError::Disagree {

@@ -264,7 +264,7 @@ pub fn verify_gate_level(
                 unit: a.unit,
                 sim: s,
                 vectors: layout.vectors,
-                failed: r.failed + layout.vectors.saturating_sub(r.passed + r.failed),
+                failed: r.not_passed(layout.vectors),
                 first_mismatch: r.first_mismatch,
                 command: r.command,
             });

@@ -59,6 +59,18 @@ pub struct SimResult {
     pub command: String,
 }
 
+impl SimResult {
+    /// The verdict, the one place it is decided: every one of `vectors` compared and
+    /// passed (a run that stops early, or passes fewer than it was given, fails).
+    pub fn passed_all(&self, vectors: u64) -> bool {
+        self.failed == 0 && self.passed == vectors
+    }
+    /// Vectors that did not pass: the failed ones plus any never compared.
+    pub fn not_passed(&self, vectors: u64) -> u64 {
+        vectors.saturating_sub(self.passed)
+    }
+}
+
 /// Write files into `dir` (each through a temporary name), returning their paths in order.
 pub fn write_files(files: &[RtlFile], dir: &Path) -> Result<Vec<PathBuf>, SimError> {
     let io = |p: &Path| {

@@ -394,7 +394,7 @@ impl<'a> BitTrue<'a> {
             // The fragments checked against the model, quantized by the scalar path.
             t.sampled.clear();
             for k in 0..m {
-                if (checked + k) % SAMPLE_EVERY == 0 {
+                if (checked + k).is_multiple_of(SAMPLE_EVERY) {
                     for p in 0..ports {
                         t.sampled.push(t.model.quantizer(p).code(t.reals[p][k]));
                     }
@@ -409,7 +409,7 @@ impl<'a> BitTrue<'a> {
                 let codes = [o[0], o[1], o[2]];
                 let normal: [f64; 3] =
                     std::array::from_fn(|c| self.normal_fmts[c].to_f64(o[3 + c]));
-                if (checked + k) % SAMPLE_EVERY == 0 {
+                if (checked + k).is_multiple_of(SAMPLE_EVERY) {
                     let raws = sample.next().expect("a sampled fragment's codes");
                     let (want, want_n) = (t.model.eval(raws), t.model.eval_normal(raws));
                     assert!(
