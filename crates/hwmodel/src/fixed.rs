@@ -131,11 +131,33 @@ impl Format {
     pub fn of_sum(a: Format, b: Format) -> Result<Format, FormatError> {
         Format::aligned(a, b, 1, "add")
     }
-    /// Exact difference format: always signed.
+    /// Exact difference format: the narrowest one holding a − b for every pair of values,
+    /// at the finer binary point. It is signed unless no difference is negative, which
+    /// happens only for an unsigned minus a 1-bit signed (whose values are −lsb and 0).
     pub fn of_difference(a: Format, b: Format) -> Result<Format, FormatError> {
         let frac = a.frac().max(b.frac());
-        let int = a.int_bits_as_signed().max(b.int_bits_as_signed()) + 1;
-        Format::new(true, (int + frac) as i64, frac as i64, "sub")
+        // At the common binary point the raw differences fill [lo, hi], lo = a.min − b.max
+        // and hi = a.max − b.min. Both hi and −lo are x·2^s + y with x, y ≥ 0, x from the
+        // operand that alignment shifts left by s; they are never formed, as s may exceed
+        // any integer type.
+        let s = (frac - a.frac().min(b.frac())) as u32;
+        let split = |ta: i128, tb: i128| {
+            if a.frac() < b.frac() {
+                (ta, tb)
+            } else {
+                (tb, ta)
+            }
+        };
+        let (hx, hy) = split(a.max_raw(), -b.min_raw());
+        let (lx, ly) = split(-a.min_raw(), b.max_raw());
+        let hi_bits = bits_below(hx, s, hy);
+        let (signed, width) = if lx == 0 && ly == 0 {
+            (false, hi_bits)
+        } else {
+            // hi < 2^(w−1) and −lo ≤ 2^(w−1), i.e. −lo − 1 < 2^(w−1).
+            (true, 1 + hi_bits.max(bits_below(lx, s, ly - 1)))
+        };
+        Format::new(signed, width as i64, frac as i64, "sub")
     }
     /// Exact product format.
     pub fn of_product(a: Format, b: Format) -> Result<Format, FormatError> {
@@ -198,6 +220,27 @@ impl fmt::Display for Format {
 impl fmt::Debug for Format {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         fmt::Display::fmt(self, f)
+    }
+}
+
+/// The least k ≥ 0 with x·2^s + y < 2^k, for x ≥ 0 and −1 ≤ y < 2^126, computed without
+/// forming x·2^s.
+fn bits_below(x: i128, s: u32, y: i128) -> u32 {
+    debug_assert!(x >= 0 && y >= -1);
+    let len = |v: i128| 128 - v.leading_zeros();
+    // x·2^s + y = h·2^s + r with 0 ≤ r < 2^s: h's bits sit above s, unless h is 0.
+    let (h, r_len) = if s < 127 {
+        (x + (y >> s), len(y & ((1i128 << s) - 1)))
+    } else if y >= 0 {
+        (x, len(y))
+    } else {
+        // y = −1: r = 2^s − 1.
+        (x - 1, s)
+    };
+    match h.cmp(&0) {
+        Ordering::Greater => s + len(h),
+        Ordering::Equal => r_len,
+        Ordering::Less => 0,
     }
 }
 
@@ -800,7 +843,8 @@ mod tests {
         // [-8, 8) + [0, 4) = [-8, 12): five integer bits.
         assert_eq!(Format::of_sum(a, b).unwrap(), Format::signed(11, 6));
         assert_eq!(Format::of_product(a, b).unwrap(), Format::signed(16, 10));
-        assert_eq!(Format::of_difference(b, b).unwrap(), Format::signed(10, 6));
+        // [0, 4) − [0, 4) = (−4, 4), raw ±255: eight magnitude bits and a sign.
+        assert_eq!(Format::of_difference(b, b).unwrap(), Format::signed(9, 6));
         assert!(Format::of_product(Format::signed(64, 0), Format::signed(64, 0)).is_err());
     }
 
