@@ -56,6 +56,7 @@ pub fn cmd_render(scene_path: &Path, cfg: &Resolved, o: &RenderOpts) -> Result<V
                 let d = done.fetch_add(n * w as u64, std::sync::atomic::Ordering::Relaxed);
                 pb.set_position((d + n * w as u64).min(total));
             });
+            t.setup_s += tf.setup_s;
             t.reference_s += tf.reference_s;
             t.bit_true_s += tf.bit_true_s;
             if f > 0 {
@@ -126,17 +127,19 @@ pub fn cmd_render(scene_path: &Path, cfg: &Resolved, o: &RenderOpts) -> Result<V
     let mut text = md;
     let _ = writeln!(
         text,
-        "\nThroughput ({} threads; pixels = {w}x{h} per frame, {covered} covered):",
+        "\nThroughput ({} threads; pixels = {w}x{h} per frame, {covered} covered; each step's \
+         thread time / threads; fragment setup is shared by both shadings):",
         rayon::current_num_threads()
     );
     for (u, t) in &timing {
         let px = (w * h) as f64 * frames as f64;
         let _ = writeln!(
             text,
-            "  {u}: bit-true {:.2} Mpixel/s, f64 reference {:.2} Mpixel/s (bit-true / reference = {:.3})",
+            "  {u}: bit-true {:.2} Mpixel/s, f64 reference {:.2} Mpixel/s (bit-true / reference = {:.3}); fragment setup {:.2} Mpixel/s",
             px / t.bit_true_s / 1e6,
             px / t.reference_s / 1e6,
-            t.reference_s / t.bit_true_s
+            t.reference_s / t.bit_true_s,
+            px / t.setup_s / 1e6
         );
     }
     let _ = writeln!(text, "wrote {}", o.out.display());

@@ -207,7 +207,8 @@ pub struct Shaded {
 }
 
 /// The f64 reference of one frame: exact inputs, exact mathematics, then the output
-/// quantizer. Codes and shading normals per pixel.
+/// quantizer. Codes and shading normals per pixel. ([`shade`] computes it beside the
+/// bit-true unit from the same fragments.)
 pub fn shade_reference(p: &Prepared, unit: Unit, frame: u32) -> Vec<([i128; 3], glam::DVec3)> {
     let vd = raster::vertex_data(p.scene, &p.mesh, frame);
     let inp = p.inputs();
@@ -227,42 +228,67 @@ pub fn shade_reference(p: &Prepared, unit: Unit, frame: u32) -> Vec<([i128; 3], 
     out
 }
 
-/// Seconds spent in the two passes of [`shade`].
+/// Thread-seconds of [`shade`]'s three steps, divided by the thread count (so a step's
+/// pixel rate is pixels / seconds): the fragments' inputs (rasterization, texture fetch;
+/// shared by both shadings), the f64 reference shading, and the bit-true shading.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Timing {
+    pub setup_s: f64,
     pub reference_s: f64,
     pub bit_true_s: f64,
 }
 
-/// The bit-true unit and its f64 reference over one frame, each pass timed.
+/// The bit-true unit and its f64 reference over one frame. Each tile of rows computes
+/// its fragments' inputs once, then shades them both ways, each step timed.
 pub fn shade(
     p: &Prepared,
     unit: Unit,
     frame: u32,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (Shaded, Timing) {
-    let t0 = std::time::Instant::now();
-    let refs = shade_reference(p, unit, frame);
-    let reference_s = t0.elapsed().as_secs_f64();
-    let t1 = std::time::Instant::now();
+    use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
     let vd = raster::vertex_data(p.scene, &p.mesh, frame);
     let inp = p.inputs();
     let (w, h) = (p.raster.width, p.raster.height);
     let bit_true = BitTrue::new(p.cfg, unit);
+    let nanos = [AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0)];
+    let lap = |k: usize, t: std::time::Instant| {
+        nanos[k].fetch_add(t.elapsed().as_nanos() as u64, Relaxed);
+    };
     let mut px: Vec<([i128; 3], glam::DVec3)> = vec![([0; 3], glam::DVec3::ZERO); w * h];
-    px.par_chunks_mut(w * TILE_ROWS).enumerate().for_each_init(
-        || bit_true.tile(),
-        |tile_state, (tile, rows)| {
-            let at = tile * w * TILE_ROWS;
-            bit_true.shade_tile(tile_state, rows, |i| {
-                p.raster.samples[at + i]
-                    .as_ref()
-                    .map(|s| inp.fragment(unit, &vd, s))
-            });
-            progress(rows.len() as u64);
-        },
-    );
-    let bit_true_s = t1.elapsed().as_secs_f64();
+    let mut refs: Vec<([i128; 3], glam::DVec3)> = vec![([0; 3], glam::DVec3::ZERO); w * h];
+    px.par_chunks_mut(w * TILE_ROWS)
+        .zip(refs.par_chunks_mut(w * TILE_ROWS))
+        .enumerate()
+        .for_each_init(
+            || (bit_true.tile(), Vec::new()),
+            |(tile_state, frags), (tile, (rows, ref_rows))| {
+                let at = tile * w * TILE_ROWS;
+                let t = std::time::Instant::now();
+                frags.clear();
+                frags.extend((0..rows.len()).map(|i| {
+                    p.raster.samples[at + i]
+                        .as_ref()
+                        .map(|s| inp.fragment(unit, &vd, s))
+                }));
+                lap(0, t);
+                let t = std::time::Instant::now();
+                for (out, ins) in ref_rows.iter_mut().zip(frags.iter()) {
+                    if let Some(ins) = ins {
+                        let r = reference::shade_inputs(p.cfg, unit, ins);
+                        *out = (reference::output_codes(p.cfg, &r), r.normal);
+                    }
+                }
+                lap(1, t);
+                let t = std::time::Instant::now();
+                bit_true.shade_tile(tile_state, rows, frags);
+                lap(2, t);
+                progress(rows.len() as u64);
+            },
+        );
+    let threads = rayon::current_num_threads() as f64;
+    let secs = |k: usize| nanos[k].load(Relaxed) as f64 * 1e-9 / threads;
+    let (setup_s, reference_s, bit_true_s) = (secs(0), secs(1), secs(2));
     let angle = px
         .iter()
         .zip(&refs)
@@ -284,6 +310,7 @@ pub fn shade(
             angle,
         },
         Timing {
+            setup_s,
             reference_s,
             bit_true_s,
         },
@@ -343,13 +370,13 @@ impl<'a> BitTrue<'a> {
         }
     }
 
-    /// Shade the pixels of `rows` whose fragment `frag(i)` gives: output codes and the
-    /// shading normal (pixels without a fragment are left as they are).
+    /// Shade the pixels of `rows` that have a fragment in `frags` (same index): output
+    /// codes and the shading normal (pixels without one are left as they are).
     pub fn shade_tile(
         &self,
         t: &mut TileState,
         rows: &mut [([i128; 3], glam::DVec3)],
-        frag: impl Fn(usize) -> Option<hwmodel::units::FragmentInputs<f64>>,
+        frags: &[Option<hwmodel::units::FragmentInputs<f64>>],
     ) {
         let lanes = rtlgen::compiled::LANES;
         let ports = t.model.ports.inputs.len();
@@ -360,7 +387,7 @@ impl<'a> BitTrue<'a> {
             // port's column quantized at once, straight into the batch.
             t.at.clear();
             while next < rows.len() && t.at.len() < lanes {
-                if let Some(ins) = frag(next) {
+                if let Some(ins) = &frags[next] {
                     let lane = t.at.len();
                     let reals = &mut t.reals;
                     let mut p = 0;
