@@ -40,8 +40,8 @@ module phong_normalizer (
     reg  [15:0] v_17;  // u16.14
     reg  [15:0] v_18;  // u16.15
     reg  [1:0] v_19;  // u2.1
-    reg  [17:0] v_20;  // s18.15
-    reg  [33:0] v_21;  // s34.29
+    reg  [16:0] v_20;  // s17.15
+    reg  [32:0] v_21;  // s33.29
     reg  [15:0] v_22_rsqrt;  // u16.14
     reg  [15:0] v_22_rsqrt_d1;
     reg  [29:0] v_23;  // s30.26
@@ -71,10 +71,10 @@ module phong_normalizer (
     reg  [17:0] v_17_x;
     reg  [0:0] v_17_hi;
     reg  [0:0] v_17_lo;
-    reg  [33:0] v_22_rsqrt_e;
+    reg  [32:0] v_22_rsqrt_e;
     reg  [0:0] v_22_rsqrt_inc;
-    reg  [18:0] v_22_rsqrt_f;
-    reg  [19:0] v_22_rsqrt_r;
+    reg  [17:0] v_22_rsqrt_f;
+    reg  [18:0] v_22_rsqrt_r;
     reg  [0:0] v_22_rsqrt_hi;
     reg  [0:0] v_22_rsqrt_lo;
     reg  [29:0] v_26_e;
@@ -134,14 +134,14 @@ module phong_normalizer (
         v_17 = v_17_hi ? 16'hffff : (v_17_lo ? 16'h0 : v_17_x[15:0]);
         v_18 = v_17;
         v_19 = 2'h3;
-        v_20 = {{2{1'b0}}, v_19, {14{1'b0}}} - {{2{1'b0}}, v_18};
-        v_21 = $signed({{18{1'b0}}, v_13_d1}) * $signed({{16{v_20[17]}}, v_20});
+        v_20 = {1'b0, v_19, {14{1'b0}}} - {1'b0, v_18};
+        v_21 = $signed({{17{1'b0}}, v_13_d1}) * $signed({{16{v_20[16]}}, v_20});
         v_22_rsqrt_e = v_21;
         v_22_rsqrt_inc = v_22_rsqrt_e[14];
-        v_22_rsqrt_f = v_22_rsqrt_e[33:15];
-        v_22_rsqrt_r = {v_22_rsqrt_f[18], v_22_rsqrt_f} + {{19{1'b0}}, v_22_rsqrt_inc};
-        v_22_rsqrt_hi = ~v_22_rsqrt_r[19] & (|v_22_rsqrt_r[18:16]);
-        v_22_rsqrt_lo = v_22_rsqrt_r[19];
+        v_22_rsqrt_f = v_22_rsqrt_e[32:15];
+        v_22_rsqrt_r = {v_22_rsqrt_f[17], v_22_rsqrt_f} + {{18{1'b0}}, v_22_rsqrt_inc};
+        v_22_rsqrt_hi = ~v_22_rsqrt_r[18] & (|v_22_rsqrt_r[17:16]);
+        v_22_rsqrt_lo = v_22_rsqrt_r[18];
         v_22_rsqrt = v_22_rsqrt_hi ? 16'hffff : (v_22_rsqrt_lo ? 16'h0 : v_22_rsqrt_r[15:0]);
         v_23 = $signed({{16{v_x_d2_p[13]}}, v_x_d2_p}) * $signed({{14{1'b0}}, v_22_rsqrt_d1});
         v_24 = v_23;

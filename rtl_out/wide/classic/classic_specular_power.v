@@ -19,7 +19,7 @@ module classic_specular_power (
     reg  [22:0] v_7;  // u23.30
     reg  [30:0] v_8;  // u31.30
     reg  [27:0] v_9;  // u28.20
-    reg  [29:0] v_10;  // s30.20
+    reg  [28:0] v_10;  // s29.20
     reg  [27:0] v_11_neg_log2;  // u28.20
     reg  [36:0] v_12;  // u37.20
     reg  [27:0] v_13_n_neg_log2;  // u28.20
@@ -30,23 +30,24 @@ module classic_specular_power (
     reg  [9:0] v_18;  // u10.0
     reg  [9:0] v_19;  // u10.10
     reg  [21:0] v_20;  // u22.30
-    reg  [32:0] v_21;  // s33.30
+    reg  [31:0] v_21;  // s32.30
     reg  [20:0] v_22;  // u21.20
     reg  [20:0] v_23_specular;  // u21.20
     reg  [30:0] v_9_e;
     reg  [0:0] v_9_inc;
     reg  [20:0] v_9_f;
     reg  [21:0] v_9_r;
-    reg  [29:0] v_11_neg_log2_r;
+    reg  [28:0] v_11_neg_log2_r;
+    reg  [29:0] v_11_neg_log2_x;
     reg  [0:0] v_11_neg_log2_hi;
     reg  [0:0] v_11_neg_log2_lo;
     reg  [36:0] v_13_n_neg_log2_r;
     reg  [0:0] v_13_n_neg_log2_hi;
     reg  [0:0] v_13_n_neg_log2_lo;
-    reg  [32:0] v_22_e;
+    reg  [31:0] v_22_e;
     reg  [0:0] v_22_inc;
-    reg  [22:0] v_22_f;
-    reg  [23:0] v_22_r;
+    reg  [21:0] v_22_f;
+    reg  [22:0] v_22_r;
     reg  [0:0] v_22_hi;
     reg  [0:0] v_22_lo;
     classic_rom_log2_base u_rom_v_3 (.addr(v_2), .data(v_3));
@@ -68,11 +69,12 @@ module classic_specular_power (
         v_9_f = v_9_e[30:10];
         v_9_r = {1'b0, v_9_f} + {{21{1'b0}}, v_9_inc};
         v_9 = {{6{1'b0}}, v_9_r};
-        v_10 = {{5{1'b0}}, v_0, {20{1'b0}}} - {{2{1'b0}}, v_9};
+        v_10 = {{4{1'b0}}, v_0, {20{1'b0}}} - {1'b0, v_9};
         v_11_neg_log2_r = v_10;
-        v_11_neg_log2_hi = ~v_11_neg_log2_r[29] & (|v_11_neg_log2_r[28:28]);
-        v_11_neg_log2_lo = v_11_neg_log2_r[29];
-        v_11_neg_log2 = v_11_neg_log2_hi ? 28'hfffffff : (v_11_neg_log2_lo ? 28'h0 : v_11_neg_log2_r[27:0]);
+        v_11_neg_log2_x = {v_11_neg_log2_r[28], v_11_neg_log2_r};
+        v_11_neg_log2_hi = ~v_11_neg_log2_x[29] & (|v_11_neg_log2_x[28:28]);
+        v_11_neg_log2_lo = v_11_neg_log2_x[29];
+        v_11_neg_log2 = v_11_neg_log2_hi ? 28'hfffffff : (v_11_neg_log2_lo ? 28'h0 : v_11_neg_log2_x[27:0]);
         v_12 = {{28{1'b0}}, exponent} * {{9{1'b0}}, v_11_neg_log2};
         v_13_n_neg_log2_r = v_12;
         v_13_n_neg_log2_hi = |v_13_n_neg_log2_r[36:28];
@@ -85,13 +87,13 @@ module classic_specular_power (
     end
     always @(*) begin
         v_20 = {{10{1'b0}}, v_17} * {{12{1'b0}}, v_19};
-        v_21 = {{2{1'b0}}, v_16, {10{1'b0}}} - {{11{1'b0}}, v_20};
+        v_21 = {1'b0, v_16, {10{1'b0}}} - {{10{1'b0}}, v_20};
         v_22_e = v_21;
         v_22_inc = v_22_e[9] & ((|v_22_e[8:0]) | v_22_e[10]);
-        v_22_f = v_22_e[32:10];
-        v_22_r = {v_22_f[22], v_22_f} + {{23{1'b0}}, v_22_inc};
-        v_22_hi = ~v_22_r[23] & (|v_22_r[22:21]);
-        v_22_lo = v_22_r[23];
+        v_22_f = v_22_e[31:10];
+        v_22_r = {v_22_f[21], v_22_f} + {{22{1'b0}}, v_22_inc};
+        v_22_hi = ~v_22_r[22] & (|v_22_r[21:21]);
+        v_22_lo = v_22_r[22];
         v_22 = v_22_hi ? 21'h1fffff : (v_22_lo ? 21'h0 : v_22_r[20:0]);
         v_23_specular = v_22 >> v_14;
     end

@@ -32,8 +32,8 @@ module proposed_normalizer (
     reg  [23:0] v_17;  // u24.22
     reg  [23:0] v_18;  // u24.23
     reg  [1:0] v_19;  // u2.1
-    reg  [25:0] v_20;  // s26.23
-    reg  [49:0] v_21;  // s50.45
+    reg  [24:0] v_20;  // s25.23
+    reg  [48:0] v_21;  // s49.45
     reg  [23:0] v_22;  // u24.22
     reg  [47:0] v_23;  // u48.44
     reg  [23:0] v_24;  // u24.22
@@ -41,8 +41,8 @@ module proposed_normalizer (
     reg  [23:0] v_26;  // u24.22
     reg  [23:0] v_27;  // u24.23
     reg  [1:0] v_28;  // u2.1
-    reg  [25:0] v_29;  // s26.23
-    reg  [49:0] v_30;  // s50.45
+    reg  [24:0] v_29;  // s25.23
+    reg  [48:0] v_30;  // s49.45
     reg  [23:0] v_31_rsqrt;  // u24.22
     reg  [43:0] v_32;  // s44.40
     reg  [43:0] v_33;  // s44.42
@@ -71,10 +71,10 @@ module proposed_normalizer (
     reg  [25:0] v_17_x;
     reg  [0:0] v_17_hi;
     reg  [0:0] v_17_lo;
-    reg  [49:0] v_22_e;
+    reg  [48:0] v_22_e;
     reg  [0:0] v_22_inc;
-    reg  [26:0] v_22_f;
-    reg  [27:0] v_22_r;
+    reg  [25:0] v_22_f;
+    reg  [26:0] v_22_r;
     reg  [0:0] v_22_hi;
     reg  [0:0] v_22_lo;
     reg  [47:0] v_24_e;
@@ -90,10 +90,10 @@ module proposed_normalizer (
     reg  [25:0] v_26_x;
     reg  [0:0] v_26_hi;
     reg  [0:0] v_26_lo;
-    reg  [49:0] v_31_rsqrt_e;
+    reg  [48:0] v_31_rsqrt_e;
     reg  [0:0] v_31_rsqrt_inc;
-    reg  [26:0] v_31_rsqrt_f;
-    reg  [27:0] v_31_rsqrt_r;
+    reg  [25:0] v_31_rsqrt_f;
+    reg  [26:0] v_31_rsqrt_r;
     reg  [0:0] v_31_rsqrt_hi;
     reg  [0:0] v_31_rsqrt_lo;
     reg  [43:0] v_35_e;
@@ -156,14 +156,14 @@ module proposed_normalizer (
         v_17_lo = 1'b0;
         v_17 = v_17_hi ? 24'hffffff : (v_17_lo ? 24'h0 : v_17_x[23:0]);
         v_18 = v_17;
-        v_20 = {{2{1'b0}}, v_19, {22{1'b0}}} - {{2{1'b0}}, v_18};
-        v_21 = $signed({{26{1'b0}}, v_13}) * $signed({{24{v_20[25]}}, v_20});
+        v_20 = {1'b0, v_19, {22{1'b0}}} - {1'b0, v_18};
+        v_21 = $signed({{25{1'b0}}, v_13}) * $signed({{24{v_20[24]}}, v_20});
         v_22_e = v_21;
         v_22_inc = v_22_e[22] & ((|v_22_e[21:0]) | v_22_e[23]);
-        v_22_f = v_22_e[49:23];
-        v_22_r = {v_22_f[26], v_22_f} + {{27{1'b0}}, v_22_inc};
-        v_22_hi = ~v_22_r[27] & (|v_22_r[26:24]);
-        v_22_lo = v_22_r[27];
+        v_22_f = v_22_e[48:23];
+        v_22_r = {v_22_f[25], v_22_f} + {{26{1'b0}}, v_22_inc};
+        v_22_hi = ~v_22_r[26] & (|v_22_r[25:24]);
+        v_22_lo = v_22_r[26];
         v_22 = v_22_hi ? 24'hffffff : (v_22_lo ? 24'h0 : v_22_r[23:0]);
         v_23 = {{24{1'b0}}, v_22} * {{24{1'b0}}, v_22};
         v_24_e = v_23;
@@ -183,14 +183,14 @@ module proposed_normalizer (
         v_26_lo = 1'b0;
         v_26 = v_26_hi ? 24'hffffff : (v_26_lo ? 24'h0 : v_26_x[23:0]);
         v_27 = v_26;
-        v_29 = {{2{1'b0}}, v_28, {22{1'b0}}} - {{2{1'b0}}, v_27};
-        v_30 = $signed({{26{1'b0}}, v_22}) * $signed({{24{v_29[25]}}, v_29});
+        v_29 = {1'b0, v_28, {22{1'b0}}} - {1'b0, v_27};
+        v_30 = $signed({{25{1'b0}}, v_22}) * $signed({{24{v_29[24]}}, v_29});
         v_31_rsqrt_e = v_30;
         v_31_rsqrt_inc = v_31_rsqrt_e[22] & ((|v_31_rsqrt_e[21:0]) | v_31_rsqrt_e[23]);
-        v_31_rsqrt_f = v_31_rsqrt_e[49:23];
-        v_31_rsqrt_r = {v_31_rsqrt_f[26], v_31_rsqrt_f} + {{27{1'b0}}, v_31_rsqrt_inc};
-        v_31_rsqrt_hi = ~v_31_rsqrt_r[27] & (|v_31_rsqrt_r[26:24]);
-        v_31_rsqrt_lo = v_31_rsqrt_r[27];
+        v_31_rsqrt_f = v_31_rsqrt_e[48:23];
+        v_31_rsqrt_r = {v_31_rsqrt_f[25], v_31_rsqrt_f} + {{26{1'b0}}, v_31_rsqrt_inc};
+        v_31_rsqrt_hi = ~v_31_rsqrt_r[26] & (|v_31_rsqrt_r[25:24]);
+        v_31_rsqrt_lo = v_31_rsqrt_r[26];
         v_31_rsqrt = v_31_rsqrt_hi ? 24'hffffff : (v_31_rsqrt_lo ? 24'h0 : v_31_rsqrt_r[23:0]);
         v_32 = $signed({{24{v_x_p[19]}}, v_x_p}) * $signed({{20{1'b0}}, v_31_rsqrt});
         v_33 = v_32;
