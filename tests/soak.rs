@@ -1,5 +1,5 @@
 //! `bumpmux soak` in CI: a short differential soak of random valid configs (some with
-//! clock targets) through the model, the IR interpreter, Verilator (every config) and
+//! clock targets) through the model, the compiled netlist reading, Verilator (every config) and
 //! Icarus (every fourth), the smallest configs that cover every texture filter, specular
 //! method and normalizer method at gate level, and a check that an injected disagreement
 //! is reported with its reproduction command.

@@ -54,7 +54,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
     #[test]
-    fn model_agrees_with_interpreter(data in proptest::collection::vec(any::<u8>(), 8..160)) {
+    fn model_agrees_with_compiled_reading(data in proptest::collection::vec(any::<u8>(), 8..160)) {
         fuzzing::model_vs_interp(&data);
     }
 }

@@ -2,7 +2,7 @@
 //! with bounds derived from the formats (`derived/mod.rs`), and the tables themselves
 //! against f64, entry by entry.
 //!
-//! The model, the RTL and the interpreter are three readings of one datapath and share
+//! The model, the RTL and the compiled reading are three readings of one datapath and share
 //! its tables, so their agreement proves the emission but not the method. These tests
 //! are the method's oracle: no expected value and no bound is read from the model's
 //! tables or computed by the model's code.
