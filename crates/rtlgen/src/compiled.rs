@@ -263,8 +263,9 @@ enum Ins {
     },
 }
 
-/// A netlist compiled for repeated evaluation. Not `Sync` by design: each thread builds or
-/// clones its own (compilation is cheap next to any batch of work).
+/// A netlist compiled for repeated evaluation. Evaluation needs `&mut` (the batch columns
+/// live inside), so each thread works on its own clone, which shares the program and
+/// copies only the columns.
 #[derive(Clone)]
 pub struct Compiled {
     // The program and what it reads are shared by every clone (one per thread).
