@@ -327,7 +327,11 @@ fn speed_and_fidelity_table_covers_every_reading() {
     // Columns: name, fragments/s, ratio, checked, differ, max LSB.
     assert_eq!(row("f32 float shader")[3], "1.0000");
     assert_eq!(row("bit-true model")[5], "0");
-    assert_eq!(row("compiled netlist")[5], "0", "the compiled reading is bit-true");
+    assert_eq!(
+        row("compiled netlist")[5],
+        "0",
+        "the compiled reading is bit-true"
+    );
     // At minimal widths the float readings differ from the hardware somewhere.
     assert_ne!(row("f64 reference")[5], "0", "{t}");
     if sims {
