@@ -40,7 +40,7 @@ pub fn run(
     // Prepared once, like the float shader's inputs: codes in columns.
     let cols = interp.columns_of(&frags);
     let (mut t_float, mut t_model, mut t_interp) = (Vec::new(), Vec::new(), Vec::new());
-    for _ in 0..rounds {
+    for _ in 0..rounds.max(1) {
         let t = Instant::now();
         for f in &floats {
             black_box(float_shader::shade(black_box(f)));
@@ -79,13 +79,7 @@ pub fn run(
         Reading {
             name: "compiled netlist",
             per_sec: median(t_interp),
-            note: format!(
-                "rtlgen compiled reading: {} instructions ({} on i128 lanes), batches of {}, {}",
-                interp.size().0,
-                interp.size().1,
-                rtlgen::compiled::LANES,
-                hwmodel::simd::name()
-            ),
+            note: compiled_note(&interp),
         },
     ];
     if let Some(n) = sims {
@@ -129,6 +123,16 @@ pub fn run(
         let _ = std::fs::remove_dir_all(&work);
     }
     Ok(r)
+}
+
+/// What a compiled-reading row says about the program it timed.
+fn compiled_note(c: &rtlgen::compiled::Compiled) -> String {
+    let (instructions, wide) = c.size();
+    format!(
+        "rtlgen compiled reading: {instructions} instructions ({wide} on i128 lanes), batches of {}, {}",
+        rtlgen::compiled::LANES,
+        hwmodel::simd::name()
+    )
 }
 
 fn tempfile_dir() -> Result<std::path::PathBuf> {
@@ -234,7 +238,7 @@ pub fn fidelity(
             .iter()
             .map(|r| reference::output_codes(cfg, &reference::shade(cfg, unit, r))),
     );
-    interp.run(frags, &mut flat);
+    // `flat` holds the last timed round's outputs.
     let interp_out: Vec<[i128; 3]> = flat.chunks(3).map(|v| [v[0], v[1], v[2]]).collect();
     let (ir_d, ir_m) = compare(&mut interp_out.into_iter());
     let nf = frags.len() as u64;
@@ -269,13 +273,7 @@ pub fn fidelity(
             checked: nf,
             differ: ir_d,
             max_lsb: Some(ir_m),
-            note: format!(
-                "rtlgen compiled reading: {} instructions ({} on i128 lanes), batches of {}, {}",
-                interp.size().0,
-                interp.size().1,
-                rtlgen::compiled::LANES,
-                hwmodel::simd::name()
-            ),
+            note: compiled_note(&interp),
         },
     ];
     if let Some(count) = sim_count {

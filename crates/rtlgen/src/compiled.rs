@@ -62,6 +62,16 @@ impl Bounds {
     }
 }
 
+/// The low `64 - k` bits of `v`, sign- or zero-extended (`fixed::wrap` in an `i64`).
+#[inline(always)]
+fn wrap_low(v: i64, k: u32, signed: bool) -> i64 {
+    if signed {
+        (v << k) >> k
+    } else {
+        ((v << k) as u64 >> k) as i64
+    }
+}
+
 /// The overflow mode on a column, in place (as `fixed::overflow`).
 #[inline(always)]
 fn overflow_lanes(o: &mut Col, ov: Overflow, b: Bounds) {
@@ -711,13 +721,7 @@ impl Compiled {
     pub fn set_input(&mut self, lane: usize, port: usize, code: i128) {
         match self.port_locs[port] {
             Some((Loc::N(s), f)) => {
-                let k = 64 - f.width();
-                let v = (code as i64) << k;
-                self.narrow[s as usize][lane] = if f.signed {
-                    v >> k
-                } else {
-                    (v as u64 >> k) as i64
-                };
+                self.narrow[s as usize][lane] = wrap_low(code as i64, 64 - f.width(), f.signed);
             }
             Some((Loc::W(s), f)) => self.wide[s as usize][lane] = fixed::wrap(code, f),
             None => {}
@@ -746,18 +750,7 @@ impl Compiled {
             (1..=LANES).contains(&m),
             "a batch holds 1..={LANES} fragments, not {m}"
         );
-        if m < LANES {
-            for &(_, s, _, _) in &self.narrow_inputs {
-                let col = &mut self.narrow[s as usize];
-                let last = col[m - 1];
-                col[m..].fill(last);
-            }
-            for &(_, s, _) in &self.wide_inputs {
-                let col = &mut self.wide[s as usize];
-                let last = col[m - 1];
-                col[m..].fill(last);
-            }
-        }
+        self.fill_idle_lanes(m);
         self.exec();
         self.store(m, out);
     }
@@ -814,30 +807,13 @@ impl Compiled {
             let row = row.as_ref();
             for &(p, s, k, signed) in &self.narrow_inputs {
                 // The low 64 bits of the code hold its `64 - k` bits: wrap them there.
-                let v = (row[p] as i64) << k;
-                self.narrow[s as usize][lane] = if signed {
-                    v >> k
-                } else {
-                    (v as u64 >> k) as i64
-                };
+                self.narrow[s as usize][lane] = wrap_low(row[p] as i64, k, signed);
             }
             for &(p, s, fmt) in &self.wide_inputs {
                 self.wide[s as usize][lane] = fixed::wrap(row[p], fmt);
             }
         }
-        // Idle lanes repeat the last fragment, so every lane holds a real input.
-        if m < LANES {
-            for &(_, s, _, _) in &self.narrow_inputs {
-                let col = &mut self.narrow[s as usize];
-                let last = col[m - 1];
-                col[m..].fill(last);
-            }
-            for &(_, s, _) in &self.wide_inputs {
-                let col = &mut self.wide[s as usize];
-                let last = col[m - 1];
-                col[m..].fill(last);
-            }
-        }
+        self.fill_idle_lanes(m);
     }
 
     #[inline(always)]
@@ -846,15 +822,8 @@ impl Compiled {
             let src = &cols.narrow[p][at..at + m];
             let col = &mut self.narrow[s as usize];
             for (d, &v) in col.iter_mut().zip(src) {
-                let v = v << k;
-                *d = if signed {
-                    v >> k
-                } else {
-                    (v as u64 >> k) as i64
-                };
+                *d = wrap_low(v, k, signed);
             }
-            let last = col[m - 1];
-            col[m..].fill(last);
         }
         for &(p, s, fmt) in &self.wide_inputs {
             let col = &mut self.wide[s as usize];
@@ -868,6 +837,23 @@ impl Compiled {
                     fmt,
                 );
             }
+        }
+        self.fill_idle_lanes(m);
+    }
+
+    /// Idle lanes (from `m` on) repeat the last fragment, so every lane holds a real input.
+    #[inline(always)]
+    fn fill_idle_lanes(&mut self, m: usize) {
+        if m == LANES {
+            return;
+        }
+        for &(_, s, _, _) in &self.narrow_inputs {
+            let col = &mut self.narrow[s as usize];
+            let last = col[m - 1];
+            col[m..].fill(last);
+        }
+        for &(_, s, _) in &self.wide_inputs {
+            let col = &mut self.wide[s as usize];
             let last = col[m - 1];
             col[m..].fill(last);
         }
