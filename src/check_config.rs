@@ -20,7 +20,7 @@ pub fn run(cfg: &Resolved, all: bool) -> Result<()> {
     for &unit in &cfg.units {
         let mut p = Probe::new();
         units::shade(&mut p, cfg, unit);
-        let ge = crate::unit_ge(cfg, unit)?;
+        let ge = explore::unit_ge(cfg, unit)?;
         writeln!(
             o,
             "\n== {unit}: {} inputs, {} nodes, {} LUT bits, about {:.0} GE (analytic estimate)",

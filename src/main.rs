@@ -3,23 +3,16 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use hwmodel::{config, Resolved, Unit};
-use indicatif::{ProgressBar, ProgressStyle};
+use hwmodel::{config, Unit};
 use std::path::{Path, PathBuf};
 
-mod area;
-mod attribute;
-mod bench;
+mod charts;
 mod check_config;
-mod clocks;
-mod fit;
 mod plot;
-mod reliability;
 mod render;
 mod rtl;
-mod soak;
-mod sweep;
-mod tradeoff;
+
+use explore::{area, attribute, bench, clocks, fit, reliability, soak, sweep, tradeoff};
 
 #[derive(Parser)]
 #[command(
@@ -47,31 +40,6 @@ struct Cli {
     force: bool,
 }
 
-/// `--allow-large`, set once in `main`.
-static ALLOW_LARGE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-
-pub fn allow_large() -> bool {
-    ALLOW_LARGE.get().copied().unwrap_or(false)
-}
-
-/// The config size limits `--allow-large` sets.
-pub fn limits() -> config::Limits {
-    config::Limits {
-        allow_large: allow_large(),
-    }
-}
-
-/// The analytic GE of a config's unit, its pipeline registers included (the estimate the
-/// size bound, `fit` and `attribute` use).
-pub fn unit_ge(cfg: &Resolved, unit: Unit) -> Result<f64> {
-    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-    let sched = rtlgen::pipeline::schedule(cfg, &net)?;
-    Ok(rtlgen::analytic::pipelined_unit_ge(&net, &sched))
-}
-
-/// A unit estimated past this many gate equivalents is refused without --allow-large.
-const MAX_UNIT_GE: f64 = 1.0e6;
-
 #[derive(Subcommand)]
 enum Cmd {
     /// Write test vectors and their bit-true expected outputs as $readmemh hex files.
@@ -82,7 +50,7 @@ enum Cmd {
     /// f64 reference). The extremes set comes first, then COUNT random vectors. Output is
     /// streamed: memory stays flat for any count.
     Vectors {
-        /// Width config (TOML).
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined).
         #[arg(long, short)]
         config: PathBuf,
         /// Unit to model: phong, proposed or classic.
@@ -108,7 +76,8 @@ enum Cmd {
     /// RTL files in order). The output is byte-identical for the same config; each file's
     /// header names the generator version and the config's hash.
     Gen {
-        /// Width config (TOML); may also be given with --config.
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined); may
+        /// also be given with --config.
         #[arg(value_name = "CONFIG", required_unless_present = "config")]
         config_pos: Option<PathBuf>,
         #[arg(long, short)]
@@ -127,7 +96,8 @@ enum Cmd {
     /// for bit. Exits non-zero on any mismatch, printing the
     /// first one with its inputs and the command that reproduces it.
     Verify {
-        /// Width config (TOML); may also be given with --config.
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined); may
+        /// also be given with --config.
         #[arg(value_name = "CONFIG", required_unless_present = "config")]
         config_pos: Option<PathBuf>,
         #[arg(long, short)]
@@ -167,8 +137,8 @@ enum Cmd {
         /// Scene (TOML), e.g. configs/scenes/brick_wall.toml.
         #[arg(long, short)]
         scene: PathBuf,
-        /// Width config (TOML).
-        #[arg(long, short, default_value = "configs/default.toml")]
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined).
+        #[arg(long, short, default_value = "default")]
         config: PathBuf,
         /// Output directory (default: out/render/<scene>).
         #[arg(long, short)]
@@ -187,7 +157,8 @@ enum Cmd {
     /// compares it with classic − phong, with the texture filter shared with colour
     /// texturing (the paper's assumption) and counted in full.
     Area {
-        /// Width config (TOML); may also be given with --config.
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined); may
+        /// also be given with --config.
         #[arg(value_name = "CONFIG", required_unless_present = "config")]
         config_pos: Option<PathBuf>,
         #[arg(long, short)]
@@ -229,7 +200,7 @@ enum Cmd {
     /// time limit ran out). Muxes and adders prove in seconds; multipliers are hard for
     /// SAT, so a normalizer takes minutes at the minimal config.
     Equiv {
-        /// Width config (TOML).
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined).
         #[arg(long, short)]
         config: PathBuf,
         #[arg(long, short, default_value = "proposed")]
@@ -248,8 +219,8 @@ enum Cmd {
     /// All readings run on the same random fragments, interleaved round by round in one
     /// process; figures are medians and ratios against the f32 glam shader.
     Bench {
-        /// Width config (TOML).
-        #[arg(long, short, default_value = "configs/default.toml")]
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined).
+        #[arg(long, short, default_value = "default")]
         config: PathBuf,
         #[arg(long, short, default_value = "proposed")]
         unit: Unit,
@@ -401,8 +372,8 @@ enum Cmd {
         /// Scenes (repeatable).
         #[arg(long, short, required = true)]
         scene: Vec<PathBuf>,
-        /// The config to narrow from; it must already meet the bound.
-        #[arg(long, short, default_value = "configs/wide.toml")]
+        /// The config to narrow from (a file or a built-in); it must already meet the bound.
+        #[arg(long, short, default_value = "wide")]
         base: PathBuf,
         /// Largest error against the f64 reference, in output LSBs.
         #[arg(long, default_value_t = 1)]
@@ -499,11 +470,7 @@ enum Cmd {
     #[command(hide = true)]
     DelayCalibration {
         /// Configs whose blocks to time.
-        #[arg(
-            long,
-            value_delimiter = ',',
-            default_value = "configs/minimal.toml,configs/default.toml,configs/wide.toml"
-        )]
+        #[arg(long, value_delimiter = ',', default_value = "minimal,default,wide")]
         configs: Vec<PathBuf>,
         #[arg(long, short)]
         out: Option<PathBuf>,
@@ -512,52 +479,12 @@ enum Cmd {
     },
     /// Validate a config and print the resolved format of every node of each unit.
     CheckConfig {
-        /// Width config (TOML).
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined).
         config: PathBuf,
         /// List every node instead of grouping repeated ones.
         #[arg(long)]
         all: bool,
     },
-}
-
-fn load(path: &Path) -> Result<Resolved> {
-    let cfg = config::load_with(path, limits())?;
-    check_pipeline(&cfg, path)?;
-    if !allow_large() {
-        for &unit in &cfg.units {
-            let ge = unit_ge(&cfg, unit)?;
-            if ge > MAX_UNIT_GE {
-                anyhow::bail!(
-                    "{}: the {unit} unit would be about {:.1}M GE (the analytic estimate; \
-                     the default config's is about 0.2M), past the {:.0}M GE bound; \
-                     narrow its widths, or pass --allow-large to build it anyway",
-                    path.display(),
-                    ge / 1e6,
-                    MAX_UNIT_GE / 1e6
-                );
-            }
-        }
-    }
-    Ok(cfg)
-}
-
-/// Refuse a `[pipeline]` section no unit can meet, naming the key and its line.
-fn check_pipeline(cfg: &Resolved, path: &Path) -> Result<()> {
-    for &unit in &cfg.units {
-        let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-        if let Err(e) = rtlgen::pipeline::schedule(cfg, &net) {
-            let key = match e {
-                rtlgen::pipeline::PipelineError::OpTooSlow { .. } => "pipeline.clock_ps",
-                rtlgen::pipeline::PipelineError::Contradiction { .. } => "pipeline.stages",
-            };
-            let text = std::fs::read_to_string(path).unwrap_or_default();
-            let line = config::key_line(&text, key)
-                .map(|l| l.to_string())
-                .unwrap_or_else(|| "?".into());
-            anyhow::bail!("{}:{line}: key `{key}`: {e}", path.display());
-        }
-    }
-    Ok(())
 }
 
 fn config_arg(pos: &Option<PathBuf>, flag: &Option<PathBuf>) -> Result<PathBuf> {
@@ -570,27 +497,6 @@ fn config_arg(pos: &Option<PathBuf>, flag: &Option<PathBuf>) -> Result<PathBuf> 
     }
 }
 
-pub fn progress(total: u64, what: &str) -> ProgressBar {
-    if total < 200_000 {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::new(total);
-    pb.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({per_sec}, eta {eta})")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    pb.set_message(what.to_string());
-    pb
-}
-
-/// The quantized fragments of a scene, as vectors for `unit`.
-pub fn scene_vectors(path: &Path, cfg: &Resolved, unit: Unit) -> Result<Vec<Vec<i128>>> {
-    let sc = scene::format::load_with(path, allow_large())?;
-    let prep = scene::render::prepare(&sc, cfg)?;
-    Ok(prep.vectors(unit))
-}
-
 fn cmd_vectors(
     config: &Path,
     unit: Unit,
@@ -598,10 +504,11 @@ fn cmd_vectors(
     seed: u64,
     out: &Path,
     scene: Option<&Path>,
+    setup: &explore::Setup,
 ) -> Result<()> {
-    let cfg = load(config)?;
+    let cfg = explore::load(config, setup.limits)?;
     let rows = match scene {
-        Some(p) => Some(scene_vectors(p, &cfg, unit)?),
+        Some(p) => Some(explore::scene_vectors(p, &cfg, unit, setup.limits)?),
         None => None,
     };
     let stream = match &rows {
@@ -609,7 +516,7 @@ fn cmd_vectors(
         None => hwmodel::vectors::Stream::Random { count, seed },
     };
     let count = rows.as_ref().map(|r| r.len() as u64).unwrap_or(count);
-    let pb = progress(count, "vectors");
+    let pb = explore::progress(count, "vectors");
     let start = std::time::Instant::now();
     let (layout, summary) =
         rtlgen::flow::write_vectors(&cfg, unit, stream, out, &|n| pb.set_position(n))?;
@@ -658,8 +565,14 @@ fn cmd_vectors(
 
 fn main() {
     let cli = Cli::parse();
-    let _ = ALLOW_LARGE.set(cli.allow_large);
     hwmodel::outfile::set_force(cli.force);
+    let setup = explore::Setup {
+        limits: config::Limits {
+            allow_large: cli.allow_large,
+        },
+        ..explore::Setup::new()
+    };
+    let load = |p: &Path| explore::load(p, setup.limits);
     // Ctrl-C or SIGTERM: delete the files still being written, so nothing half-written
     // remains, not even under a temporary name.
     let _ = ctrlc::set_handler(|| {
@@ -675,7 +588,7 @@ fn main() {
             seed,
             out,
             scene,
-        } => cmd_vectors(config, *unit, *count, *seed, out, scene.as_deref()),
+        } => cmd_vectors(config, *unit, *count, *seed, out, scene.as_deref(), &setup),
         Cmd::Render {
             scene,
             config,
@@ -695,7 +608,7 @@ fn main() {
                 units: units.clone(),
                 gain: *gain,
             };
-            render::cmd_render(scene, &cfg, &o).map(|_| ())
+            render::cmd_render(&setup, scene, &cfg, &o).map(|_| ())
         }),
         Cmd::Bench {
             config,
@@ -706,7 +619,7 @@ fn main() {
             scene,
         } => load(config).and_then(|cfg| {
             if let Some(sc) = scene {
-                let frags = scene_vectors(sc, &cfg, *unit)?;
+                let frags = explore::scene_vectors(sc, &cfg, *unit, setup.limits)?;
                 let rows = bench::fidelity(&cfg, *unit, &frags, *rounds, *sims)?;
                 print_out(&bench::fidelity_markdown(
                     &cfg,
@@ -717,7 +630,7 @@ fn main() {
                 return Ok(());
             }
             let r = bench::run(&cfg, *unit, *fragments, *rounds, *sims)?;
-            bench::print(&cfg, *unit, &r);
+            print_out(&bench::table(&cfg, *unit, &r));
             Ok(())
         }),
         Cmd::Gen {
@@ -763,6 +676,7 @@ fn main() {
                     vcd: *vcd,
                     interp: !*no_interp,
                     scene: scene.as_deref(),
+                    setup: &setup,
                 };
                 ok &= rtl::cmd_verify(&cfg, u, &o)?;
             }
@@ -797,8 +711,11 @@ fn main() {
                 series: series.clone(),
                 config_path: &c,
                 flat_check: *flat_check,
+                setup: &setup,
+                charts: &charts::Plotters,
+                print: &print_out,
             };
-            area::cmd_area(&cfg, &units, &opts)
+            area::run(&cfg, &units, &opts)
         }),
         Cmd::Equiv {
             config,
@@ -806,7 +723,9 @@ fn main() {
             block,
             limit,
             work,
-        } => load(config).and_then(|cfg| area::cmd_equiv(&cfg, *unit, block, *limit, work)),
+        } => load(config)
+            .and_then(|cfg| area::equiv(&setup, &cfg, *unit, block, *limit, work))
+            .map(|line| print_out(&line)),
         Cmd::Soak {
             configs,
             first,
@@ -836,9 +755,10 @@ fn main() {
                 keep: *keep,
                 json: json.clone(),
                 inject_fault: *inject_fault,
+                setup: setup.clone(),
             };
             soak::run(&o).and_then(|s| {
-                soak::print(&s);
+                print_out(&soak::summary_text(&s));
                 if s.disagreements.is_empty() {
                     Ok(())
                 } else {
@@ -874,9 +794,10 @@ fn main() {
                 jobs: *jobs,
                 shard: shard.unwrap_or((0, 1)),
                 out,
+                setup: &setup,
             };
             let pts = sweep::run(&o)?;
-            sweep::print(&pts);
+            print_out(&sweep::table(&pts));
             match shard {
                 Some(s) => {
                     let p = sweep::write_shard(&pts, s, out)?;
@@ -886,7 +807,7 @@ fn main() {
                     );
                 }
                 None => {
-                    sweep::write_results(&pts, out)?;
+                    sweep::write_results(&pts, out, &charts::Plotters)?;
                     eprintln!(
                         "wrote {}/points.json, points.csv and the Pareto plots",
                         out.display()
@@ -919,6 +840,7 @@ fn main() {
                 rtl_vectors: *rtl_vectors,
                 work,
                 unit: *unit,
+                setup: &setup,
             };
             fit::run(&o).and_then(|r| {
                 if let Some(j) = json {
@@ -938,7 +860,7 @@ fn main() {
             units,
             widen,
             out,
-        } => attribute::run(config, scene, units, *widen).and_then(|rows| {
+        } => attribute::run(&setup, config, scene, units, *widen).and_then(|rows| {
             let md = attribute::markdown(&rows, *widen, &scene.display().to_string());
             print_out(&md);
             if let Some(p) = out {
@@ -954,8 +876,8 @@ fn main() {
             Ok(())
         }),
         Cmd::SweepMerge { inputs, out } => sweep::merge(inputs).and_then(|pts| {
-            sweep::write_results(&pts, out)?;
-            sweep::print(&pts);
+            sweep::write_results(&pts, out, &charts::Plotters)?;
+            print_out(&sweep::table(&pts));
             Ok(())
         }),
         Cmd::ReliabilityReport {
@@ -970,14 +892,20 @@ fn main() {
             out,
             work,
         } => load(config).and_then(|cfg| {
-            let base = std::fs::read_to_string(config)
-                .map_err(|e| anyhow::anyhow!("cannot read config `{}`: {e}", config.display()))?;
+            let base = config::read_source(config)?.text;
             let series = if clocks.is_empty() {
                 clocks::default_series(&cfg)?
             } else {
                 clocks.iter().map(|&c| (c > 0).then_some(c)).collect()
             };
-            let pts = clocks::run(&base, &cfg.name, &cfg.units, &series, &work.join(&cfg.name))?;
+            let pts = clocks::run(
+                &setup,
+                &base,
+                &cfg.name,
+                &cfg.units,
+                &series,
+                &work.join(&cfg.name),
+            )?;
             let yosys = rtlgen::tools::find(rtlgen::tools::Tool::Yosys)?.version;
             let md = clocks::markdown(&cfg.name, &cfg.hash(), &yosys, &pts);
             match out {
@@ -989,16 +917,15 @@ fn main() {
                 }
             }
         }),
-        Cmd::DelayCalibration { configs, out, work } => {
-            clocks::calibrate(configs, work).and_then(|md| match out {
+        Cmd::DelayCalibration { configs, out, work } => clocks::calibrate(&setup, configs, work)
+            .and_then(|md| match out {
                 Some(p) => hwmodel::outfile::write_atomic(p, md.as_bytes())
                     .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display())),
                 None => {
                     print_out(&md);
                     Ok(())
                 }
-            })
-        }
+            }),
         Cmd::TradeoffReport {
             sweep,
             fits,
@@ -1013,6 +940,7 @@ fn main() {
             area_classic: area_classic.as_deref(),
             fidelity,
             out,
+            charts: &charts::Plotters,
         }),
         Cmd::CheckConfig { config, all } => {
             load(config).and_then(|cfg| check_config::run(&cfg, *all))

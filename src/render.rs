@@ -28,8 +28,13 @@ struct MetricsFile<'a> {
     units: &'a [Metrics],
 }
 
-pub fn cmd_render(scene_path: &Path, cfg: &Resolved, o: &RenderOpts) -> Result<Vec<Metrics>> {
-    let sc = scene::format::load_with(scene_path, crate::allow_large())?;
+pub fn cmd_render(
+    setup: &explore::Setup,
+    scene_path: &Path,
+    cfg: &Resolved,
+    o: &RenderOpts,
+) -> Result<Vec<Metrics>> {
+    let sc = setup.scene(scene_path)?;
     let prep = render::prepare(&sc, cfg)
         .with_context(|| format!("preparing scene {}", scene_path.display()))?;
     std::fs::create_dir_all(o.out).with_context(|| format!("creating {}", o.out.display()))?;
@@ -41,7 +46,7 @@ pub fn cmd_render(scene_path: &Path, cfg: &Resolved, o: &RenderOpts) -> Result<V
     let covered = prep.raster.samples.iter().filter(|s| s.is_some()).count() as u64;
     let frames = sc.image.frames;
     let total = covered * units.len() as u64 * frames as u64;
-    let pb = crate::progress(total, "render");
+    let pb = explore::progress(total, "render");
     let done = std::sync::atomic::AtomicU64::new(0);
     let peak = cfg.combine.out.fmt.max_raw() as f64;
     let (w, h) = (sc.image.width as usize, sc.image.height as usize);

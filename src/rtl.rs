@@ -79,6 +79,7 @@ pub struct VerifyOptions<'a> {
     pub interp: bool,
     /// Scene traffic instead of random vectors (after the extremes set).
     pub scene: Option<&'a Path>,
+    pub setup: &'a explore::Setup,
 }
 
 pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool> {
@@ -87,7 +88,7 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
     let vec_dir = o.work.join("vectors");
     let t = Instant::now();
     let scene_rows = match o.scene {
-        Some(p) => Some(crate::scene_vectors(p, cfg, unit)?),
+        Some(p) => Some(explore::scene_vectors(p, cfg, unit, o.setup.limits)?),
         None => None,
     };
     let stream = match &scene_rows {
@@ -97,7 +98,7 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
             seed: o.seed,
         },
     };
-    let pb = crate::progress(o.count, "vectors");
+    let pb = explore::progress(o.count, "vectors");
     let (layout, summary) =
         rtlgen::flow::write_vectors(cfg, unit, stream, &vec_dir, &|n| pb.set_position(n))?;
     pb.finish_and_clear();

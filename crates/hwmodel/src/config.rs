@@ -27,7 +27,7 @@ pub struct Limits {
 /// A config problem, located in its file where possible.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    #[error("cannot read config `{path}`")]
+    #[error("cannot read config `{path}` (the built-in configs are default, wide, minimal and pipelined)")]
     Read {
         path: String,
         #[source]
@@ -418,9 +418,46 @@ pub fn load(path: &Path) -> Result<Resolved, ConfigError> {
     load_with(path, Limits::default())
 }
 
-/// [`load`] under explicit size limits.
-pub fn load_with(path: &Path, limits: Limits) -> Result<Resolved, ConfigError> {
+/// The configs shipped in `configs/`, built into the binary. A config argument that names
+/// no file but one of these loads its built-in text, so an installed `bumpmux` needs no
+/// source tree: `bumpmux gen default`, `bumpmux fit --base wide`.
+pub const BUILT_IN: &[(&str, &str)] = &[
+    ("default", include_str!("../../../configs/default.toml")),
+    ("wide", include_str!("../../../configs/wide.toml")),
+    ("minimal", include_str!("../../../configs/minimal.toml")),
+    ("pipelined", include_str!("../../../configs/pipelined.toml")),
+];
+
+/// The built-in config of this name.
+pub fn built_in(name: &str) -> Option<&'static str> {
+    BUILT_IN.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
+/// A config's source: its text, how messages show it, and the config's name.
+#[derive(Debug, Clone)]
+pub struct Source {
+    pub text: String,
+    pub shown: String,
+    pub name: String,
+}
+
+/// Read a config: the file at `path`, or, when no such file exists and `path` is one of
+/// [`BUILT_IN`]'s names, that built-in config.
+pub fn read_source(path: &Path) -> Result<Source, ConfigError> {
     let shown = path.display().to_string();
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if !path.exists() {
+        if let Some(text) = path.to_str().and_then(built_in) {
+            return Ok(Source {
+                text: text.to_string(),
+                shown: format!("built-in config `{shown}`"),
+                name,
+            });
+        }
+    }
     let bytes = std::fs::read(path).map_err(|source| ConfigError::Read {
         path: shown.clone(),
         source,
@@ -428,11 +465,13 @@ pub fn load_with(path: &Path, limits: Limits) -> Result<Resolved, ConfigError> {
     let text = String::from_utf8(bytes).map_err(|_| ConfigError::NotUtf8 {
         path: shown.clone(),
     })?;
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    parse_with(&text, &shown, &name, limits)
+    Ok(Source { text, shown, name })
+}
+
+/// [`load`] under explicit size limits.
+pub fn load_with(path: &Path, limits: Limits) -> Result<Resolved, ConfigError> {
+    let s = read_source(path)?;
+    parse_with(&s.text, &s.shown, &s.name, limits)
 }
 
 /// Parse and validate config text. `path` is used in messages, `name` names the config.

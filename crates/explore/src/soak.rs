@@ -39,6 +39,7 @@ pub struct SoakOpts {
     /// Corrupt one expected output before simulating, to show that a disagreement is
     /// caught and reported (tests/soak.rs).
     pub inject_fault: bool,
+    pub setup: crate::Setup,
 }
 
 /// What one config went through.
@@ -273,8 +274,8 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
                 }
             }
             if gate {
-                let lib = rtlgen::synth::default_liberty();
-                let areas = rtlgen::area::units_area(&[&u], &lib, &w.join("synth"))?;
+                let lib = &o.setup.liberty;
+                let areas = rtlgen::area::units_area(&[&u], lib, &w.join("synth"))?;
                 let checks = rtlgen::gates::verify_gate_level(
                     &cfg,
                     std::slice::from_ref(&u),
@@ -437,7 +438,8 @@ pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
     Ok(s)
 }
 
-pub fn print(s: &SoakSummary) {
+/// The summary as text.
+pub fn summary_text(s: &SoakSummary) -> String {
     let mut t = format!(
         "soak: {} configs (seed {}, configs {}..{}), {} units, {} vectors per unit, {:.0} s\n",
         s.configs,
@@ -474,5 +476,5 @@ pub fn print(s: &SoakSummary) {
             s.gate_uncovered.join(", ")
         );
     }
-    crate::print_out(&t);
+    t
 }

@@ -93,12 +93,17 @@ fn scene_error(cfg: &hwmodel::Resolved, sc: &scene::Scene, unit: Unit) -> Result
     Ok((mse, m.psnr_db, m.max_abs_lsb))
 }
 
-pub fn run(config_path: &Path, scene_path: &Path, units: &[Unit], widen: i64) -> Result<Vec<Row>> {
-    let text = std::fs::read_to_string(config_path)
-        .with_context(|| format!("cannot read config `{}`", config_path.display()))?;
-    let limits = crate::limits();
+pub fn run(
+    setup: &crate::Setup,
+    config_path: &Path,
+    scene_path: &Path,
+    units: &[Unit],
+    widen: i64,
+) -> Result<Vec<Row>> {
+    let text = config::read_source(config_path)?.text;
+    let limits = setup.limits;
     let base = config::parse_with(&text, &config_path.display().to_string(), "base", limits)?;
-    let sc = scene::format::load_with(scene_path, crate::allow_large())?;
+    let sc = setup.scene(scene_path)?;
     let units: Vec<Unit> = if units.is_empty() {
         base.units.clone()
     } else {

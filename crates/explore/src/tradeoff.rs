@@ -24,6 +24,7 @@ pub struct TradeoffInputs<'a> {
     pub area_classic: Option<&'a Path>,
     pub fidelity: &'a Path,
     pub out: &'a Path,
+    pub charts: &'a dyn crate::Charts,
 }
 
 fn read(p: &Path) -> Result<String> {
@@ -225,8 +226,10 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
             "width series: vector mean error vs area"
         });
         let file = format!("{stem}-{name}");
-        w(&format!("{file}.svg"), crate::plot::svg(&chart)?.as_bytes())?;
-        w(&format!("{file}.png"), &crate::plot::png(&chart)?)?;
+        if let Some((svg, png)) = i.charts.pareto(&chart)? {
+            w(&format!("{file}.svg"), svg.as_bytes())?;
+            w(&format!("{file}.png"), &png)?;
+        }
         writeln!(o, "![{name}]({file}.svg)\n")?;
     }
     writeln!(

@@ -141,7 +141,8 @@ fn tempfile_dir() -> Result<std::path::PathBuf> {
     Ok(d)
 }
 
-pub fn print(cfg: &Resolved, unit: Unit, readings: &[Reading]) {
+/// The readings as a table.
+pub fn table(cfg: &Resolved, unit: Unit, readings: &[Reading]) -> String {
     let base = readings[0].per_sec;
     let mut s = format!(
         "{} {unit}: fragments per second, one thread (in-process readings: median of interleaved rounds)\n",
@@ -156,7 +157,7 @@ pub fn print(cfg: &Resolved, unit: Unit, readings: &[Reading]) {
             r.note
         );
     }
-    crate::print_out(&s);
+    s
 }
 
 /// One row of the speed-versus-fidelity table.

@@ -2,9 +2,9 @@
 //! beside the analytic model; the headline proposed − phong against classic − phong;
 //! optionally gate-level re-verification, and the committed report with its charts.
 
+pub use crate::edit::width_variant;
 use anyhow::{bail, Context, Result};
 use hwmodel::{config, Resolved, Unit};
-use plotters::prelude::*;
 use rtlgen::area::{self, UnitArea};
 use rtlgen::flow::UnitRtl;
 use rtlgen::gates::{self, GateCheck};
@@ -54,17 +54,24 @@ pub struct AreaRun {
     pub areas: Vec<UnitArea>,
     pub head: Option<Headline>,
     pub yosys: String,
+    /// The cell library it was mapped to.
+    pub liberty: PathBuf,
     pub seconds: f64,
 }
 
-pub fn synthesize(cfg: &Resolved, units: &[Unit], work: &Path) -> Result<AreaRun> {
+pub fn synthesize(
+    setup: &crate::Setup,
+    cfg: &Resolved,
+    units: &[Unit],
+    work: &Path,
+) -> Result<AreaRun> {
     let t = std::time::Instant::now();
     let built = units
         .iter()
         .map(|&u| rtlgen::flow::build(cfg, u))
         .collect::<Result<Vec<_>, _>>()?;
     let refs: Vec<&UnitRtl> = built.iter().collect();
-    let lib = rtlgen::synth::default_liberty();
+    let lib = setup.liberty.clone();
     let areas = area::units_area(&refs, &lib, work)?;
     let yosys = rtlgen::tools::find(rtlgen::tools::Tool::Yosys)?.version;
     Ok(AreaRun {
@@ -73,6 +80,7 @@ pub fn synthesize(cfg: &Resolved, units: &[Unit], work: &Path) -> Result<AreaRun
         built,
         areas,
         yosys,
+        liberty: lib,
         seconds: t.elapsed().as_secs_f64(),
     })
 }
@@ -294,204 +302,6 @@ fn gate_markdown(checks: &[GateCheck]) -> String {
     o
 }
 
-/// The width-series variant of a config: vector width `w` for the interpolated and
-/// normalized vectors, with the formats around them scaled to keep the default's
-/// proportions (w = 14 is `configs/default.toml` exactly).
-pub fn width_variant(base_text: &str, w: i64) -> Result<String> {
-    let mut doc: toml_edit::DocumentMut = base_text.parse().context("parsing the base config")?;
-    let set = |doc: &mut toml_edit::DocumentMut, table: &str, key: &str, width: i64, frac: i64| {
-        let mut t = toml_edit::InlineTable::new();
-        t.insert("width", width.into());
-        t.insert("frac", frac.into());
-        doc[table][key] = toml_edit::value(t);
-    };
-    set(&mut doc, "interpolator", "vertex", w - 2, w - 4);
-    set(&mut doc, "interpolator", "output", w, w - 2);
-    set(&mut doc, "texture", "filtered", w - 2, w - 4);
-    set(&mut doc, "normalizer", "rsqrt", w + 2, w);
-    set(&mut doc, "normalizer", "output", w, w - 2);
-    set(&mut doc, "dot", "format", w + 1, w);
-    if doc.get("classic").is_some() {
-        set(&mut doc, "classic", "cross", w + 10, w);
-        set(&mut doc, "classic", "perturbed", w + 4, w);
-    }
-    Ok(doc.to_string())
-}
-
-const UNIT_COLOURS: [RGBColor; 3] = [
-    RGBColor(90, 110, 130),
-    RGBColor(20, 140, 90),
-    RGBColor(200, 80, 40),
-];
-
-fn unit_colour(u: Unit) -> RGBColor {
-    match u {
-        Unit::Phong => UNIT_COLOURS[0],
-        Unit::Proposed => UNIT_COLOURS[1],
-        Unit::Classic => UNIT_COLOURS[2],
-    }
-}
-
-/// Grouped bar chart: GE per block kind, one bar per unit.
-fn block_chart(run: &AreaRun, path: &Path) -> Result<()> {
-    let mut kinds: Vec<String> = Vec::new();
-    for a in &run.areas {
-        for b in &a.blocks {
-            if !kinds.contains(&b.kind) {
-                kinds.push(b.kind.clone());
-            }
-        }
-    }
-    if run.areas.iter().any(|a| a.register_bits > 0) {
-        kinds.push("registers".into());
-    }
-    let ge = |a: &UnitArea, k: &str| {
-        if k == "registers" {
-            a.register_ge
-        } else {
-            a.kind_ge(k)
-        }
-    };
-    let max = run
-        .areas
-        .iter()
-        .flat_map(|a| kinds.iter().map(move |k| ge(a, k)))
-        .fold(1.0, f64::max);
-    let n = run.areas.len().max(1) as f64;
-    let svg = {
-        let mut s = String::new();
-        {
-            crate::plot::register_font();
-            let root = SVGBackend::with_string(&mut s, (960, 520)).into_drawing_area();
-            root.fill(&WHITE)?;
-            let mut chart = ChartBuilder::on(&root)
-                .caption(
-                    format!(
-                        "GE per block, config `{}` (Yosys, lib/bumpmux_ge.lib)",
-                        run.cfg.name
-                    ),
-                    ("sans-serif", 20),
-                )
-                .margin(12)
-                .x_label_area_size(60)
-                .y_label_area_size(70)
-                .build_cartesian_2d(0.0..kinds.len() as f64, 0.0..max * 1.12)?;
-            let labels = kinds.clone();
-            chart
-                .configure_mesh()
-                .disable_x_mesh()
-                .x_labels(kinds.len() * 2 + 1)
-                .x_label_formatter(&|x| {
-                    let i = x.floor() as usize;
-                    if (x - i as f64 - 0.5).abs() < 0.01 && i < labels.len() {
-                        labels[i].clone()
-                    } else {
-                        String::new()
-                    }
-                })
-                .y_desc("GE (NAND2 equivalents)")
-                .draw()?;
-            for (j, a) in run.areas.iter().enumerate() {
-                let colour = unit_colour(a.unit);
-                let bars = kinds.iter().enumerate().map(|(i, k)| {
-                    let x0 = i as f64 + 0.1 + 0.8 * j as f64 / n;
-                    let x1 = x0 + 0.8 / n;
-                    Rectangle::new([(x0, 0.0), (x1, ge(a, k))], colour.filled())
-                });
-                chart
-                    .draw_series(bars)?
-                    .label(a.unit.name())
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + 10, y + 5)], colour.filled())
-                    });
-                let values = kinds
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, k)| ge(a, k) > 0.0)
-                    .map(|(i, k)| {
-                        let x = i as f64 + 0.1 + 0.8 * (j as f64 + 0.5) / n;
-                        Text::new(
-                            format!("{:.0}", ge(a, k)),
-                            (x - 0.08, ge(a, k) + max * 0.04),
-                            ("sans-serif", 10),
-                        )
-                    });
-                chart.draw_series(values)?;
-            }
-            chart
-                .configure_series_labels()
-                .border_style(BLACK)
-                .background_style(WHITE.mix(0.9))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()?;
-            root.present()?;
-        }
-        s
-    };
-    hwmodel::outfile::write_atomic(path, svg.as_bytes())
-        .with_context(|| format!("writing {}", path.display()))
-}
-
-/// Line chart: total GE of each unit against vector width.
-fn series_chart(series: &[(i64, AreaRun)], path: &Path) -> Result<()> {
-    let max = series
-        .iter()
-        .flat_map(|(_, r)| r.areas.iter().map(|a| a.area_ge))
-        .fold(1.0, f64::max);
-    let (w0, w1) = (
-        series.first().map(|s| s.0).unwrap_or(8) as f64,
-        series.last().map(|s| s.0).unwrap_or(16) as f64,
-    );
-    let mut s = String::new();
-    {
-        crate::plot::register_font();
-        let root = SVGBackend::with_string(&mut s, (760, 480)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption("Unit area against vector width", ("sans-serif", 20))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(80)
-            .build_cartesian_2d(w0 - 0.5..w1 + 0.5, 0.0..max * 1.1)?;
-        chart
-            .configure_mesh()
-            .x_desc("vector width W (interpolated and normalized vectors, bits)")
-            .y_desc("GE")
-            .draw()?;
-        for u in Unit::ALL {
-            let pts: Vec<(f64, f64)> = series
-                .iter()
-                .filter_map(|(w, r)| {
-                    r.areas
-                        .iter()
-                        .find(|a| a.unit == u)
-                        .map(|a| (*w as f64, a.area_ge))
-                })
-                .collect();
-            if pts.is_empty() {
-                continue;
-            }
-            let c = unit_colour(u);
-            chart
-                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))?
-                .label(u.name())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2))
-                });
-            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
-        }
-        chart
-            .configure_series_labels()
-            .border_style(BLACK)
-            .background_style(WHITE.mix(0.9))
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()?;
-        root.present()?;
-    }
-    hwmodel::outfile::write_atomic(path, s.as_bytes())
-        .with_context(|| format!("writing {}", path.display()))
-}
-
 pub struct AreaOpts<'a> {
     pub format: &'a str,
     pub work: &'a Path,
@@ -504,6 +314,11 @@ pub struct AreaOpts<'a> {
     pub config_path: &'a Path,
     /// Cross-check the stitched timing against flattened synthesis.
     pub flat_check: bool,
+    pub setup: &'a crate::Setup,
+    /// Draws the report's charts.
+    pub charts: &'a dyn crate::Charts,
+    /// Where the table goes when there is no `report` file (the CLI's stdout).
+    pub print: &'a dyn Fn(&str),
 }
 
 /// How far the stitched per-block timing may lie from flattened synthesis.
@@ -530,7 +345,7 @@ impl FlatCheck {
 
 /// Synthesize every unit of a run whole and flattened, two at a time.
 pub fn flat_checks(run: &AreaRun, work: &Path) -> Result<Vec<FlatCheck>> {
-    let lib = rtlgen::synth::default_liberty();
+    let lib = &run.liberty;
     let results: Vec<Result<FlatCheck>> = std::thread::scope(|s| {
         let handles: Vec<_> = run
             .built
@@ -579,8 +394,8 @@ fn flat_markdown(checks: &[FlatCheck]) -> String {
     o
 }
 
-pub fn cmd_area(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
-    let run = synthesize(cfg, units, o.work)?;
+pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
+    let run = synthesize(o.setup, cfg, units, o.work)?;
     eprintln!(
         "synthesized {} unit(s) in {:.1} s",
         units.len(),
@@ -630,7 +445,7 @@ pub fn cmd_area(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
                 text += "\n";
                 text += &flat_markdown(f);
             }
-            crate::print_out(&text);
+            (o.print)(&text);
         }
         Some(path) => write_report(&run, checks.as_deref(), path, o)?,
     }
@@ -679,9 +494,16 @@ fn write_report(
         .unwrap_or_else(|| "area".into());
     let blocks_svg = format!("{stem}-blocks.svg");
     let series_svg = format!("{stem}-width.svg");
-    block_chart(run, &dir.join(&blocks_svg))?;
-    let base_text = std::fs::read_to_string(o.config_path)
-        .with_context(|| format!("reading {}", o.config_path.display()))?;
+    let write_svg = |name: &str, svg: Option<String>| -> Result<()> {
+        if let Some(svg) = svg {
+            let p = dir.join(name);
+            hwmodel::outfile::write_atomic(&p, svg.as_bytes())
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
+        Ok(())
+    };
+    write_svg(&blocks_svg, o.charts.area_blocks(run)?)?;
+    let base_text = config::read_source(o.config_path)?.text;
     let mut series = Vec::new();
     for &w in &o.series {
         let text = width_variant(&base_text, w)?;
@@ -693,12 +515,12 @@ fn write_report(
         )
         .with_context(|| format!("the width-{w} variant of {}", o.config_path.display()))?;
         let units: Vec<Unit> = run.areas.iter().map(|a| a.unit).collect();
-        let r = synthesize(&cfg, &units, &o.work.join(format!("w{w}")))?;
+        let r = synthesize(o.setup, &cfg, &units, &o.work.join(format!("w{w}")))?;
         eprintln!("width {w}: synthesized in {:.1} s", r.seconds);
         series.push((w, r));
     }
     if !series.is_empty() {
-        series_chart(&series, &dir.join(&series_svg))?;
+        write_svg(&series_svg, o.charts.area_series(&series)?)?;
     }
     let mut md = String::new();
     let _ = writeln!(
@@ -789,7 +611,15 @@ fn write_report(
 }
 
 /// `bumpmux equiv`: prove one block's mapped netlist equal to its RTL.
-pub fn cmd_equiv(cfg: &Resolved, unit: Unit, kind: &str, limit: u64, work: &Path) -> Result<()> {
+/// Returns the verdict; an error (with the same line) unless proved.
+pub fn equiv(
+    setup: &crate::Setup,
+    cfg: &Resolved,
+    unit: Unit,
+    kind: &str,
+    limit: u64,
+    work: &Path,
+) -> Result<String> {
     let u = rtlgen::flow::build(cfg, unit)?;
     let instances = u.rtl.instances();
     let Some((module, _)) = instances.iter().find(|(_, inst)| {
@@ -811,19 +641,19 @@ pub fn cmd_equiv(cfg: &Resolved, unit: Unit, kind: &str, limit: u64, work: &Path
             kinds.into_iter().collect::<Vec<_>>().join(", ")
         );
     };
-    let lib = rtlgen::synth::default_liberty();
+    let lib = &setup.liberty;
     let files = rtlgen::synth::closure(&u.rtl, module);
     let dir = work.join(&cfg.name).join(module);
-    let cost = rtlgen::synth::synthesize(&files, module, &lib, &dir.join("synth"))?;
+    let cost = rtlgen::synth::synthesize(&files, module, lib, &dir.join("synth"))?;
     let e = gates::equivalence(
         &files,
         module,
         &cost.netlist,
-        &lib,
+        lib,
         &dir.join("miter"),
         std::time::Duration::from_secs(limit),
     )?;
-    crate::print_out(&format!(
+    let line = format!(
         "{module} ({} cells, {:.1} GE) against its RTL: {:?} ({} AIG nodes in the miter, {:.1} s, limit {limit} s)\n  work directory: {}\n",
         cost.cells,
         cost.area_ge,
@@ -831,10 +661,10 @@ pub fn cmd_equiv(cfg: &Resolved, unit: Unit, kind: &str, limit: u64, work: &Path
         e.miter_nodes,
         e.seconds,
         dir.display()
-    ));
+    );
     match e.verdict {
-        gates::Verdict::Proved => Ok(()),
-        gates::Verdict::Differs => bail!("{module}: the netlist differs from the RTL"),
-        gates::Verdict::Undecided => bail!("{module}: undecided within {limit} s"),
+        gates::Verdict::Proved => Ok(line),
+        gates::Verdict::Differs => bail!("{line}{module}: the netlist differs from the RTL"),
+        gates::Verdict::Undecided => bail!("{line}{module}: undecided within {limit} s"),
     }
 }

@@ -34,6 +34,7 @@ pub struct FitOpts<'a> {
     /// A clock target the fitted config must also meet (`pipeline.clock_ps`): every
     /// trial is pipelined for it, and its registers count in its GE.
     pub clock_ps: Option<u32>,
+    pub setup: &'a crate::Setup,
 }
 
 /// How one config does on the scenes: worst max LSB, worst PSNR.
@@ -360,15 +361,14 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     let scenes: Vec<scene::Scene> = o
         .scenes
         .iter()
-        .map(|p| scene::format::load_with(p, crate::allow_large()))
+        .map(|p| o.setup.scene(p))
         .collect::<Result<_, _>>()?;
-    let base_text = std::fs::read_to_string(o.base)
-        .with_context(|| format!("cannot read config `{}`", o.base.display()))?;
+    let base_text = config::read_source(o.base)?.text;
     let base_cfg = config::parse_with(
         &base_text,
         &o.base.display().to_string(),
         "base",
-        crate::limits(),
+        o.setup.limits,
     )?;
 
     // 1. What the scenes use.
@@ -457,7 +457,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         }
     }
     let mut text = crate::sweep::point_text(&base_text, &start)?;
-    let parse = |t: &str| config::parse_with(t, "fit", "fitted", crate::limits());
+    let parse = |t: &str| o.setup.parse(t, "fit", "fitted");
     let cfg0 = parse(&text).context("the base config with the scenes' features")?;
     let ok = |s: &Score| s.max_lsb <= o.max_lsb && o.min_psnr.is_none_or(|p| s.psnr >= p);
     let s0 = score(&cfg0, unit, &scenes)?;
@@ -596,8 +596,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     }
 
     // The default config's same unit, for the saving.
-    let default_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/default.toml");
-    let (default_ge, default_score) = match config::load(&default_path) {
+    let default_text = config::built_in("default").expect("default is built in");
+    let (default_ge, default_score) = match config::parse(default_text, "default", "default") {
         Ok(d) if d.has(unit) => (
             crate::unit_ge(&d, unit)?,
             score(&d, unit, &scenes).map_err(|e| format!("{e:#}")),
@@ -827,7 +827,8 @@ mod tests {
     #[test]
     fn every_requantized_key_finds_its_nodes_and_only_its_own() {
         for name in ["default", "wide", "minimal"] {
-            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/{name}.toml"));
+            let path =
+                Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../configs/{name}.toml"));
             let cfg = config::load(&path).unwrap();
             for &unit in &cfg.units {
                 let net = rtlgen::ir::Netlist::build(&cfg, unit).unwrap();

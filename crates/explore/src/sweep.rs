@@ -34,11 +34,6 @@ const ALIASES: &[(&str, &str)] = &[
     ("dot.width", "dot.format.width"),
 ];
 
-pub const VECTOR_WIDTH: &str = "vector.width";
-/// The same series named by its vectors' fraction bits: `vector.frac = F` is W = F + 2
-/// (the interpolated and normalized vectors are sW.(W-2)).
-pub const VECTOR_FRAC: &str = "vector.frac";
-
 /// Parse `KEY=RANGE[,KEY=RANGE...]`; RANGE is `a..b` (inclusive), `a..b:step`, `x|y|z`
 /// or one value.
 pub fn parse_axes(specs: &[String]) -> Result<Vec<Axis>> {
@@ -95,6 +90,8 @@ pub fn parse_axes(specs: &[String]) -> Result<Vec<Axis>> {
     Ok(out)
 }
 
+pub use crate::edit::{point_text, VECTOR_FRAC, VECTOR_WIDTH};
+
 /// Every combination, the first axis slowest.
 pub fn grid(axes: &[Axis]) -> Vec<Vec<(String, String)>> {
     let mut pts: Vec<Vec<(String, String)>> = vec![Vec::new()];
@@ -111,125 +108,6 @@ pub fn grid(axes: &[Axis]) -> Vec<Vec<(String, String)>> {
             .collect();
     }
     pts
-}
-
-fn toml_value(v: &str) -> toml_edit::Value {
-    if let Ok(i) = v.parse::<i64>() {
-        i.into()
-    } else if let Ok(b) = v.parse::<bool>() {
-        b.into()
-    } else if let Ok(f) = v.parse::<f64>() {
-        f.into()
-    } else {
-        v.into()
-    }
-}
-
-/// The base config's text with a point's settings applied.
-pub fn point_text(base: &str, settings: &[(String, String)]) -> Result<String> {
-    let mut text = base.to_string();
-    let series: Vec<&(String, String)> = settings
-        .iter()
-        .filter(|(k, _)| k == VECTOR_WIDTH || k == VECTOR_FRAC)
-        .collect();
-    if series.len() > 1 {
-        bail!("--vary: give {VECTOR_WIDTH} or {VECTOR_FRAC}, not both: they name one series");
-    }
-    if let Some((k, v)) = series.first() {
-        let n: i64 = v
-            .parse()
-            .with_context(|| format!("{k} = `{v}` is not an integer"))?;
-        let w = if k == VECTOR_FRAC { n + 2 } else { n };
-        text = crate::area::width_variant(&text, w)?;
-    }
-    let mut doc: toml_edit::DocumentMut = text.parse().context("parsing the base config")?;
-    for (key, v) in settings
-        .iter()
-        .filter(|(k, _)| k != VECTOR_WIDTH && k != VECTOR_FRAC)
-    {
-        let parts: Vec<&str> = key.split('.').collect();
-        let (last, path) = parts.split_last().expect("split gives one part");
-        let mut item = doc.as_item_mut();
-        for p in path {
-            let t = item.as_table_like_mut().with_context(|| {
-                format!("--vary `{key}`: `{p}` is not a table in the base config")
-            })?;
-            if t.get(p).is_none() {
-                bail!("--vary `{key}`: the base config has no `{p}`");
-            }
-            item = t.get_mut(p).expect("checked above");
-        }
-        let t = item
-            .as_table_like_mut()
-            .with_context(|| format!("--vary `{key}`: its parent is not a table"))?;
-        // `pipeline.clock_ps=0` (or `none`) is the unpipelined point of a clock axis.
-        if key.starts_with("pipeline.") && (v == "0" && key == "pipeline.clock_ps" || v == "none") {
-            t.remove(last);
-            continue;
-        }
-        t.insert(last, toml_edit::Item::Value(toml_value(v)));
-    }
-    if let Some((_, m)) = settings.iter().find(|(k, _)| k == "specular.method") {
-        let given = |k: &str| settings.iter().any(|(s, _)| s == k);
-        specular_method_keys(&mut doc, m, &given);
-    }
-    Ok(doc.to_string())
-}
-
-/// Switching `specular.method` in a sweep brings the keys each method needs, so
-/// `specular.method=squaring|logexp` works from either kind of base. Squaring drops the
-/// log/exp keys and rounds `max_exponent` up to a power of two; logexp, where the base has
-/// none, gets 6 + 6 table bits and a log format with the integer bits that -log2 of the
-/// smallest dot product needs. Keys the point sets itself are left alone.
-fn specular_method_keys(
-    doc: &mut toml_edit::DocumentMut,
-    method: &str,
-    given: &dyn Fn(&str) -> bool,
-) {
-    let dot_width = doc
-        .get("dot")
-        .and_then(|d| d.get("format"))
-        .and_then(|f| f.get("width"))
-        .and_then(|w| w.as_integer())
-        .unwrap_or(15);
-    let Some(sp) = doc.get_mut("specular").and_then(|s| s.as_table_like_mut()) else {
-        return;
-    };
-    match method {
-        "squaring" => {
-            for k in ["lut_bits", "interp_bits", "log"] {
-                if !given(&format!("specular.{k}")) {
-                    sp.remove(k);
-                }
-            }
-            if !given("specular.max_exponent") {
-                if let Some(m) = sp.get("max_exponent").and_then(|m| m.as_integer()) {
-                    let up = (m.max(1) as u64).next_power_of_two() as i64;
-                    sp.insert("max_exponent", toml_edit::value(up));
-                }
-            }
-        }
-        "logexp" => {
-            // The mantissa below the dot product's leading one has width - 1 bits.
-            let mant = (dot_width - 1).max(2);
-            let lut = 6.min(mant / 2);
-            let interp = 6.min(mant - lut);
-            let int_bits = 64 - (dot_width as u64).leading_zeros() as i64;
-            let frac = lut + interp;
-            for (k, v) in [("lut_bits", lut), ("interp_bits", interp)] {
-                if !given(&format!("specular.{k}")) && sp.get(k).is_none() {
-                    sp.insert(k, toml_edit::value(v));
-                }
-            }
-            if !given("specular.log") && sp.get("log").is_none() {
-                let mut t = toml_edit::InlineTable::new();
-                t.insert("width", (int_bits + frac).into());
-                t.insert("frac", frac.into());
-                sp.insert("log", toml_edit::value(t));
-            }
-        }
-        _ => {}
-    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -284,6 +162,7 @@ pub struct SweepOpts<'a> {
     pub jobs: usize,
     pub shard: (usize, usize),
     pub out: &'a Path,
+    pub setup: &'a crate::Setup,
 }
 
 fn hex(d: &[u8]) -> String {
@@ -333,14 +212,14 @@ fn measure(o: &SweepOpts, cfg: &Resolved, work: &Path) -> Result<Vec<UnitPoint>>
         let refs: Vec<&rtlgen::flow::UnitRtl> = built.iter().collect();
         Some(rtlgen::area::units_area(
             &refs,
-            &rtlgen::synth::default_liberty(),
+            &o.setup.liberty,
             &work.join("synth"),
         )?)
     };
     let scenes: Vec<scene::Scene> = o
         .scenes
         .iter()
-        .map(|p| scene::format::load_with(p, crate::allow_large()))
+        .map(|p| o.setup.scene(p))
         .collect::<Result<_, _>>()?;
     let mut out = Vec::new();
     for (k, (&unit, u)) in units.iter().zip(&built).enumerate() {
@@ -401,14 +280,8 @@ fn cache_key(o: &SweepOpts, text: &str) -> Result<String> {
 }
 
 pub fn run(o: &SweepOpts) -> Result<Vec<Point>> {
-    let base = std::fs::read_to_string(o.base)
-        .with_context(|| format!("cannot read config `{}`", o.base.display()))?;
-    config::parse_with(
-        &base,
-        &o.base.display().to_string(),
-        "base",
-        crate::limits(),
-    )?;
+    let base = config::read_source(o.base)?.text;
+    config::parse_with(&base, &o.base.display().to_string(), "base", o.setup.limits)?;
     let all = grid(&o.axes);
     let (i, n) = o.shard;
     let mine: Vec<(usize, Vec<(String, String)>)> = all
@@ -452,7 +325,7 @@ pub fn run(o: &SweepOpts) -> Result<Vec<Point>> {
                         invalid: None,
                         units: Vec::new(),
                     };
-                    match config::parse_with(&text, &name, &name, crate::limits()) {
+                    match o.setup.parse(&text, &name, &name) {
                         Err(e) => p.invalid = Some(e.to_string()),
                         Ok(cfg) => {
                             p.config_hash = cfg.hash();
@@ -590,9 +463,9 @@ pub fn csv(pts: &[Point]) -> String {
 /// Error (mean LSB against the f64 reference) against cost (GE or depth) per unit, with
 /// each unit's Pareto front drawn as a line.
 pub struct ParetoChart {
-    series: Vec<(String, Vec<(f64, f64)>)>,
-    by_depth: bool,
-    title: String,
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+    pub by_depth: bool,
+    pub title: String,
 }
 
 impl ParetoChart {
@@ -631,99 +504,9 @@ impl ParetoChart {
     }
 }
 
-impl crate::plot::Figure for ParetoChart {
-    fn size(&self) -> (u32, u32) {
-        (820, 520)
-    }
-    fn draw<DB: plotters::prelude::DrawingBackend>(
-        &self,
-        root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<()>
-    where
-        DB::ErrorType: 'static,
-    {
-        use crate::plot::err;
-        use plotters::prelude::*;
-        let all: Vec<(f64, f64)> = self
-            .series
-            .iter()
-            .flat_map(|(_, v)| v.iter().copied())
-            .collect();
-        let (x0, x1) = all
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
-        let (y0, y1) = all
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
-        root.fill(&WHITE).map_err(err)?;
-        let xlabel = if self.by_depth {
-            "clock period (ps: critical path, or achieved stage delay)"
-        } else {
-            "area (GE)"
-        };
-        let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, ("sans-serif", 20))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            // log10 of the error on a linear axis, so a range inside one decade still
-            // gets labelled ticks.
-            .build_cartesian_2d(
-                (x0 * 0.95)..(x1 * 1.05 + 1.0),
-                (y0 * 0.8).log10()..(y1 * 1.25).log10(),
-            )
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc(xlabel)
-            .y_desc("mean |error| (output LSB, log scale)")
-            .x_label_formatter(&|x| format!("{x:.0}"))
-            .y_label_formatter(&|y| {
-                let v = 10f64.powf(*y);
-                if v >= 10.0 {
-                    format!("{v:.0}")
-                } else {
-                    format!("{v:.3}")
-                }
-            })
-            .draw()
-            .map_err(err)?;
-        let colours = [
-            RGBColor(31, 119, 180),
-            RGBColor(214, 39, 40),
-            RGBColor(44, 160, 44),
-        ];
-        for (k, (name, v)) in self.series.iter().enumerate() {
-            let c = colours[k % colours.len()];
-            chart
-                .draw_series(
-                    v.iter()
-                        .map(|&(x, y)| Circle::new((x, y.log10()), 3, c.filled())),
-                )
-                .map_err(err)?
-                .label(name.clone())
-                .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
-            let front: Vec<(f64, f64)> = pareto(v)
-                .into_iter()
-                .map(|i| (v[i].0, v[i].1.log10()))
-                .collect();
-            chart
-                .draw_series(LineSeries::new(front, c.stroke_width(2)))
-                .map_err(err)?;
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
-        Ok(())
-    }
-}
-
 /// Write the joined results: points.json, points.csv, and pareto-ge and pareto-depth as
 /// SVG and PNG.
-pub fn write_results(pts: &[Point], out: &Path) -> Result<()> {
+pub fn write_results(pts: &[Point], out: &Path, draw: &dyn crate::Charts) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let w = |name: &str, bytes: &[u8]| {
         let p = out.join(name);
@@ -741,8 +524,10 @@ pub fn write_results(pts: &[Point], out: &Path) -> Result<()> {
             charts.push(("pareto-delay", ParetoChart::new(pts, true)?));
         }
         for (name, c) in charts {
-            w(&format!("{name}.svg"), crate::plot::svg(&c)?.as_bytes())?;
-            w(&format!("{name}.png"), &crate::plot::png(&c)?)?;
+            if let Some((svg, png)) = draw.pareto(&c)? {
+                w(&format!("{name}.svg"), svg.as_bytes())?;
+                w(&format!("{name}.png"), &png)?;
+            }
         }
     }
     Ok(())
@@ -794,7 +579,8 @@ pub fn merge(inputs: &[PathBuf]) -> Result<Vec<Point>> {
     Ok(pts)
 }
 
-pub fn print(pts: &[Point]) {
+/// The points as a Markdown table.
+pub fn table(pts: &[Point]) -> String {
     let mut o = String::from("| point | settings | unit | GE | depth | clock ps | latency | max LSB | mean LSB | exact % |\n|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for p in pts {
         let set: Vec<String> = p.settings.iter().map(|(k, v)| format!("{k}={v}")).collect();
@@ -825,7 +611,7 @@ pub fn print(pts: &[Point]) {
             );
         }
     }
-    crate::print_out(&o);
+    o
 }
 
 #[cfg(test)]
@@ -840,7 +626,12 @@ mod tests {
     }
 
     fn base(name: &str) -> String {
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap()
+        std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../..")
+                .join(name),
+        )
+        .unwrap()
     }
 
     #[test]

@@ -3,23 +3,13 @@
 //! `bumpmux delay-calibration` (the delay model against ABC, written to
 //! docs/delay-model.md).
 
+pub use crate::edit::with_clock;
 use anyhow::{Context, Result};
-use hwmodel::{config, Resolved, Unit};
+use hwmodel::{Resolved, Unit};
 use rtlgen::area::{self, UnitArea};
 use rtlgen::delay;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// A config's text with its `[pipeline]` section set to a clock target (or none).
-pub fn with_clock(base: &str, clock_ps: Option<u32>) -> Result<String> {
-    let mut doc: toml_edit::DocumentMut = base.parse().context("parsing the base config")?;
-    let mut t = toml_edit::Table::new();
-    if let Some(c) = clock_ps {
-        t.insert("clock_ps", toml_edit::value(c as i64));
-    }
-    doc.insert("pipeline", toml_edit::Item::Table(t));
-    Ok(doc.to_string())
-}
 
 /// The fastest clock the delay model allows for a unit: its slowest single op, which
 /// registers do not split, plus clock-to-Q.
@@ -86,25 +76,26 @@ pub fn default_series(cfg: &Resolved) -> Result<Vec<Option<u32>>> {
 
 /// Synthesize every unit of `base` at each clock target.
 pub fn run(
+    setup: &crate::Setup,
     base_text: &str,
     name: &str,
     units: &[Unit],
     clocks: &[Option<u32>],
     work: &Path,
 ) -> Result<Vec<ClockPoint>> {
-    let lib = rtlgen::synth::default_liberty();
+    let lib = &setup.liberty;
     let mut out = Vec::new();
     let pb = crate::progress(clocks.len() as u64, "clock targets");
     for &c in clocks {
         let text = with_clock(base_text, c)?;
-        let cfg = config::parse_with(&text, name, name, crate::limits())?;
+        let cfg = setup.parse(&text, name, name)?;
         let built = units
             .iter()
             .map(|&u| rtlgen::flow::build(&cfg, u))
             .collect::<Result<Vec<_>, _>>()?;
         let refs: Vec<&rtlgen::flow::UnitRtl> = built.iter().collect();
         let tag = c.map(|c| c.to_string()).unwrap_or_else(|| "none".into());
-        let areas = area::units_area(&refs, &lib, &work.join(format!("clock_{tag}")))?;
+        let areas = area::units_area(&refs, lib, &work.join(format!("clock_{tag}")))?;
         out.push(ClockPoint { clock_ps: c, areas });
         pb.inc(1);
     }
@@ -333,18 +324,25 @@ pub fn calibration_markdown(
 }
 
 /// Run the calibration: every op case, every chain case, every block of `configs`.
-pub fn calibrate(configs: &[std::path::PathBuf], work: &Path) -> Result<String> {
-    let lib = rtlgen::synth::default_liberty();
-    let first = crate::load(configs.first().context("give at least one config")?)?;
+pub fn calibrate(
+    setup: &crate::Setup,
+    configs: &[std::path::PathBuf],
+    work: &Path,
+) -> Result<String> {
+    let lib = setup.liberty.clone();
+    let first = crate::load(
+        configs.first().context("give at least one config")?,
+        setup.limits,
+    )?;
     let ops = delay::measure(&delay::calibration_cases(), &first, &lib, &work.join("ops"))?;
     let chains = delay::measure(&delay::chain_cases(), &first, &lib, &work.join("chains"))?;
     let mut blocks = Vec::new();
     let mut units = Vec::new();
     for path in configs {
-        let cfg = crate::load(path)?;
+        let cfg = crate::load(path, setup.limits)?;
         // Unpipelined, as the model's block figures are.
-        let text = with_clock(&std::fs::read_to_string(path)?, None)?;
-        let cfg = config::parse_with(&text, &cfg.name, &cfg.name, crate::limits())?;
+        let text = with_clock(&hwmodel::config::read_source(path)?.text, None)?;
+        let cfg = setup.parse(&text, &cfg.name, &cfg.name)?;
         let built = cfg
             .units
             .iter()

@@ -1,0 +1,165 @@
+//! Config editing: every way exploration derives one config's text from another, in one
+//! place. A sweep point's settings, the width series, the clock target, and switching the
+//! specular method all edit the TOML text with `toml_edit`, so comments and layout survive
+//! and the result is the config a user would write by hand.
+
+use anyhow::{bail, Context, Result};
+
+pub const VECTOR_WIDTH: &str = "vector.width";
+/// The same series named by its vectors' fraction bits: `vector.frac = F` is W = F + 2
+/// (the interpolated and normalized vectors are sW.(W-2)).
+pub const VECTOR_FRAC: &str = "vector.frac";
+
+fn toml_value(v: &str) -> toml_edit::Value {
+    if let Ok(i) = v.parse::<i64>() {
+        i.into()
+    } else if let Ok(b) = v.parse::<bool>() {
+        b.into()
+    } else if let Ok(f) = v.parse::<f64>() {
+        f.into()
+    } else {
+        v.into()
+    }
+}
+
+/// The base config's text with a point's settings applied.
+pub fn point_text(base: &str, settings: &[(String, String)]) -> Result<String> {
+    let mut text = base.to_string();
+    let series: Vec<&(String, String)> = settings
+        .iter()
+        .filter(|(k, _)| k == VECTOR_WIDTH || k == VECTOR_FRAC)
+        .collect();
+    if series.len() > 1 {
+        bail!("--vary: give {VECTOR_WIDTH} or {VECTOR_FRAC}, not both: they name one series");
+    }
+    if let Some((k, v)) = series.first() {
+        let n: i64 = v
+            .parse()
+            .with_context(|| format!("{k} = `{v}` is not an integer"))?;
+        let w = if k == VECTOR_FRAC { n + 2 } else { n };
+        text = width_variant(&text, w)?;
+    }
+    let mut doc: toml_edit::DocumentMut = text.parse().context("parsing the base config")?;
+    for (key, v) in settings
+        .iter()
+        .filter(|(k, _)| k != VECTOR_WIDTH && k != VECTOR_FRAC)
+    {
+        let parts: Vec<&str> = key.split('.').collect();
+        let (last, path) = parts.split_last().expect("split gives one part");
+        let mut item = doc.as_item_mut();
+        for p in path {
+            let t = item.as_table_like_mut().with_context(|| {
+                format!("--vary `{key}`: `{p}` is not a table in the base config")
+            })?;
+            if t.get(p).is_none() {
+                bail!("--vary `{key}`: the base config has no `{p}`");
+            }
+            item = t.get_mut(p).expect("checked above");
+        }
+        let t = item
+            .as_table_like_mut()
+            .with_context(|| format!("--vary `{key}`: its parent is not a table"))?;
+        // `pipeline.clock_ps=0` (or `none`) is the unpipelined point of a clock axis.
+        if key.starts_with("pipeline.") && (v == "0" && key == "pipeline.clock_ps" || v == "none") {
+            t.remove(last);
+            continue;
+        }
+        t.insert(last, toml_edit::Item::Value(toml_value(v)));
+    }
+    if let Some((_, m)) = settings.iter().find(|(k, _)| k == "specular.method") {
+        let given = |k: &str| settings.iter().any(|(s, _)| s == k);
+        specular_method_keys(&mut doc, m, &given);
+    }
+    Ok(doc.to_string())
+}
+
+/// Switching `specular.method` in a sweep brings the keys each method needs, so
+/// `specular.method=squaring|logexp` works from either kind of base. Squaring drops the
+/// log/exp keys and rounds `max_exponent` up to a power of two; logexp, where the base has
+/// none, gets 6 + 6 table bits and a log format with the integer bits that -log2 of the
+/// smallest dot product needs. Keys the point sets itself are left alone.
+fn specular_method_keys(
+    doc: &mut toml_edit::DocumentMut,
+    method: &str,
+    given: &dyn Fn(&str) -> bool,
+) {
+    let dot_width = doc
+        .get("dot")
+        .and_then(|d| d.get("format"))
+        .and_then(|f| f.get("width"))
+        .and_then(|w| w.as_integer())
+        .unwrap_or(15);
+    let Some(sp) = doc.get_mut("specular").and_then(|s| s.as_table_like_mut()) else {
+        return;
+    };
+    match method {
+        "squaring" => {
+            for k in ["lut_bits", "interp_bits", "log"] {
+                if !given(&format!("specular.{k}")) {
+                    sp.remove(k);
+                }
+            }
+            if !given("specular.max_exponent") {
+                if let Some(m) = sp.get("max_exponent").and_then(|m| m.as_integer()) {
+                    let up = (m.max(1) as u64).next_power_of_two() as i64;
+                    sp.insert("max_exponent", toml_edit::value(up));
+                }
+            }
+        }
+        "logexp" => {
+            // The mantissa below the dot product's leading one has width - 1 bits.
+            let mant = (dot_width - 1).max(2);
+            let lut = 6.min(mant / 2);
+            let interp = 6.min(mant - lut);
+            let int_bits = 64 - (dot_width as u64).leading_zeros() as i64;
+            let frac = lut + interp;
+            for (k, v) in [("lut_bits", lut), ("interp_bits", interp)] {
+                if !given(&format!("specular.{k}")) && sp.get(k).is_none() {
+                    sp.insert(k, toml_edit::value(v));
+                }
+            }
+            if !given("specular.log") && sp.get("log").is_none() {
+                let mut t = toml_edit::InlineTable::new();
+                t.insert("width", (int_bits + frac).into());
+                t.insert("frac", frac.into());
+                sp.insert("log", toml_edit::value(t));
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The width-series variant of a config: vector width `w` for the interpolated and
+/// normalized vectors, with the formats around them scaled to keep the default's
+/// proportions (w = 14 is `configs/default.toml` exactly).
+pub fn width_variant(base_text: &str, w: i64) -> Result<String> {
+    let mut doc: toml_edit::DocumentMut = base_text.parse().context("parsing the base config")?;
+    let set = |doc: &mut toml_edit::DocumentMut, table: &str, key: &str, width: i64, frac: i64| {
+        let mut t = toml_edit::InlineTable::new();
+        t.insert("width", width.into());
+        t.insert("frac", frac.into());
+        doc[table][key] = toml_edit::value(t);
+    };
+    set(&mut doc, "interpolator", "vertex", w - 2, w - 4);
+    set(&mut doc, "interpolator", "output", w, w - 2);
+    set(&mut doc, "texture", "filtered", w - 2, w - 4);
+    set(&mut doc, "normalizer", "rsqrt", w + 2, w);
+    set(&mut doc, "normalizer", "output", w, w - 2);
+    set(&mut doc, "dot", "format", w + 1, w);
+    if doc.get("classic").is_some() {
+        set(&mut doc, "classic", "cross", w + 10, w);
+        set(&mut doc, "classic", "perturbed", w + 4, w);
+    }
+    Ok(doc.to_string())
+}
+
+/// A config's text with its `[pipeline]` section set to a clock target (or none).
+pub fn with_clock(base: &str, clock_ps: Option<u32>) -> Result<String> {
+    let mut doc: toml_edit::DocumentMut = base.parse().context("parsing the base config")?;
+    let mut t = toml_edit::Table::new();
+    if let Some(c) = clock_ps {
+        t.insert("clock_ps", toml_edit::value(c as i64));
+    }
+    doc.insert("pipeline", toml_edit::Item::Table(t));
+    Ok(doc.to_string())
+}
