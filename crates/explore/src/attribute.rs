@@ -16,21 +16,29 @@ struct Knob {
     what: String,
 }
 
-/// The formats and table knobs of a config's text, in file order. The colour output's
-/// width is left out: it is the unit the error is measured in.
-fn knobs(text: &str, widen: i64) -> Result<Vec<Knob>> {
+/// The knobs of [`config::KNOBS`] a config's text has, for `unit`, in the list's order. The
+/// colour output's width is not a knob: it is the unit the error is measured in.
+fn knobs(text: &str, unit: Unit, widen: i64) -> Result<Vec<Knob>> {
     let doc: toml_edit::DocumentMut = text.parse().context("parsing the config")?;
     let mut out = Vec::new();
-    for (section, item) in doc.iter() {
-        if matches!(section, "defaults" | "units" | "features" | "pipeline") {
-            continue;
-        }
-        let Some(t) = item.as_table_like() else {
+    for k in config::KNOBS.iter().filter(|k| k.applies(unit)) {
+        let (section, key) = k.key.split_once('.').expect("knob keys are section.key");
+        let Some(v) = doc.get(section).and_then(|s| s.get(key)) else {
             continue;
         };
-        for (key, v) in t.iter() {
-            let full = format!("{section}.{key}");
-            if let Some(f) = v.as_table_like() {
+        let full = k.key.to_string();
+        match k.kind {
+            config::KnobKind::Count { widen: step, .. } => {
+                let Some(n) = v.as_integer() else { continue };
+                let step = step.unwrap_or(widen);
+                out.push(Knob {
+                    key: full.clone(),
+                    set: vec![(full, (n + step).to_string())],
+                    what: format!("{n} -> {}", n + step),
+                });
+            }
+            _ => {
+                let Some(f) = v.as_table_like() else { continue };
                 let (Some(w), Some(fr)) = (
                     f.get("width").and_then(|x| x.as_integer()),
                     f.get("frac").and_then(|x| x.as_integer()),
@@ -44,18 +52,6 @@ fn knobs(text: &str, widen: i64) -> Result<Vec<Knob>> {
                         (format!("{full}.frac"), (fr + widen).to_string()),
                     ],
                     what: format!("{w}.{fr} -> {}.{}", w + widen, fr + widen),
-                });
-            } else if let Some(n) = v.as_integer() {
-                let step = match full.as_str() {
-                    "normalizer.newton_steps" => 1,
-                    "normalizer.lut_bits" | "specular.lut_bits" | "specular.interp_bits" => 2,
-                    "interpolator.weight_bits" | "texture.blend_bits" => widen,
-                    _ => continue,
-                };
-                out.push(Knob {
-                    key: full.clone(),
-                    set: vec![(full.clone(), (n + step).to_string())],
-                    what: format!("{n} -> {}", n + step),
                 });
             }
         }
@@ -109,8 +105,11 @@ pub fn run(
     } else {
         units.to_vec()
     };
-    let ks = knobs(&text, widen)?;
-    let pb = indicatif::ProgressBar::new((ks.len() * units.len()) as u64);
+    let per_unit: Vec<Vec<Knob>> = units
+        .iter()
+        .map(|&u| knobs(&text, u, widen))
+        .collect::<Result<_>>()?;
+    let pb = indicatif::ProgressBar::new(per_unit.iter().map(Vec::len).sum::<usize>() as u64);
     if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
@@ -120,7 +119,7 @@ pub fn run(
             .progress_chars("=> "),
     );
     let mut rows = Vec::new();
-    for &unit in &units {
+    for (&unit, mine_knobs) in units.iter().zip(&per_unit) {
         if !base.has(unit) {
             anyhow::bail!(
                 "the {unit} unit is not enabled in {}",
@@ -141,11 +140,6 @@ pub fn run(
             refused: None,
         });
         use rayon::prelude::*;
-        // The classic unit's own formats do not touch the other units.
-        let mine_knobs: Vec<&Knob> = ks
-            .iter()
-            .filter(|k| unit == Unit::Classic || !k.key.starts_with("classic."))
-            .collect();
         let mut mine: Vec<Row> = mine_knobs
             .par_iter()
             .map(|k| -> Result<Row> {

@@ -97,37 +97,19 @@ fn covers(signed: bool, width: i64, frac: i64, lo: f64, hi: f64) -> bool {
 }
 
 /// The nodes whose values a config key's format must hold, each with its fraction bits:
-/// the operand of every requantization into the format inside the key's blocks and every
-/// table lookup there that yields it, or every input port in the format.
-fn key_nodes(net: &rtlgen::ir::Netlist, fk: &config::FormatKey) -> Vec<(usize, i32)> {
-    use rtlgen::ir::Op;
-    // Is block b, or a block it sits in, one of the key's?
-    let in_scope = |mut b: usize| loop {
-        if fk.blocks.contains(&net.blocks[b].kind) {
-            break true;
-        }
-        match net.blocks[b].parent {
-            Some(p) => b = p,
-            None => break false,
-        }
-    };
-    let mut out = Vec::new();
-    for (id, node) in net.nodes.iter().enumerate() {
-        match node.op {
-            Op::Requant(x, q) if fk.requantized && q.fmt == fk.fmt && in_scope(node.block) => {
-                out.push((x, net.nodes[x].fmt.frac()))
-            }
-            // A table in the format (the rsqrt seed without a Newton step) holds it too.
-            Op::Lut(..) if fk.requantized && node.fmt == fk.fmt && in_scope(node.block) => {
-                out.push((id, node.fmt.frac()))
-            }
-            Op::Input(_) if !fk.requantized && node.fmt == fk.fmt => {
-                out.push((id, node.fmt.frac()))
-            }
-            _ => {}
-        }
-    }
-    out
+/// the operand of every requantization into the key's format, and every table lookup
+/// and input port that carries the key. The trace records each node's key, so two keys
+/// with equal formats in one block never share nodes.
+fn key_nodes(net: &rtlgen::ir::Netlist, key: &str) -> Vec<(usize, i32)> {
+    net.nodes
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.key == Some(key))
+        .map(|(id, n)| match n.op {
+            rtlgen::ir::Op::Requant(x, _) => (x, net.nodes[x].fmt.frac()),
+            _ => (id, n.fmt.frac()),
+        })
+        .collect()
 }
 
 /// Run the scenes' fragments through the unit's netlist, recording every node's range.
@@ -148,7 +130,7 @@ fn measure_ranges(
     let mut keys = Vec::new();
     for fk in cfg.format_keys() {
         let (mut lo, mut hi, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0);
-        for (src, frac) in key_nodes(&net, &fk) {
+        for (src, frac) in key_nodes(&net, fk.key) {
             if let Some((a, b)) = ranges.0[src] {
                 lo = lo.min(real(a, frac));
                 hi = hi.max(real(b, frac));
@@ -240,51 +222,30 @@ fn narrower(
         ]);
     }
     let n = item.as_integer()?;
-    let floor = match key {
-        "normalizer.newton_steps" => 0,
-        "normalizer.lut_bits" => 2,
-        _ => 1,
+    let floor = match config::knob_of(key)?.kind {
+        config::KnobKind::Count { floor, .. } => floor,
+        _ => return None,
     };
     (n > floor).then(|| vec![(key.to_string(), (n - 1).to_string())])
 }
 
-/// The keys fit may narrow, for `unit`: every format (width and fraction together), the
-/// integer bits of each format with measured headroom (`KEY#int`), and the table knobs.
+/// The keys fit may narrow, for `unit`: every knob of [`config::KNOBS`] the config has
+/// (a format's width and fraction together, a count by one), plus the integer bits of
+/// each format with measured headroom (`KEY#int`).
 fn knob_keys(doc: &toml_edit::DocumentMut, unit: Unit, ranges: &[KeyRange]) -> Vec<String> {
     let mut out = Vec::new();
-    for (section, item) in doc.iter() {
-        if matches!(section, "defaults" | "units" | "features" | "pipeline")
-            || (section == "classic" && unit != Unit::Classic)
+    for k in config::KNOBS.iter().filter(|k| k.applies(unit)) {
+        if value_text(doc, k.key) == "?" {
+            continue;
+        }
+        if k.is_format()
+            && ranges
+                .iter()
+                .any(|r| r.key == k.key && r.spare_int_bits > 0)
         {
-            continue;
+            out.push(format!("{}{INT_SUFFIX}", k.key));
         }
-        if unit == Unit::Phong && section == "texture" {
-            continue;
-        }
-        let Some(t) = item.as_table_like() else {
-            continue;
-        };
-        for (key, v) in t.iter() {
-            let full = format!("{section}.{key}");
-            let is_format = v
-                .as_table_like()
-                .is_some_and(|f| f.get("width").is_some() && f.get("frac").is_some());
-            let is_knob = matches!(
-                full.as_str(),
-                "normalizer.lut_bits"
-                    | "normalizer.newton_steps"
-                    | "interpolator.weight_bits"
-                    | "texture.blend_bits"
-                    | "specular.lut_bits"
-                    | "specular.interp_bits"
-            );
-            if is_format && ranges.iter().any(|r| r.key == full && r.spare_int_bits > 0) {
-                out.push(format!("{full}{INT_SUFFIX}"));
-            }
-            if is_format || is_knob {
-                out.push(full);
-            }
-        }
+        out.push(k.key.to_string());
     }
     out
 }
@@ -841,7 +802,7 @@ mod tests {
                         "specular" => cfg.specular.is_some(),
                         _ => true,
                     };
-                    let nodes = key_nodes(&net, fk);
+                    let nodes = key_nodes(&net, fk.key);
                     assert_eq!(!nodes.is_empty(), used, "{name} {unit} {}", fk.key);
                     for (src, _) in nodes {
                         if let Some(other) = claimed.insert(src, fk.key) {
@@ -850,6 +811,50 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// Two keys with one format in one block: `classic.tangent` set to
+    /// `interpolator.output`'s format, both requantized in the interpolator. Each keeps its
+    /// own nodes and measured range, so each narrows on its own evidence: the normals are
+    /// 3 vectors × 3 components, the tangents Pu and Pv × 3.
+    #[test]
+    fn two_keys_with_one_format_in_one_block_stay_apart() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let text = std::fs::read_to_string(root.join("configs/default.toml")).unwrap();
+        let set = |w: &str, f: &str| {
+            vec![
+                ("classic.tangent.width".to_string(), w.to_string()),
+                ("classic.tangent.frac".to_string(), f.to_string()),
+            ]
+        };
+        let apart = config::parse(&text, "default", "apart").unwrap();
+        let same = crate::edit::point_text(&text, &set("14", "12")).unwrap();
+        let together = config::parse(&same, "same", "together").unwrap();
+        assert_eq!(
+            together.format_of("classic.tangent"),
+            together.format_of("interpolator.output")
+        );
+        assert_ne!(
+            apart.format_of("classic.tangent"),
+            apart.format_of("interpolator.output")
+        );
+        let sc = scene::format::load(&root.join("configs/scenes/brick_wall.toml")).unwrap();
+        let scenes = std::slice::from_ref(&sc);
+        let (ka, _) = measure_ranges(&apart, Unit::Classic, scenes).unwrap();
+        let (kt, _) = measure_ranges(&together, Unit::Classic, scenes).unwrap();
+        let get = |v: &[KeyRange], k: &str| v.iter().find(|r| r.key == k).unwrap().clone();
+        for (key, nodes) in [("interpolator.output", 9), ("classic.tangent", 6)] {
+            let (a, t) = (get(&ka, key), get(&kt, key));
+            assert_eq!((a.nodes, t.nodes), (nodes, nodes), "{key}");
+            assert_eq!((a.lo, a.hi), (t.lo, t.hi), "{key}: the range is its own");
+        }
+        // The integer-bit knob follows each key's own range.
+        let doc: toml_edit::DocumentMut = same.parse().unwrap();
+        let keys = knob_keys(&doc, Unit::Classic, &kt);
+        for r in &kt {
+            let int_knob = format!("{}{INT_SUFFIX}", r.key);
+            assert_eq!(keys.contains(&int_knob), r.spare_int_bits > 0, "{}", r.key);
         }
     }
 

@@ -345,58 +345,51 @@ impl Resolved {
         self.units.contains(&unit)
     }
 
-    /// Every `{ width, frac }` key of the config with the format it resolved to, and
-    /// whether the datapath requantizes into it (in the blocks named) or reads it as an
-    /// input port. The combine output is left out: it is the display's format, not a
-    /// choice.
-    pub fn format_keys(&self) -> Vec<FormatKey> {
-        let q = |key: &'static str, q: &Quantizer, blocks: &'static [&'static str]| FormatKey {
-            key,
-            fmt: q.fmt,
-            requantized: true,
-            blocks,
-        };
-        let i = |key: &'static str, fmt: Format| FormatKey {
-            key,
-            fmt,
-            requantized: false,
-            blocks: &[],
-        };
-        let mut v = vec![
-            i("interpolator.vertex", self.interp.vertex),
-            q("interpolator.output", &self.interp.out, &["interpolator"]),
-            i("texture.texel", self.texture.texel),
-            q(
-                "texture.filtered",
-                &self.texture.filtered,
-                &["texture_filter"],
-            ),
-            q("normalizer.rsqrt", &self.normalizer.rsqrt, &["normalizer"]),
-            q("normalizer.output", &self.normalizer.out, &["normalizer"]),
-            // Repeated squaring requantizes each power to the dot format too.
-            q("dot.format", &self.dot, &["dot", "specular_power"]),
-            i("combine.coef", self.combine.coef),
-        ];
-        if let Some(s) = &self.specular {
-            if s.log_tables.is_some() {
-                v.push(q("specular.log", &s.log, &["specular_power"]));
+    /// The format a `{ width, frac }` knob resolved to, if this config has it.
+    pub fn format_of(&self, key: &str) -> Option<Format> {
+        let c = self.classic.as_ref();
+        Some(match key {
+            "interpolator.vertex" => self.interp.vertex,
+            "interpolator.output" => self.interp.out.fmt,
+            "texture.texel" => self.texture.texel,
+            "texture.filtered" => self.texture.filtered.fmt,
+            "normalizer.rsqrt" => self.normalizer.rsqrt.fmt,
+            "normalizer.output" => self.normalizer.out.fmt,
+            DOT_FORMAT => self.dot.fmt,
+            "combine.coef" => self.combine.coef,
+            "specular.log" => {
+                let s = self.specular.as_ref()?;
+                s.log_tables.as_ref()?;
+                s.log.fmt
             }
-        }
-        if let Some(c) = &self.classic {
-            v.extend([
-                i("classic.tangent_vertex", c.tangent_vertex),
-                q("classic.tangent", &c.tangent, &["interpolator"]),
-                i("classic.gradient", c.gradient),
-                q(
-                    "classic.gradient_filtered",
-                    &c.gradient_filtered,
-                    &["texture_filter"],
-                ),
-                q("classic.cross", &c.cross, &["cross_product"]),
-                q("classic.perturbed", &c.perturbed, &["scale_add"]),
-            ]);
-        }
-        v
+            "classic.tangent_vertex" => c?.tangent_vertex,
+            "classic.tangent" => c?.tangent.fmt,
+            "classic.gradient" => c?.gradient,
+            "classic.gradient_filtered" => c?.gradient_filtered.fmt,
+            "classic.cross" => c?.cross.fmt,
+            "classic.perturbed" => c?.perturbed.fmt,
+            _ => return None,
+        })
+    }
+
+    /// Every `{ width, frac }` knob of the config with the format it resolved to. The
+    /// combine output is not a knob: it is the display's format.
+    pub fn format_keys(&self) -> Vec<FormatKey> {
+        KNOBS
+            .iter()
+            .filter_map(|k| {
+                let requantized = match k.kind {
+                    KnobKind::Requantized => true,
+                    KnobKind::Input => false,
+                    KnobKind::Count { .. } => return None,
+                };
+                Some(FormatKey {
+                    key: k.key,
+                    fmt: self.format_of(k.key)?,
+                    requantized,
+                })
+            })
+            .collect()
     }
 }
 
@@ -405,10 +398,91 @@ impl Resolved {
 pub struct FormatKey {
     pub key: &'static str,
     pub fmt: Format,
+    /// The datapath requantizes into it (else it is the format of input ports).
     pub requantized: bool,
-    /// The block kinds (`normalizer`) whose requantizations into `fmt` are this key's;
-    /// a block nested inside one counts. Empty for inputs.
-    pub blocks: &'static [&'static str],
+}
+
+// ---------------------------------------------------------------------------------------
+// The knobs: the config keys that size the hardware.
+
+/// The dot-product format's key; repeated squaring and the log/exp path requantize to it
+/// inside `specular_power` too.
+pub const DOT_FORMAT: &str = "dot.format";
+
+/// What kind of choice a knob is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KnobKind {
+    /// A `{ width, frac }` format the datapath requantizes into. Its requantizations carry
+    /// the key into the netlist (`Quantizer::key`), and so do tables that hold its values.
+    Requantized,
+    /// A `{ width, frac }` format of input ports; the ports carry the key
+    /// (`InputSource::keyed_input`).
+    Input,
+    /// A count: table address bits, Newton steps, weight or blend bits. `floor` is the
+    /// least it may be narrowed to; `widen` the step that buys accuracy (None: a bit step
+    /// like a format's).
+    Count { floor: i64, widen: Option<i64> },
+}
+
+/// One knob: a config key that sizes the hardware, the units that have it, and its kind.
+/// [`KNOBS`] is the one list `fit` narrows, `attribute` widens, and range measurement
+/// reads the netlist by.
+#[derive(Debug, Clone, Copy)]
+pub struct Knob {
+    pub key: &'static str,
+    pub kind: KnobKind,
+    pub units: &'static [Unit],
+}
+
+impl Knob {
+    pub fn is_format(&self) -> bool {
+        !matches!(self.kind, KnobKind::Count { .. })
+    }
+    pub fn applies(&self, unit: Unit) -> bool {
+        self.units.contains(&unit)
+    }
+}
+
+const ALL: &[Unit] = &[Unit::Phong, Unit::Proposed, Unit::Classic];
+const TEXTURED: &[Unit] = &[Unit::Proposed, Unit::Classic];
+const PROPOSED: &[Unit] = &[Unit::Proposed];
+const CLASSIC: &[Unit] = &[Unit::Classic];
+
+const fn knob(key: &'static str, kind: KnobKind, units: &'static [Unit]) -> Knob {
+    Knob { key, kind, units }
+}
+const fn count(floor: i64, widen: Option<i64>) -> KnobKind {
+    KnobKind::Count { floor, widen }
+}
+
+/// Every knob, in config-file order.
+pub const KNOBS: &[Knob] = &[
+    knob("interpolator.weight_bits", count(1, None), ALL),
+    knob("interpolator.vertex", KnobKind::Input, ALL),
+    knob("interpolator.output", KnobKind::Requantized, ALL),
+    knob("texture.texel", KnobKind::Input, PROPOSED),
+    knob("texture.blend_bits", count(1, None), TEXTURED),
+    knob("texture.filtered", KnobKind::Requantized, PROPOSED),
+    knob("normalizer.lut_bits", count(2, Some(2)), ALL),
+    knob("normalizer.newton_steps", count(0, Some(1)), ALL),
+    knob("normalizer.rsqrt", KnobKind::Requantized, ALL),
+    knob("normalizer.output", KnobKind::Requantized, ALL),
+    knob(DOT_FORMAT, KnobKind::Requantized, ALL),
+    knob("specular.lut_bits", count(1, Some(2)), ALL),
+    knob("specular.interp_bits", count(1, Some(2)), ALL),
+    knob("specular.log", KnobKind::Requantized, ALL),
+    knob("combine.coef", KnobKind::Input, ALL),
+    knob("classic.tangent_vertex", KnobKind::Input, CLASSIC),
+    knob("classic.tangent", KnobKind::Requantized, CLASSIC),
+    knob("classic.gradient", KnobKind::Input, CLASSIC),
+    knob("classic.gradient_filtered", KnobKind::Requantized, CLASSIC),
+    knob("classic.cross", KnobKind::Requantized, CLASSIC),
+    knob("classic.perturbed", KnobKind::Requantized, CLASSIC),
+];
+
+/// The knob of this key.
+pub fn knob_of(key: &str) -> Option<&'static Knob> {
+    KNOBS.iter().find(|k| k.key == key)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -575,15 +649,17 @@ impl Validator<'_> {
     fn quantizer(
         &self,
         d: &Defaults,
-        key: &str,
+        key: &'static str,
         spec: &FormatSpec,
         signed: bool,
     ) -> Result<Quantizer, ConfigError> {
+        debug_assert!(knob_of(key).is_some(), "{key} is in KNOBS");
         Ok(Quantizer::new(
             self.format(key, spec, signed)?,
             spec.quant.unwrap_or(d.quant),
             spec.overflow.unwrap_or(d.overflow),
-        ))
+        )
+        .keyed(key))
     }
 
     fn min_int_bits(&self, key: &str, f: Format, need: i32, why: &str) -> Result<(), ConfigError> {
@@ -640,7 +716,7 @@ impl Validator<'_> {
 
         let normalizer = self.normalizer(cfg, &interp)?;
 
-        let dot = self.quantizer(d, "dot.format", &cfg.dot.format, false)?;
+        let dot = self.quantizer(d, DOT_FORMAT, &cfg.dot.format, false)?;
         self.min_int_bits(
             "dot.format",
             dot.fmt,
@@ -655,7 +731,10 @@ impl Validator<'_> {
                 ));
             }
         }
-        let dot = Quantizer::new(dot.fmt, dot.quant, Overflow::Sat);
+        let dot = Quantizer {
+            overflow: Overflow::Sat,
+            ..dot
+        };
 
         let specular = if cfg.features.specular {
             let Some(s) = &cfg.specular else {
@@ -844,7 +923,8 @@ impl Validator<'_> {
                     exponent: Format::uint_for(k_max as u64),
                     lut_bits: 0,
                     interp_bits: 0,
-                    log: Quantizer::new(dot, d.quant, Overflow::Sat),
+                    // Repeated squaring requantizes each power to the dot format.
+                    log: Quantizer::new(dot, d.quant, Overflow::Sat).keyed(DOT_FORMAT),
                     log_tables: None,
                     exp_tables: None,
                 })

@@ -19,6 +19,11 @@ pub struct Quantizer {
     pub fmt: Format,
     pub quant: Quant,
     pub overflow: Overflow,
+    /// The config key this requantization's format comes from ([`crate::config::KNOBS`]),
+    /// carried into the netlist so exploration finds a key's nodes by name, never by
+    /// format. Not part of the hardware: the config hash skips it.
+    #[serde(skip)]
+    pub key: Option<&'static str>,
 }
 
 impl Quantizer {
@@ -27,6 +32,14 @@ impl Quantizer {
             fmt,
             quant,
             overflow,
+            key: None,
+        }
+    }
+    /// The same requantization, attributed to config key `key`.
+    pub fn keyed(self, key: &'static str) -> Self {
+        Quantizer {
+            key: Some(key),
+            ..self
         }
     }
 }
@@ -57,6 +70,9 @@ pub struct Table {
     pub addr_bits: u32,
     pub fmt: Format,
     pub values: Vec<i128>,
+    /// The config key whose values the table holds (the rsqrt seed holds
+    /// `normalizer.rsqrt`'s), as for [`Quantizer::key`].
+    pub key: Option<&'static str>,
 }
 
 impl Table {
@@ -80,6 +96,7 @@ impl Table {
             addr_bits,
             fmt: Format::unsigned(width, frac),
             values,
+            key: None,
         }
     }
     pub fn bits(&self) -> u64 {
@@ -92,6 +109,15 @@ impl Table {
 pub trait InputSource {
     type Sig: Clone;
     fn input(&mut self, name: std::fmt::Arguments, fmt: Format) -> Self::Sig;
+    /// An input whose format is the config key `key`'s; only the netlist records the key.
+    fn keyed_input(
+        &mut self,
+        name: std::fmt::Arguments,
+        fmt: Format,
+        _key: &'static str,
+    ) -> Self::Sig {
+        self.input(name, fmt)
+    }
 }
 
 /// The operations a datapath is written in.

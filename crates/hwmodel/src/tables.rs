@@ -11,6 +11,7 @@ fn from_raw(name: &str, addr_bits: u32, frac: i32, values: Vec<i128>) -> Table {
         addr_bits,
         fmt: Format::unsigned(bits_for(max as u64), frac),
         values,
+        key: None,
     }
 }
 
@@ -26,13 +27,18 @@ fn quantized(f: impl Fn(f64) -> f64, n: u64, frac: i32, q: Quant) -> Vec<i128> {
 pub fn rsqrt_seed(lut_bits: u32, rsqrt: Quantizer) -> Table {
     let n = 1u64 << lut_bits;
     let quarter = n / 4;
-    Table::from_fn("rsqrt_seed", lut_bits, rsqrt.fmt.frac(), rsqrt.quant, |a| {
+    let seed = Table::from_fn("rsqrt_seed", lut_bits, rsqrt.fmt.frac(), rsqrt.quant, |a| {
         if a < quarter {
             2.0
         } else {
             1.0 / ((a as f64 + 0.5) / n as f64).sqrt()
         }
-    })
+    });
+    // The seed is an rsqrt value: its range is the rsqrt key's too.
+    Table {
+        key: rsqrt.key,
+        ..seed
+    }
 }
 
 /// Piecewise-linear rsqrt on [0.25, 1): `y = base[a] - drop[a] · d`, d in [0, 1) the bits
@@ -57,7 +63,10 @@ pub fn rsqrt_linear(lut_bits: u32, rsqrt: Quantizer) -> (Table, Table) {
         })
         .collect();
     (
-        from_raw("rsqrt_base", lut_bits, rsqrt.fmt.frac(), base),
+        Table {
+            key: rsqrt.key,
+            ..from_raw("rsqrt_base", lut_bits, rsqrt.fmt.frac(), base)
+        },
         from_raw("rsqrt_drop", lut_bits, rsqrt.fmt.frac(), drop),
     )
 }

@@ -76,14 +76,14 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 const RGB: [&str; 3] = ["r", "g", "b"];
 const CORNERS: [&str; 4] = ["00", "10", "01", "11"];
 
-fn tri<S: InputSource>(src: &mut S, name: &str, fmt: Format) -> Tri<S::Sig> {
+fn tri<S: InputSource>(src: &mut S, name: &str, fmt: Format, key: &'static str) -> Tri<S::Sig> {
     std::array::from_fn(|v| {
-        std::array::from_fn(|c| src.input(format_args!("{name}{v}_{}", AXES[c]), fmt))
+        std::array::from_fn(|c| src.keyed_input(format_args!("{name}{v}_{}", AXES[c]), fmt, key))
     })
 }
 
-fn rgb<S: InputSource>(src: &mut S, name: &str, fmt: Format) -> [S::Sig; 3] {
-    std::array::from_fn(|c| src.input(format_args!("{name}_{}", RGB[c]), fmt))
+fn rgb<S: InputSource>(src: &mut S, name: &str, fmt: Format, key: &'static str) -> [S::Sig; 3] {
+    std::array::from_fn(|c| src.keyed_input(format_args!("{name}_{}", RGB[c]), fmt, key))
 }
 
 fn fetch<S: InputSource, const C: usize>(
@@ -91,7 +91,7 @@ fn fetch<S: InputSource, const C: usize>(
     prefix: &str,
     comps: [&str; C],
     filter: Filter,
-    texel: Format,
+    texel: (Format, &'static str),
     blend: Format,
 ) -> Fetch<S::Sig, C> {
     let (levels, corners) = match filter {
@@ -104,9 +104,10 @@ fn fetch<S: InputSource, const C: usize>(
             let texels = (0..corners)
                 .map(|t| {
                     std::array::from_fn(|c| {
-                        src.input(
+                        src.keyed_input(
                             format_args!("{prefix}{l}_{}_{}", CORNERS[t], comps[c]),
-                            texel,
+                            texel.0,
+                            texel.1,
                         )
                     })
                 })
@@ -135,13 +136,20 @@ pub fn read_inputs<S: InputSource>(
     let ip = &cfg.interp;
     let w1 = src.input(format_args!("w1"), ip.weight);
     let w2 = src.input(format_args!("w2"), ip.weight);
-    let n = tri(src, "n", ip.vertex);
-    let l = tri(src, "l", ip.vertex);
-    let h = cfg.specular.as_ref().map(|_| tri(src, "h", ip.vertex));
+    let vertex = "interpolator.vertex";
+    let n = tri(src, "n", ip.vertex, vertex);
+    let l = tri(src, "l", ip.vertex, vertex);
+    let h = cfg
+        .specular
+        .as_ref()
+        .map(|_| tri(src, "h", ip.vertex, vertex));
     let coef = cfg.combine.coef;
-    let ka = rgb(src, "ka", coef);
-    let kd = rgb(src, "kd", coef);
-    let ks = cfg.specular.as_ref().map(|_| rgb(src, "ks", coef));
+    let ka = rgb(src, "ka", coef, "combine.coef");
+    let kd = rgb(src, "kd", coef, "combine.coef");
+    let ks = cfg
+        .specular
+        .as_ref()
+        .map(|_| rgb(src, "ks", coef, "combine.coef"));
     let exponent = cfg
         .specular
         .as_ref()
@@ -151,21 +159,28 @@ pub fn read_inputs<S: InputSource>(
         let bump = src.input(format_args!("bump"), Format::bool());
         (
             Some(bump),
-            Some(fetch(src, "t", AXES, tex.filter, tex.texel, tex.blend)),
+            Some(fetch(
+                src,
+                "t",
+                AXES,
+                tex.filter,
+                (tex.texel, "texture.texel"),
+                tex.blend,
+            )),
         )
     } else {
         (None, None)
     };
     let (pu, pv, gradient) = match (unit, &cfg.classic) {
         (Unit::Classic, Some(c)) => (
-            Some(tri(src, "pu", c.tangent_vertex)),
-            Some(tri(src, "pv", c.tangent_vertex)),
+            Some(tri(src, "pu", c.tangent_vertex, "classic.tangent_vertex")),
+            Some(tri(src, "pv", c.tangent_vertex, "classic.tangent_vertex")),
             Some(fetch(
                 src,
                 "g",
                 ["u", "v"],
                 tex.filter,
-                c.gradient,
+                (c.gradient, "classic.gradient"),
                 tex.blend,
             )),
         ),

@@ -81,6 +81,9 @@ pub struct Node {
     /// Index into `Netlist::blocks`.
     pub block: usize,
     pub label: Option<String>,
+    /// The config knob whose format this node is ([`hwmodel::config::KNOBS`]): set on
+    /// requantizations, tables and input ports that carry one.
+    pub key: Option<&'static str>,
 }
 
 /// A block instance: `kind` is the block's name (`normalizer`), `name` its instance name
@@ -218,6 +221,7 @@ impl Trace {
             fmt,
             block,
             label: None,
+            key: None,
         });
         TraceSig {
             id: self.net.nodes.len() - 1,
@@ -232,6 +236,16 @@ impl InputSource for Trace {
         let idx = self.net.inputs.len();
         self.net.inputs.push((name.to_string(), fmt));
         self.push(Op::Input(idx), Ok(fmt))
+    }
+    fn keyed_input(
+        &mut self,
+        name: std::fmt::Arguments,
+        fmt: Format,
+        key: &'static str,
+    ) -> TraceSig {
+        let s = self.input(name, fmt);
+        self.net.nodes[s.id].key = Some(key);
+        s
     }
 }
 
@@ -258,7 +272,9 @@ impl Datapath for Trace {
         self.push(Op::Neg(a.id), Format::of_negation(a.fmt))
     }
     fn requant(&mut self, a: &TraceSig, to: Quantizer) -> TraceSig {
-        self.push(Op::Requant(a.id, to), Ok(to.fmt))
+        let s = self.push(Op::Requant(a.id, to), Ok(to.fmt));
+        self.net.nodes[s.id].key = to.key;
+        s
     }
     fn scale(&mut self, a: &TraceSig, k: i32) -> TraceSig {
         self.push(Op::Scale(a.id), a.fmt.scaled(k))
@@ -295,7 +311,9 @@ impl Datapath for Trace {
                 self.net.tables.len() - 1
             }
         };
-        self.push(Op::Lut(addr.id, idx), Ok(table.fmt))
+        let s = self.push(Op::Lut(addr.id, idx), Ok(table.fmt));
+        self.net.nodes[s.id].key = table.key;
+        s
     }
     fn port(&mut self, s: TraceSig, name: std::fmt::Arguments) -> TraceSig {
         let block = *self.scope.last().expect("root scope");

@@ -31,7 +31,11 @@ pub fn specular_power<D: Datapath>(
 }
 
 fn squaring<D: Datapath>(d: &mut D, x: &D::Sig, k: &D::Sig, p: &SpecularParams) -> D::Sig {
-    let q = Quantizer::new(d.fmt(x), p.log.quant, p.log.overflow);
+    // p.log is the dot format for squaring (config key dot.format).
+    let q = Quantizer {
+        fmt: d.fmt(x),
+        ..p.log
+    };
     let k_max = p.max_exponent.trailing_zeros();
     let mut powers = vec![x.clone()];
     for j in 1..=k_max {
@@ -88,7 +92,7 @@ fn piecewise_linear<D: Datapath>(d: &mut D, x: &D::Sig, p: Pwl, q: Quantizer) ->
 fn logexp<D: Datapath>(d: &mut D, x: &D::Sig, n: &D::Sig, p: &SpecularParams) -> D::Sig {
     let fx = d.fmt(x);
     let w = fx.width();
-    let q_dot = Quantizer::new(fx, p.log.quant, p.log.overflow);
+    let q_dot = Quantizer::new(fx, p.log.quant, p.log.overflow).keyed(crate::config::DOT_FORMAT);
     // x = xn · 2^-z with xn's leading one at bit w-1: log2 x = (w-1-F) - z + log2(1 + f).
     let z = d.lzc(x);
     let xn = d.shl(x, &z);
