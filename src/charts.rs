@@ -72,8 +72,9 @@ fn block_chart(run: &AreaRun) -> Result<String> {
             let mut chart = ChartBuilder::on(&root)
                 .caption(
                     format!(
-                        "GE per block, config `{}` (Yosys, lib/bumpmux_ge.lib)",
-                        run.cfg.name
+                        "GE per block, config `{}` (Yosys, {})",
+                        run.cfg.name,
+                        run.liberty.label()
                     ),
                     ("sans-serif", 20),
                 )

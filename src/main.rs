@@ -38,6 +38,11 @@ struct Cli {
     /// them (each output directory's .bumpmux-files lists what bumpmux wrote there).
     #[arg(long, global = true)]
     force: bool,
+    /// Synthesize against this Liberty cell library instead of the built-in one
+    /// (lib/bumpmux_ge.lib); also $BUMPMUX_LIBERTY. It needs an inverter, a 2-input NAND
+    /// (whose area is the GE unit of every report) and a rising-edge D flip-flop.
+    #[arg(long, global = true, value_name = "FILE")]
+    liberty: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -566,11 +571,15 @@ fn cmd_vectors(
 fn main() {
     let cli = Cli::parse();
     hwmodel::outfile::set_force(cli.force);
-    let setup = explore::Setup {
-        limits: config::Limits {
-            allow_large: cli.allow_large,
-        },
-        ..explore::Setup::new()
+    let limits = config::Limits {
+        allow_large: cli.allow_large,
+    };
+    let setup = match explore::Setup::new(limits, cli.liberty.as_deref()) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(1);
+        }
     };
     let load = |p: &Path| explore::load(p, setup.limits);
     // Ctrl-C or SIGTERM: delete the files still being written, so nothing half-written

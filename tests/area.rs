@@ -27,7 +27,7 @@ fn synthesize(name: &str) -> (hwmodel::Resolved, Vec<area::UnitArea>) {
         .collect();
     let refs: Vec<_> = built.iter().collect();
     let work = tempfile::tempdir().unwrap();
-    let a = area::units_area(&refs, &rtlgen::synth::default_liberty(), work.path()).unwrap();
+    let a = area::units_area(&refs, &rtlgen::liberty::built_in().unwrap(), work.path()).unwrap();
     (cfg, a)
 }
 
@@ -163,7 +163,7 @@ fn stitched_timing_matches_flattened_synthesis() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let base = std::fs::read_to_string(root.join("configs/minimal.toml")).unwrap();
     let work = tempfile::tempdir().unwrap();
-    let lib = rtlgen::synth::default_liberty();
+    let lib = rtlgen::liberty::built_in().unwrap();
     for (tag, clock) in [("flat", None), ("piped", Some(1500u32))] {
         let text = match clock {
             Some(c) => base.replace("# clock_ps = 3500", &format!("clock_ps = {c}")),
@@ -217,7 +217,8 @@ fn a_block_without_logic_has_zero_area() {
     let cfg = config::parse(&text, "nearest", "nearest").unwrap();
     let u = rtlgen::flow::build(&cfg, Unit::Proposed).unwrap();
     let work = tempfile::tempdir().unwrap();
-    let a = &area::units_area(&[&u], &rtlgen::synth::default_liberty(), work.path()).unwrap()[0];
+    let a =
+        &area::units_area(&[&u], &rtlgen::liberty::built_in().unwrap(), work.path()).unwrap()[0];
     let tf = a
         .blocks
         .iter()
@@ -226,4 +227,113 @@ fn a_block_without_logic_has_zero_area() {
     assert_eq!(tf.cost.cells, 0);
     assert_eq!(tf.cost.area_ge, 0.0);
     assert!(a.area_ge > 0.0 && a.delay_ps > 0.0);
+}
+
+/// The built-in library with other cell names and areas in µm² (NanGate-45 X1: GE ×
+/// 0.798), as a foundry library would give them.
+fn user_library(dir: &std::path::Path, drop_flip_flops: bool) -> std::path::PathBuf {
+    let mut t = rtlgen::liberty::BUILT_IN_TEXT.replace("library (bumpmux_ge)", "library (user45)");
+    for cell in [
+        "INV", "BUF", "NAND2", "NAND3", "NOR2", "NOR3", "AND2", "OR2", "XOR2", "XNOR2", "AOI21",
+        "OAI21", "MUX2", "DFF", "DFFR",
+    ] {
+        t = t.replace(&format!("cell ({cell})"), &format!("cell (U_{cell}_X1)"));
+    }
+    let mut out = String::new();
+    for line in t.lines() {
+        match line
+            .trim()
+            .strip_prefix("area : ")
+            .and_then(|a| a.strip_suffix(';'))
+        {
+            Some(a) => {
+                let um2 = a.parse::<f64>().unwrap() * 0.798;
+                out += &format!("    area : {um2:.4};\n");
+            }
+            None => out += &format!("{line}\n"),
+        }
+    }
+    if drop_flip_flops {
+        out = out.replace("ff (IQ, IQN)", "statetable (IQ, IQN)");
+    }
+    let p = dir.join(if drop_flip_flops {
+        "noff.lib"
+    } else {
+        "user45.lib"
+    });
+    std::fs::write(&p, out).unwrap();
+    p
+}
+
+fn area_csv(args: &[&str], env: Option<(&str, &std::path::Path)>) -> std::process::Output {
+    let work = tempfile::tempdir().unwrap();
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "area", "minimal", "--units", "phong", "--format", "json", "--work",
+        ])
+        .arg(work.path())
+        .args(args)
+        .env_remove("BUMPMUX_LIBERTY");
+    if let Some((k, v)) = env {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+fn total_ge(out: &std::process::Output) -> f64 {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    j["units"][0]["area_ge"].as_f64().unwrap()
+}
+
+/// A user's library in µm² gives the same GE as the built-in one in GE, within ABC's
+/// mapping noise (its cells are renamed, so ABC's tie-breaks differ): areas are divided
+/// by the library's own 2-input NAND. Without that the unit would read 20% smaller.
+#[test]
+fn a_user_liberty_library_reports_in_its_own_gate_equivalents() {
+    if !yosys_here() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let lib = user_library(dir.path(), false);
+    let built_in = total_ge(&area_csv(&[], None));
+    let flag = area_csv(&["--liberty", lib.to_str().unwrap()], None);
+    let user = total_ge(&flag);
+    let j: serde_json::Value = serde_json::from_slice(&flag.stdout).unwrap();
+    assert_eq!(j["library"], lib.display().to_string());
+    assert!(
+        (user / built_in - 1.0).abs() < 0.05,
+        "built-in {built_in:.0} GE, user library {user:.0} GE"
+    );
+    // The environment variable is the same choice.
+    let env = total_ge(&area_csv(&[], Some(("BUMPMUX_LIBERTY", &lib))));
+    assert_eq!(env, user);
+}
+
+/// A library missing a cell the flow needs is refused before synthesis, naming the
+/// file and the cell; so is a file that is not there.
+#[test]
+fn a_library_missing_a_needed_cell_is_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let lib = user_library(dir.path(), true);
+    let out = area_csv(&["--liberty", lib.to_str().unwrap()], None);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("noff.lib") && err.contains("D flip-flop"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    let missing = dir.path().join("absent.lib");
+    let out = area_csv(&["--liberty", missing.to_str().unwrap()], None);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("cannot read cell library") && err.contains("absent.lib"),
+        "{err}"
+    );
 }

@@ -49,13 +49,14 @@ fn gate_level(cfg: &Resolved, icarus: u64, verilator: u64) {
     let work = tempfile::tempdir().unwrap();
     let built: Vec<_> = Unit::ALL.iter().map(|&u| build(cfg, u).unwrap()).collect();
     let refs: Vec<_> = built.iter().collect();
-    let lib = synth::default_liberty();
+    let lib = rtlgen::liberty::built_in().unwrap();
     let areas = area::units_area(&refs, &lib, &work.path().join("synth")).unwrap();
     let sims = [
         (Simulator::Icarus, icarus),
         (Simulator::Verilator, verilator),
     ];
-    let checks = gates::verify_gate_level(cfg, &built, &areas, &sims, 23, work.path()).unwrap();
+    let checks =
+        gates::verify_gate_level(&lib, cfg, &built, &areas, &sims, 23, work.path()).unwrap();
     assert_eq!(checks.len(), 6, "three units in two simulators");
     for c in checks {
         assert_eq!(
@@ -144,7 +145,7 @@ fn inject_bug(netlist: &str) -> String {
 /// changed must be told apart.
 fn prove(cfg: &str, kind: &str, limit_s: u64) {
     let work = tempfile::tempdir().unwrap();
-    let lib = synth::default_liberty();
+    let lib = rtlgen::liberty::built_in().unwrap();
     let u = build(&load(cfg), Unit::Proposed).unwrap();
     let module = format!("proposed_{kind}");
     let files = synth::closure(&u.rtl, &module);

@@ -55,7 +55,7 @@ pub struct AreaRun {
     pub head: Option<Headline>,
     pub yosys: String,
     /// The cell library it was mapped to.
-    pub liberty: PathBuf,
+    pub liberty: rtlgen::liberty::Liberty,
     pub seconds: f64,
 }
 
@@ -103,12 +103,18 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
     };
     let _ = writeln!(
         o,
-        "Synthesized per block with {} to `lib/bumpmux_ge.lib` (NanGate-45 relative areas in NAND2 gate\n\
-         equivalents, GE){time}. **From Yosys:** cells, GE, depth (`ltp -noff`, cells on the longest path)\n\
+        "Synthesized per block with {} to `{}` ({}){time}. **From Yosys:** cells, GE, depth (`ltp -noff`, cells on the longest path)\n\
          and delay (ABC `stime`, from the library's scalar delays); transistors from `stat -tech cmos` on\n\
          generic gates (flip-flops not counted). **From the analytic model** (`rtlgen::analytic`, formulas in\n\
          its comments): the `model GE` column, and the pipeline registers at {:.2} GE a bit.\n",
         run.yosys,
+        run.liberty.label(),
+        if run.liberty.built_in {
+            "NanGate-45 relative areas in NAND2 gate\n\
+             equivalents, GE".to_string()
+        } else {
+            format!("areas in gate equivalents of its {}-unit NAND2", run.liberty.nand2_area)
+        },
         area::DFF_GE
     );
     for a in areas {
@@ -269,7 +275,7 @@ fn csv(run: &AreaRun) -> String {
 fn json(run: &AreaRun) -> Result<String> {
     let v = serde_json::json!({
         "config": run.cfg.name, "config_hash": run.cfg.hash(), "yosys": run.yosys,
-        "library": "lib/bumpmux_ge.lib", "units": run.areas, "headline": run.head,
+        "library": run.liberty.label(), "units": run.areas, "headline": run.head,
         "synthesis_seconds": run.seconds,
     });
     Ok(serde_json::to_string_pretty(&v)? + "\n")
@@ -278,7 +284,13 @@ fn json(run: &AreaRun) -> Result<String> {
 /// Vectors through every unit's gate-level netlist, in each simulator (seed 1).
 pub fn gate_level(run: &AreaRun, sims: &[(Simulator, u64)], work: &Path) -> Result<Vec<GateCheck>> {
     Ok(gates::verify_gate_level(
-        &run.cfg, &run.built, &run.areas, sims, 1, work,
+        &run.liberty,
+        &run.cfg,
+        &run.built,
+        &run.areas,
+        sims,
+        1,
+        work,
     )?)
 }
 

@@ -27,17 +27,24 @@ use std::path::Path;
 #[derive(Debug, Clone)]
 pub struct Setup {
     pub limits: Limits,
-    /// The Liberty file Yosys maps to and gate-level simulation models.
-    pub liberty: std::path::PathBuf,
+    /// The cell library Yosys maps to and gate-level simulation models.
+    pub liberty: rtlgen::liberty::Liberty,
 }
 
+/// The environment variable naming a Liberty file, as `--liberty` does.
+pub const LIBERTY_ENV: &str = "BUMPMUX_LIBERTY";
+
 impl Setup {
-    /// The defaults: size bounds on, the built-in cell library.
-    pub fn new() -> Setup {
-        Setup {
-            limits: Limits::default(),
-            liberty: rtlgen::synth::default_liberty(),
-        }
+    /// Size bounds on, and the cell library `liberty` names, else `$BUMPMUX_LIBERTY`,
+    /// else the built-in one. A user's library is checked for the cells the flow needs
+    /// now, before any synthesis starts.
+    pub fn new(limits: Limits, liberty: Option<&Path>) -> Result<Setup> {
+        let env = std::env::var_os(LIBERTY_ENV).filter(|v| !v.is_empty());
+        let liberty = match liberty.or(env.as_deref().map(Path::new)) {
+            Some(p) => rtlgen::liberty::read(p)?,
+            None => rtlgen::liberty::built_in()?,
+        };
+        Ok(Setup { limits, liberty })
     }
     /// Parse a config's text with these limits.
     pub fn parse(&self, text: &str, path: &str, name: &str) -> Result<Resolved> {
@@ -46,12 +53,6 @@ impl Setup {
     /// Load a scene file with these limits.
     pub fn scene(&self, path: &Path) -> Result<scene::Scene> {
         Ok(scene::format::load_with(path, self.limits.allow_large)?)
-    }
-}
-
-impl Default for Setup {
-    fn default() -> Self {
-        Setup::new()
     }
 }
 

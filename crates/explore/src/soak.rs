@@ -277,6 +277,7 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
                 let lib = &o.setup.liberty;
                 let areas = rtlgen::area::units_area(&[&u], lib, &w.join("synth"))?;
                 let checks = rtlgen::gates::verify_gate_level(
+                    lib,
                     &cfg,
                     std::slice::from_ref(&u),
                     &areas,

@@ -88,7 +88,7 @@ pub enum AreaError {
 /// area and time it.
 pub fn units_area(
     units: &[&UnitRtl],
-    liberty: &Path,
+    liberty: &crate::liberty::Liberty,
     work: &Path,
 ) -> Result<Vec<UnitArea>, AreaError> {
     // Distinct bodies across all units, each synthesized once.
@@ -122,7 +122,7 @@ pub fn units_area(
     for (k, r) in std::mem::take(&mut done) {
         costs.insert(k, r?);
     }
-    let cells = timing::library(liberty)?;
+    let cells = timing::library(&liberty.path)?;
     let mut out = Vec::new();
     for u in units {
         let rtl = &u.rtl;
@@ -194,6 +194,10 @@ pub fn units_area(
 
 /// The whole unit synthesized flattened (one Yosys run, ABC across block boundaries):
 /// the cross-check of [`units_area`]'s stitched timing.
-pub fn flat_synthesis(u: &UnitRtl, liberty: &Path, work: &Path) -> Result<ModuleCost, SynthError> {
+pub fn flat_synthesis(
+    u: &UnitRtl,
+    liberty: &crate::liberty::Liberty,
+    work: &Path,
+) -> Result<ModuleCost, SynthError> {
     synth::synthesize(&u.rtl.files, &u.rtl.top, liberty, work)
 }

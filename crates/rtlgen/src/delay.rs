@@ -469,7 +469,7 @@ impl Measured {
 pub fn measure(
     cases: &[Case],
     cfg: &hwmodel::Resolved,
-    liberty: &std::path::Path,
+    liberty: &crate::liberty::Liberty,
     work: &std::path::Path,
 ) -> Result<Vec<Measured>, crate::synth::SynthError> {
     let queue = std::sync::Mutex::new((0..cases.len()).collect::<Vec<_>>());

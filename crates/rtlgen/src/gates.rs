@@ -226,6 +226,7 @@ pub struct GateCheck {
 /// Run the extremes plus `count` random vectors (stream `seed`) through every unit's
 /// gate-level netlist (mapped blocks, RTL top) in each simulator of `sims`.
 pub fn verify_gate_level(
+    liberty: &crate::liberty::Liberty,
     cfg: &hwmodel::Resolved,
     built: &[crate::flow::UnitRtl],
     areas: &[UnitArea],
@@ -233,7 +234,7 @@ pub fn verify_gate_level(
     seed: u64,
     work: &Path,
 ) -> Result<Vec<GateCheck>, GateError> {
-    let cells = cell_models(&crate::synth::default_liberty())?;
+    let cells = cell_models(&liberty.path)?;
     let mut out = Vec::new();
     for (u, a) in built.iter().zip(areas) {
         let rtl = gate_level_rtl(&u.rtl, a, &cells)?;
@@ -293,7 +294,7 @@ pub fn equivalence(
     rtl_files: &[RtlFile],
     module: &str,
     netlist: &str,
-    liberty: &Path,
+    liberty: &crate::liberty::Liberty,
     dir: &Path,
     limit: std::time::Duration,
 ) -> Result<Equivalence, GateError> {
@@ -316,8 +317,8 @@ pub fn equivalence(
             .as_bytes(),
     )
     .map_err(io(&gate))?;
-    let lib = std::fs::canonicalize(liberty)
-        .map_err(io(liberty))?
+    let lib = std::fs::canonicalize(&liberty.path)
+        .map_err(io(&liberty.path))?
         .display()
         .to_string();
     let names: Vec<String> = rtl_files

@@ -11,6 +11,7 @@ pub mod delay;
 pub mod flow;
 pub mod gates;
 pub mod ir;
+pub mod liberty;
 pub mod lower;
 pub mod pipeline;
 pub mod rtl;

@@ -1,4 +1,5 @@
-//! Yosys synthesis of emitted modules to the shipped cell library (`lib/bumpmux_ge.lib`),
+//! Yosys synthesis of emitted modules to a cell library (the built-in `lib/bumpmux_ge.lib`
+//! or a user's, see [`crate::liberty`]),
 //! one distinct module body at a time, so that block areas are exact and the difference
 //! between two units is exactly the blocks that differ.
 //!
@@ -8,14 +9,10 @@
 //! on a normalizer), `stat -liberty` for cells and area, ABC's `stime` for the critical
 //! path, and `ltp -noff` for logic depth.
 
+use crate::liberty::Liberty;
 use crate::tools::{self, Tool, ToolError};
 use crate::verilog::{Rtl, RtlFile};
-use std::path::{Path, PathBuf};
-
-/// The library's path in the repository.
-pub fn default_liberty() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../lib/bumpmux_ge.lib")
-}
+use std::path::Path;
 
 const ABC_SCRIPT: &str = "strash\ndc2\n&get -n\n&dch -f\n&nf\n&put\ntopo\nstime -p\nprint_stats\n";
 /// Generic-gate mapping for the transistor estimate, also without `&fraig -x`.
@@ -25,7 +22,8 @@ const ABC_GENERIC: &str = "strash\ndc2\nmap\n";
 pub struct ModuleCost {
     pub module: String,
     pub cells: u64,
-    /// Area in NAND2 gate equivalents, from `stat -liberty`.
+    /// Area in NAND2 gate equivalents: `stat -liberty`'s chip area over the library's
+    /// 2-input NAND area.
     pub area_ge: f64,
     /// `stat -tech cmos` on generic gates; flip-flops are not counted.
     pub transistors: u64,
@@ -44,6 +42,8 @@ pub struct ModuleCost {
 pub enum SynthError {
     #[error(transparent)]
     Tool(#[from] ToolError),
+    #[error(transparent)]
+    Liberty(#[from] crate::liberty::LibertyError),
     #[error("cannot write `{path}`")]
     Io {
         path: String,
@@ -68,7 +68,7 @@ fn number_after<'a>(text: &'a str, key: &str) -> Option<&'a str> {
 pub fn synthesize(
     files: &[RtlFile],
     top: &str,
-    liberty: &Path,
+    liberty: &Liberty,
     dir: &Path,
 ) -> Result<ModuleCost, SynthError> {
     let yosys = tools::find(Tool::Yosys)?;
@@ -85,8 +85,8 @@ pub fn synthesize(
     hwmodel::outfile::write_atomic(&abc, ABC_SCRIPT.as_bytes()).map_err(io(&abc))?;
     let gen = dir.join("generic.abc");
     hwmodel::outfile::write_atomic(&gen, ABC_GENERIC.as_bytes()).map_err(io(&gen))?;
-    let lib = std::fs::canonicalize(liberty)
-        .map_err(io(liberty))?
+    let lib = std::fs::canonicalize(&liberty.path)
+        .map_err(io(&liberty.path))?
         .display()
         .to_string();
     let names: Vec<String> = paths
@@ -147,11 +147,13 @@ pub fn synthesize(
     // A module that is only wiring (a nearest-texel filter) maps to no cell, and Yosys
     // then prints no chip area.
     let area_ge: f64 = match number_after(&area, "Chip area for module") {
-        Some(s) => s
-            .rsplit(':')
-            .next()
-            .and_then(|s| s.trim().parse().ok())
-            .ok_or_else(|| parse("a chip area"))?,
+        Some(s) => {
+            s.rsplit(':')
+                .next()
+                .and_then(|s| s.trim().parse::<f64>().ok())
+                .ok_or_else(|| parse("a chip area"))?
+                / liberty.nand2_area
+        }
         None if cells == 0 => 0.0,
         None => return Err(parse("a chip area")),
     };
@@ -164,7 +166,7 @@ pub fn synthesize(
         .filter_map(|l| {
             let w: Vec<&str> = l.split_whitespace().collect();
             match w.as_slice() {
-                [name, n] if name.starts_with("DFF") => n.parse::<u64>().ok(),
+                [name, n] if liberty.flip_flops.iter().any(|f| f == name) => n.parse::<u64>().ok(),
                 _ => None,
             }
         })

@@ -35,7 +35,7 @@ fn delay_model_stays_calibrated() {
         .collect();
     assert!(cases.len() >= 20);
     let work = tempfile::tempdir().unwrap();
-    let lib = rtlgen::synth::default_liberty();
+    let lib = rtlgen::liberty::built_in().unwrap();
     let ops = delay::measure(&cases, &cfg, &lib, &work.path().join("ops")).unwrap();
     let mut bad = Vec::new();
     for m in &ops {
