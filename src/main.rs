@@ -35,7 +35,9 @@ struct Cli {
     #[arg(long, global = true)]
     allow_large: bool,
     /// Overwrite files that bumpmux did not write, or that were edited since it wrote
-    /// them (each output directory's .bumpmux-files lists what bumpmux wrote there).
+    /// them (each output directory's .bumpmux-files lists what bumpmux wrote there):
+    /// the files at this command's output paths (--out, --work, --report, --json, and a
+    /// report's charts beside it) are taken over first.
     #[arg(long, global = true)]
     force: bool,
     /// Synthesize against this Liberty cell library instead of the built-in one
@@ -570,7 +572,14 @@ fn cmd_vectors(
 
 fn main() {
     let cli = Cli::parse();
-    hwmodel::outfile::set_force(cli.force);
+    if cli.force {
+        for p in output_paths(&cli.cmd) {
+            if let Err(e) = hwmodel::outfile::adopt(&p) {
+                eprintln!("error: --force: taking over {}: {e}", p.display());
+                std::process::exit(1);
+            }
+        }
+    }
     let limits = config::Limits {
         allow_large: cli.allow_large,
     };
@@ -605,13 +614,7 @@ fn main() {
             units,
             gain,
         } => load(config).and_then(|cfg| {
-            let name = scene
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let out = out
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("out/render").join(name));
+            let out = render_out(scene, out);
             let o = render::RenderOpts {
                 out: &out,
                 units: units.clone(),
@@ -958,6 +961,36 @@ fn main() {
     if let Err(e) = r {
         eprintln!("error: {e:#}");
         std::process::exit(1);
+    }
+}
+
+/// `render`'s output directory: `--out`, else out/render/<scene>.
+fn render_out(scene: &Path, out: &Option<PathBuf>) -> PathBuf {
+    out.clone()
+        .unwrap_or_else(|| PathBuf::from("out/render").join(scene.file_stem().unwrap_or_default()))
+}
+
+/// Where a command writes: what `--force` takes over.
+fn output_paths(cmd: &Cmd) -> Vec<PathBuf> {
+    let some = |p: &Option<PathBuf>| p.iter().cloned().collect::<Vec<_>>();
+    match cmd {
+        Cmd::Vectors { out, .. } | Cmd::Gen { out, .. } | Cmd::SweepMerge { out, .. } => {
+            vec![out.clone()]
+        }
+        Cmd::ReliabilityReport { out, .. } | Cmd::TradeoffReport { out, .. } => vec![out.clone()],
+        Cmd::Sweep { out, .. } => vec![out.clone()],
+        Cmd::Verify { work, .. } | Cmd::Equiv { work, .. } => vec![work.clone()],
+        Cmd::Render { out, scene, .. } => vec![render_out(scene, out)],
+        Cmd::Area { work, report, .. } => [vec![work.clone()], some(report)].concat(),
+        Cmd::Soak { work, json, .. } => [vec![work.clone()], some(json)].concat(),
+        Cmd::Attribute { out, .. } => some(out),
+        Cmd::Fit {
+            work, out, json, ..
+        } => [vec![work.clone(), out.clone()], some(json)].concat(),
+        Cmd::Clocks { out, work, .. } | Cmd::DelayCalibration { out, work, .. } => {
+            [vec![work.clone()], some(out)].concat()
+        }
+        Cmd::Bench { .. } | Cmd::CheckConfig { .. } => Vec::new(),
     }
 }
 

@@ -6,14 +6,13 @@
 //! - Each directory keeps a manifest, `.bumpmux-files`, of the files bumpmux wrote there
 //!   with the SHA-256 of their contents. An existing file is replaced only if the manifest
 //!   lists it with its current contents: a file bumpmux did not write, or one edited since,
-//!   is refused unless [`set_force`] (the CLI's `--force`) is on.
+//!   is refused unless it is first taken over with [`adopt`] (the CLI's `--force`).
 
 use sha2::{Digest, Sha256};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
 /// The manifest's name in each directory bumpmux writes to.
@@ -22,15 +21,49 @@ pub const MANIFEST: &str = ".bumpmux-files";
 /// directory (the shards of a sweep) do not lose each other's entries.
 pub const MANIFEST_LOCK_FILE: &str = ".bumpmux-files.lock";
 
-static FORCE: AtomicBool = AtomicBool::new(false);
 /// Temporary files being written now.
 static LIVE: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
 /// Serializes manifest updates between threads.
 static MANIFEST_LOCK: Mutex<()> = Mutex::new(());
 
-/// Allow overwriting files bumpmux did not write (`--force`).
-pub fn set_force(on: bool) {
-    FORCE.store(on, Ordering::Relaxed);
+/// Take over the files at `target`, so bumpmux may replace them (the CLI's `--force`
+/// on a command's output paths): each is listed in its directory's manifest with its
+/// current contents. A directory is taken over with everything under it; a file with
+/// the siblings that share its stem (a report's charts and JSON beside it).
+pub fn adopt(target: &Path) -> io::Result<()> {
+    let is_ours = |n: &str| n == MANIFEST || n == MANIFEST_LOCK_FILE || n.contains(".tmp");
+    if target.is_dir() {
+        for e in std::fs::read_dir(target)? {
+            let p = e?.path();
+            let name = p.file_name().map(|n| n.to_string_lossy().into_owned());
+            if p.is_dir() {
+                adopt(&p)?;
+            } else if let Some(n) = name.filter(|n| !is_ours(n)) {
+                record(target, &n, &hex(&Sha256::digest(std::fs::read(&p)?)))?;
+            }
+        }
+        return Ok(());
+    }
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let Some(stem) = target.file_stem().map(|s| s.to_string_lossy().into_owned()) else {
+        return Ok(());
+    };
+    if !dir.is_dir() {
+        return Ok(());
+    }
+    for e in std::fs::read_dir(dir)? {
+        let p = e?.path();
+        let Some(n) = p.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+            continue;
+        };
+        if p.is_file() && n.starts_with(&stem) && !is_ours(&n) {
+            record(dir, &n, &hex(&Sha256::digest(std::fs::read(&p)?)))?;
+        }
+    }
+    Ok(())
 }
 
 /// Delete every temporary file still being written; for an interrupt handler.
@@ -79,10 +112,10 @@ fn record(dir: &Path, name: &str, digest: &str) -> io::Result<()> {
     std::fs::rename(&tmp, dir.join(MANIFEST))
 }
 
-/// Whether `target` may be replaced: it does not exist, `--force` is on, or the manifest
-/// lists it with its current contents.
+/// Whether `target` may be replaced: it does not exist, or the manifest lists it with its
+/// current contents.
 fn check_replace(target: &Path) -> io::Result<()> {
-    if FORCE.load(Ordering::Relaxed) || !target.exists() {
+    if !target.exists() {
         return Ok(());
     }
     if target.is_dir() {
