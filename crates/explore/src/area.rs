@@ -12,7 +12,7 @@ use rtlgen::sim::Simulator;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-#[derive(serde::Serialize, Clone)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Debug)]
 pub struct Headline {
     /// proposed − phong with the texture filter shared with colour texturing (the paper's
     /// assumption), and counted in full.
@@ -272,13 +272,41 @@ fn csv(run: &AreaRun) -> String {
     o
 }
 
+/// `bumpmux area --format json`: what the tradeoff report reads back.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct AreaReport {
+    pub config: String,
+    pub config_hash: String,
+    pub yosys: String,
+    pub library: String,
+    pub units: Vec<UnitArea>,
+    pub headline: Option<Headline>,
+    pub synthesis_seconds: f64,
+}
+
+impl AreaReport {
+    pub fn of(run: &AreaRun) -> AreaReport {
+        AreaReport {
+            config: run.cfg.name.clone(),
+            config_hash: run.cfg.hash(),
+            yosys: run.yosys.clone(),
+            library: run.liberty.label(),
+            units: run.areas.clone(),
+            headline: run.head.clone(),
+            synthesis_seconds: run.seconds,
+        }
+    }
+    /// Read a file `area --format json` wrote.
+    pub fn read(p: &Path) -> Result<AreaReport> {
+        let text =
+            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+        serde_json::from_str(&text)
+            .with_context(|| format!("{} is not `bumpmux area --format json` output", p.display()))
+    }
+}
+
 fn json(run: &AreaRun) -> Result<String> {
-    let v = serde_json::json!({
-        "config": run.cfg.name, "config_hash": run.cfg.hash(), "yosys": run.yosys,
-        "library": run.liberty.label(), "units": run.areas, "headline": run.head,
-        "synthesis_seconds": run.seconds,
-    });
-    Ok(serde_json::to_string_pretty(&v)? + "\n")
+    Ok(serde_json::to_string_pretty(&AreaReport::of(run))? + "\n")
 }
 
 /// Vectors through every unit's gate-level netlist, in each simulator (seed 1).

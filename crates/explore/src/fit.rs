@@ -62,7 +62,7 @@ fn score(cfg: &Resolved, unit: Unit, scenes: &[scene::Scene]) -> Result<Score> {
 /// The value range one config key's nodes see over the scenes' fragments, in real terms.
 /// For a requantized format it is the range of the values *before* requantization, so a
 /// format that relies on saturation shows it.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct KeyRange {
     pub key: String,
     pub format: String,
@@ -74,7 +74,7 @@ pub struct KeyRange {
 }
 
 /// A labelled node's measured range, e.g. the smallest |v|² a normalizer sees.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct NodeRange {
     pub block: String,
     pub label: String,
@@ -283,7 +283,7 @@ fn annotate(doc: &mut toml_edit::DocumentMut, key: &str, comment: &str) {
     }
 }
 
-#[derive(serde::Serialize)]
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
 pub struct FitResult {
     pub scenes: Vec<String>,
     pub config: String,

@@ -73,8 +73,8 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
     let table = read(corpus)?;
     let targets =
         parse_fuzz(&read(fuzz)?).with_context(|| format!("reading {}", fuzz.display()))?;
-    let sk: serde_json::Value =
-        serde_json::from_str(&read(soak)?).context("parsing the soak summary")?;
+    let sk: crate::soak::SoakSummary = serde_json::from_str(&read(soak)?)
+        .with_context(|| format!("{} is not `bumpmux soak --json` output", soak.display()))?;
     let rows = table.lines().filter(|l| l.starts_with("| ")).count() - 1;
     let configs = table.lines().filter(|l| l.contains("| config/")).count();
     let scenes = table.lines().filter(|l| l.contains("| scene/")).count();
@@ -84,7 +84,6 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
          soak dominates). It runs the malformed-input corpus, every fuzz target, and a long\n\
          differential soak, then this command assembles the page.\n\n",
     );
-    let u = |v: &serde_json::Value| v.as_u64().unwrap_or(0);
     writeln!(o, "## Summary\n")?;
     writeln!(
         o,
@@ -101,10 +100,10 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
     writeln!(
         o,
         "| soak, {} random configs (seed {}) | {} model-vs-compiled-reading vectors | {} |\n",
-        u(&sk["configs"]),
-        u(&sk["seed"]),
-        u(&sk["interp_vectors"]),
-        sk["disagreements"].as_array().map(Vec::len).unwrap_or(0)
+        sk.configs,
+        sk.seed,
+        sk.interp_vectors,
+        sk.disagreements.len()
     )?;
 
     writeln!(o, "## Differential soak\n")?;
@@ -115,10 +114,10 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
          bit-true model and the compiled netlist reading; one unit per config, rotating, runs them in\n\
          Verilator after a `-Wall` lint; every 10th config also in Icarus, and every 100th is\n\
          synthesized with Yosys and its gate-level netlist simulated in Verilator.\n",
-        u(&sk["configs"]),
-        u(&sk["vectors_per_config"]),
-        u(&sk["seed"]),
-        u(&sk["vectors_per_config"])
+        sk.configs,
+        sk.vectors_per_config,
+        sk.seed,
+        sk.vectors_per_config
     )?;
     writeln!(
         o,
@@ -127,35 +126,34 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
          | Verilator (RTL) | {} | {} | {} | 0 |\n\
          | Icarus Verilog (RTL) | {} | {} | {} | 0 |\n\
          | Verilator (gate-level netlist) | {} | {} | {} | 0 |\n",
-        u(&sk["configs"]),
-        u(&sk["units"]),
-        u(&sk["interp_vectors"]),
-        u(&sk["verilator_configs"]),
-        u(&sk["verilator_configs"]),
-        u(&sk["verilator_vectors"]),
-        u(&sk["icarus_configs"]),
-        u(&sk["icarus_configs"]),
-        u(&sk["icarus_vectors"]),
-        u(&sk["gate_configs"]),
-        u(&sk["gate_configs"]),
-        u(&sk["gate_vectors"]),
+        sk.configs,
+        sk.units,
+        sk.interp_vectors,
+        sk.verilator_configs,
+        sk.verilator_configs,
+        sk.verilator_vectors,
+        sk.icarus_configs,
+        sk.icarus_configs,
+        sk.icarus_vectors,
+        sk.gate_configs,
+        sk.gate_configs,
+        sk.gate_vectors,
     )?;
-    let dis = sk["disagreements"].as_array().cloned().unwrap_or_default();
+    let dis = &sk.disagreements;
     if dis.is_empty() {
         writeln!(o, "No reading disagreed with another.\n")?;
     } else {
         writeln!(o, "Disagreements:\n")?;
-        for d in &dis {
-            writeln!(o, "```\n{}\n```", d.as_str().unwrap_or(""))?;
+        for d in dis {
+            writeln!(o, "```\n{d}\n```")?;
         }
     }
-    if let Some(tools) = sk["tools"].as_array() {
-        let t: Vec<&str> = tools.iter().filter_map(|t| t.as_str()).collect();
+    if !sk.tools.is_empty() {
         writeln!(
             o,
             "Tools: {}. The soak took {:.0} min.\n",
-            t.join("; "),
-            sk["seconds"].as_f64().unwrap_or(0.0) / 60.0
+            sk.tools.join("; "),
+            sk.seconds / 60.0
         )?;
     }
 

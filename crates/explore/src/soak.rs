@@ -56,7 +56,7 @@ struct ConfigResult {
 }
 
 /// The soak's totals; `bumpmux soak --json` writes this for the reliability report.
-#[derive(Debug, Default, Serialize)]
+#[derive(Debug, Default, Serialize, serde::Deserialize)]
 pub struct SoakSummary {
     pub seed: u64,
     pub first: u64,

@@ -9,8 +9,11 @@
 //! Everything but the fidelity table's timings is a function of the configs and scenes,
 //! so the page changes only when they do.
 
+use crate::area::AreaReport;
+use crate::fit::FitResult;
 use crate::sweep::{ParetoChart, Point};
 use anyhow::{bail, Context, Result};
+use hwmodel::Unit;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -31,26 +34,24 @@ fn read(p: &Path) -> Result<String> {
     std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))
 }
 
-fn json(p: &Path) -> Result<serde_json::Value> {
-    serde_json::from_str(&read(p)?).with_context(|| format!("parsing {}", p.display()))
+fn fit_result(p: &Path) -> Result<FitResult> {
+    serde_json::from_str(&read(p)?)
+        .with_context(|| format!("{} is not `bumpmux fit --json` output", p.display()))
 }
 
 /// One unit's Yosys figures (GE, depth, delay) from an `area --format json` file, or the
 /// fit's analytic GE without depth when there is none.
-fn synthesized(p: Option<&Path>, unit: &str, fit: &serde_json::Value) -> Result<(f64, u64, f64)> {
+fn synthesized(p: Option<&Path>, unit: Unit, fit: &FitResult) -> Result<(f64, u64, f64)> {
     let Some(p) = p else {
-        return Ok((f(fit, "ge"), 0, f64::NAN));
+        return Ok((fit.ge, 0, f64::NAN));
     };
-    let v = json(p)?;
-    let u = v["units"]
-        .as_array()
-        .and_then(|a| a.iter().find(|u| u["unit"] == unit))
+    let r = AreaReport::read(p)?;
+    let u = r
+        .units
+        .iter()
+        .find(|u| u.unit == unit)
         .with_context(|| format!("{} has no {unit} unit", p.display()))?;
-    Ok((
-        u["area_ge"].as_f64().unwrap_or(f64::NAN),
-        u["depth"].as_u64().unwrap_or(0),
-        u["delay_ps"].as_f64().unwrap_or(f64::NAN),
-    ))
+    Ok((u.area_ge, u.depth, u.delay_ps))
 }
 
 /// The cheapest point of `unit` whose error on the sweep's scene is within `lsb`.
@@ -60,11 +61,6 @@ fn cheapest<'a>(pts: &'a [Point], unit: &str, lsb: u64) -> Option<(&'a Point, f6
         .filter(|(_, u)| u.unit == unit && u.scenes.first().is_some_and(|s| s.max_lsb <= lsb))
         .map(|(p, u)| (p, u.ge, u.depth))
         .min_by(|a, b| a.1.partial_cmp(&b.1).expect("finite GE"))
-}
-
-/// A number from a fit's JSON (NaN if absent).
-fn f(v: &serde_json::Value, k: &str) -> f64 {
-    v[k].as_f64().unwrap_or(f64::NAN)
 }
 
 fn setting(p: &Point) -> String {
@@ -83,7 +79,7 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
         .flat_map(|p| &p.units)
         .find_map(|u| u.scenes.first().map(|s| s.scene.clone()))
         .context("the sweep measured no scene")?;
-    let mut fits: Vec<(String, serde_json::Value)> = Vec::new();
+    let mut fits: Vec<(String, FitResult)> = Vec::new();
     let mut entries: Vec<PathBuf> = std::fs::read_dir(i.fits)
         .with_context(|| format!("reading {}", i.fits.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -96,7 +92,7 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
             .unwrap_or_default()
             .to_string_lossy()
             .to_string();
-        fits.push((stem, json(&p)?));
+        fits.push((stem, fit_result(&p)?));
     }
     if fits.is_empty() {
         bail!("no fit results in {}", i.fits.display());
@@ -132,8 +128,8 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
             .iter()
             .find(|(n, _)| n == base)
             .with_context(|| format!("no proposed fit for {base}"))?;
-        let (pge, pdepth, pdelay) = synthesized(i.area_proposed, "proposed", &p.1)?;
-        let (cge, cdepth, cdelay) = synthesized(i.area_classic, "classic", c)?;
+        let (pge, pdepth, pdelay) = synthesized(i.area_proposed, Unit::Proposed, &p.1)?;
+        let (cge, cdepth, cdelay) = synthesized(i.area_classic, Unit::Classic, c)?;
         let source = if i.area_proposed.is_some() && i.area_classic.is_some() {
             "Yosys"
         } else {
@@ -153,15 +149,7 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
             writeln!(
                 o,
                 "| {} | `{}` | `{}` | {} | {:.2} | {:.0} | {} | {:.0} | {:.0} |",
-                v["unit"].as_str().unwrap_or("?"),
-                v["config"].as_str().unwrap_or("?"),
-                v["config_hash"].as_str().unwrap_or("?"),
-                v["max_lsb"],
-                f(v, "psnr"),
-                ge,
-                depth,
-                delay,
-                f(v, "ge"),
+                v.unit, v.config, v.config_hash, v.max_lsb, v.psnr, ge, depth, delay, v.ge,
             )?;
         }
         writeln!(
@@ -285,29 +273,29 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
          |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     )?;
     for (name, v) in fits.iter().filter(|(n, _)| !n.ends_with("-classic")) {
-        let (ge, d) = (f(v, "ge"), f(v, "default_ge"));
-        let pruned = v["narrowed"].as_array().map_or(0, |a| {
-            a.iter()
-                .filter(|k| k[0].as_str().is_some_and(|s| s.ends_with("#int")))
-                .count()
-        });
-        let sumsq = v["labelled"]
-            .as_array()
-            .and_then(|a| a.iter().find(|x| x["label"] == "sumsq"))
-            .and_then(|x| x["lo"].as_f64())
-            .map_or("-".into(), |x| format!("{x:.4}"));
+        let (ge, d) = (v.ge, v.default_ge);
+        let pruned = v
+            .narrowed
+            .iter()
+            .filter(|(k, _)| k.ends_with("#int"))
+            .count();
+        let sumsq = v
+            .labelled
+            .iter()
+            .find(|x| x.label == "sumsq")
+            .map_or("-".into(), |x| format!("{:.4}", x.lo));
         writeln!(
             o,
             "| [{name}]({stem}/fit-{name}.toml) | {} | {ge:.0} | {} | {:.2} | {d:.0} | {} | {} | {:.0} | {:.1} | {} | {} | {pruned} | {sumsq} |",
-            v["unit"].as_str().unwrap_or("?"),
-            v["max_lsb"],
-            f(v, "psnr"),
-            v["default_max_lsb"].as_u64().map_or("-".into(), |x| x.to_string()),
-            v["default_psnr"].as_f64().map_or("-".into(), |x| format!("{x:.2}")),
+            v.unit,
+            v.max_lsb,
+            v.psnr,
+            v.default_max_lsb.map_or("-".into(), |x| x.to_string()),
+            v.default_psnr.map_or("-".into(), |x| format!("{x:.2}")),
             d - ge,
             100.0 * (d - ge) / d,
-            v["trials"],
-            v["rtl_vectors"],
+            v.trials,
+            v.rtl_vectors,
         )?;
     }
     writeln!(

@@ -13,7 +13,7 @@ use std::sync::Mutex;
 
 pub use crate::analytic::DFF_GE;
 
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct BlockArea {
     /// Instance name in the top module (`normalizer_2`).
     pub instance: String,
@@ -29,7 +29,7 @@ pub struct BlockArea {
     pub model_delay_ps: f64,
 }
 
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct UnitArea {
     pub unit: Unit,
     pub blocks: Vec<BlockArea>,

@@ -18,7 +18,7 @@ const ABC_SCRIPT: &str = "strash\ndc2\n&get -n\n&dch -f\n&nf\n&put\ntopo\nstime 
 /// Generic-gate mapping for the transistor estimate, also without `&fraig -x`.
 const ABC_GENERIC: &str = "strash\ndc2\nmap\n";
 
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ModuleCost {
     pub module: String,
     pub cells: u64,
