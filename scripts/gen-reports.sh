@@ -50,7 +50,7 @@ if [[ "$what" == tradeoff ]]; then
   T=out/tradeoff
   wall=configs/scenes/brick_wall.toml
   mkdir -p "$T/fits" reports/tradeoff
-  $B sweep --base configs/default.toml --vary vector.width=8..16 --units proposed,classic \
+  $B sweep --base configs/texel8.toml --vary vector.width=8..16 --units proposed,classic \
     --scene "$wall" -n 20000 -o "$T/sweep" > "$T/sweep.md"
   for s in configs/scenes/*.toml; do
     n=$(basename "$s" .toml)

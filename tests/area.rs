@@ -66,13 +66,14 @@ fn headline_differences_are_the_blocks_that_differ() {
 }
 
 /// The analytic model (`rtlgen::analytic`) and Yosys agree within the documented factor for
-/// every block of every unit at the default config; a model that drifts fails here.
+/// every block of every unit at texel8 (the config the calibration was measured at, the
+/// earlier default); a model that drifts fails here.
 #[test]
-fn analytic_model_tracks_yosys_at_default() {
+fn analytic_model_tracks_yosys_at_texel8() {
     if !yosys_here() {
         return;
     }
-    let (_, a) = synthesize("default");
+    let (_, a) = synthesize("texel8");
     let k = rtlgen::analytic::AGREEMENT_FACTOR;
     let mut worst = (1.0f64, String::new());
     for u in &a {
@@ -100,7 +101,7 @@ fn analytic_model_tracks_yosys_at_default() {
     let mut calibrated = 0;
     for u in &a {
         for b in &u.blocks {
-            let Some(&(_, want)) = rtlgen::analytic::DEFAULT_CALIBRATION
+            let Some(&(_, want)) = rtlgen::analytic::TEXEL8_CALIBRATION
                 .iter()
                 .find(|(m, _)| *m == b.cost.module)
             else {

@@ -70,17 +70,17 @@ fn misspelt_key_names_key_and_line() {
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/default.toml"))
             .unwrap();
     let bad = dir.path().join("typo.toml");
-    std::fs::write(&bad, text.replace("newton_steps = 1", "newton_stpes = 1")).unwrap();
+    std::fs::write(&bad, text.replace("weight_bits = ", "weight_btis = ")).unwrap();
     let out = bumpmux().args(["check-config"]).arg(&bad).output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     let line = text
         .lines()
-        .position(|l| l.contains("newton_steps"))
+        .position(|l| l.contains("weight_bits"))
         .unwrap()
         + 1;
     assert!(
-        err.contains("newton_stpes") && err.contains(&format!("line {line}")),
+        err.contains("weight_btis") && err.contains(&format!("line {line}")),
         "{err}"
     );
     assert!(!err.contains("panicked"), "{err}");
@@ -130,7 +130,9 @@ fn check_config_lists_every_unit_and_lut() {
         "== proposed",
         "== classic",
         "proposed/normal_mux",
-        "rsqrt_seed",
+        // The default's normalizer is piecewise linear.
+        "rsqrt_base",
+        "rsqrt_drop",
         "`sumsq`",
     ] {
         assert!(s.contains(want), "missing {want}");

@@ -595,7 +595,7 @@ fn write_report(
             md,
             "## Width series\n\nVector width W sets the interpolated and normalized vector formats (sW.W-2), the filtered texel\n\
              (sW-2.W-4), the rsqrt (uW+2.W), the dot products (W+1 bits, W fraction) and the classic unit's cross\n\
-             products and perturbed normal; everything else is as in `{}`. W = 14 is that config.\n\n\
+             products and perturbed normal; everything else is as in `{}`. W = 14 is configs/texel8.toml's proportions.\n\n\
              | W | phong GE | proposed GE | classic GE | proposed − phong (shared) | classic − phong (shared) | ratio |\n\
              |---:|---:|---:|---:|---:|---:|---:|",
             o.config_path.display()

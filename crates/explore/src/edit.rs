@@ -130,8 +130,8 @@ fn specular_method_keys(
 }
 
 /// The width-series variant of a config: vector width `w` for the interpolated and
-/// normalized vectors, with the formats around them scaled to keep the default's
-/// proportions (w = 14 is `configs/default.toml` exactly).
+/// normalized vectors, with the formats around them scaled to keep the proportions of
+/// `configs/texel8.toml` (w = 14 is that config exactly).
 pub fn width_variant(base_text: &str, w: i64) -> Result<String> {
     let mut doc: toml_edit::DocumentMut = base_text.parse().context("parsing the base config")?;
     let set = |doc: &mut toml_edit::DocumentMut, table: &str, key: &str, width: i64, frac: i64| {
@@ -149,6 +149,19 @@ pub fn width_variant(base_text: &str, w: i64) -> Result<String> {
     if doc.get("classic").is_some() {
         set(&mut doc, "classic", "cross", w + 10, w);
         set(&mut doc, "classic", "perturbed", w + 4, w);
+    }
+    // Log/exp specular tables address the dot product's w mantissa bits: a narrower dot
+    // format takes interpolation bits first, then table bits.
+    if let Some(sp) = doc.get_mut("specular").and_then(|s| s.as_table_like_mut()) {
+        let get = |sp: &dyn toml_edit::TableLike, k: &str| sp.get(k).and_then(|v| v.as_integer());
+        if let (Some(lut), Some(interp)) = (get(&*sp, "lut_bits"), get(&*sp, "interp_bits")) {
+            let lut2 = lut.min(w);
+            let interp2 = interp.min(w - lut2);
+            if (lut2, interp2) != (lut, interp) {
+                sp.insert("lut_bits", toml_edit::value(lut2));
+                sp.insert("interp_bits", toml_edit::value(interp2));
+            }
+        }
     }
     Ok(doc.to_string())
 }

@@ -829,7 +829,9 @@ mod tests {
             ]
         };
         let apart = config::parse(&text, "default", "apart").unwrap();
-        let same = crate::edit::point_text(&text, &set("14", "12")).unwrap();
+        let out = apart.format_of("interpolator.output").unwrap();
+        let (w, f) = (out.width().to_string(), out.frac().to_string());
+        let same = crate::edit::point_text(&text, &set(&w, &f)).unwrap();
         let together = config::parse(&same, "same", "together").unwrap();
         assert_eq!(
             together.format_of("classic.tangent"),

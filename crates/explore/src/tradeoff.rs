@@ -174,7 +174,7 @@ pub fn write(i: &TradeoffInputs) -> Result<()> {
         o,
         "`bumpmux sweep --vary vector.width=...` scales the interpolated and normalized vector \
          formats and the classic cross and perturbed formats together (W = 14 is \
-         `configs/default.toml`). Area and depth are Yosys's. For each bound on the scene \
+         `configs/texel8.toml`). Area and depth are Yosys's. For each bound on the scene \
          `{scene}`'s max error, the cheapest point of each unit that meets it:\n"
     )?;
     writeln!(

@@ -27,7 +27,7 @@ pub struct Limits {
 /// A config problem, located in its file where possible.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    #[error("cannot read config `{path}` (the built-in configs are default, wide, minimal and pipelined)")]
+    #[error("cannot read config `{path}` (the built-in configs are default, wide, minimal, pipelined and texel8)")]
     Read {
         path: String,
         #[source]
@@ -465,6 +465,7 @@ pub const KNOBS: &[Knob] = &[
     knob("texture.filtered", KnobKind::Requantized, PROPOSED),
     knob("normalizer.lut_bits", count(2, Some(2)), ALL),
     knob("normalizer.newton_steps", count(0, Some(1)), ALL),
+    knob("normalizer.interp_bits", count(1, Some(2)), ALL),
     knob("normalizer.rsqrt", KnobKind::Requantized, ALL),
     knob("normalizer.output", KnobKind::Requantized, ALL),
     knob(DOT_FORMAT, KnobKind::Requantized, ALL),
@@ -500,6 +501,7 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     ("wide", include_str!("../../../configs/wide.toml")),
     ("minimal", include_str!("../../../configs/minimal.toml")),
     ("pipelined", include_str!("../../../configs/pipelined.toml")),
+    ("texel8", include_str!("../../../configs/texel8.toml")),
 ];
 
 /// The built-in config of this name.

@@ -4,7 +4,7 @@ use hwmodel::config;
 
 fn default_text() -> String {
     std::fs::read_to_string(format!(
-        "{}/../../configs/default.toml",
+        "{}/../../configs/texel8.toml",
         env!("CARGO_MANIFEST_DIR")
     ))
     .unwrap()
@@ -207,7 +207,7 @@ fn bad_configs_name_key_and_line() {
     for (from, to, wants, at) in CASES {
         assert!(
             base.contains(from),
-            "case source `{from}` not in default.toml"
+            "case source `{from}` not in texel8.toml"
         );
         let text = base.replacen(from, to, 1);
         let err = match config::parse(&text, "bad.toml", "bad") {

@@ -275,7 +275,8 @@ fn normalizer_random_on_default_wide_and_linear() {
 
 #[test]
 fn specular_squaring_error_grows_as_derived() {
-    for name in ["default", "minimal"] {
+    // The configs whose specular power is repeated squaring.
+    for name in ["texel8", "minimal"] {
         let c = cfg(name);
         let sp = c.specular.clone().unwrap();
         let f = c.dot.fmt;

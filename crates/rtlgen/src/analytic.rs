@@ -18,11 +18,11 @@ use hwmodel::fixed::{Overflow, Quant};
 /// power being the one the model under-counts most).
 pub const AGREEMENT_FACTOR: f64 = 2.0;
 
-/// The calibration at `configs/default.toml`: Yosys GE / analytic GE of every distinct
+/// The calibration at `configs/texel8.toml`: Yosys GE / analytic GE of every distinct
 /// block module, as Yosys 0.23 and `lib/bumpmux_ge.lib` give it (`bumpmux area
-/// configs/default.toml --format json`). `tests/area.rs` holds each block to its ratio
+/// configs/texel8.toml --format json`). `tests/area.rs` holds each block to its ratio
 /// within [`CALIBRATED_BAND`], so a 15% drift of the model, or of synthesis, fails.
-pub const DEFAULT_CALIBRATION: &[(&str, f64)] = &[
+pub const TEXEL8_CALIBRATION: &[(&str, f64)] = &[
     ("phong_interpolator", 1.118),
     ("phong_normalizer", 1.203),
     ("phong_dot", 1.219),

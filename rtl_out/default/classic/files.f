@@ -8,7 +8,12 @@ classic_interpolator.v
 classic_interpolator_1.v
 classic_normalizer.v
 classic_normalizer_1.v
-classic_rom_rsqrt_seed.v
+classic_rom_exp2_base.v
+classic_rom_exp2_drop.v
+classic_rom_log2_base.v
+classic_rom_log2_rise.v
+classic_rom_rsqrt_base.v
+classic_rom_rsqrt_drop.v
 classic_scale_add.v
 classic_specular_power.v
 classic_texture_filter.v

@@ -3,5 +3,10 @@ phong_combine.v
 phong_dot.v
 phong_interpolator.v
 phong_normalizer.v
-phong_rom_rsqrt_seed.v
+phong_rom_exp2_base.v
+phong_rom_exp2_drop.v
+phong_rom_log2_base.v
+phong_rom_log2_rise.v
+phong_rom_rsqrt_base.v
+phong_rom_rsqrt_drop.v
 phong_specular_power.v

@@ -4,6 +4,11 @@ proposed_dot.v
 proposed_interpolator.v
 proposed_normal_mux.v
 proposed_normalizer.v
-proposed_rom_rsqrt_seed.v
+proposed_rom_exp2_base.v
+proposed_rom_exp2_drop.v
+proposed_rom_log2_base.v
+proposed_rom_log2_rise.v
+proposed_rom_rsqrt_base.v
+proposed_rom_rsqrt_drop.v
 proposed_specular_power.v
 proposed_texture_filter.v

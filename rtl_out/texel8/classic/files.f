@@ -1,0 +1,14 @@
+classic.v
+classic_classic_perturb.v
+classic_combine.v
+classic_cross_product.v
+classic_cross_product_1.v
+classic_dot.v
+classic_interpolator.v
+classic_interpolator_1.v
+classic_normalizer.v
+classic_normalizer_1.v
+classic_rom_rsqrt_seed.v
+classic_scale_add.v
+classic_specular_power.v
+classic_texture_filter.v

@@ -1,0 +1,9 @@
+proposed.v
+proposed_combine.v
+proposed_dot.v
+proposed_interpolator.v
+proposed_normal_mux.v
+proposed_normalizer.v
+proposed_rom_rsqrt_seed.v
+proposed_specular_power.v
+proposed_texture_filter.v
