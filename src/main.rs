@@ -57,7 +57,8 @@ enum Cmd {
     /// f64 reference). The extremes set comes first, then COUNT random vectors. Output is
     /// streamed: memory stays flat for any count.
     Vectors {
-        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined).
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined,
+        /// texel8).
         #[arg(long, short)]
         config: PathBuf,
         /// Unit to model: phong, proposed or classic.
@@ -83,7 +84,8 @@ enum Cmd {
     /// RTL files in order). The output is byte-identical for the same config; each file's
     /// header names the generator version and the config's hash.
     Gen {
-        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined); may
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined,
+        /// texel8); may
         /// also be given with --config.
         #[arg(value_name = "CONFIG", required_unless_present = "config")]
         config_pos: Option<PathBuf>,
@@ -103,7 +105,8 @@ enum Cmd {
     /// for bit. Exits non-zero on any mismatch, printing the
     /// first one with its inputs and the command that reproduces it.
     Verify {
-        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined); may
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined,
+        /// texel8); may
         /// also be given with --config.
         #[arg(value_name = "CONFIG", required_unless_present = "config")]
         config_pos: Option<PathBuf>,
@@ -144,7 +147,8 @@ enum Cmd {
         /// Scene (TOML), e.g. configs/scenes/brick_wall.toml.
         #[arg(long, short)]
         scene: PathBuf,
-        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined).
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined,
+        /// texel8).
         #[arg(long, short, default_value = "default")]
         config: PathBuf,
         /// Output directory (default: out/render/<scene>).
@@ -164,7 +168,8 @@ enum Cmd {
     /// compares it with classic − phong, with the texture filter shared with colour
     /// texturing (the paper's assumption) and counted in full.
     Area {
-        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined); may
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined,
+        /// texel8); may
         /// also be given with --config.
         #[arg(value_name = "CONFIG", required_unless_present = "config")]
         config_pos: Option<PathBuf>,
@@ -207,7 +212,8 @@ enum Cmd {
     /// time limit ran out). Muxes and adders prove in seconds; multipliers are hard for
     /// SAT, so a normalizer takes minutes at the minimal config.
     Equiv {
-        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined).
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined,
+        /// texel8).
         #[arg(long, short)]
         config: PathBuf,
         #[arg(long, short, default_value = "proposed")]
@@ -226,7 +232,8 @@ enum Cmd {
     /// All readings run on the same random fragments, interleaved round by round in one
     /// process; figures are medians and ratios against the f32 glam shader.
     Bench {
-        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined).
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined,
+        /// texel8).
         #[arg(long, short, default_value = "default")]
         config: PathBuf,
         #[arg(long, short, default_value = "proposed")]
@@ -486,7 +493,8 @@ enum Cmd {
     },
     /// Validate a config and print the resolved format of every node of each unit.
     CheckConfig {
-        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined).
+        /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined,
+        /// texel8).
         config: PathBuf,
         /// List every node instead of grouping repeated ones.
         #[arg(long)]
