@@ -196,7 +196,7 @@ enum Cmd {
         /// config gives byte-identical files. Implies --gate-level 20000 unless given.
         #[arg(long, value_name = "FILE.md")]
         report: Option<PathBuf>,
-        /// Vector widths of the report's width series (14 is configs/default.toml).
+        /// Vector widths of the report's width series (14 is configs/texel8.toml's).
         #[arg(long, value_delimiter = ',', default_value = "8,10,12,14,16")]
         series: Vec<i64>,
         /// Also synthesize each unit whole and flattened (ABC across block boundaries) and
