@@ -450,12 +450,14 @@ fn unit_stats(c: &Resolved, unit: Unit, count: usize) -> (Stats, Stats) {
 }
 
 /// Regression bounds on the shipped configs' accuracy over 40,960 random vectors and the
-/// extremes (measured: default at most 4 LSB (classic), 97 % exact; wide at most 3 LSB;
-/// minimal at most 9 LSB). A change that loses accuracy fails here.
+/// extremes (measured: default at most 2 LSB, 97.4 % exact (classic); texel8 at most 4
+/// LSB, 97 %; wide at most 3 LSB; minimal at most 9 LSB). A change that loses accuracy
+/// fails here.
 #[test]
 fn shipped_configs_meet_their_accuracy() {
     for (name, max_lsb, min_exact) in [
-        ("default", 4, 95.0),
+        ("default", 3, 96.5),
+        ("texel8", 4, 95.0),
         ("wide", 4, 90.0),
         ("minimal", 12, 50.0),
     ] {
