@@ -379,7 +379,10 @@ enum Cmd {
     /// node's value range. Then every width of --base is narrowed a bit at a time, largest
     /// GE saving first (width and fraction together, and integer bits the measured range
     /// never uses), while every frame of every scene stays within --max-lsb of the f64
-    /// reference (and above --min-psnr). The result is re-rendered and its RTL run in Verilator on the
+    /// reference (and above --min-psnr). The same narrowing also starts from --base with the
+    /// other normalizer method, the other specular method, and both; from the smallest,
+    /// each narrowed knob steps back one bit while the rest re-narrow, and the smallest
+    /// config found is kept. The result is re-rendered and its RTL run in Verilator on the
     /// scenes' fragments; the written config comments each choice and states the GE saved
     /// against configs/default.toml.
     Fit {

@@ -8,7 +8,13 @@
 //!    (a format's width and fraction together, a table by one address bit, one Newton step
 //!    fewer) for as long as every frame of every scene stays within `--max-lsb` of the f64
 //!    reference (and above `--min-psnr`). Passes repeat until nothing narrows; each pass
-//!    tries the knobs in order of the analytic GE a bit saves.
+//!    tries the knobs in order of the analytic GE a bit saves. The same narrowing runs
+//!    from the base switched to each block's other method (the linear rsqrt for Newton's,
+//!    squaring for log/exp), since narrowing alone never switches one. From the smallest
+//!    result, each narrowed knob in turn steps back one bit while the rest narrow again,
+//!    kept where the GE falls: greedy narrowing otherwise stops where its first knobs
+//!    spent the error budget that later ones needed more. Narrowing the base is one of
+//!    the results, so the search is never larger than it.
 //! 3. The result is re-rendered, run through Verilator on the scenes' fragments, and
 //!    written with a comment on each choice.
 
@@ -182,6 +188,9 @@ fn measure_ranges(
     Ok((keys, labelled))
 }
 
+/// A config edit: keys and their values, for `edit::point_text`.
+type Settings = Vec<(String, String)>;
+
 /// The integer-bit knob of a format key: one integer bit fewer, same fraction bits.
 const INT_SUFFIX: &str = "#int";
 
@@ -283,6 +292,15 @@ fn annotate(doc: &mut toml_edit::DocumentMut, key: &str, comment: &str) {
     }
 }
 
+/// One start of the search: what it switched from the base, the GE it narrowed to, and
+/// the GE after stepping back (None: not stepped back, its narrowed GE already beaten).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct FitStart {
+    pub start: String,
+    pub narrowed_ge: f64,
+    pub stepped_back_ge: Option<f64>,
+}
+
 #[derive(Debug, serde::Serialize, serde::Deserialize)]
 pub struct FitResult {
     pub scenes: Vec<String>,
@@ -305,6 +323,12 @@ pub struct FitResult {
     pub labelled: Vec<NodeRange>,
     /// The config keys narrowed, with their base values.
     pub narrowed: Vec<(String, String)>,
+    /// The starts the search narrowed from, in the order it stepped back from them.
+    #[serde(default)]
+    pub starts: Vec<FitStart>,
+    /// Starts that could not be fitted, and why.
+    #[serde(default)]
+    pub starts_skipped: Vec<String>,
     /// The clock target, the fitted unit's register stages and the delay model's stage
     /// delay for it (ps, clock-to-Q included).
     #[serde(default)]
@@ -313,6 +337,357 @@ pub struct FitResult {
     pub latency: u32,
     #[serde(default)]
     pub model_stage_ps: f64,
+}
+
+/// The first scene a trial's config misses the bound on, with its figures.
+struct Miss {
+    scene: String,
+    score: Score,
+}
+
+/// The trials of a fit, counted. A trial renders the scenes one at a time and stops at the
+/// first that misses the bound, which the next trial then renders first: near the end of a
+/// search most trials miss, mostly on the same scene (the one the tightest knob serves), so
+/// a refused step costs about one scene's render rather than all of them. The order
+/// depends only on the trials before, so a fit stays deterministic.
+struct Trials<'a> {
+    o: &'a FitOpts<'a>,
+    scenes: &'a [scene::Scene],
+    unit: Unit,
+    order: Vec<usize>,
+    count: usize,
+    pb: indicatif::ProgressBar,
+}
+
+impl Trials<'_> {
+    fn parse(&self, text: &str) -> Result<Resolved> {
+        self.o.setup.parse(text, "fit", "fitted")
+    }
+
+    fn ok(&self, s: &Score) -> bool {
+        s.max_lsb <= self.o.max_lsb && self.o.min_psnr.is_none_or(|p| s.psnr >= p)
+    }
+
+    fn ge(&self, cfg: &Resolved) -> Result<f64> {
+        crate::unit_ge(cfg, self.unit)
+    }
+
+    /// The worst score over the scenes if every one meets the bound, else the first miss.
+    fn run(&mut self, cfg: &Resolved, what: &str) -> Result<Result<Score, Miss>> {
+        self.count += 1;
+        self.pb.set_message(format!("trial {}: {what}", self.count));
+        self.pb.tick();
+        let mut worst = Score {
+            max_lsb: 0,
+            psnr: f64::INFINITY,
+        };
+        for i in 0..self.order.len() {
+            let sc = &self.scenes[self.order[i]];
+            let s = score(cfg, self.unit, std::slice::from_ref(sc))?;
+            if !self.ok(&s) {
+                let first = self.order.remove(i);
+                self.order.insert(0, first);
+                return Ok(Err(Miss {
+                    scene: self.scenes[first].name.clone(),
+                    score: s,
+                }));
+            }
+            worst.max_lsb = worst.max_lsb.max(s.max_lsb);
+            worst.psnr = worst.psnr.min(s.psnr);
+        }
+        Ok(Ok(worst))
+    }
+}
+
+/// A config that meets the bound: its text, score and GE, and why each knob stopped where
+/// it is.
+#[derive(Clone)]
+struct Point {
+    text: String,
+    score: Score,
+    ge: f64,
+    stopped: std::collections::BTreeMap<String, String>,
+}
+
+/// Narrow `p` one knob one step at a time while the bound holds: each pass tries the knobs
+/// in order of the GE a step saves, largest first, each as far as it goes, and passes
+/// repeat until none narrows. The knobs `hold` names (a format key holds its `#int` too)
+/// stay as they are.
+fn narrow(t: &mut Trials, mut p: Point, ranges: &[KeyRange], hold: &[String]) -> Result<Point> {
+    let held = |k: &str| hold.iter().any(|h| h == k.trim_end_matches(INT_SUFFIX));
+    loop {
+        let doc: toml_edit::DocumentMut = p.text.parse()?;
+        // (key, GE one step saves)
+        let mut order: Vec<(String, f64)> = Vec::new();
+        for k in knob_keys(&doc, t.unit, ranges) {
+            if held(&k) {
+                continue;
+            }
+            match narrower(&doc, &k, ranges) {
+                Some(set) => {
+                    let text = crate::sweep::point_text(&p.text, &set)?;
+                    if let Ok(c) = t.parse(&text) {
+                        order.push((k, p.ge - t.ge(&c)?));
+                    } else {
+                        p.stopped
+                            .insert(k, "one step narrower is refused by validation".into());
+                    }
+                }
+                None => {
+                    let why = if k.ends_with(INT_SUFFIX) {
+                        "the measured range needs every one left"
+                    } else {
+                        "at its floor"
+                    };
+                    p.stopped.insert(k, why.into());
+                }
+            }
+        }
+        order.sort_by(|a, b| b.1.partial_cmp(&a.1).expect("finite"));
+        let mut changed = false;
+        for (key, _) in order {
+            loop {
+                let doc: toml_edit::DocumentMut = p.text.parse()?;
+                let Some(set) = narrower(&doc, &key, ranges) else {
+                    let why = if key.ends_with(INT_SUFFIX) {
+                        "the measured range needs every one left"
+                    } else {
+                        "at its floor"
+                    };
+                    p.stopped.insert(key.clone(), why.into());
+                    break;
+                };
+                let text = crate::sweep::point_text(&p.text, &set)?;
+                let Ok(c) = t.parse(&text) else {
+                    p.stopped.insert(
+                        key.clone(),
+                        "one step narrower is refused by validation".into(),
+                    );
+                    break;
+                };
+                // The analytic model can price a narrower table above a wider one (a few
+                // GE); such a step is not taken, so narrowing never grows the GE and the
+                // search below cannot cycle between a knob's two values.
+                let ge = t.ge(&c)?;
+                if ge > p.ge {
+                    p.stopped.insert(
+                        key.clone(),
+                        format!("one step narrower is {:.0} GE larger", ge - p.ge),
+                    );
+                    break;
+                }
+                match t.run(&c, &format!("{key} -> {set:?}"))? {
+                    Err(m) => {
+                        p.stopped.insert(
+                            key.clone(),
+                            format!(
+                                "one step narrower gives max {} LSB, {:.2} dB on {}",
+                                m.score.max_lsb, m.score.psnr, m.scene
+                            ),
+                        );
+                        break;
+                    }
+                    Ok(s) => {
+                        p.ge = ge;
+                        p.text = text;
+                        p.score = s;
+                        changed = true;
+                    }
+                }
+            }
+        }
+        if !changed {
+            return Ok(p);
+        }
+    }
+}
+
+/// A step of one knob back towards `cap` (the start the search narrowed from): the inverse
+/// of [`narrower`], or None where the knob is already at the start's value.
+fn wider(
+    doc: &toml_edit::DocumentMut,
+    key: &str,
+    cap: &toml_edit::DocumentMut,
+) -> Option<Vec<(String, String)>> {
+    let get = |doc: &toml_edit::DocumentMut, k: &str| {
+        let mut item = doc.as_item();
+        for p in k.split('.') {
+            item = item.as_table_like()?.get(p)?;
+        }
+        Some(item.clone())
+    };
+    let wf = |i: &toml_edit::Item| {
+        let t = i.as_table_like()?;
+        Some((t.get("width")?.as_integer()?, t.get("frac")?.as_integer()?))
+    };
+    if let Some(base) = key.strip_suffix(INT_SUFFIX) {
+        let (w, f) = wf(&get(doc, base)?)?;
+        let (cw, cf) = wf(&get(cap, base)?)?;
+        return (w - f < cw - cf).then(|| vec![(format!("{base}.width"), (w + 1).to_string())]);
+    }
+    let (item, cap_item) = (get(doc, key)?, get(cap, key)?);
+    if let Some((w, f)) = wf(&item) {
+        let (_, cf) = wf(&cap_item)?;
+        return (f < cf).then(|| {
+            vec![
+                (format!("{key}.width"), (w + 1).to_string()),
+                (format!("{key}.frac"), (f + 1).to_string()),
+            ]
+        });
+    }
+    let (n, c) = (item.as_integer()?, cap_item.as_integer()?);
+    (n < c).then(|| vec![(key.to_string(), (n + 1).to_string())])
+}
+
+/// Greedy narrowing stops where the knobs it narrowed first have spent the error budget
+/// that later ones needed more. So from a converged point each narrowed knob in turn goes
+/// back one step and the others narrow again with it held; a point that ends smaller is
+/// kept (and narrowed once more with nothing held), and the rounds repeat until no knob's
+/// step back pays. Steps back are tried cheapest first.
+fn step_back(
+    t: &mut Trials,
+    mut p: Point,
+    ranges: &[KeyRange],
+    cap: &toml_edit::DocumentMut,
+) -> Result<Point> {
+    loop {
+        // (key, the wider text, the GE the step back costs)
+        let mut moves: Vec<(String, String, f64)> = Vec::new();
+        for k in knob_keys(&p.text.parse()?, t.unit, ranges) {
+            let Some(set) = wider(&p.text.parse()?, &k, cap) else {
+                continue;
+            };
+            let text = crate::sweep::point_text(&p.text, &set)?;
+            if let Ok(c) = t.parse(&text) {
+                let ge = t.ge(&c)?;
+                moves.push((k, text, ge - p.ge));
+            }
+        }
+        moves.sort_by(|a, b| a.2.partial_cmp(&b.2).expect("finite"));
+        let mut better = None;
+        for (key, text, cost) in moves {
+            let q = Point {
+                text: text.clone(),
+                ge: p.ge + cost,
+                ..p.clone()
+            };
+            let held = [key.trim_end_matches(INT_SUFFIX).to_string()];
+            let q = narrow(t, q, ranges, &held)?;
+            if q.ge >= p.ge {
+                continue;
+            }
+            // Kept only once a trial passes it: a narrowing that did, or the wider point
+            // itself where the analytic model prices it below `p`.
+            let passed =
+                q.text != text || t.run(&t.parse(&q.text)?, &format!("{key} back"))?.is_ok();
+            if passed {
+                better = Some(q);
+                break;
+            }
+        }
+        match better {
+            Some(q) => p = narrow(t, q, ranges, &[])?,
+            None => return Ok(p),
+        }
+    }
+}
+
+/// The base switched to the other method of each block that has two (and of both), each
+/// with the new method's own knobs wide enough to narrow from: (what changed, text).
+/// Narrowing only narrows, so it cannot trade a Newton step for a larger table, nor the
+/// log/exp tables for squarings; each method gets a fit of its own instead.
+fn alternatives(text: &str) -> Result<Vec<(String, String)>> {
+    let doc: toml_edit::DocumentMut = text.parse()?;
+    let get = |k: &str| -> Option<&toml_edit::Item> {
+        let mut item = doc.as_item();
+        for p in k.split('.') {
+            item = item.as_table_like()?.get(p)?;
+        }
+        Some(item)
+    };
+    let int = |k: &str| get(k).and_then(|i| i.as_integer());
+    let name = |k: &str| get(k).and_then(|i| i.as_str()).map(str::to_string);
+    let set = |pairs: &[(&str, String)]| -> Vec<(String, String)> {
+        pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect()
+    };
+    // (what, settings applied in turn)
+    let mut blocks: Vec<(String, Vec<Settings>)> = Vec::new();
+    match name("normalizer.method").as_deref() {
+        // Two address bits more than the seed, so the chord's sag (3/L²) is near the
+        // error of one Newton step from the seed; the position two bits finer still.
+        Some("newton") => {
+            let lut = int("normalizer.lut_bits").unwrap_or(8) + 2;
+            blocks.push((
+                "normalizer.method = \"linear\"".into(),
+                vec![set(&[
+                    ("normalizer.method", "linear".into()),
+                    ("normalizer.newton_steps", "0".into()),
+                    ("normalizer.lut_bits", lut.to_string()),
+                    ("normalizer.interp_bits", (lut + 2).to_string()),
+                ])],
+            ));
+        }
+        Some("linear") => blocks.push((
+            "normalizer.method = \"newton\"".into(),
+            vec![set(&[
+                ("normalizer.method", "newton".into()),
+                ("normalizer.interp_bits", "0".into()),
+                ("normalizer.newton_steps", "2".into()),
+            ])],
+        )),
+        _ => {}
+    }
+    if get("features.specular").and_then(|i| i.as_bool()) == Some(true) {
+        match name("specular.method").as_deref() {
+            Some("logexp") => blocks.push((
+                "specular.method = \"squaring\"".into(),
+                vec![set(&[("specular.method", "squaring".into())])],
+            )),
+            // `point_text` brings a log format; then wide.toml's tables where the dot
+            // product's mantissa holds their address and position bits, and a log with
+            // wide.toml's fraction bits and two integer bits more than -log2 needs.
+            Some("squaring") => {
+                let dot = int("dot.format.width").unwrap_or(15);
+                let mant = (dot - 1).max(2);
+                let lut = 8.min(mant / 2);
+                let interp = 10.min(mant - lut);
+                let int_bits = 64 - (dot as u64).leading_zeros() as i64 + 2;
+                blocks.push((
+                    "specular.method = \"logexp\"".into(),
+                    vec![
+                        set(&[("specular.method", "logexp".into())]),
+                        set(&[
+                            ("specular.lut_bits", lut.to_string()),
+                            ("specular.interp_bits", interp.to_string()),
+                            ("specular.log.width", (int_bits + 20).to_string()),
+                            ("specular.log.frac", "20".into()),
+                        ]),
+                    ],
+                ));
+            }
+            _ => {}
+        }
+    }
+    if blocks.len() == 2 {
+        let (a, b) = (&blocks[0], &blocks[1]);
+        let both = (
+            format!("{} and {}", a.0, b.0),
+            a.1.iter().chain(&b.1).cloned().collect(),
+        );
+        blocks.push(both);
+    }
+    let mut out = Vec::new();
+    for (what, steps) in blocks {
+        let mut t = text.to_string();
+        for s in &steps {
+            t = crate::sweep::point_text(&t, s)?;
+        }
+        out.push((what, t));
+    }
+    Ok(out)
 }
 
 pub fn run(o: &FitOpts) -> Result<FitResult> {
@@ -417,7 +792,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             start.push(("pipeline.stages".into(), "none".into()));
         }
     }
-    let mut text = crate::sweep::point_text(&base_text, &start)?;
+    let text = crate::sweep::point_text(&base_text, &start)?;
     let parse = |t: &str| o.setup.parse(t, "fit", "fitted");
     let cfg0 = parse(&text).context("the base config with the scenes' features")?;
     let ok = |s: &Score| s.max_lsb <= o.max_lsb && o.min_psnr.is_none_or(|p| s.psnr >= p);
@@ -437,85 +812,146 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         );
     }
 
-    // What each format holds over the scenes: the integer bits it never uses may go.
+    // What each format holds over the base: the integer bits it never uses may go.
     let (ranges0, _) = measure_ranges(&cfg0, unit, &scenes)?;
+    // Starts that could not be fitted, and why.
+    let mut fits_skipped: Vec<String> = Vec::new();
 
-    // 2. Narrow one bit at a time while the bound holds.
+    // 2. Narrow from the base, and from the base with each other method a block has, with
+    // every step checked on the scenes; keep the smallest.
     let pb = indicatif::ProgressBar::new_spinner();
     if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
-    let mut best = s0;
-    let mut ge = crate::unit_ge(&cfg0, unit)?;
-    let mut trials = 0;
-    let start_doc: toml_edit::DocumentMut = text.parse()?;
-    let mut narrowed: Vec<(String, String)> = Vec::new();
-    // Why each knob stopped where it did.
-    let mut stopped: std::collections::BTreeMap<String, String> = Default::default();
-    loop {
-        let doc: toml_edit::DocumentMut = text.parse()?;
-        // Knobs ordered by the GE one bit saves, largest first.
-        // (key, GE one step saves)
-        let mut order: Vec<(String, f64)> = Vec::new();
-        for k in knob_keys(&doc, unit, &ranges0) {
-            if let Some(set) = narrower(&doc, &k, &ranges0) {
-                let t = crate::sweep::point_text(&text, &set)?;
-                if let Ok(c) = parse(&t) {
-                    order.push((k, ge - crate::unit_ge(&c, unit)?));
+    let mut t = Trials {
+        o,
+        scenes: &scenes,
+        unit,
+        order: (0..scenes.len()).collect(),
+        count: 0,
+        pb,
+    };
+    let base_doc: toml_edit::DocumentMut = text.parse()?;
+    let mut starts = vec![(String::new(), text.clone())];
+    starts.extend(alternatives(&text)?);
+    // Each start narrowed: (what it switched, its text, its ranges, the narrowed point).
+    let mut fits: Vec<(String, String, Vec<KeyRange>, Point)> = Vec::new();
+    for (what, start) in starts {
+        let c = match parse(&start) {
+            Ok(c) => c,
+            Err(e) => {
+                fits_skipped.push(format!("{what}: refused: {e:#}"));
+                continue;
+            }
+        };
+        let s = if what.is_empty() {
+            s0
+        } else {
+            match t.run(&c, &what)? {
+                Ok(s) => s,
+                Err(m) => {
+                    fits_skipped.push(format!(
+                        "{what}: misses the bound before any narrowing (max {} LSB, {:.2} dB on {})",
+                        m.score.max_lsb, m.score.psnr, m.scene
+                    ));
+                    continue;
                 }
             }
-        }
-        order.sort_by(|a, b| b.1.partial_cmp(&a.1).expect("finite"));
-        let mut changed = false;
-        for (key, _) in order {
-            loop {
-                let doc: toml_edit::DocumentMut = text.parse()?;
-                let Some(set) = narrower(&doc, &key, &ranges0) else {
-                    let why = if key.ends_with(INT_SUFFIX) {
-                        "the measured range needs every one left"
-                    } else {
-                        "at its floor"
-                    };
-                    stopped.insert(key.clone(), why.into());
-                    break;
-                };
-                let t = crate::sweep::point_text(&text, &set)?;
-                let Ok(c) = parse(&t) else {
-                    stopped.insert(
-                        key.clone(),
-                        "one step narrower is refused by validation".into(),
-                    );
-                    break;
-                };
-                trials += 1;
-                pb.set_message(format!("trial {trials}: {key} -> {:?}", set));
-                pb.tick();
-                let s = score(&c, unit, &scenes)?;
-                if !ok(&s) {
-                    stopped.insert(
-                        key.clone(),
-                        format!(
-                            "one step narrower gives max {} LSB, {:.2} dB",
-                            s.max_lsb, s.psnr
-                        ),
-                    );
-                    break;
-                }
-                text = t;
-                best = s;
-                ge = crate::unit_ge(&c, unit)?;
-                changed = true;
-                if !narrowed.iter().any(|(k, _)| k == &key) {
-                    let base = key.trim_end_matches(INT_SUFFIX);
-                    narrowed.push((key.clone(), value_text(&start_doc, base)));
-                }
+        };
+        // A switched method holds other values (the linear rsqrt stays below 2).
+        let ranges = if what.is_empty() {
+            ranges0.clone()
+        } else {
+            measure_ranges(&c, unit, &scenes)?.0
+        };
+        let p = Point {
+            text: start.clone(),
+            score: s,
+            ge: t.ge(&c)?,
+            stopped: Default::default(),
+        };
+        let p = narrow(&mut t, p, &ranges, &[])?;
+        fits.push((what, start, ranges, p));
+    }
+    if fits.is_empty() {
+        bail!("no start could be fitted: {}", fits_skipped.join("; "));
+    }
+    // Step back from the smallest narrowed start first. A start that narrowed to more than
+    // the best point stepped back so far is left there: on the shipped scenes stepping back
+    // took 0.2-3.2% off each start while the two rsqrt methods narrowed 11% apart, and a
+    // step-back costs about as long as a narrowing.
+    fits.sort_by(|a, b| a.3.ge.partial_cmp(&b.3.ge).expect("finite"));
+    let mut searched: Vec<FitStart> = Vec::new();
+    let mut won: Option<(String, String, Point)> = None;
+    for (what, start, ranges, p) in fits {
+        let narrowed_ge = p.ge;
+        let beaten = won.as_ref().is_some_and(|w| w.2.ge <= p.ge);
+        let p = if beaten {
+            None
+        } else {
+            Some(step_back(&mut t, p, &ranges, &start.parse()?)?)
+        };
+        searched.push(FitStart {
+            start: if what.is_empty() {
+                "the base".into()
+            } else {
+                what.clone()
+            },
+            narrowed_ge,
+            stepped_back_ge: p.as_ref().map(|p| p.ge),
+        });
+        if let Some(p) = p {
+            if won.as_ref().is_none_or(|w| p.ge < w.2.ge) {
+                won = Some((what, start, p));
             }
-        }
-        if !changed {
-            break;
         }
     }
-    pb.finish_and_clear();
+    t.pb.finish_and_clear();
+    let trials = t.count;
+    let (won, start_text, p) = won.expect("the first start is stepped back");
+    let search = searched
+        .iter()
+        .map(|f| match f.stepped_back_ge {
+            Some(g) => format!("{}: {:.0} GE, stepped back {g:.0}", f.start, f.narrowed_ge),
+            None => format!("{}: {:.0} GE", f.start, f.narrowed_ge),
+        })
+        .chain(fits_skipped.iter().cloned())
+        .collect::<Vec<_>>()
+        .join("; ");
+    let text = p.text;
+    let best = p.score;
+    let ge = p.ge;
+    let stopped = p.stopped;
+    let start_doc: toml_edit::DocumentMut = start_text.parse()?;
+    // The knobs narrowed, with their values at the winning start: a format's fraction bits
+    // as the knob, its integer bits as `KEY#int`.
+    let mut narrowed: Vec<(String, String)> = Vec::new();
+    {
+        let doc: toml_edit::DocumentMut = text.parse()?;
+        let wf = |d: &toml_edit::DocumentMut, k: &str| -> Option<(i64, i64)> {
+            let mut item = d.as_item();
+            for p in k.split('.') {
+                item = item.as_table_like()?.get(p)?;
+            }
+            let t = item.as_table_like()?;
+            Some((t.get("width")?.as_integer()?, t.get("frac")?.as_integer()?))
+        };
+        for k in knob_keys(&doc, unit, &[]) {
+            let from = value_text(&start_doc, &k);
+            match (wf(&doc, &k), wf(&start_doc, &k)) {
+                (Some((w, f)), Some((sw, sf))) => {
+                    if f < sf {
+                        narrowed.push((k.clone(), from.clone()));
+                    }
+                    if w - f < sw - sf {
+                        narrowed.push((format!("{k}{INT_SUFFIX}"), from));
+                    }
+                }
+                _ if value_text(&doc, &k) != from => narrowed.push((k, from)),
+                _ => {}
+            }
+        }
+    }
     let cfg = parse(&text)?;
 
     // 3. The RTL on the scenes' fragments.
@@ -620,6 +1056,18 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             &format!("fit: covers exponent {max_exp}"),
         );
     }
+    for key in ["normalizer.method", "specular.method"] {
+        let from = value_text(&base_doc, key);
+        if value_text(&start_doc, key) != from {
+            annotate(
+                &mut doc,
+                key,
+                &format!(
+                    "fit: the base has {from}; each method was fitted and this one is the smallest"
+                ),
+            );
+        }
+    }
     // The fitted config's own ranges, for the comments and the report.
     let (ranges, labelled) = measure_ranges(&cfg, unit, &scenes)?;
     let mut commented: Vec<&str> = Vec::new();
@@ -655,7 +1103,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     }
     let header = format!(
         "# bumpmux fit: the {unit} unit for scene(s) {} within {} LSB of the f64 reference{}.\n\
-         # Fitted from {} in {trials} trials: worst max {} LSB, worst PSNR {:.2} dB over every frame.\n\
+         # Fitted from {}{} in {trials} trials: worst max {} LSB, worst PSNR {:.2} dB over every frame.\n\
+         # Narrowed from each start (the base and each other method), then stepped back: {search}.\n\
          # Analytic area {:.0} GE; configs/default.toml's {unit} unit is {:.0} GE (saves {:.0} GE, {:.1}%)\n\
          # and on these scenes gives {default_verdict}.\n\
          # Verified: re-rendered{}.\n\
@@ -666,6 +1115,11 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             .map(|p| format!(" and PSNR at least {p} dB"))
             .unwrap_or_default(),
         o.base.display(),
+        if won.is_empty() {
+            String::new()
+        } else {
+            format!(" with {won}")
+        },
         best.max_lsb,
         best.psnr,
         ge,
@@ -718,6 +1172,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         ranges,
         labelled,
         narrowed,
+        starts: searched,
+        starts_skipped: fits_skipped,
     })
 }
 
@@ -870,6 +1326,64 @@ mod tests {
         // Unsigned formats hold no negative value.
         assert!(covers(false, 12, 12, 0.04, 0.75));
         assert!(!covers(false, 12, 12, -0.1, 0.5));
+    }
+
+    #[test]
+    fn a_step_back_undoes_one_narrowing_and_stops_at_the_start() {
+        let cap: toml_edit::DocumentMut =
+            "[dot]\nformat = { width = 21, frac = 20 }\n[normalizer]\nlut_bits = 8\n"
+                .parse()
+                .unwrap();
+        let doc: toml_edit::DocumentMut =
+            "[dot]\nformat = { width = 16, frac = 15 }\n[normalizer]\nlut_bits = 8\n"
+                .parse()
+                .unwrap();
+        assert_eq!(
+            wider(&doc, "dot.format", &cap),
+            Some(vec![
+                ("dot.format.width".into(), "17".into()),
+                ("dot.format.frac".into(), "16".into())
+            ])
+        );
+        // At the start's value, and the integer bit never went.
+        assert_eq!(wider(&doc, "normalizer.lut_bits", &cap), None);
+        assert_eq!(wider(&doc, &format!("dot.format{INT_SUFFIX}"), &cap), None);
+    }
+
+    /// From configs/wide.toml (Newton, log/exp) the search also starts from the linear
+    /// rsqrt, from squaring and from both, and every one of those starts validates.
+    #[test]
+    fn the_other_methods_are_valid_starts() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/wide.toml");
+        let text = std::fs::read_to_string(path).unwrap();
+        let alts = alternatives(&text).unwrap();
+        let names: Vec<&str> = alts.iter().map(|(w, _)| w.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "normalizer.method = \"linear\"",
+                "specular.method = \"squaring\"",
+                "normalizer.method = \"linear\" and specular.method = \"squaring\""
+            ]
+        );
+        for (what, t) in &alts {
+            let c = config::parse(t, "alt", "alt").unwrap_or_else(|e| panic!("{what}: {e}"));
+            if what.contains("linear") {
+                assert_eq!((c.normalizer.lut_bits, c.normalizer.interp_bits), (10, 12));
+            }
+        }
+        // And back: from the linear start, Newton's is a start too.
+        let back = alternatives(&alts[0].1).unwrap();
+        assert_eq!(back[0].0, "normalizer.method = \"newton\"");
+        config::parse(&back[0].1, "alt", "alt").unwrap();
+        // From configs/texel8.toml (squaring, a u15.14 dot product), log/exp with tables
+        // its 14 mantissa bits can address.
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/texel8.toml");
+        let alts = alternatives(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let (what, t) = &alts[1];
+        assert_eq!(what, "specular.method = \"logexp\"");
+        let s = config::parse(t, "alt", "alt").unwrap().specular.unwrap();
+        assert_eq!((s.lut_bits, s.interp_bits, s.log.fmt.frac()), (7, 7, 20));
     }
 
     #[test]
