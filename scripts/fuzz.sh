@@ -93,7 +93,15 @@ if ! (cd fuzz && RUSTFLAGS="$flags" cargo +nightly build --release --quiet --bin
   proptest_fuzz "the libFuzzer build failed"
   exit $?
 fi
-bin=fuzz/target/$host/release
+# cargo builds into $CARGO_TARGET_DIR when it is set (relative to fuzz/, where it ran).
+target_dir=fuzz/target
+if [[ -n "${CARGO_TARGET_DIR:-}" ]]; then
+  case "$CARGO_TARGET_DIR" in
+    /*) target_dir=$CARGO_TARGET_DIR ;;
+    *) target_dir=fuzz/$CARGO_TARGET_DIR ;;
+  esac
+fi
+bin=$target_dir/$host/release
 
 pids=()
 for t in "${targets[@]}"; do
