@@ -266,7 +266,7 @@ fn user_library(dir: &std::path::Path, drop_flip_flops: bool) -> std::path::Path
     p
 }
 
-fn area_csv(args: &[&str], env: Option<(&str, &std::path::Path)>) -> std::process::Output {
+fn area_json(args: &[&str], env: Option<(&str, &std::path::Path)>) -> std::process::Output {
     let work = tempfile::tempdir().unwrap();
     let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"));
     c.current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -302,8 +302,8 @@ fn a_user_liberty_library_reports_in_its_own_gate_equivalents() {
     }
     let dir = tempfile::tempdir().unwrap();
     let lib = user_library(dir.path(), false);
-    let built_in = total_ge(&area_csv(&[], None));
-    let flag = area_csv(&["--liberty", lib.to_str().unwrap()], None);
+    let built_in = total_ge(&area_json(&[], None));
+    let flag = area_json(&["--liberty", lib.to_str().unwrap()], None);
     let user = total_ge(&flag);
     let j: serde_json::Value = serde_json::from_slice(&flag.stdout).unwrap();
     assert_eq!(j["library"], lib.display().to_string());
@@ -312,7 +312,7 @@ fn a_user_liberty_library_reports_in_its_own_gate_equivalents() {
         "built-in {built_in:.0} GE, user library {user:.0} GE"
     );
     // The environment variable is the same choice.
-    let env = total_ge(&area_csv(&[], Some(("BUMPMUX_LIBERTY", &lib))));
+    let env = total_ge(&area_json(&[], Some(("BUMPMUX_LIBERTY", &lib))));
     assert_eq!(env, user);
 }
 
@@ -322,7 +322,7 @@ fn a_user_liberty_library_reports_in_its_own_gate_equivalents() {
 fn a_library_missing_a_needed_cell_is_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let lib = user_library(dir.path(), true);
-    let out = area_csv(&["--liberty", lib.to_str().unwrap()], None);
+    let out = area_json(&["--liberty", lib.to_str().unwrap()], None);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
@@ -331,7 +331,7 @@ fn a_library_missing_a_needed_cell_is_refused_by_name() {
     );
     assert!(!err.contains("panicked"), "{err}");
     let missing = dir.path().join("absent.lib");
-    let out = area_csv(&["--liberty", missing.to_str().unwrap()], None);
+    let out = area_json(&["--liberty", missing.to_str().unwrap()], None);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("cannot read cell library") && err.contains("absent.lib"),

@@ -127,7 +127,7 @@ fn the_installed_binary_needs_no_source_tree() {
     let libs: Vec<_> = std::fs::read_dir(cache.join("liberty")).unwrap().collect();
     assert_eq!(libs.len(), 1);
     // A user's scene, fitted from the built-in wide config.
-    let scene = rtlgen_free_scene();
+    let scene = small_wall_scene();
     std::fs::write(empty.join("wall.toml"), scene).unwrap();
     let f = run(
         &bin,
@@ -149,7 +149,7 @@ fn the_installed_binary_needs_no_source_tree() {
 }
 
 /// A small bump-mapped plane: the shipped brick wall at 64×64, two frames.
-fn rtlgen_free_scene() -> String {
+fn small_wall_scene() -> String {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     std::fs::read_to_string(root.join("configs/scenes/brick_wall.toml"))
         .unwrap()

@@ -96,9 +96,10 @@ pub fn run(
     units: &[Unit],
     widen: i64,
 ) -> Result<Vec<Row>> {
-    let text = config::read_source(config_path)?.text;
+    let src = config::read_source(config_path)?;
     let limits = setup.limits;
-    let base = config::parse_with(&text, &config_path.display().to_string(), "base", limits)?;
+    let base = setup.parse(&src.text, &src.shown, "base")?;
+    let text = src.text;
     let sc = setup.scene(scene_path)?;
     let units: Vec<Unit> = if units.is_empty() {
         base.units.clone()

@@ -699,13 +699,9 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         .iter()
         .map(|p| o.setup.scene(p))
         .collect::<Result<_, _>>()?;
-    let base_text = config::read_source(o.base)?.text;
-    let base_cfg = config::parse_with(
-        &base_text,
-        &o.base.display().to_string(),
-        "base",
-        o.setup.limits,
-    )?;
+    let base_src = config::read_source(o.base)?;
+    let base_cfg = o.setup.parse(&base_src.text, &base_src.shown, "base")?;
+    let base_text = base_src.text;
 
     // 1. What the scenes use.
     let bump = scenes.iter().any(|s| s.bump.is_some());

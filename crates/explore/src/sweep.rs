@@ -280,8 +280,9 @@ fn cache_key(o: &SweepOpts, text: &str) -> Result<String> {
 }
 
 pub fn run(o: &SweepOpts) -> Result<Vec<Point>> {
-    let base = config::read_source(o.base)?.text;
-    config::parse_with(&base, &o.base.display().to_string(), "base", o.setup.limits)?;
+    let src = config::read_source(o.base)?;
+    o.setup.parse(&src.text, &src.shown, "base")?;
+    let base = src.text;
     let all = grid(&o.axes);
     let (i, n) = o.shard;
     let mine: Vec<(usize, Vec<(String, String)>)> = all
