@@ -22,8 +22,8 @@ fn group(c: &mut Criterion, name: &str) {
         .iter()
         .map(|r| float_shader::prepare(&cfg, Unit::Proposed, r))
         .collect();
-    let net = rtlgen::ir::Netlist::build(&cfg, Unit::Proposed).expect("shipped config traces");
-    let mut compiled = rtlgen::compiled::Compiled::new(&net);
+    let net = ir::Netlist::build(&cfg, Unit::Proposed).expect("shipped config traces");
+    let mut compiled = ir::compiled::Compiled::new(&net);
     let mut out = Vec::new();
     let cols = compiled.columns_of(&frags);
     let mut g = c.benchmark_group(format!("proposed_{name}"));

@@ -2,11 +2,11 @@
 
 use crate::plot::{self, register_font, Figure};
 use anyhow::Result;
+use eda::area::UnitArea;
 use explore::area::AreaRun;
 use explore::sweep::ParetoChart;
 use hwmodel::Unit;
 use plotters::prelude::*;
-use rtlgen::area::UnitArea;
 
 /// Every chart as plotters draws it (SVG, and PNG beside it where a report has both).
 pub struct Plotters;

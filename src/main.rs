@@ -537,12 +537,12 @@ fn cmd_vectors(
     let pb = explore::progress(count, "vectors");
     let start = std::time::Instant::now();
     let (layout, summary) =
-        rtlgen::flow::write_vectors(&cfg, unit, stream, out, &|n| pb.set_position(n))?;
+        eda::flow::write_vectors(&cfg, unit, stream, out, &|n| pb.set_position(n))?;
     pb.finish_and_clear();
     // The expected outputs came from the compiled netlist reading: the model, the
     // definition, re-evaluates a sample of them.
     let every = rtl::MODEL_SAMPLE_EVERY;
-    let (sampled, bad) = rtlgen::flow::check_model_sample(&cfg, unit, out, &layout, every)?;
+    let (sampled, bad) = eda::flow::check_model_sample(&cfg, unit, out, &layout, every)?;
     if let Some(m) = bad {
         anyhow::bail!(
             "internal error: the compiled netlist reading disagrees with the model at {m}; \
@@ -679,13 +679,10 @@ fn main() {
             scene,
         } => config_arg(config_pos, config).and_then(|c| {
             let cfg = load(&c)?;
-            let sims: Vec<rtlgen::sim::Simulator> = match sim.as_str() {
-                "icarus" => vec![rtlgen::sim::Simulator::Icarus],
-                "verilator" => vec![rtlgen::sim::Simulator::Verilator],
-                _ => vec![
-                    rtlgen::sim::Simulator::Icarus,
-                    rtlgen::sim::Simulator::Verilator,
-                ],
+            let sims: Vec<eda::sim::Simulator> = match sim.as_str() {
+                "icarus" => vec![eda::sim::Simulator::Icarus],
+                "verilator" => vec![eda::sim::Simulator::Verilator],
+                _ => vec![eda::sim::Simulator::Icarus, eda::sim::Simulator::Verilator],
             };
             let units = unit.map(|u| vec![u]).unwrap_or_else(|| cfg.units.clone());
             let mut ok = true;
@@ -929,7 +926,7 @@ fn main() {
                 &series,
                 &work.join(&cfg.name),
             )?;
-            let yosys = rtlgen::tools::find(rtlgen::tools::Tool::Yosys)?.version;
+            let yosys = eda::tools::find(eda::tools::Tool::Yosys)?.version;
             let md = clocks::markdown(&cfg.name, &cfg.hash(), &yosys, &pts);
             match out {
                 Some(p) => hwmodel::outfile::write_atomic(p, md.as_bytes())

@@ -1,10 +1,10 @@
 //! `bumpmux gen` and `bumpmux verify`.
 
 use anyhow::Result;
+use eda::flow::{build, check_model_sample, port_formats, write_unit};
+use eda::sim::{self, SimJob, Simulator};
 use hwmodel::vectors::{self, Layout};
 use hwmodel::{Resolved, Unit};
-use rtlgen::flow::{build, check_model_sample, port_formats, write_unit};
-use rtlgen::sim::{self, SimJob, Simulator};
 use std::path::Path;
 use std::time::Instant;
 
@@ -100,7 +100,7 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
     };
     let pb = explore::progress(o.count, "vectors");
     let (layout, summary) =
-        rtlgen::flow::write_vectors(cfg, unit, stream, &vec_dir, &|n| pb.set_position(n))?;
+        eda::flow::write_vectors(cfg, unit, stream, &vec_dir, &|n| pb.set_position(n))?;
     pb.finish_and_clear();
     let mut out = format!(
         "{} {unit}: {} vectors ({} extremes + {}) in {:.1} s; latency {} cycle(s)\n",

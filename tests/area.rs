@@ -2,9 +2,9 @@
 //! library's MUX2, and per-block synthesis makes proposed − phong (texture filter shared)
 //! exactly the normal mux, while classic − phong is dominated by the perturbation.
 
+use eda::area;
+use eda::tools::{self, Tool};
 use hwmodel::{config, Unit};
-use rtlgen::area;
-use rtlgen::tools::{self, Tool};
 
 fn yosys_here() -> bool {
     if let Err(e) = tools::find(Tool::Yosys) {
@@ -23,11 +23,11 @@ fn synthesize(name: &str) -> (hwmodel::Resolved, Vec<area::UnitArea>) {
     let cfg = config::load(&root.join(format!("configs/{name}.toml"))).unwrap();
     let built: Vec<_> = Unit::ALL
         .iter()
-        .map(|&u| rtlgen::flow::build(&cfg, u).unwrap())
+        .map(|&u| eda::flow::build(&cfg, u).unwrap())
         .collect();
     let refs: Vec<_> = built.iter().collect();
     let work = tempfile::tempdir().unwrap();
-    let a = area::units_area(&refs, &rtlgen::liberty::built_in().unwrap(), work.path()).unwrap();
+    let a = area::units_area(&refs, &eda::liberty::built_in().unwrap(), work.path()).unwrap();
     (cfg, a)
 }
 
@@ -164,7 +164,7 @@ fn stitched_timing_matches_flattened_synthesis() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let base = std::fs::read_to_string(root.join("configs/minimal.toml")).unwrap();
     let work = tempfile::tempdir().unwrap();
-    let lib = rtlgen::liberty::built_in().unwrap();
+    let lib = eda::liberty::built_in().unwrap();
     for (tag, clock) in [("flat", None), ("piped", Some(1500u32))] {
         let text = match clock {
             Some(c) => base.replace("# clock_ps = 3500", &format!("clock_ps = {c}")),
@@ -175,7 +175,7 @@ fn stitched_timing_matches_flattened_synthesis() {
         // timing the default-config test above covers.
         #[allow(clippy::single_element_loop)]
         for unit in [Unit::Proposed] {
-            let u = rtlgen::flow::build(&cfg, unit).unwrap();
+            let u = eda::flow::build(&cfg, unit).unwrap();
             let dir = work.path().join(format!("{tag}_{unit}"));
             let a = &area::units_area(&[&u], &lib, &dir.join("blocks")).unwrap()[0];
             let flat = area::flat_synthesis(&u, &lib, &dir.join("flat")).unwrap();
@@ -216,10 +216,9 @@ fn a_block_without_logic_has_zero_area() {
         .unwrap()
         .replace("filter = \"bilinear\"", "filter = \"nearest\"");
     let cfg = config::parse(&text, "nearest", "nearest").unwrap();
-    let u = rtlgen::flow::build(&cfg, Unit::Proposed).unwrap();
+    let u = eda::flow::build(&cfg, Unit::Proposed).unwrap();
     let work = tempfile::tempdir().unwrap();
-    let a =
-        &area::units_area(&[&u], &rtlgen::liberty::built_in().unwrap(), work.path()).unwrap()[0];
+    let a = &area::units_area(&[&u], &eda::liberty::built_in().unwrap(), work.path()).unwrap()[0];
     let tf = a
         .blocks
         .iter()
@@ -233,7 +232,7 @@ fn a_block_without_logic_has_zero_area() {
 /// The built-in library with other cell names and areas in µm² (NanGate-45 X1: GE ×
 /// 0.798), as a foundry library would give them.
 fn user_library(dir: &std::path::Path, drop_flip_flops: bool) -> std::path::PathBuf {
-    let mut t = rtlgen::liberty::BUILT_IN_TEXT.replace("library (bumpmux_ge)", "library (user45)");
+    let mut t = eda::liberty::BUILT_IN_TEXT.replace("library (bumpmux_ge)", "library (user45)");
     for cell in [
         "INV", "BUF", "NAND2", "NAND3", "NOR2", "NOR3", "AND2", "OR2", "XOR2", "XNOR2", "AOI21",
         "OAI21", "MUX2", "DFF", "DFFR",

@@ -7,13 +7,13 @@
 //!
 //! Under CI=true a missing tool fails these tests; elsewhere they are skipped.
 
+use eda::area;
+use eda::flow::build;
+use eda::gates::{self, Verdict};
+use eda::sim::Simulator;
+use eda::synth;
+use eda::tools::{self, Tool};
 use hwmodel::{config, Resolved, Unit};
-use rtlgen::area;
-use rtlgen::flow::build;
-use rtlgen::gates::{self, Verdict};
-use rtlgen::sim::Simulator;
-use rtlgen::synth;
-use rtlgen::tools::{self, Tool};
 use std::path::PathBuf;
 
 fn root() -> PathBuf {
@@ -49,7 +49,7 @@ fn gate_level(cfg: &Resolved, icarus: u64, verilator: u64) {
     let work = tempfile::tempdir().unwrap();
     let built: Vec<_> = Unit::ALL.iter().map(|&u| build(cfg, u).unwrap()).collect();
     let refs: Vec<_> = built.iter().collect();
-    let lib = rtlgen::liberty::built_in().unwrap();
+    let lib = eda::liberty::built_in().unwrap();
     let areas = area::units_area(&refs, &lib, &work.path().join("synth")).unwrap();
     let sims = [
         (Simulator::Icarus, icarus),
@@ -145,7 +145,7 @@ fn inject_bug(netlist: &str) -> String {
 /// changed must be told apart.
 fn prove(cfg: &str, kind: &str, limit_s: u64) {
     let work = tempfile::tempdir().unwrap();
-    let lib = rtlgen::liberty::built_in().unwrap();
+    let lib = eda::liberty::built_in().unwrap();
     let u = build(&load(cfg), Unit::Proposed).unwrap();
     let module = format!("proposed_{kind}");
     let files = synth::closure(&u.rtl, &module);

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn tools_here() -> bool {
-    use rtlgen::tools::{find, Tool};
+    use eda::tools::{find, Tool};
     for t in [Tool::Yosys, Tool::Verilator] {
         if let Err(e) = find(t) {
             if std::env::var("CI").is_ok_and(|v| v == "true") {

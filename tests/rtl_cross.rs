@@ -8,10 +8,10 @@
 //! Under CI=true a missing simulator fails these tests; elsewhere they are skipped with a
 //! message naming the package.
 
+use eda::flow::{build, check_compiled};
+use eda::sim::{self, SimJob, Simulator};
+use eda::tools::{self, Tool};
 use hwmodel::{config, vectors, Resolved, Unit};
-use rtlgen::flow::{build, check_compiled};
-use rtlgen::sim::{self, SimJob, Simulator};
-use rtlgen::tools::{self, Tool};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -230,7 +230,7 @@ fn testbench_catches_a_one_lsb_error() {
 
 /// Simulate `u` with its RTL edited by `edit`; returns (passed, failed, first mismatch).
 fn simulate_edited(
-    u: &rtlgen::flow::UnitRtl,
+    u: &eda::flow::UnitRtl,
     edit: impl Fn(&str, &str) -> String,
     count: u64,
     s: Simulator,
@@ -503,7 +503,7 @@ fn yosys_reads_the_emitted_rtl() {
         for &unit in &cfg.units {
             let u = build(&cfg, unit).unwrap();
             let dir = work.path().join(format!("{name}_{unit}"));
-            let paths = sim::write_files(&u.rtl.files, &dir).unwrap();
+            let paths = eda::workdir::write_files(&u.rtl.files, &dir).unwrap();
             let files: Vec<String> = paths
                 .iter()
                 .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())

@@ -13,7 +13,7 @@ fn root() -> PathBuf {
 }
 
 fn simulators() -> bool {
-    use rtlgen::tools::{find, Tool};
+    use eda::tools::{find, Tool};
     for t in [Tool::Iverilog, Tool::Vvp, Tool::Verilator] {
         if let Err(e) = find(t) {
             if std::env::var("CI").is_ok_and(|v| v == "true") {

@@ -187,7 +187,7 @@ fn refused_points_are_reported_and_bad_specs_explained() {
 
 #[test]
 fn sweep_with_yosys_reports_area_and_depth() {
-    if rtlgen::tools::find(rtlgen::tools::Tool::Yosys).is_err() {
+    if eda::tools::find(eda::tools::Tool::Yosys).is_err() {
         assert!(
             std::env::var("CI").map_or(true, |v| v != "true"),
             "yosys missing in CI"
@@ -294,8 +294,8 @@ fn attribute_ranks_the_nodes_by_their_share_of_the_error() {
 fn speed_and_fidelity_table_covers_every_reading() {
     let dir = tempfile::tempdir().unwrap();
     let scene = small_wall(dir.path(), 40, 1, 32, true);
-    let sims = rtlgen::tools::find(rtlgen::tools::Tool::Verilator).is_ok()
-        && rtlgen::tools::find(rtlgen::tools::Tool::Iverilog).is_ok();
+    let sims = eda::tools::find(eda::tools::Tool::Verilator).is_ok()
+        && eda::tools::find(eda::tools::Tool::Iverilog).is_ok();
     assert!(
         sims || std::env::var("CI").map_or(true, |v| v != "true"),
         "simulators missing in CI"
@@ -346,7 +346,7 @@ fn speed_and_fidelity_table_covers_every_reading() {
 /// passes `bumpmux verify`, says why it chose each width, and is smaller than the default.
 #[test]
 fn fit_yields_a_verified_config_within_its_bound() {
-    let sims = rtlgen::tools::find(rtlgen::tools::Tool::Verilator).is_ok();
+    let sims = eda::tools::find(eda::tools::Tool::Verilator).is_ok();
     assert!(
         sims || std::env::var("CI").map_or(true, |v| v != "true"),
         "verilator missing in CI"

@@ -34,8 +34,8 @@ pub fn run(
         .iter()
         .map(|r| float_shader::prepare(cfg, unit, r))
         .collect();
-    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-    let mut interp = rtlgen::compiled::Compiled::new(&net);
+    let net = ir::Netlist::build(cfg, unit)?;
+    let mut interp = ir::compiled::Compiled::new(&net);
     let mut flat = Vec::new();
     // Prepared once, like the float shader's inputs: codes in columns.
     let cols = interp.columns_of(&frags);
@@ -84,14 +84,11 @@ pub fn run(
     ];
     if let Some(n) = sims {
         let work = tempfile_dir()?;
-        let u = rtlgen::flow::build(cfg, unit)?;
+        let u = eda::flow::build(cfg, unit)?;
         let vec_dir = work.join("vectors");
         let (layout, _) = vectors::write_set(cfg, unit, n, 1, &vec_dir, &|_| {})?;
-        for s in [
-            rtlgen::sim::Simulator::Verilator,
-            rtlgen::sim::Simulator::Icarus,
-        ] {
-            let res = rtlgen::sim::simulate_vectors(
+        for s in [eda::sim::Simulator::Verilator, eda::sim::Simulator::Icarus] {
+            let res = eda::sim::simulate_vectors(
                 s,
                 &u.rtl,
                 &u.testbench,
@@ -108,7 +105,7 @@ pub fn run(
                 res.first_mismatch.clone().unwrap_or_default()
             );
             r.push(Reading {
-                name: if s == rtlgen::sim::Simulator::Verilator {
+                name: if s == eda::sim::Simulator::Verilator {
                     "Verilator"
                 } else {
                     "Icarus Verilog"
@@ -126,11 +123,11 @@ pub fn run(
 }
 
 /// What a compiled-reading row says about the program it timed.
-fn compiled_note(c: &rtlgen::compiled::Compiled) -> String {
+fn compiled_note(c: &ir::compiled::Compiled) -> String {
     let (instructions, wide) = c.size();
     format!(
         "rtlgen compiled reading: {instructions} instructions ({wide} on i128 lanes), batches of {}, {}",
-        rtlgen::compiled::LANES,
+        ir::compiled::LANES,
         hwmodel::simd::name()
     )
 }
@@ -188,8 +185,8 @@ pub fn fidelity(
         .iter()
         .map(|r| float_shader::prepare(cfg, unit, r))
         .collect();
-    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-    let mut interp = rtlgen::compiled::Compiled::new(&net);
+    let net = ir::Netlist::build(cfg, unit)?;
+    let mut interp = ir::compiled::Compiled::new(&net);
     let mut flat = Vec::new();
     let cols = interp.columns_of(frags);
     let mut t: [Vec<f64>; 4] = Default::default();
@@ -279,7 +276,7 @@ pub fn fidelity(
     ];
     if let Some(count) = sim_count {
         let work = tempfile_dir()?;
-        let u = rtlgen::flow::build(cfg, unit)?;
+        let u = eda::flow::build(cfg, unit)?;
         let vec_dir = work.join("vectors");
         let take = (count as usize).min(frags.len());
         let (layout, _) = vectors::write_vectors(
@@ -289,11 +286,8 @@ pub fn fidelity(
             &vec_dir,
             &|_| {},
         )?;
-        for s in [
-            rtlgen::sim::Simulator::Verilator,
-            rtlgen::sim::Simulator::Icarus,
-        ] {
-            let res = rtlgen::sim::simulate_vectors(
+        for s in [eda::sim::Simulator::Verilator, eda::sim::Simulator::Icarus] {
+            let res = eda::sim::simulate_vectors(
                 s,
                 &u.rtl,
                 &u.testbench,
@@ -302,7 +296,7 @@ pub fn fidelity(
                 &work,
             )?;
             rows.push(Fidelity {
-                name: if s == rtlgen::sim::Simulator::Verilator {
+                name: if s == eda::sim::Simulator::Verilator {
                     "Verilator"
                 } else {
                     "Icarus Verilog"

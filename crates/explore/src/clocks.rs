@@ -5,8 +5,8 @@
 
 pub use crate::edit::with_clock;
 use anyhow::{Context, Result};
+use eda::area::{self, UnitArea};
 use hwmodel::{Resolved, Unit};
-use rtlgen::area::{self, UnitArea};
 use rtlgen::delay;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -14,7 +14,7 @@ use std::path::Path;
 /// The fastest clock the delay model allows for a unit: its slowest single op, which
 /// registers do not split, plus clock-to-Q.
 pub fn fastest_clock(cfg: &Resolved, unit: Unit) -> Result<f64> {
-    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
+    let net = ir::Netlist::build(cfg, unit)?;
     let slowest = (0..net.nodes.len())
         .map(|id| delay::op_delay_ps(&net, id))
         .fold(0.0, f64::max);
@@ -56,7 +56,7 @@ pub fn default_series(cfg: &Resolved) -> Result<Vec<Option<u32>>> {
     let mut slowest: f64 = 0.0;
     for &u in &cfg.units {
         fastest = fastest.max(fastest_clock(cfg, u)?);
-        let net = rtlgen::ir::Netlist::build(cfg, u)?;
+        let net = ir::Netlist::build(cfg, u)?;
         slowest = slowest.max(rtlgen::pipeline::Schedule::combinational(&net).stage_delay_ps);
     }
     let top = (slowest / 3.0).max(fastest * 1.2);
@@ -91,9 +91,9 @@ pub fn run(
         let cfg = setup.parse(&text, name, name)?;
         let built = units
             .iter()
-            .map(|&u| rtlgen::flow::build(&cfg, u))
+            .map(|&u| eda::flow::build(&cfg, u))
             .collect::<Result<Vec<_>, _>>()?;
-        let refs: Vec<&rtlgen::flow::UnitRtl> = built.iter().collect();
+        let refs: Vec<&eda::flow::UnitRtl> = built.iter().collect();
         let tag = c.map(|c| c.to_string()).unwrap_or_else(|| "none".into());
         let areas = area::units_area(&refs, lib, &work.join(format!("clock_{tag}")))?;
         out.push(ClockPoint { clock_ps: c, areas });
@@ -334,8 +334,10 @@ pub fn calibrate(
         configs.first().context("give at least one config")?,
         setup.limits,
     )?;
-    let ops = delay::measure(&delay::calibration_cases(), &first, &lib, &work.join("ops"))?;
-    let chains = delay::measure(&delay::chain_cases(), &first, &lib, &work.join("chains"))?;
+    let ops =
+        eda::calibrate::measure(&delay::calibration_cases(), &first, &lib, &work.join("ops"))?;
+    let chains =
+        eda::calibrate::measure(&delay::chain_cases(), &first, &lib, &work.join("chains"))?;
     let mut blocks = Vec::new();
     let mut units = Vec::new();
     for path in configs {
@@ -346,9 +348,9 @@ pub fn calibrate(
         let built = cfg
             .units
             .iter()
-            .map(|&u| rtlgen::flow::build(&cfg, u))
+            .map(|&u| eda::flow::build(&cfg, u))
             .collect::<Result<Vec<_>, _>>()?;
-        let refs: Vec<&rtlgen::flow::UnitRtl> = built.iter().collect();
+        let refs: Vec<&eda::flow::UnitRtl> = built.iter().collect();
         let areas = area::units_area(&refs, &lib, &work.join(&cfg.name))?;
         let mut seen = std::collections::BTreeSet::new();
         for a in &areas {
@@ -375,6 +377,6 @@ pub fn calibrate(
             ));
         }
     }
-    let yosys = rtlgen::tools::find(rtlgen::tools::Tool::Yosys)?.version;
+    let yosys = eda::tools::find(eda::tools::Tool::Yosys)?.version;
     Ok(calibration_markdown(&ops, &chains, &blocks, &units, &yosys))
 }

@@ -106,13 +106,13 @@ fn covers(signed: bool, width: i64, frac: i64, lo: f64, hi: f64) -> bool {
 /// the operand of every requantization into the key's format, and every table lookup
 /// and input port that carries the key. The trace records each node's key, so two keys
 /// with equal formats in one block never share nodes.
-fn key_nodes(net: &rtlgen::ir::Netlist, key: &str) -> Vec<(usize, i32)> {
+fn key_nodes(net: &ir::Netlist, key: &str) -> Vec<(usize, i32)> {
     net.nodes
         .iter()
         .enumerate()
         .filter(|(_, n)| n.key == Some(key))
         .map(|(id, n)| match n.op {
-            rtlgen::ir::Op::Requant(x, _) => (x, net.nodes[x].fmt.frac()),
+            ir::Op::Requant(x, _) => (x, net.nodes[x].fmt.frac()),
             _ => (id, n.fmt.frac()),
         })
         .collect()
@@ -124,9 +124,9 @@ fn measure_ranges(
     unit: Unit,
     scenes: &[scene::Scene],
 ) -> Result<(Vec<KeyRange>, Vec<NodeRange>)> {
-    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
-    let mut interp = rtlgen::compiled::Compiled::for_ranges(&net);
-    let mut ranges = rtlgen::compiled::Ranges::new(&net);
+    let net = ir::Netlist::build(cfg, unit)?;
+    let mut interp = ir::compiled::Compiled::for_ranges(&net);
+    let mut ranges = ir::compiled::Ranges::new(&net);
     for sc in scenes {
         let prep = scene::render::prepare(sc, cfg)?;
         for chunk in prep.vectors(unit).chunks(8192) {
@@ -959,7 +959,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             frags.extend(prep.vectors(unit));
         }
         frags.truncate(o.rtl_vectors as usize);
-        let u = rtlgen::flow::build(&cfg, unit)?;
+        let u = eda::flow::build(&cfg, unit)?;
         let vec_dir = o.work.join("vectors");
         let (layout, _) = hwmodel::vectors::write_vectors(
             &cfg,
@@ -968,8 +968,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             &vec_dir,
             &|_| {},
         )?;
-        let r = rtlgen::sim::simulate_vectors(
-            rtlgen::sim::Simulator::Verilator,
+        let r = eda::sim::simulate_vectors(
+            eda::sim::Simulator::Verilator,
             &u.rtl,
             &u.testbench,
             &vec_dir,
@@ -1146,7 +1146,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     }
     hwmodel::outfile::write_atomic(o.out, text.as_bytes())
         .with_context(|| format!("writing {}", o.out.display()))?;
-    let net = rtlgen::ir::Netlist::build(&cfg, unit)?;
+    let net = ir::Netlist::build(&cfg, unit)?;
     let sched = rtlgen::pipeline::schedule(&cfg, &net)?;
     Ok(FitResult {
         clock_ps: o.clock_ps,
@@ -1244,7 +1244,7 @@ mod tests {
                 Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../configs/{name}.toml"));
             let cfg = config::load(&path).unwrap();
             for &unit in &cfg.units {
-                let net = rtlgen::ir::Netlist::build(&cfg, unit).unwrap();
+                let net = ir::Netlist::build(&cfg, unit).unwrap();
                 let mut claimed: std::collections::BTreeMap<usize, &str> = Default::default();
                 for fk in cfg.format_keys().iter().filter(|k| k.requantized) {
                     let used = match fk.key.split('.').next().unwrap() {

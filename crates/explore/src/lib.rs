@@ -28,7 +28,7 @@ use std::path::Path;
 pub struct Setup {
     pub limits: Limits,
     /// The cell library Yosys maps to and gate-level simulation models.
-    pub liberty: rtlgen::liberty::Liberty,
+    pub liberty: eda::liberty::Liberty,
 }
 
 /// The environment variable naming a Liberty file, as `--liberty` does.
@@ -41,8 +41,8 @@ impl Setup {
     pub fn new(limits: Limits, liberty: Option<&Path>) -> Result<Setup> {
         let env = std::env::var_os(LIBERTY_ENV).filter(|v| !v.is_empty());
         let liberty = match liberty.or(env.as_deref().map(Path::new)) {
-            Some(p) => rtlgen::liberty::read(p)?,
-            None => rtlgen::liberty::built_in()?,
+            Some(p) => eda::liberty::read(p)?,
+            None => eda::liberty::built_in()?,
         };
         Ok(Setup { limits, liberty })
     }
@@ -85,7 +85,7 @@ impl Charts for NoCharts {
 /// The analytic GE of a config's unit, its pipeline registers included (the estimate the
 /// size bound, `fit` and `attribute` use).
 pub fn unit_ge(cfg: &Resolved, unit: Unit) -> Result<f64> {
-    let net = rtlgen::ir::Netlist::build(cfg, unit)?;
+    let net = ir::Netlist::build(cfg, unit)?;
     let sched = rtlgen::pipeline::schedule(cfg, &net)?;
     Ok(rtlgen::analytic::pipelined_unit_ge(&net, &sched))
 }
@@ -134,7 +134,7 @@ pub fn load(path: &Path, limits: Limits) -> Result<Resolved> {
 /// Refuse a `[pipeline]` section no unit can meet, naming the key and its line.
 pub fn check_pipeline(cfg: &Resolved, path: &Path) -> Result<()> {
     for &unit in &cfg.units {
-        let net = rtlgen::ir::Netlist::build(cfg, unit)?;
+        let net = ir::Netlist::build(cfg, unit)?;
         if let Err(e) = rtlgen::pipeline::schedule(cfg, &net) {
             let key = match e {
                 rtlgen::pipeline::PipelineError::OpTooSlow { .. } => "pipeline.clock_ps",

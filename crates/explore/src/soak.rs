@@ -5,12 +5,12 @@
 //! reported with the command that reproduces it.
 
 use anyhow::{Context, Result};
+use eda::flow::{self, UnitRtl};
+use eda::sim::{self, Simulator};
 use hwmodel::random_config::random_valid;
 use hwmodel::{vectors, Resolved};
 use rand::SeedableRng;
 use rayon::prelude::*;
-use rtlgen::flow::{self, UnitRtl};
-use rtlgen::sim::{self, Simulator};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -88,7 +88,7 @@ pub fn soak_config(seed: u64, k: u64) -> (String, Resolved) {
     loop {
         let (text, cfg) = random_valid(&mut rng, &format!("soak{k:05}"));
         let schedulable = cfg.units.iter().all(|&u| {
-            rtlgen::ir::Netlist::build(&cfg, u)
+            ir::Netlist::build(&cfg, u)
                 .ok()
                 .is_some_and(|net| rtlgen::pipeline::schedule(&cfg, &net).is_ok())
         });
@@ -275,8 +275,8 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
             }
             if gate {
                 let lib = &o.setup.liberty;
-                let areas = rtlgen::area::units_area(&[&u], lib, &w.join("synth"))?;
-                let checks = rtlgen::gates::verify_gate_level(
+                let areas = eda::area::units_area(&[&u], lib, &w.join("synth"))?;
+                let checks = eda::gates::verify_gate_level(
                     lib,
                     &cfg,
                     std::slice::from_ref(&u),
@@ -331,7 +331,7 @@ pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
     }
     let mut tools = Vec::new();
     if !o.no_sim {
-        use rtlgen::tools::{find, Tool};
+        use eda::tools::{find, Tool};
         let mut need = vec![Tool::Verilator];
         if o.icarus_every > 0 {
             need.extend([Tool::Iverilog, Tool::Vvp]);

@@ -202,15 +202,15 @@ fn measure(o: &SweepOpts, cfg: &Resolved, work: &Path) -> Result<Vec<UnitPoint>>
     } else {
         o.units.iter().copied().filter(|u| cfg.has(*u)).collect()
     };
-    let built: Vec<rtlgen::flow::UnitRtl> = units
+    let built: Vec<eda::flow::UnitRtl> = units
         .iter()
-        .map(|&u| rtlgen::flow::build(cfg, u))
+        .map(|&u| eda::flow::build(cfg, u))
         .collect::<Result<_, _>>()?;
     let areas = if o.analytic {
         None
     } else {
-        let refs: Vec<&rtlgen::flow::UnitRtl> = built.iter().collect();
-        Some(rtlgen::area::units_area(
+        let refs: Vec<&eda::flow::UnitRtl> = built.iter().collect();
+        Some(eda::area::units_area(
             &refs,
             &o.setup.liberty,
             &work.join("synth"),
@@ -229,7 +229,7 @@ fn measure(o: &SweepOpts, cfg: &Resolved, work: &Path) -> Result<Vec<UnitPoint>>
             None => (analytic, 0, u.rtl.schedule.stage_delay_ps, "analytic"),
         };
         // Vector-level error: the extremes plus random vectors against the f64 reference.
-        let stats = rtlgen::flow::error_stats(cfg, unit, o.vectors, 1, 61)?;
+        let stats = eda::flow::error_stats(cfg, unit, o.vectors, 1, 61)?;
         let mut scene_errs = Vec::new();
         for s in &scenes {
             let prep = scene::render::prepare(s, cfg)

@@ -18,7 +18,7 @@ pub fn config_parse(data: &[u8]) {
     };
     let _ = cfg.hash();
     for &unit in &cfg.units {
-        let net = rtlgen::ir::Netlist::build(&cfg, unit)
+        let net = ir::Netlist::build(&cfg, unit)
             .unwrap_or_else(|e| panic!("a validated config fails to trace {unit}: {e}"));
         let _ = rtlgen::verilog::emit(&cfg, &net);
     }
@@ -135,8 +135,8 @@ pub fn model_vs_interp(data: &[u8]) {
             })
             .collect();
         let want = model.eval(&raws).to_vec();
-        let net = rtlgen::ir::Netlist::build(&cfg, unit).expect("a valid config traces");
-        let got = rtlgen::compiled::Compiled::new(&net).eval(std::slice::from_ref(&raws));
+        let net = ir::Netlist::build(&cfg, unit).expect("a valid config traces");
+        let got = ir::compiled::Compiled::new(&net).eval(std::slice::from_ref(&raws));
         assert_eq!(
             got[0], want,
             "{unit}: the compiled netlist reading disagrees with the model on inputs {raws:?}\nconfig (seed {seed}):\n{text}"

@@ -10,8 +10,8 @@
 //! - half adder: XOR2 + AND2;
 //! - 2:1 mux: MUX2.
 
-use crate::ir::{Netlist, NodeId, Op};
 use hwmodel::fixed::{Overflow, Quant};
+use ir::{Netlist, NodeId, Op};
 
 /// Yosys and the analytic model agree within this factor, either way, for every block
 /// of every unit at `configs/default.toml` (measured: 0.97 to 1.55, the squaring specular

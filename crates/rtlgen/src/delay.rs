@@ -8,10 +8,10 @@
 //! calibration (`bumpmux delay-calibration` regenerates it), and `tests/delay_model.rs`
 //! holds the model to a sample of it.
 
-use crate::ir::{Netlist, NodeId, Op, Trace};
 use hwmodel::datapath::{CmpOp, Datapath, InputSource, Quantizer, Table};
 use hwmodel::fixed::{Format, Overflow, Quant};
 use hwmodel::Unit;
+use ir::{Netlist, NodeId, Op, Trace};
 use std::sync::Arc;
 
 /// Clock-to-Q of the library's DFF: every register-launched path starts this late, and a
@@ -322,7 +322,7 @@ pub struct Case {
 fn one_op(
     name: String,
     ins: &[Format],
-    f: impl FnOnce(&mut Trace, &[crate::ir::TraceSig]) -> crate::ir::TraceSig,
+    f: impl FnOnce(&mut Trace, &[ir::TraceSig]) -> ir::TraceSig,
 ) -> Case {
     let mut t = Trace::new(Unit::Phong);
     let sigs: Vec<_> = ins
@@ -462,45 +462,6 @@ impl Measured {
     pub fn ratio(&self) -> f64 {
         self.model_ps / self.abc_ps.max(1e-9)
     }
-}
-
-/// Synthesize each case alone (two at a time) and time it with ABC's `stime`, beside the
-/// model's delay for it.
-pub fn measure(
-    cases: &[Case],
-    cfg: &hwmodel::Resolved,
-    liberty: &crate::liberty::Liberty,
-    work: &std::path::Path,
-) -> Result<Vec<Measured>, crate::synth::SynthError> {
-    let queue = std::sync::Mutex::new((0..cases.len()).collect::<Vec<_>>());
-    let out = std::sync::Mutex::new(Vec::new());
-    std::thread::scope(|s| {
-        for _ in 0..2 {
-            s.spawn(|| loop {
-                let Some(k) = queue.lock().expect("queue").pop() else {
-                    break;
-                };
-                let c = &cases[k];
-                let sched = crate::pipeline::Schedule::combinational(&c.net);
-                let rtl = crate::verilog::emit_scheduled(cfg, &c.net, sched.clone());
-                let r = crate::synth::synthesize(
-                    &rtl.files,
-                    &rtl.top,
-                    liberty,
-                    &work.join(format!("case{k:03}")),
-                )
-                .map(|cost| Measured {
-                    name: c.name.clone(),
-                    model_ps: sched.unpipelined_ps,
-                    abc_ps: cost.delay_ps,
-                });
-                out.lock().expect("results").push((k, r));
-            });
-        }
-    });
-    let mut v = out.into_inner().expect("results");
-    v.sort_by_key(|(k, _)| *k);
-    v.into_iter().map(|(_, r)| r).collect()
 }
 
 /// Ops in the chains the blocks are made of, timed together: what the model's

@@ -1,24 +1,22 @@
-//! rtlgen: the netlist IR traced from hwmodel's datapath, its interpreter, the Verilog and
-//! testbench emitters, and the drivers for Icarus Verilog, Verilator and Yosys.
+//! rtlgen: from the netlist IR to Verilog text, with no tool in sight.
 //!
-//! Flow: `ir::Netlist::build` (trace the model's datapath) -> `verilog::emit` (modules,
-//! pipelining, ROMs) -> `testbench::emit` -> `sim::simulate` (Icarus or Verilator).
+//! Flow: `ir::Netlist` (traced from the model) -> `pipeline::schedule` (the stage of every
+//! node, from `delay`'s per-op model) -> `lower::Lowering::plan` (one plan per block:
+//! ports, taps, register chains, children) -> `verilog::emit_scheduled` (the printer) ->
+//! `rtl::Rtl` (file texts beside the modules as data). `testbench` and `verilator_main`
+//! print the Icarus testbench and the Verilator C++ harness for a unit's port layout.
+//! `analytic` prices a netlist in GE without synthesis.
+//!
+//! Modules, bottom up (each imports only from those above it in this list):
+//! `naming`, `delay`, `pipeline`, `analytic`, `rtl`, `lower`, `verilog`, `testbench`,
+//! `verilator_main`.
 
 pub mod analytic;
-pub mod area;
-pub mod compiled;
 pub mod delay;
-pub mod flow;
-pub mod gates;
-pub mod ir;
-pub mod liberty;
 pub mod lower;
+pub mod naming;
 pub mod pipeline;
 pub mod rtl;
-pub mod sim;
-pub mod synth;
 pub mod testbench;
-pub mod timing;
-pub mod tools;
 pub mod verilator_main;
 pub mod verilog;

@@ -9,8 +9,8 @@
 //! an output port for each tap of its own that is read outside, so every path crosses
 //! the same number of registers wherever the cut falls.
 
-use crate::ir::{Netlist, NodeId, Op};
 use crate::pipeline::Schedule;
+use ir::{Netlist, NodeId, Op};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// A node read at a stage.
@@ -174,7 +174,7 @@ impl<'a> Lowering<'a> {
             } else {
                 base
             };
-            n = crate::verilog::escape(&n);
+            n = crate::naming::escape(&n);
             if used.contains(&n) {
                 let mut k = 1;
                 while used.contains(&format!("{n}_{k}")) {
@@ -246,12 +246,12 @@ impl<'a> Lowering<'a> {
         for (local, &id) in own.iter().enumerate() {
             let n = &net.nodes[id];
             let base = match n.op {
-                Op::Input(i) => crate::verilog::escape(&net.inputs[i].0),
+                Op::Input(i) => crate::naming::escape(&net.inputs[i].0),
                 _ => {
                     let label = n
                         .label
                         .as_deref()
-                        .map(|l| format!("_{}", crate::verilog::escape(l)))
+                        .map(|l| format!("_{}", crate::naming::escape(l)))
                         .unwrap_or_default();
                     format!("v_{local}{label}")
                 }
@@ -266,7 +266,7 @@ impl<'a> Lowering<'a> {
             names.insert((id, s), base);
         }
         for c in &children {
-            let inst = crate::verilog::escape(&net.blocks[c.block].name);
+            let inst = crate::naming::escape(&net.blocks[c.block].name);
             for p in &c.outputs {
                 names.insert(p.tap, format!("u_{inst}_{}", p.name));
             }

@@ -19,8 +19,8 @@ use crate::delay::{latest, op_delay_ps, profile, Profile, CLK_TO_Q_PS};
 /// worst stage-level underestimate against Yosys's netlists over the clock series of
 /// `reports/clocks.md` was 11.7%, and a target should be met, not nearly met.
 pub const GUARD_BAND: f64 = 0.12;
-use crate::ir::{Netlist, NodeId, Op};
 use hwmodel::Resolved;
+use ir::{Netlist, NodeId, Op};
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PipelineError {

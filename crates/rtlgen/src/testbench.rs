@@ -6,7 +6,8 @@
 //! the last vector, is a failure. It prints the
 //! first mismatch with its inputs and ends with the line `N passed, N failed`.
 
-use crate::verilog::{escape, RtlFile, GENERATOR};
+use crate::naming::{escape, GENERATOR};
+use crate::verilog::RtlFile;
 use hwmodel::vectors::Layout;
 use std::fmt::Write as _;
 

@@ -8,7 +8,8 @@
 //!
 //! Run: `sim +VEC=inputs.hex +EXP=expected.hex +N=<count> [+SEED= +BUBBLE= +RESET_AT=]`.
 
-use crate::verilog::{escape, RtlFile, GENERATOR};
+use crate::naming::{escape, GENERATOR};
+use crate::verilog::RtlFile;
 use hwmodel::vectors::Layout;
 use std::fmt::Write as _;
 

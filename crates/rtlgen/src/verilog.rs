@@ -13,7 +13,6 @@
 //! * Pipelining: registers sit where [`crate::pipeline`] cut the datapath, inside blocks
 //!   too; each module with a register below it has a `clk` port.
 
-use crate::ir::{Netlist, NodeId, Op};
 use crate::lower::{Child, Lowering, Plan, Tap};
 use crate::pipeline::{PipelineError, Schedule};
 use crate::rtl::{Dir, Instance, Module, ModuleKind, Port, Register};
@@ -21,167 +20,11 @@ pub use crate::rtl::{Rtl, RtlFile};
 use hwmodel::datapath::{CmpOp, Quantizer};
 use hwmodel::fixed::{Format, Overflow, Quant};
 use hwmodel::Resolved;
+use ir::{Netlist, NodeId, Op};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
-pub const GENERATOR: &str = concat!("bumpmux ", env!("CARGO_PKG_VERSION"));
-
-const KEYWORDS: &[&str] = &[
-    "always",
-    "and",
-    "assign",
-    "automatic",
-    "begin",
-    "buf",
-    "case",
-    "casex",
-    "casez",
-    "cell",
-    "cmos",
-    "config",
-    "deassign",
-    "default",
-    "defparam",
-    "design",
-    "disable",
-    "edge",
-    "else",
-    "end",
-    "endcase",
-    "endconfig",
-    "endfunction",
-    "endgenerate",
-    "endmodule",
-    "endprimitive",
-    "endspecify",
-    "endtable",
-    "endtask",
-    "event",
-    "for",
-    "force",
-    "forever",
-    "fork",
-    "function",
-    "generate",
-    "genvar",
-    "highz0",
-    "highz1",
-    "if",
-    "ifnone",
-    "incdir",
-    "include",
-    "initial",
-    "inout",
-    "input",
-    "instance",
-    "integer",
-    "join",
-    "large",
-    "liblist",
-    "library",
-    "localparam",
-    "macromodule",
-    "medium",
-    "module",
-    "nand",
-    "negedge",
-    "nmos",
-    "nor",
-    "noshowcancelled",
-    "not",
-    "notif0",
-    "notif1",
-    "or",
-    "output",
-    "parameter",
-    "pmos",
-    "posedge",
-    "primitive",
-    "pull0",
-    "pull1",
-    "pulldown",
-    "pullup",
-    "pulsestyle_ondetect",
-    "pulsestyle_onevent",
-    "rcmos",
-    "real",
-    "realtime",
-    "reg",
-    "release",
-    "repeat",
-    "rnmos",
-    "rpmos",
-    "rtran",
-    "rtranif0",
-    "rtranif1",
-    "scalared",
-    "showcancelled",
-    "signed",
-    "small",
-    "specify",
-    "specparam",
-    "strong0",
-    "strong1",
-    "supply0",
-    "supply1",
-    "table",
-    "task",
-    "time",
-    "tran",
-    "tranif0",
-    "tranif1",
-    "tri",
-    "tri0",
-    "tri1",
-    "triand",
-    "trior",
-    "trireg",
-    "unsigned",
-    "use",
-    "uwire",
-    "vectored",
-    "wait",
-    "wand",
-    "weak0",
-    "weak1",
-    "while",
-    "wire",
-    "wor",
-    "xnor",
-    "xor",
-    "logic",
-    "bit",
-    "byte",
-    "int",
-    "clk",
-    "rst",
-];
-
-/// A legal, non-reserved Verilog identifier for a user-visible name.
-pub fn escape(name: &str) -> String {
-    let mut s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
-        s.insert(0, 'p');
-    }
-    // `v_` and `u_` prefix the emitter's own local names; `unused` names are lint sinks.
-    if KEYWORDS.contains(&s.as_str())
-        || s.starts_with("v_")
-        || s.starts_with("u_")
-        || s.starts_with("unused")
-    {
-        s.push_str("_p");
-    }
-    s
-}
+use crate::naming::{escape, GENERATOR};
 
 fn range(w: u32) -> String {
     format!("[{}:0]", w - 1)

@@ -323,7 +323,7 @@ pub fn shade(
 /// must agree bit for bit.
 pub struct BitTrue<'a> {
     model: Model<'a>,
-    compiled: rtlgen::compiled::Compiled,
+    compiled: ir::compiled::Compiled,
     normal_fmts: [hwmodel::fixed::Format; 3],
 }
 
@@ -333,24 +333,24 @@ pub const SAMPLE_EVERY: usize = 1021;
 /// Per-thread state of [`BitTrue::shade_tile`].
 pub struct TileState<'a> {
     model: Model<'a>,
-    compiled: rtlgen::compiled::Compiled,
+    compiled: ir::compiled::Compiled,
     out: Vec<i128>,
     at: Vec<usize>,
     /// Codes of the fragments checked against the model.
     sampled: Vec<i128>,
     /// Per input port, the batch's real-valued inputs.
-    reals: Vec<[f64; rtlgen::compiled::LANES]>,
+    reals: Vec<[f64; ir::compiled::LANES]>,
 }
 
 impl<'a> BitTrue<'a> {
     pub fn new(cfg: &'a Resolved, unit: Unit) -> Self {
         // A config that resolved traces (the model itself runs the same datapath).
-        let net = rtlgen::ir::Netlist::build(cfg, unit).expect("a resolved config traces");
+        let net = ir::Netlist::build(cfg, unit).expect("a resolved config traces");
         let normal = hwmodel::units::SHADING_NORMAL.map(|n| {
             net.observed(n)
                 .expect("every unit observes its shading normal")
         });
-        let compiled = rtlgen::compiled::Compiled::with_extra_outputs(&net, &normal);
+        let compiled = ir::compiled::Compiled::with_extra_outputs(&net, &normal);
         let normal_fmts = normal.map(|id| net.nodes[id].fmt);
         BitTrue {
             model: Model::new(cfg, unit),
@@ -366,7 +366,7 @@ impl<'a> BitTrue<'a> {
             out: Vec::new(),
             at: Vec::new(),
             sampled: Vec::new(),
-            reals: vec![[0.0; rtlgen::compiled::LANES]; self.model.ports.inputs.len()],
+            reals: vec![[0.0; ir::compiled::LANES]; self.model.ports.inputs.len()],
         }
     }
 
@@ -378,7 +378,7 @@ impl<'a> BitTrue<'a> {
         rows: &mut [([i128; 3], glam::DVec3)],
         frags: &[Option<hwmodel::units::FragmentInputs<f64>>],
     ) {
-        let lanes = rtlgen::compiled::LANES;
+        let lanes = ir::compiled::LANES;
         let ports = t.model.ports.inputs.len();
         let mut next = 0;
         let mut checked = 0usize;

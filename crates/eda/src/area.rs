@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Mutex;
 
-pub use crate::analytic::DFF_GE;
+pub use rtlgen::analytic::DFF_GE;
 
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct BlockArea {
@@ -23,7 +23,7 @@ pub struct BlockArea {
     /// the module that was synthesized, which may be an equal body of another unit.
     pub module: String,
     pub cost: ModuleCost,
-    /// The analytic model's estimate (`crate::analytic`), beside Yosys's figure.
+    /// The analytic model's estimate (`rtlgen::analytic`), beside Yosys's figure.
     pub analytic_ge: f64,
     /// The delay model's longest path in the block, beside ABC's `cost.delay_ps`.
     pub model_delay_ps: f64,
@@ -68,7 +68,8 @@ impl UnitArea {
     /// Whether a clock target is missed by more than the delay model's tolerance.
     pub fn misses_clock(&self) -> Option<f64> {
         let c = self.clock_ps? as f64;
-        (self.timing.stage_ps > c * (1.0 + crate::delay::TOLERANCE)).then_some(self.timing.stage_ps)
+        (self.timing.stage_ps > c * (1.0 + rtlgen::delay::TOLERANCE))
+            .then_some(self.timing.stage_ps)
     }
     /// Fragments per second at the achieved clock (one per clock).
     pub fn fragments_per_second(&self) -> f64 {
@@ -92,7 +93,7 @@ pub fn units_area(
     work: &Path,
 ) -> Result<Vec<UnitArea>, AreaError> {
     // Distinct bodies across all units, each synthesized once.
-    let mut jobs: BTreeMap<String, (String, Vec<crate::verilog::RtlFile>)> = BTreeMap::new();
+    let mut jobs: BTreeMap<String, (String, Vec<rtlgen::verilog::RtlFile>)> = BTreeMap::new();
     for rtl in units.iter().map(|u| &u.rtl) {
         for (module, _) in rtl.instances() {
             let key = synth::body_key(rtl, &module);
@@ -126,10 +127,11 @@ pub fn units_area(
     let mut out = Vec::new();
     for u in units {
         let rtl = &u.rtl;
-        let regs: BTreeMap<String, f64> = crate::analytic::block_register_ge(&u.net, &rtl.schedule)
-            .into_iter()
-            .collect();
-        let analytic: BTreeMap<String, f64> = crate::analytic::block_ge(&u.net)
+        let regs: BTreeMap<String, f64> =
+            rtlgen::analytic::block_register_ge(&u.net, &rtl.schedule)
+                .into_iter()
+                .collect();
+        let analytic: BTreeMap<String, f64> = rtlgen::analytic::block_ge(&u.net)
             .into_iter()
             .map(|(b, g)| {
                 let r = regs.get(&b).copied().unwrap_or(0.0);
@@ -159,7 +161,7 @@ pub fn units_area(
                 ),
             );
             blocks.push(BlockArea {
-                model_delay_ps: crate::pipeline::block_path_ps(&u.net, &rtl.schedule, b),
+                model_delay_ps: rtlgen::pipeline::block_path_ps(&u.net, &rtl.schedule, b),
                 instance,
                 kind,
                 module,

@@ -1,6 +1,6 @@
 //! Unit-level static timing over the mapped netlists: every top-level block's Yosys
 //! netlist, stitched together through the top module's wiring and registers (from
-//! [`crate::rtl`], not from text), timed with the Liberty file's scalar delays.
+//! [`rtlgen::rtl`], not from text), timed with the Liberty file's scalar delays.
 //!
 //! This is what ABC's `stime` computes, but across the hierarchy: paths start at the
 //! unit's inputs and at register outputs, end at register inputs and at the unit's
@@ -8,7 +8,7 @@
 //! register-to-output or input-to-output. Without registers the result is the unit's
 //! full critical path through every block in series, which a per-block figure misses.
 
-use crate::rtl::{Dir, Rtl};
+use rtlgen::rtl::{Dir, Rtl};
 use std::collections::{BTreeMap, HashMap};
 
 #[derive(Debug, thiserror::Error)]

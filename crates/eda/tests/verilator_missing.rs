@@ -1,10 +1,10 @@
 //! A missing Verilator is reported as the tool error that names its package and its
 //! override variable. Its own test binary: it sets BUMPMUX_VERILATOR for the process.
 
+use eda::flow::build;
+use eda::sim::{self, SimError, Simulator};
+use eda::tools::ToolError;
 use hwmodel::{config, Unit};
-use rtlgen::flow::build;
-use rtlgen::sim::{self, SimError, Simulator};
-use rtlgen::tools::ToolError;
 use std::path::PathBuf;
 
 #[test]

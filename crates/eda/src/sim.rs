@@ -1,10 +1,11 @@
 //! Writing a unit's RTL to disk, linting it, and simulating it against vector files in
 //! Icarus Verilog (the Verilog testbench) or Verilator (its C++ twin,
-//! [`crate::verilator_main`], whose compiled simulator is cached by content).
+//! [`rtlgen::verilator_main`], whose compiled simulator is cached by content).
 
 use crate::tools::{self, Found, Tool, ToolError};
-use crate::verilator_main::Harness;
-use crate::verilog::{Rtl, RtlFile};
+use crate::workdir::{cache_dir, write_files, WriteError};
+use rtlgen::verilator_main::Harness;
+use rtlgen::verilog::{Rtl, RtlFile};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime};
 
@@ -41,6 +42,15 @@ pub enum SimError {
     Harness(String),
 }
 
+impl From<WriteError> for SimError {
+    fn from(e: WriteError) -> Self {
+        SimError::Io {
+            path: e.path,
+            source: e.source,
+        }
+    }
+}
+
 /// Result of one simulation run.
 #[derive(Debug, Clone)]
 pub struct SimResult {
@@ -69,22 +79,6 @@ impl SimResult {
     pub fn not_passed(&self, vectors: u64) -> u64 {
         vectors.saturating_sub(self.passed)
     }
-}
-
-/// Write files into `dir` (each through a temporary name), returning their paths in order.
-pub fn write_files(files: &[RtlFile], dir: &Path) -> Result<Vec<PathBuf>, SimError> {
-    let io = |p: &Path| {
-        let path = p.display().to_string();
-        move |source| SimError::Io { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let mut paths = Vec::new();
-    for f in files {
-        let p = dir.join(format!("{}.v", f.module));
-        hwmodel::outfile::write_atomic(&p, f.text.as_bytes()).map_err(io(&p))?;
-        paths.push(p);
-    }
-    Ok(paths)
 }
 
 /// `verilator --lint-only -Wall` on a unit's RTL (no waivers).
@@ -379,39 +373,6 @@ fn verilator_cache() -> Option<PathBuf> {
     Some(root)
 }
 
-/// Where bumpmux keeps compiled simulators: `$BUMPMUX_CACHE_DIR`, else
-/// `$XDG_CACHE_HOME/bumpmux`, else `$HOME/.cache/bumpmux`, else under the temp dir.
-pub fn cache_dir() -> PathBuf {
-    let var = |k: &str| std::env::var_os(k).map(PathBuf::from);
-    cache_dir_from(
-        var("BUMPMUX_CACHE_DIR"),
-        var("XDG_CACHE_HOME"),
-        var("HOME"),
-        std::env::temp_dir(),
-    )
-}
-
-fn cache_dir_from(
-    explicit: Option<PathBuf>,
-    xdg: Option<PathBuf>,
-    home: Option<PathBuf>,
-    temp: PathBuf,
-) -> PathBuf {
-    let set = |p: &Option<PathBuf>| p.clone().filter(|p| !p.as_os_str().is_empty());
-    if let Some(p) = set(&explicit) {
-        // Tools run in other directories: a relative path is made absolute now.
-        return std::path::absolute(&p).unwrap_or(p);
-    }
-    // The XDG spec says to ignore a relative XDG_CACHE_HOME.
-    if let Some(p) = set(&xdg).filter(|p| p.is_absolute()) {
-        return p.join("bumpmux");
-    }
-    if let Some(p) = set(&home) {
-        return p.join(".cache").join("bumpmux");
-    }
-    temp.join("bumpmux-cache")
-}
-
 /// FNV-1a, 128 bits: a stable hash without a dependency; the cache key is not a security
 /// boundary, and 128 bits make an accidental collision between builds implausible.
 struct Fnv128(u128);
@@ -548,21 +509,6 @@ fn evict(root: &Path, keep: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_cache_dir_follows_the_documented_order() {
-        let p = |s: &str| Some(PathBuf::from(s));
-        let tmp = PathBuf::from("/tmp");
-        let d = |a, b, c| cache_dir_from(a, b, c, tmp.clone());
-        assert_eq!(d(p("/c"), p("/x"), p("/h")), PathBuf::from("/c"));
-        assert_eq!(d(None, p("/x"), p("/h")), PathBuf::from("/x/bumpmux"));
-        assert_eq!(
-            d(p(""), p("rel"), p("/h")),
-            PathBuf::from("/h/.cache/bumpmux")
-        );
-        assert_eq!(d(None, None, None), PathBuf::from("/tmp/bumpmux-cache"));
-        assert!(d(p("rel/cache"), None, None).is_absolute());
-    }
 
     #[test]
     fn eviction_keeps_the_most_recently_used_entries() {

@@ -5,12 +5,12 @@
 //!
 //! Under CI=true a missing simulator fails these tests; elsewhere they are skipped.
 
+use eda::flow::{build, UnitRtl};
+use eda::sim::{self, SimError, SimJob, SimResult, Simulator};
+use eda::tools::{self, Tool, ToolError};
 use hwmodel::vectors::{self, Layout, PortLayout};
 use hwmodel::{config, Resolved, Unit};
-use rtlgen::flow::{build, UnitRtl};
-use rtlgen::sim::{self, SimError, SimJob, SimResult, Simulator};
 use rtlgen::testbench;
-use rtlgen::tools::{self, Tool, ToolError};
 use rtlgen::verilator_main::Harness;
 use rtlgen::verilog::{Rtl, RtlFile};
 use std::path::{Path, PathBuf};

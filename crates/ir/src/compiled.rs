@@ -19,7 +19,7 @@
 //! an instruction touching an `i128` value runs the scalar definition lane by lane
 //! ([`scalar`]), which is also what constant folding uses, so the two cannot drift apart.
 
-use crate::ir::{Netlist, NodeId, Op};
+use crate::{Netlist, NodeId, Op};
 use hwmodel::datapath::CmpOp;
 use hwmodel::fixed::{self, Format, Overflow, Quant};
 use std::sync::Arc;
@@ -279,7 +279,7 @@ enum Ins {
 #[derive(Clone)]
 pub struct Compiled {
     // The program and what it reads are shared by every clone (one per thread).
-    net_nodes: Arc<[crate::ir::Node]>,
+    net_nodes: Arc<[crate::Node]>,
     tables: Arc<[Vec<i64>]>,
     wide_tables: Arc<[Vec<i128>]>,
     prog: Arc<[Ins]>,
@@ -369,7 +369,7 @@ impl Ranges {
 
 /// The scalar meaning of a node on its operands' raw codes: the fixed-point core's
 /// definition, for constant folding and for `i128` lanes.
-fn scalar(net_nodes: &[crate::ir::Node], tables: &[Vec<i128>], id: NodeId, v: &[i128]) -> i128 {
+fn scalar(net_nodes: &[crate::Node], tables: &[Vec<i128>], id: NodeId, v: &[i128]) -> i128 {
     let node = &net_nodes[id];
     let fa = |x: NodeId| net_nodes[x].fmt;
     let align = |x: NodeId| (node.fmt.frac() - fa(x).frac()) as u32;

@@ -6,7 +6,8 @@
 use crate::area::UnitArea;
 use crate::synth::SynthError;
 use crate::tools::{self, Tool};
-use crate::verilog::{Rtl, RtlFile, GENERATOR};
+use rtlgen::naming::GENERATOR;
+use rtlgen::verilog::{Rtl, RtlFile};
 use std::fmt::Write as _;
 use std::path::Path;
 

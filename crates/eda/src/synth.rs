@@ -11,7 +11,7 @@
 
 use crate::liberty::Liberty;
 use crate::tools::{self, Tool, ToolError};
-use crate::verilog::{Rtl, RtlFile};
+use rtlgen::verilog::{Rtl, RtlFile};
 use std::path::Path;
 
 const ABC_SCRIPT: &str = "strash\ndc2\n&get -n\n&dch -f\n&nf\n&put\ntopo\nstime -p\nprint_stats\n";
@@ -77,9 +77,9 @@ pub fn synthesize(
         move |source| SynthError::Io { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let paths = crate::sim::write_files(files, dir).map_err(|e| SynthError::Io {
-        path: dir.display().to_string(),
-        source: std::io::Error::other(e.to_string()),
+    let paths = crate::workdir::write_files(files, dir).map_err(|e| SynthError::Io {
+        path: e.path,
+        source: e.source,
     })?;
     let abc = dir.join("map.abc");
     hwmodel::outfile::write_atomic(&abc, ABC_SCRIPT.as_bytes()).map_err(io(&abc))?;

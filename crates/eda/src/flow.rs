@@ -1,12 +1,13 @@
 //! The whole flow for one unit: trace, emit RTL and testbench, write them, and check the
 //! compiled netlist reading against the model's vector files.
 
-use crate::compiled::Compiled;
-use crate::ir::Netlist;
-use crate::{sim, testbench, verilog};
+use crate::sim;
 use hwmodel::fixed::Format;
 use hwmodel::vectors::{self, Layout, Model};
 use hwmodel::{Resolved, Unit};
+use ir::compiled::Compiled;
+use ir::Netlist;
+use rtlgen::{testbench, verilog};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
@@ -24,7 +25,7 @@ pub enum FlowError {
     Pipeline {
         unit: Unit,
         #[source]
-        source: crate::pipeline::PipelineError,
+        source: rtlgen::pipeline::PipelineError,
     },
     #[error(transparent)]
     Sim(#[from] sim::SimError),
@@ -76,7 +77,7 @@ pub fn build(cfg: &Resolved, unit: Unit) -> Result<UnitRtl, FlowError> {
 pub fn write_unit(u: &UnitRtl, dir: &Path) -> Result<Vec<PathBuf>, FlowError> {
     let mut files = u.rtl.files.clone();
     files.push(u.testbench.clone());
-    let mut paths = sim::write_files(&files, dir)?;
+    let mut paths = crate::workdir::write_files(&files, dir).map_err(sim::SimError::from)?;
     let list: String = u
         .rtl
         .files

@@ -1,6 +1,11 @@
+//! ir: the netlist IR and its compiled reading, the bottom of bumpmux's RTL flow. `scene`
+//! and `fuzzing` need only this crate (no printer, no tool drivers).
+//!
 //! The netlist IR: one node per datapath operation, each with its result format and the
 //! block instance it belongs to. Built by running the model's generic datapath with the
 //! graph-building [`Trace`] reading, so the netlist is the model's own code.
+
+pub mod compiled;
 
 use hwmodel::datapath::{CmpOp, Datapath, InputSource, Quantizer, Table};
 use hwmodel::fixed::{Format, FormatError};

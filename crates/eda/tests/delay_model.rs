@@ -4,8 +4,8 @@
 //!
 //! Under CI=true a missing Yosys fails this test; elsewhere it is skipped.
 
+use eda::tools::{self, Tool};
 use rtlgen::delay;
-use rtlgen::tools::{self, Tool};
 
 fn yosys_here() -> bool {
     if let Err(e) = tools::find(Tool::Yosys) {
@@ -35,8 +35,8 @@ fn delay_model_stays_calibrated() {
         .collect();
     assert!(cases.len() >= 20);
     let work = tempfile::tempdir().unwrap();
-    let lib = rtlgen::liberty::built_in().unwrap();
-    let ops = delay::measure(&cases, &cfg, &lib, &work.path().join("ops")).unwrap();
+    let lib = eda::liberty::built_in().unwrap();
+    let ops = eda::calibrate::measure(&cases, &cfg, &lib, &work.path().join("ops")).unwrap();
     let mut bad = Vec::new();
     for m in &ops {
         eprintln!(
@@ -60,7 +60,7 @@ fn delay_model_stays_calibrated() {
         .filter(|c| c.name.starts_with("u16.14") || c.name.starts_with("cross"))
         .collect();
     assert_eq!(chains.len(), 2);
-    for m in delay::measure(&chains, &cfg, &lib, &work.path().join("chains")).unwrap() {
+    for m in eda::calibrate::measure(&chains, &cfg, &lib, &work.path().join("chains")).unwrap() {
         eprintln!(
             "{}: model {:.0} ps, ABC {:.0} ps ({:.2})",
             m.name,

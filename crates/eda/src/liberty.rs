@@ -83,7 +83,7 @@ impl Liberty {
 /// under the cache directory, so an installed binary needs no source tree.
 /// A read-only cache directory falls back to the temp directory.
 pub fn built_in() -> Result<Liberty, LibertyError> {
-    let cache = crate::sim::cache_dir().join("liberty");
+    let cache = crate::workdir::cache_dir().join("liberty");
     let path = match write_built_in(&cache) {
         Ok(p) => p,
         Err(_) => write_built_in(&std::env::temp_dir().join("bumpmux-liberty"))?,

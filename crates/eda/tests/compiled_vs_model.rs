@@ -4,9 +4,9 @@
 
 use hwmodel::random_config::random_valid;
 use hwmodel::vectors::{self, Model};
+use ir::compiled::{Compiled, Ranges};
+use ir::Netlist;
 use rand::SeedableRng;
-use rtlgen::compiled::{Compiled, Ranges};
-use rtlgen::ir::Netlist;
 
 #[test]
 fn compiled_reading_matches_model_on_random_configs() {
@@ -87,7 +87,7 @@ fn node_ranges_cover_exactly_what_was_computed() {
 fn error_stats_from_the_compiled_reading_are_the_models() {
     let cfg = hwmodel::config::load(std::path::Path::new("../../configs/minimal.toml")).unwrap();
     for &unit in &cfg.units {
-        let got = rtlgen::flow::error_stats(&cfg, unit, 5000, 4, 7).unwrap();
+        let got = eda::flow::error_stats(&cfg, unit, 5000, 4, 7).unwrap();
         let mut m = Model::new(&cfg, unit);
         let mut want = vectors::Stats::default();
         let mut rows: Vec<Vec<i128>> = vectors::extremes(&m).into_iter().map(|e| e.raws).collect();
