@@ -41,10 +41,17 @@ struct Cli {
     #[arg(long, global = true)]
     force: bool,
     /// Synthesize against this Liberty cell library instead of the built-in one
-    /// (lib/bumpmux_ge.lib); also $BUMPMUX_LIBERTY. It needs an inverter, a 2-input NAND
-    /// (whose area is the GE unit of every report) and a rising-edge D flip-flop.
+    /// (lib/bumpmux_ge.lib); also $BUMPMUX_LIBERTY. Scalar or NLDM tables, plain or
+    /// gzipped (a foundry library such as sky130 works as it is). It needs an inverter, a
+    /// 2-input NAND (whose area is the GE unit of every report) and a rising-edge D
+    /// flip-flop. Areas are reported in the library's unit (µm²) and in GE.
     #[arg(long, global = true, value_name = "FILE")]
     liberty: Option<PathBuf>,
+    /// Keep cells whose names match this glob out of synthesis (repeatable), beside the
+    /// library's own dont_use cells and the defaults: isolation, probe, tap, fill, decap,
+    /// diode, clock-buffer and delay cells. Reports list what was excluded.
+    #[arg(long = "dont-use", global = true, value_name = "PATTERN")]
+    dont_use: Vec<String>,
 }
 
 #[derive(Subcommand)]
@@ -594,7 +601,7 @@ fn main() {
     let limits = config::Limits {
         allow_large: cli.allow_large,
     };
-    let setup = match explore::Setup::new(limits, cli.liberty.as_deref()) {
+    let setup = match explore::Setup::new(limits, cli.liberty.as_deref(), &cli.dont_use) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e:#}");

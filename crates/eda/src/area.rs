@@ -123,7 +123,7 @@ pub fn units_area(
     for (k, r) in std::mem::take(&mut done) {
         costs.insert(k, r?);
     }
-    let cells = timing::library(&liberty.path)?;
+    let cells = timing::library(liberty);
     let mut out = Vec::new();
     for u in units {
         let rtl = &u.rtl;

@@ -4,8 +4,10 @@
 //! Yosys formal equivalence check between a block's RTL and its mapped netlist.
 
 use crate::area::UnitArea;
+use crate::liberty::{to_verilog, Liberty};
 use crate::synth::SynthError;
 use crate::tools::{self, Tool};
+use liberty_db::biodivine_lib_bdd::boolean_expression::BooleanExpression as Expr;
 use rtlgen::naming::GENERATOR;
 use rtlgen::verilog::{Rtl, RtlFile};
 use std::fmt::Write as _;
@@ -35,128 +37,103 @@ pub enum GateError {
     Vectors(#[from] hwmodel::vectors::VectorsError),
 }
 
-#[derive(Debug, Default)]
-struct Cell {
-    name: String,
-    inputs: Vec<String>,
-    /// (pin, Liberty function).
-    outputs: Vec<(String, String)>,
-    /// (state, next_state, clocked_on, clear).
-    ff: Option<(String, String, String, Option<String>)>,
-}
-
-fn quoted_after(line: &str, key: &str) -> Option<String> {
-    let i = line.find(key)?;
-    let rest = &line[i + key.len()..];
-    let a = rest.find('"')?;
-    let b = rest[a + 1..].find('"')?;
-    Some(rest[a + 1..a + 1 + b].to_string())
-}
-
-fn paren_name(line: &str, group: &str) -> Option<String> {
-    let t = line.trim_start();
-    let rest = t.strip_prefix(group)?.trim_start().strip_prefix('(')?;
-    Some(rest[..rest.find(')')?].trim().to_string())
-}
-
-/// Liberty boolean syntax to Verilog.
-fn to_verilog(f: &str) -> String {
-    f.replace('!', "~").replace('*', "&").replace('+', "|")
-}
-
-/// Verilog simulation models of every cell in a Liberty file.
-pub fn cell_models(liberty: &Path) -> Result<RtlFile, GateError> {
-    let path = liberty.display().to_string();
-    let text = std::fs::read_to_string(liberty).map_err(|source| GateError::Read {
-        path: path.clone(),
-        source,
-    })?;
-    let mut cells: Vec<Cell> = Vec::new();
-    let mut pin: Option<String> = None;
-    for line in text.lines() {
-        if let Some(name) = paren_name(line, "cell") {
-            cells.push(Cell {
-                name,
-                ..Cell::default()
-            });
-            pin = None;
-            continue;
-        }
-        let Some(cell) = cells.last_mut() else {
-            continue;
-        };
-        if let Some((state, _)) = paren_name(line, "ff")
-            .as_deref()
-            .and_then(|s| s.split_once(','))
-        {
-            let next = quoted_after(line, "next_state");
-            let clk = quoted_after(line, "clocked_on");
-            let (Some(next), Some(clk)) = (next, clk) else {
-                return Err(GateError::Cell {
-                    path,
-                    cell: cell.name.clone(),
-                    reason: "an ff group needs next_state and clocked_on on its line".into(),
-                });
-            };
-            cell.ff = Some((state.trim().into(), next, clk, quoted_after(line, "clear")));
-        }
-        if let Some(p) = paren_name(line, "pin") {
-            pin = Some(p.clone());
-            if line.contains("direction : input") {
-                cell.inputs.push(p);
-            }
-            continue;
-        }
-        if let Some(p) = &pin {
-            if line.contains("direction : input") {
-                cell.inputs.push(p.clone());
-            }
-            if let Some(f) = quoted_after(line, "function") {
-                cell.outputs.push((p.clone(), f));
+/// The library cells a set of mapped netlists instantiates: every line's first word that
+/// names a cell of the library (Yosys writes one instance per statement).
+pub fn cells_used<'a>(
+    netlists: impl IntoIterator<Item = &'a str>,
+    liberty: &Liberty,
+) -> std::collections::BTreeSet<String> {
+    let names: std::collections::BTreeSet<&str> =
+        liberty.cells.iter().map(|c| c.name.as_str()).collect();
+    let mut used = std::collections::BTreeSet::new();
+    for text in netlists {
+        for line in text.lines() {
+            if let Some(w) = line.split_whitespace().next() {
+                if names.contains(w) {
+                    used.insert(w.to_string());
+                }
             }
         }
     }
+    used
+}
+
+/// An edge of an `always` sensitivity list for a clock, clear or preset expression: a pin
+/// (`posedge P`) or its negation (`negedge P`), and the condition that is active.
+fn edge(e: &Expr) -> Option<(String, String)> {
+    match e {
+        Expr::Variable(v) => Some((format!("posedge {v}"), v.clone())),
+        Expr::Not(a) => match a.as_ref() {
+            Expr::Variable(v) => Some((format!("negedge {v}"), format!("!{v}"))),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// Verilog simulation models of the library cells in `used`, each from its Liberty
+/// functions and `ff` group (so the simulation model and the mapping share one definition).
+pub fn cell_models(
+    liberty: &Liberty,
+    used: &std::collections::BTreeSet<String>,
+) -> Result<RtlFile, GateError> {
+    let path = liberty.label();
+    let bad = |cell: &str, reason: &str| GateError::Cell {
+        path: path.clone(),
+        cell: cell.to_string(),
+        reason: reason.to_string(),
+    };
     let mut v = format!(
         "// Generated by {GENERATOR} from `{}`.\n// Cell models for gate-level simulation, one assign per Liberty function.\n",
-        liberty.file_name().map(|f| f.to_string_lossy()).unwrap_or_default()
+        liberty.path.file_name().map(|f| f.to_string_lossy()).unwrap_or_default()
     );
-    for c in &cells {
-        if c.outputs.is_empty() {
-            return Err(GateError::Cell {
-                path,
-                cell: c.name.clone(),
-                reason: "no output pin with a function".into(),
-            });
+    for name in used {
+        let c = liberty
+            .cell(name)
+            .ok_or_else(|| bad(name, "instantiated by a netlist, but not in the library"))?;
+        if c.other_state {
+            return Err(bad(
+                name,
+                "a latch or state-table cell, which gate-level simulation does not model",
+            ));
+        }
+        if c.outputs.is_empty() || c.outputs.iter().any(|o| o.function.is_none()) {
+            return Err(bad(name, "an output pin without a function"));
         }
         let ports: Vec<String> = c
             .inputs
             .iter()
-            .map(|p| format!("input wire {p}"))
-            .chain(c.outputs.iter().map(|(p, _)| format!("output wire {p}")))
+            .map(|p| format!("input wire {}", p.name))
+            .chain(c.outputs.iter().map(|o| format!("output wire {}", o.name)))
             .collect();
         let _ = writeln!(v, "module {}({});", c.name, ports.join(", "));
-        if let Some((state, next, clk, clear)) = &c.ff {
-            let _ = writeln!(v, "    reg {state};");
-            match clear {
-                Some(clr) => {
-                    let rn = clr.trim_start_matches('!');
-                    let _ = writeln!(
-                        v,
-                        "    always @(posedge {clk} or negedge {rn}) if (!{rn}) {state} <= 1'b0; else {state} <= {};",
-                        to_verilog(next)
-                    );
-                }
-                None => {
-                    let _ = writeln!(
-                        v,
-                        "    always @(posedge {clk}) {state} <= {};",
-                        to_verilog(next)
-                    );
+        if let Some(ff) = &c.ff {
+            let (clk, _) = edge(&ff.clocked_on)
+                .ok_or_else(|| bad(name, "clocked_on is not a pin or its negation"))?;
+            let _ = writeln!(v, "    reg {};", ff.state);
+            let _ = writeln!(v, "    wire {} = ~{};", ff.state_n, ff.state);
+            let mut sens = vec![clk];
+            let mut body = String::new();
+            for (e, value) in [(&ff.clear, "1'b0"), (&ff.preset, "1'b1")] {
+                if let Some(e) = e {
+                    let (s, active) = edge(e).ok_or_else(|| {
+                        bad(name, "a clear or preset that is not a pin or its negation")
+                    })?;
+                    sens.push(s);
+                    let _ = write!(body, "if ({active}) {} <= {value}; else ", ff.state);
                 }
             }
+            let _ = writeln!(
+                v,
+                "    always @({}) {body}{} <= {};",
+                sens.join(" or "),
+                ff.state,
+                to_verilog(&ff.next_state)
+            );
         }
-        for (p, f) in &c.outputs {
-            let _ = writeln!(v, "    assign {p} = {};", to_verilog(f));
+        for o in &c.outputs {
+            let f = o.function.as_ref().expect("checked above");
+            let _ = writeln!(v, "    assign {} = {};", o.name, to_verilog(f));
         }
         let _ = writeln!(v, "endmodule");
     }
@@ -235,7 +212,13 @@ pub fn verify_gate_level(
     seed: u64,
     work: &Path,
 ) -> Result<Vec<GateCheck>, GateError> {
-    let cells = cell_models(&liberty.path)?;
+    let used = cells_used(
+        areas
+            .iter()
+            .flat_map(|a| a.blocks.iter().map(|b| b.cost.netlist.as_str())),
+        liberty,
+    );
+    let cells = cell_models(liberty, &used)?;
     let mut out = Vec::new();
     for (u, a) in built.iter().zip(areas) {
         let rtl = gate_level_rtl(&u.rtl, a, &cells)?;
@@ -318,8 +301,8 @@ pub fn equivalence(
             .as_bytes(),
     )
     .map_err(io(&gate))?;
-    let lib = std::fs::canonicalize(&liberty.path)
-        .map_err(io(&liberty.path))?
+    let lib = std::fs::canonicalize(&liberty.map_path)
+        .map_err(io(&liberty.map_path))?
         .display()
         .to_string();
     let names: Vec<String> = rtl_files

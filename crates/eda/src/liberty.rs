@@ -1,32 +1,295 @@
-//! The cell library synthesis maps to: the built-in one, or a user's Liberty file, read
-//! once and checked for the cells the flow needs before Yosys sees it.
+//! The cell library: the one model of a Liberty file that synthesis, timing, gate-level
+//! simulation and energy all read. The file is parsed once by the `liberty-db` crate
+//! (scalar or NLDM tables, plain or gzipped) and reduced to what bumpmux uses: units,
+//! areas, pin directions and capacitances, functions, `ff` groups, timing arcs with their
+//! tables, setup constraints, leakage, and which cells synthesis may not use.
 //!
 //! The flow needs three kinds of cell:
 //! - an inverter and a 2-input NAND, without which ABC cannot map arbitrary logic; the
 //!   NAND's area is also the gate equivalent (GE) every reported area is divided by;
 //! - a D flip-flop clocked on the rising edge, for pipeline registers (`dfflibmap`).
-//!   Registers have a synchronous reset, so a plain D flip-flop is enough.
+//!   Data registers have no reset and the valid chain a synchronous one, so a plain D
+//!   flip-flop is enough.
 //!
-//! Functions are read as Liberty boolean expressions and recognized by their truth
-//! table, not by cell name, so `NAND2_X1`, `sky130_fd_sc_hd__nand2_1` and `ND2` all
-//! count.
+//! Functions are read from the crate's expression trees and recognized by their truth
+//! table, not by cell name, so `NAND2_X1`, `sky130_fd_sc_hd__nand2_1` and `ND2` all count.
+//!
+//! Cells that a real flow never maps to (isolation, probe, tap, fill, decap, diode, clock
+//! and delay cells, the library's own `dont_use`, and the user's `--dont-use` globs) are
+//! left out of the copy of the library that Yosys maps to; OpenSTA reads the whole file.
 
+use liberty_db::biodivine_lib_bdd::boolean_expression::BooleanExpression as Expr;
+use liberty_db::pin::Direction;
+use liberty_db::timing::{TimingTableLookUp, TimingType};
+use liberty_db::{DefaultCtx, Library};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// The shipped library (NanGate-45 X1 areas divided by NAND2_X1's, scalar delays).
 pub const BUILT_IN_TEXT: &str = include_str!("../../../lib/bumpmux_ge.lib");
 
+/// Name patterns of cells no synthesis flow maps logic to, with the reason reported.
+pub const DEFAULT_DONT_USE: &[(&str, &str)] = &[
+    ("*lpflow*", "isolation / power-gating cell"),
+    ("*isobuf*", "isolation cell"),
+    ("*probe*", "probe cell"),
+    ("*tap*", "tap cell"),
+    ("*fill*", "filler cell"),
+    ("*decap*", "decap cell"),
+    ("*diode*", "antenna diode"),
+    ("*clkbuf*", "clock buffer"),
+    ("*clkinv*", "clock inverter"),
+    ("*clkdlybuf*", "clock delay cell"),
+    ("*dlygate*", "delay cell"),
+    ("*dlymetal*", "delay cell"),
+];
+
+/// A two-dimensional lookup table (NLDM): `values[i1 * index_2.len() + i2]`, read by
+/// bilinear interpolation, and extrapolation past the last index as Liberty specifies. A
+/// scalar table has empty indices and one value.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Table {
+    pub index_1: Vec<f64>,
+    pub index_2: Vec<f64>,
+    pub values: Vec<f64>,
+}
+
+impl Table {
+    fn from_timing(t: &TimingTableLookUp<DefaultCtx>) -> Table {
+        let (mut i1, mut i2) = (t.index_1.clone(), t.index_2.clone());
+        // A table that writes no index takes its template's.
+        if let Some(tm) = t.extra_ctx.lut_template.as_ref() {
+            if i1.is_empty() {
+                i1 = tm.index_1.clone().unwrap_or_default();
+            }
+            if i2.is_empty() {
+                i2 = tm.index_2.clone().unwrap_or_default();
+            }
+        }
+        Table {
+            index_1: i1,
+            index_2: i2,
+            values: t.values.clone(),
+        }
+    }
+
+    /// The value at (x on index_1, y on index_2).
+    pub fn at(&self, x: f64, y: f64) -> f64 {
+        fn bracket(idx: &[f64], x: f64) -> (usize, f64) {
+            if idx.len() < 2 {
+                return (0, 0.0);
+            }
+            let k = idx
+                .windows(2)
+                .position(|w| x <= w[1])
+                .unwrap_or(idx.len() - 2);
+            let (a, b) = (idx[k], idx[k + 1]);
+            (k, if b > a { (x - a) / (b - a) } else { 0.0 })
+        }
+        let n2 = self.index_2.len().max(1);
+        let v = |i: usize, j: usize| self.values.get(i * n2 + j).copied().unwrap_or(0.0);
+        match (self.index_1.len() >= 2, self.index_2.len() >= 2) {
+            (false, false) => v(0, 0),
+            (true, false) => {
+                let (i, t) = bracket(&self.index_1, x);
+                // One row of index_1 values.
+                let w = |k| self.values.get(k).copied().unwrap_or(0.0);
+                w(i) + t * (w(i + 1) - w(i))
+            }
+            (false, true) => {
+                let (j, u) = bracket(&self.index_2, y);
+                v(0, j) + u * (v(0, j + 1) - v(0, j))
+            }
+            (true, true) => {
+                let (i, t) = bracket(&self.index_1, x);
+                let (j, u) = bracket(&self.index_2, y);
+                let a = v(i, j) + u * (v(i, j + 1) - v(i, j));
+                let b = v(i + 1, j) + u * (v(i + 1, j + 1) - v(i + 1, j));
+                a + t * (b - a)
+            }
+        }
+    }
+}
+
+/// A timing arc from an input (or the clock) to an output pin, in library units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimingArc {
+    pub from: String,
+    /// A clock-to-output arc of a flip-flop.
+    pub clock_edge: bool,
+    pub cell_rise: Option<Table>,
+    pub cell_fall: Option<Table>,
+    pub rise_transition: Option<Table>,
+    pub fall_transition: Option<Table>,
+}
+
+impl TimingArc {
+    /// The slower edge's delay at input slew `slew` and output load `load`.
+    pub fn delay(&self, slew: f64, load: f64) -> f64 {
+        let r = self.cell_rise.as_ref().map_or(0.0, |t| t.at(slew, load));
+        let f = self.cell_fall.as_ref().map_or(0.0, |t| t.at(slew, load));
+        r.max(f)
+    }
+    /// The slower edge's output transition.
+    pub fn transition(&self, slew: f64, load: f64) -> f64 {
+        let r = self
+            .rise_transition
+            .as_ref()
+            .map_or(0.0, |t| t.at(slew, load));
+        let f = self
+            .fall_transition
+            .as_ref()
+            .map_or(0.0, |t| t.at(slew, load));
+        r.max(f)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputPin {
+    pub name: String,
+    /// Input capacitance in the library's capacitance unit (0 when not given).
+    pub capacitance: f64,
+    pub clock: bool,
+    /// Setup constraint against the clock (flip-flop data pins), by (clock slew, data slew).
+    pub setup: Option<Table>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputPin {
+    pub name: String,
+    /// The function, as the crate's expression tree; `None` for a pin without one.
+    pub function: Option<Expr>,
+    pub arcs: Vec<TimingArc>,
+}
+
+/// An `ff` group: its state variables and the expressions over the cell's pins.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ff {
+    pub state: String,
+    pub state_n: String,
+    pub next_state: Expr,
+    pub clocked_on: Expr,
+    pub clear: Option<Expr>,
+    pub preset: Option<Expr>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    pub name: String,
+    pub area: f64,
+    pub inputs: Vec<InputPin>,
+    pub outputs: Vec<OutputPin>,
+    pub ff: Option<Ff>,
+    /// A latch or a state table: sequential, but not modelled.
+    pub other_state: bool,
+    /// Leakage, in the library's leakage power unit.
+    pub leakage: f64,
+}
+
+impl Cell {
+    /// The truth table of the single output over the inputs (row r sets input k to bit
+    /// k of r), for a combinational cell with one output.
+    pub fn truth_table(&self) -> Option<Vec<bool>> {
+        if self.ff.is_some() || self.other_state {
+            return None;
+        }
+        let [out] = self.outputs.as_slice() else {
+            return None;
+        };
+        let f = out.function.as_ref()?;
+        let names: Vec<&str> = self.inputs.iter().map(|p| p.name.as_str()).collect();
+        (0..1usize << names.len())
+            .map(|row| {
+                eval(f, &|v| {
+                    names
+                        .iter()
+                        .position(|n| *n == v)
+                        .map(|k| row >> k & 1 == 1)
+                })
+            })
+            .collect()
+    }
+    pub fn input(&self, name: &str) -> Option<&InputPin> {
+        self.inputs.iter().find(|p| p.name == name)
+    }
+}
+
+/// The value of `e` with variables read by `var`; `None` if one is unknown.
+pub fn eval(e: &Expr, var: &dyn Fn(&str) -> Option<bool>) -> Option<bool> {
+    Some(match e {
+        Expr::Const(b) => *b,
+        Expr::Variable(v) => var(v)?,
+        Expr::Not(a) => !eval(a, var)?,
+        Expr::And(a, b) => eval(a, var)? & eval(b, var)?,
+        Expr::Or(a, b) => eval(a, var)? | eval(b, var)?,
+        Expr::Xor(a, b) => eval(a, var)? ^ eval(b, var)?,
+        Expr::Imp(a, b) => !eval(a, var)? | eval(b, var)?,
+        Expr::Iff(a, b) => eval(a, var)? == eval(b, var)?,
+        Expr::Cond(c, a, b) => {
+            if eval(c, var)? {
+                eval(a, var)?
+            } else {
+                eval(b, var)?
+            }
+        }
+    })
+}
+
+/// A function as a Verilog expression (fully parenthesized, so no precedence question).
+pub fn to_verilog(e: &Expr) -> String {
+    match e {
+        Expr::Const(b) => if *b { "1'b1" } else { "1'b0" }.into(),
+        Expr::Variable(v) => v.clone(),
+        Expr::Not(a) => format!("~({})", to_verilog(a)),
+        Expr::And(a, b) => format!("({} & {})", to_verilog(a), to_verilog(b)),
+        Expr::Or(a, b) => format!("({} | {})", to_verilog(a), to_verilog(b)),
+        Expr::Xor(a, b) => format!("({} ^ {})", to_verilog(a), to_verilog(b)),
+        Expr::Imp(a, b) => format!("(~({}) | {})", to_verilog(a), to_verilog(b)),
+        Expr::Iff(a, b) => format!("({} ~^ {})", to_verilog(a), to_verilog(b)),
+        Expr::Cond(c, a, b) => format!(
+            "({} ? {} : {})",
+            to_verilog(c),
+            to_verilog(a),
+            to_verilog(b)
+        ),
+    }
+}
+
+/// A cell left out of mapping, and why.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Excluded {
+    pub cell: String,
+    pub reason: String,
+}
+
 /// A checked cell library.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Liberty {
+    /// The file as given (the built-in library: its copy under the cache directory).
     pub path: PathBuf,
+    /// What Yosys maps to: `path`, or a copy without the excluded cells.
+    pub map_path: PathBuf,
+    /// A plain-text copy (a gzipped library unpacked) for the tools that read it whole.
+    pub text_path: PathBuf,
     /// The `library (name)` it declares.
     pub name: String,
-    pub cells: usize,
-    /// Area of its smallest 2-input NAND, in the library's area unit.
+    /// Every cell of the file, excluded ones too.
+    pub cells: Arc<Vec<Cell>>,
+    /// Area of its smallest usable 2-input NAND, in the library's area unit.
     pub nand2_area: f64,
+    /// Input capacitance of that NAND's first pin: the fan-out unit of default loads.
+    pub nand2_input_cap: f64,
     /// Names of its flip-flop cells (cells with an `ff` group).
     pub flip_flops: Vec<String>,
+    /// One `time_unit` in ps, one capacitance unit in fF, volts, one leakage unit in nW.
+    pub time_unit_ps: f64,
+    pub cap_unit_ff: f64,
+    pub voltage: f64,
+    pub leakage_unit_nw: f64,
+    /// Cells synthesis may not map to.
+    pub excluded: Vec<Excluded>,
+    /// SHA-256 of the file's text, first 12 hex digits: the key of per-library caches.
+    pub hash: String,
     /// The built-in library, not a user's file.
     pub built_in: bool,
 }
@@ -39,6 +302,8 @@ pub enum LibertyError {
         #[source]
         source: std::io::Error,
     },
+    #[error("cell library `{path}` does not parse: {reason}")]
+    Parse { path: String, reason: String },
     #[error(
         "cell library `{path}` has no cell groups (`cell (NAME) {{ ... }}`); is it a Liberty file?"
     )]
@@ -49,22 +314,22 @@ pub enum LibertyError {
         what: &'static str,
         why: &'static str,
     },
-    #[error("cannot write the built-in cell library to `{path}`")]
+    #[error("cell library `{path}`: {what}")]
+    Units { path: String, what: String },
+    #[error("cell library `{path}`, cell `{cell}`: {reason}")]
+    Cell {
+        path: String,
+        cell: String,
+        reason: String,
+    },
+    #[error("--dont-use `{pattern}` is not a valid glob: {reason}")]
+    Pattern { pattern: String, reason: String },
+    #[error("cannot write `{path}`")]
     Write {
         path: String,
         #[source]
         source: std::io::Error,
     },
-}
-
-#[derive(Debug, Default)]
-struct Cell {
-    name: String,
-    area: Option<f64>,
-    inputs: Vec<String>,
-    /// Output pin functions.
-    functions: Vec<String>,
-    ff: Option<(String, String)>,
 }
 
 impl Liberty {
@@ -77,6 +342,41 @@ impl Liberty {
             self.path.display().to_string()
         }
     }
+    /// The unit areas are given in: GE for the built-in library (whose areas are GE
+    /// already), the library's own unit otherwise (µm² in every foundry library).
+    pub fn area_unit(&self) -> &'static str {
+        if self.built_in {
+            "GE"
+        } else {
+            "µm²"
+        }
+    }
+    pub fn cell(&self, name: &str) -> Option<&Cell> {
+        self.cells.iter().find(|c| c.name == name)
+    }
+    pub fn is_excluded(&self, name: &str) -> bool {
+        self.excluded.iter().any(|e| e.cell == name)
+    }
+    /// The default output load of a unit and its nominal fan-out load: four NAND2 inputs.
+    pub fn fo4_load(&self) -> f64 {
+        4.0 * self.nand2_input_cap
+    }
+    /// The nominal input slew: the library inverter's output transition at FO4, driven
+    /// by its own smallest slew index.
+    pub fn nominal_slew(&self) -> f64 {
+        let inv = self
+            .cells
+            .iter()
+            .filter(|c| !self.is_excluded(&c.name))
+            .filter(|c| c.truth_table() == Some(vec![true, false]))
+            .min_by(|a, b| a.area.total_cmp(&b.area));
+        let arc = inv.and_then(|c| c.outputs[0].arcs.first());
+        let first = arc
+            .and_then(|a| a.rise_transition.as_ref())
+            .and_then(|t| t.index_1.first().copied())
+            .unwrap_or(0.0);
+        arc.map_or(0.0, |a| a.transition(first, self.fo4_load()))
+    }
 }
 
 /// The built-in library as a file (Yosys reads files): written once, by content hash,
@@ -84,21 +384,38 @@ impl Liberty {
 /// A read-only cache directory falls back to the temp directory.
 pub fn built_in() -> Result<Liberty, LibertyError> {
     let cache = crate::workdir::cache_dir().join("liberty");
-    let path = match write_built_in(&cache) {
+    let name = |tag: &str| format!("bumpmux_ge-{tag}.lib");
+    let path = match write_cached(&cache, BUILT_IN_TEXT, name) {
         Ok(p) => p,
-        Err(_) => write_built_in(&std::env::temp_dir().join("bumpmux-liberty"))?,
+        Err(_) => write_cached(
+            &std::env::temp_dir().join("bumpmux-liberty"),
+            BUILT_IN_TEXT,
+            name,
+        )?,
     };
-    let mut lib = parse(BUILT_IN_TEXT, &path)?;
+    let mut lib = parse(BUILT_IN_TEXT, &path, &[])?;
     lib.built_in = true;
     Ok(lib)
 }
 
-fn write_built_in(dir: &Path) -> Result<PathBuf, LibertyError> {
+fn digest(text: &str) -> String {
     use sha2::{Digest, Sha256};
-    let digest = Sha256::digest(BUILT_IN_TEXT.as_bytes());
-    let tag: String = digest.iter().take(6).map(|b| format!("{b:02x}")).collect();
-    let path = dir.join(format!("bumpmux_ge-{tag}.lib"));
-    if std::fs::read(&path).ok().as_deref() == Some(BUILT_IN_TEXT.as_bytes()) {
+    Sha256::digest(text.as_bytes())
+        .iter()
+        .take(6)
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// `text` as a file under `dir`, named by its content hash; reused when present.
+fn write_cached(
+    dir: &Path,
+    text: &str,
+    name: impl Fn(&str) -> String,
+) -> Result<PathBuf, LibertyError> {
+    let tag = digest(text);
+    let path = dir.join(name(&tag));
+    if std::fs::metadata(&path).is_ok_and(|m| m.len() == text.len() as u64) {
         return Ok(path);
     }
     let err = |source| LibertyError::Write {
@@ -108,38 +425,117 @@ fn write_built_in(dir: &Path) -> Result<PathBuf, LibertyError> {
     std::fs::create_dir_all(dir).map_err(err)?;
     // A private temporary name, renamed into place: concurrent runs never see a partial
     // file.
-    let tmp = dir.join(format!(".bumpmux_ge-{tag}.{}.tmp", std::process::id()));
-    std::fs::write(&tmp, BUILT_IN_TEXT).map_err(err)?;
+    let tmp = dir.join(format!(".{}.{}.tmp", name(&tag), std::process::id()));
+    std::fs::write(&tmp, text).map_err(err)?;
     std::fs::rename(&tmp, &path).map_err(err)?;
     Ok(path)
 }
 
-/// Read and check a user's Liberty file.
-pub fn read(path: &Path) -> Result<Liberty, LibertyError> {
-    let text = std::fs::read_to_string(path).map_err(|source| LibertyError::Read {
-        path: path.display().to_string(),
+/// Read and check a user's Liberty file (plain or gzipped). `dont_use` adds glob
+/// patterns of cells synthesis may not map to, beside the defaults.
+pub fn read(path: &Path, dont_use: &[String]) -> Result<Liberty, LibertyError> {
+    let shown = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| LibertyError::Read {
+        path: shown.clone(),
         source,
     })?;
+    let text = if bytes.starts_with(&[0x1f, 0x8b]) {
+        use std::io::Read as _;
+        let mut s = String::new();
+        flate2::read::GzDecoder::new(bytes.as_slice())
+            .read_to_string(&mut s)
+            .map_err(|source| LibertyError::Read {
+                path: shown.clone(),
+                source,
+            })?;
+        s
+    } else {
+        String::from_utf8(bytes).map_err(|e| LibertyError::Read {
+            path: shown.clone(),
+            source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),
+        })?
+    };
     let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
-    parse(&text, &abs)
+    parse(&text, &abs, dont_use)
 }
 
-/// Read and check Liberty text; `path` is where Yosys will read it.
-pub fn parse(text: &str, path: &Path) -> Result<Liberty, LibertyError> {
+fn pattern_matches(pattern: &str, name: &str) -> Result<bool, LibertyError> {
+    glob::Pattern::new(pattern)
+        .map(|p| p.matches(name))
+        .map_err(|e| LibertyError::Pattern {
+            pattern: pattern.to_string(),
+            reason: e.to_string(),
+        })
+}
+
+/// Read and check Liberty text; `path` is the file it came from.
+pub fn parse(text: &str, path: &Path, dont_use: &[String]) -> Result<Liberty, LibertyError> {
     let shown = path.display().to_string();
-    let (name, cells) = scan(text);
-    if cells.is_empty() {
+    let lib = Library::<DefaultCtx>::parse_lib(text, Some(path)).map_err(|e| {
+        LibertyError::Parse {
+            path: shown.clone(),
+            // The crate counts lines from 0.
+            reason: one_based_line(&e.to_string()),
+        }
+    })?;
+    if lib.cell.is_empty() {
         return Err(LibertyError::NoCells { path: shown });
     }
-    let table = |c: &Cell| -> Option<Vec<bool>> {
-        let [f] = c.functions.as_slice() else {
-            return None;
-        };
-        truth_table(f, &c.inputs)
-    };
+    // The crate falls back to 1 ns on a time unit it cannot read; say so instead.
+    if let Some(v) = lib.attributes.get("time_unit") {
+        return Err(LibertyError::Units {
+            path: shown,
+            what: format!("time_unit {v:?} is not one of 1ps, 10ps, 100ps, 1ns"),
+        });
+    }
+    // Units are decimal multiples; round away the float error of the crate's SI value.
+    let nice = |x: f64| (x * 1e6).round() / 1e6;
+    let time_unit_ps = nice(lib.time_unit.value() * 1e12);
+    let cap_unit_ff = lib
+        .capacitive_load_unit
+        .as_ref()
+        .map_or(1000.0, |u| nice(u.value() * 1e15));
+    let leakage_unit_nw = lib
+        .leakage_power_unit
+        .as_ref()
+        .map_or(1.0, |u| nice(u.value() * 1e9));
+    let voltage = lib
+        .nom_voltage
+        .or_else(|| lib.operating_conditions.iter().next().map(|o| o.voltage))
+        .unwrap_or(1.0)
+        * lib.voltage_unit.value();
+
+    let mut cells = Vec::new();
+    let mut excluded = Vec::new();
+    for c in &lib.cell {
+        let cell = read_cell(c, &shown)?;
+        let mut reason = None;
+        if c.dont_use == Some(true) {
+            reason = Some("dont_use in the library".to_string());
+        }
+        for (p, why) in DEFAULT_DONT_USE {
+            if reason.is_none() && pattern_matches(p, &cell.name)? {
+                reason = Some(format!("{why} (default pattern `{p}`)"));
+            }
+        }
+        for p in dont_use {
+            if reason.is_none() && pattern_matches(p, &cell.name)? {
+                reason = Some(format!("--dont-use `{p}`"));
+            }
+        }
+        if let Some(reason) = reason {
+            excluded.push(Excluded {
+                cell: cell.name.clone(),
+                reason,
+            });
+        }
+        cells.push(cell);
+    }
+    let usable = |c: &&Cell| !excluded.iter().any(|e| e.cell == c.name);
     let has_inverter = cells
         .iter()
-        .any(|c| c.ff.is_none() && c.inputs.len() == 1 && table(c) == Some(vec![true, false]));
+        .filter(usable)
+        .any(|c| c.truth_table() == Some(vec![true, false]));
     if !has_inverter {
         return Err(LibertyError::Missing {
             path: shown,
@@ -148,22 +544,23 @@ pub fn parse(text: &str, path: &Path) -> Result<Liberty, LibertyError> {
         });
     }
     // Rows in input order: (A, B) = 00, 10, 01, 11 with the first input as bit 0.
-    let nand2_area = cells
+    let nand2 = cells
         .iter()
-        .filter(|c| c.ff.is_none() && c.inputs.len() == 2)
-        .filter(|c| table(c) == Some(vec![true, true, true, false]))
-        .filter_map(|c| c.area)
-        .fold(None, |m: Option<f64>, a| Some(m.map_or(a, |m| m.min(a))));
-    let Some(nand2_area) = nand2_area.filter(|&a| a > 0.0) else {
+        .filter(usable)
+        .filter(|c| c.truth_table() == Some(vec![true, true, true, false]) && c.area > 0.0)
+        .min_by(|a, b| a.area.total_cmp(&b.area));
+    let Some(nand2) = nand2 else {
         return Err(LibertyError::Missing {
             path: shown,
             what: "2-input NAND with an area (function !(A&B), `area : X;`)",
             why: "ABC needs it to map logic, and reported areas are in its gate equivalents",
         });
     };
+    let (nand2_area, nand2_input_cap) = (nand2.area, nand2.inputs[0].capacitance);
     let rising_d = |c: &Cell| {
-        c.ff.as_ref().is_some_and(|(next, clk)| {
-            c.inputs.iter().any(|p| p == next.trim()) && c.inputs.iter().any(|p| p == clk.trim())
+        c.ff.as_ref().is_some_and(|ff| {
+            let pin = |e: &Expr| matches!(e, Expr::Variable(v) if c.input(v).is_some());
+            pin(&ff.next_state) && pin(&ff.clocked_on)
         })
     };
     let flip_flops: Vec<String> = cells
@@ -171,255 +568,178 @@ pub fn parse(text: &str, path: &Path) -> Result<Liberty, LibertyError> {
         .filter(|c| c.ff.is_some())
         .map(|c| c.name.clone())
         .collect();
-    if !cells.iter().any(rising_d) {
+    if !cells.iter().filter(usable).any(rising_d) {
         return Err(LibertyError::Missing {
             path: shown,
             what: "D flip-flop clocked on the rising edge (an `ff` group with next_state a pin and clocked_on a pin)",
             why: "pipeline registers map to it (`dfflibmap`)",
         });
     }
+    let hash = digest(text);
+    let cache = crate::workdir::cache_dir().join("liberty");
+    let stem = path
+        .file_name()
+        .map(|f| {
+            f.to_string_lossy()
+                .trim_end_matches(".gz")
+                .trim_end_matches(".lib")
+                .to_string()
+        })
+        .unwrap_or_else(|| "library".into());
+    let plain = path
+        .extension()
+        .is_some_and(|e| e == "lib" || e == "liberty");
+    let text_path = if plain {
+        path.to_path_buf()
+    } else {
+        write_cached(&cache, text, |t| format!("{stem}-{t}.lib"))?
+    };
+    let map_path = if excluded.is_empty() {
+        text_path.clone()
+    } else {
+        let mut kept = lib.clone();
+        kept.cell
+            .retain(|c| !excluded.iter().any(|e| e.cell == c.name));
+        // The crate writes a `**` banner first, which is not Liberty syntax.
+        let written = kept.to_string();
+        let body = written
+            .split_once('\n')
+            .filter(|(first, _)| first.starts_with("**"))
+            .map_or(written.as_str(), |(_, rest)| rest);
+        write_cached(&cache, body, |t| format!("{stem}-mapped-{hash}-{t}.lib"))?
+    };
     Ok(Liberty {
         path: path.to_path_buf(),
-        name,
-        cells: cells.len(),
+        map_path,
+        text_path,
+        name: lib.name.first().cloned().unwrap_or_default(),
+        cells: Arc::new(cells),
         nand2_area,
+        nand2_input_cap,
         flip_flops,
+        time_unit_ps,
+        cap_unit_ff,
+        voltage,
+        leakage_unit_nw,
+        excluded,
+        hash,
         built_in: false,
     })
 }
 
-/// The library name and its cells. Liberty is a nest of `name (args) { ... }` groups and
-/// `attr : value;` pairs; this reads only what the checks need and skips the rest
-/// (timing tables, comments).
-fn scan(text: &str) -> (String, Vec<Cell>) {
-    let text = strip_comments(text);
-    let mut lib = String::new();
-    let mut cells: Vec<Cell> = Vec::new();
-    // The group stack: (group name, its argument).
-    let mut stack: Vec<(String, String)> = Vec::new();
-    let mut pin_dir: Option<(String, Option<String>)> = None;
-    let mut i = 0;
-    let b = text.as_bytes();
-    while i < b.len() {
-        match b[i] {
-            b'{' => i += 1,
-            b'}' => {
-                if let Some((g, _)) = stack.pop() {
-                    if g == "pin" {
-                        if let (Some((pin, dir)), Some(c)) = (pin_dir.take(), cells.last_mut()) {
-                            if dir.as_deref() == Some("input") {
-                                c.inputs.push(pin);
-                            }
-                        }
-                    }
-                }
-                i += 1;
-            }
-            _ => {
-                // A statement runs to `;` or `{` (a group header) or `}`.
-                let end = text[i..]
-                    .find([';', '{', '}'])
-                    .map(|e| i + e)
-                    .unwrap_or(b.len());
-                let stmt = text[i..end].trim();
-                let opens = end < b.len() && b[end] == b'{';
-                if opens {
-                    let (g, arg) = group_header(stmt);
-                    match g.as_str() {
-                        "library" if stack.is_empty() => lib = arg.clone(),
-                        "cell" if stack.len() == 1 => cells.push(Cell {
-                            name: arg.clone(),
-                            ..Cell::default()
-                        }),
-                        "pin" if stack.len() == 2 => pin_dir = Some((arg.clone(), None)),
-                        "ff" if stack.len() == 2 => {
-                            if let Some(c) = cells.last_mut() {
-                                c.ff = Some((String::new(), String::new()));
-                            }
-                        }
-                        _ => {}
-                    }
-                    stack.push((g, arg));
-                    i = end + 1;
-                    continue;
-                }
-                if let Some((k, v)) = stmt.split_once(':') {
-                    let (k, v) = (k.trim(), v.trim().trim_matches('"').trim());
-                    let top = stack.last().map(|(g, _)| g.as_str());
-                    match (stack.len(), top, k) {
-                        (2, Some("cell"), "area") => {
-                            if let Some(c) = cells.last_mut() {
-                                c.area = v.parse().ok();
-                            }
-                        }
-                        (3, Some("pin"), "direction") => {
-                            if let Some(p) = pin_dir.as_mut() {
-                                p.1 = Some(v.to_string());
-                            }
-                        }
-                        (3, Some("pin"), "function") => {
-                            if let Some(c) = cells.last_mut() {
-                                c.functions.push(v.to_string());
-                            }
-                        }
-                        (3, Some("ff"), "next_state") | (3, Some("ff"), "clocked_on") => {
-                            if let Some((n, c)) = cells.last_mut().and_then(|c| c.ff.as_mut()) {
-                                if k == "next_state" {
-                                    *n = v.to_string();
-                                } else {
-                                    *c = v.to_string();
-                                }
-                            }
-                        }
-                        _ => {}
-                    }
-                }
-                i = if end < b.len() && b[end] == b';' {
-                    end + 1
-                } else {
-                    end
-                };
-            }
-        }
-    }
-    (lib, cells)
-}
-
-fn strip_comments(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    let mut rest = text;
-    while let Some(s) = rest.find("/*") {
-        out.push_str(&rest[..s]);
-        rest = rest[s + 2..]
-            .find("*/")
-            .map_or("", |e| &rest[s + 2 + e + 2..]);
-    }
-    out.push_str(rest);
-    // Line continuations join a statement's lines.
-    out.replace("\\\n", " ")
-}
-
-fn group_header(stmt: &str) -> (String, String) {
-    match stmt.split_once('(') {
-        Some((g, rest)) => (
-            g.trim().to_string(),
-            rest.rsplit_once(')')
-                .map_or(rest, |(a, _)| a)
-                .trim()
-                .trim_matches('"')
-                .to_string(),
+/// The crate's `line N` counts from 0; editors count from 1.
+fn one_based_line(msg: &str) -> String {
+    let Some(i) = msg.find("line ") else {
+        return msg.to_string();
+    };
+    let digits: String = msg[i + 5..]
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect();
+    match digits.parse::<u64>() {
+        Ok(n) => format!(
+            "{}line {}{}",
+            &msg[..i],
+            n + 1,
+            &msg[i + 5 + digits.len()..]
         ),
-        None => (stmt.trim().to_string(), String::new()),
+        Err(_) => msg.to_string(),
     }
 }
 
-/// The truth table of a Liberty boolean function over `inputs` (row r sets input k to
-/// bit k of r), or None if it names another pin or does not parse.
-fn truth_table(f: &str, inputs: &[String]) -> Option<Vec<bool>> {
-    (0..1usize << inputs.len())
-        .map(|row| {
-            let mut p = Expr {
-                s: f.as_bytes(),
-                i: 0,
-                inputs,
-                row,
+fn read_cell(c: &liberty_db::Cell<DefaultCtx>, path: &str) -> Result<Cell, LibertyError> {
+    let mut inputs = Vec::new();
+    let mut outputs = Vec::new();
+    for p in &c.pin {
+        match p.direction {
+            Some(Direction::Input) => {
+                let setup = p
+                    .timing
+                    .iter()
+                    .find(|t| t.timing_type == Some(TimingType::SETUP_RISING))
+                    .and_then(|t| {
+                        // The larger of the two constraints.
+                        let r = t.rise_constraint.as_ref().map(Table::from_timing);
+                        let f = t.fall_constraint.as_ref().map(Table::from_timing);
+                        match (r, f) {
+                            (Some(r), Some(f)) => Some(if f.at(0.0, 0.0) > r.at(0.0, 0.0) {
+                                f
+                            } else {
+                                r
+                            }),
+                            (r, f) => r.or(f),
+                        }
+                    });
+                inputs.push(InputPin {
+                    name: p.name.clone(),
+                    capacitance: p.capacitance.unwrap_or(0.0),
+                    clock: p.clock == Some(true),
+                    setup,
+                });
+            }
+            Some(Direction::Output) => {
+                let arcs = p
+                    .timing
+                    .iter()
+                    .filter(|t| {
+                        matches!(
+                            t.timing_type,
+                            None | Some(TimingType::COMBINATIONAL) | Some(TimingType::RISING_EDGE)
+                        )
+                    })
+                    .flat_map(|t| {
+                        t.related_pin.inner.iter().map(move |from| TimingArc {
+                            from: from.clone(),
+                            clock_edge: t.timing_type == Some(TimingType::RISING_EDGE),
+                            cell_rise: t.cell_rise.as_ref().map(Table::from_timing),
+                            cell_fall: t.cell_fall.as_ref().map(Table::from_timing),
+                            rise_transition: t.rise_transition.as_ref().map(Table::from_timing),
+                            fall_transition: t.fall_transition.as_ref().map(Table::from_timing),
+                        })
+                    })
+                    .collect();
+                outputs.push(OutputPin {
+                    name: p.name.clone(),
+                    function: p.function.as_ref().map(|f| f.expr.clone()),
+                    arcs,
+                });
+            }
+            _ => {}
+        }
+    }
+    let ff = match c.ff.iter().next() {
+        Some(ff) => {
+            let (Some(next), Some(clk)) = (ff.next_state.as_ref(), ff.clocked_on.as_ref()) else {
+                return Err(LibertyError::Cell {
+                    path: path.to_string(),
+                    cell: c.name.clone(),
+                    reason: "an ff group needs next_state and clocked_on".into(),
+                });
             };
-            let v = p.or()?;
-            p.skip();
-            (p.i == p.s.len()).then_some(v)
-        })
-        .collect()
-}
-
-/// A recursive-descent reader of Liberty functions: `+` or `|` (or), `^` (xor), `*`, `&`
-/// or juxtaposition (and), prefix `!` and postfix `'` (not), parentheses, 0 and 1.
-struct Expr<'a> {
-    s: &'a [u8],
-    i: usize,
-    inputs: &'a [String],
-    row: usize,
-}
-
-impl Expr<'_> {
-    fn skip(&mut self) {
-        while self.i < self.s.len() && self.s[self.i].is_ascii_whitespace() {
-            self.i += 1;
+            Some(Ff {
+                state: ff.variable1.clone(),
+                state_n: ff.variable2.clone(),
+                next_state: next.expr.clone(),
+                clocked_on: clk.expr.clone(),
+                clear: ff.clear.as_ref().map(|e| e.expr.clone()),
+                preset: ff.preset.as_ref().map(|e| e.expr.clone()),
+            })
         }
-    }
-    fn peek(&mut self) -> Option<u8> {
-        self.skip();
-        self.s.get(self.i).copied()
-    }
-    fn or(&mut self) -> Option<bool> {
-        let mut v = self.xor()?;
-        while matches!(self.peek(), Some(b'+' | b'|')) {
-            self.i += 1;
-            v |= self.xor()?;
-        }
-        Some(v)
-    }
-    fn xor(&mut self) -> Option<bool> {
-        let mut v = self.and()?;
-        while self.peek() == Some(b'^') {
-            self.i += 1;
-            v ^= self.and()?;
-        }
-        Some(v)
-    }
-    fn and(&mut self) -> Option<bool> {
-        let mut v = self.unary()?;
-        loop {
-            match self.peek() {
-                Some(b'*' | b'&') => {
-                    self.i += 1;
-                    v &= self.unary()?;
-                }
-                // Juxtaposition is and.
-                Some(c) if c == b'(' || c == b'!' || c.is_ascii_alphanumeric() || c == b'_' => {
-                    v &= self.unary()?;
-                }
-                _ => return Some(v),
-            }
-        }
-    }
-    fn unary(&mut self) -> Option<bool> {
-        let mut v = match self.peek()? {
-            b'!' => {
-                self.i += 1;
-                !self.unary()?
-            }
-            b'(' => {
-                self.i += 1;
-                let v = self.or()?;
-                (self.peek()? == b')').then_some(())?;
-                self.i += 1;
-                v
-            }
-            _ => {
-                let start = self.i;
-                while self.i < self.s.len()
-                    && (self.s[self.i].is_ascii_alphanumeric() || b"_[]".contains(&self.s[self.i]))
-                {
-                    self.i += 1;
-                }
-                let name = std::str::from_utf8(&self.s[start..self.i]).ok()?;
-                match name {
-                    "" => return None,
-                    "0" => false,
-                    "1" => true,
-                    _ => {
-                        let k = self.inputs.iter().position(|p| p == name)?;
-                        self.row >> k & 1 == 1
-                    }
-                }
-            }
-        };
-        while self.peek() == Some(b'\'') {
-            self.i += 1;
-            v = !v;
-        }
-        Some(v)
-    }
+        None => None,
+    };
+    Ok(Cell {
+        name: c.name.clone(),
+        area: c.area.unwrap_or(0.0),
+        inputs,
+        outputs,
+        other_state: ff.is_none()
+            && (!c.latch.is_empty()
+                || !c.ff_bank.is_empty()
+                || !c.latch_bank.is_empty()
+                || c.statetable.is_some()),
+        ff,
+        leakage: c.cell_leakage_power.unwrap_or(0.0),
+    })
 }
 
 #[cfg(test)]
@@ -427,19 +747,24 @@ mod tests {
     use super::*;
 
     fn lib(cells: &str) -> String {
-        format!("library (t) {{\n  time_unit : \"1ns\";\n{cells}}}\n")
+        format!(
+            "library (t) {{\n  time_unit : \"1ns\";\n  capacitive_load_unit (1, pf);\n{cells}}}\n"
+        )
     }
-    const INV: &str = "cell (I) { area : 0.5; pin (A) { direction : input; } pin (Y) { direction : output; function : \"A'\"; } }\n";
-    const NAND: &str = "cell (ND2) { area : 0.8;\n pin (A) { direction : input; }\n pin (B) { direction : input; }\n pin (Y) { direction : output; function : \"(A B)'\"; } }\n";
+    const INV: &str = "cell (I) { area : 0.5; pin (A) { direction : input; capacitance : 0.002; } pin (Y) { direction : output; function : \"A'\"; } }\n";
+    const NAND: &str = "cell (ND2) { area : 0.8;\n pin (A) { direction : input; capacitance : 0.003; }\n pin (B) { direction : input; }\n pin (Y) { direction : output; function : \"(A B)'\"; } }\n";
     const BIG_NAND: &str = "cell (ND2X4) { area : 2.4; pin (A) { direction : input; } pin (B) { direction : input; } pin (Y) { direction : output; function : \"!(A&B)\"; } }\n";
     const DFF: &str = "cell (FD) { area : 4.5;\n ff (IQ, IQN) {\n next_state : \"D\";\n clocked_on : \"CK\";\n }\n pin (D) { direction : input; }\n pin (CK) { direction : input; clock : true; }\n pin (Q) { direction : output; function : \"IQ\"; } }\n";
 
     #[test]
     fn the_built_in_library_has_every_cell_the_flow_needs() {
-        let l = parse(BUILT_IN_TEXT, Path::new("bumpmux_ge.lib")).unwrap();
+        let l = parse(BUILT_IN_TEXT, Path::new("bumpmux_ge.lib"), &[]).unwrap();
         assert_eq!(l.name, "bumpmux_ge");
         assert_eq!(l.nand2_area, 1.0);
         assert_eq!(l.flip_flops, ["DFF", "DFFR"]);
+        assert_eq!(l.time_unit_ps, 1000.0);
+        assert_eq!(l.cap_unit_ff, 1000.0);
+        assert!(l.excluded.is_empty(), "{:?}", l.excluded);
     }
 
     #[test]
@@ -447,43 +772,107 @@ mod tests {
         let l = parse(
             &lib(&[INV, BIG_NAND, NAND, DFF].concat()),
             Path::new("x.lib"),
+            &[],
         )
         .unwrap();
-        // The smallest NAND2 is the gate equivalent.
+        // The smallest NAND2 is the gate equivalent, and its input the fan-out unit.
         assert_eq!(l.nand2_area, 0.8);
+        assert_eq!(l.nand2_input_cap, 0.003);
         assert_eq!(l.flip_flops, ["FD"]);
-        assert_eq!(l.cells, 4);
+        assert_eq!(l.cells.len(), 4);
     }
 
     #[test]
     fn a_missing_cell_is_named() {
         let p = Path::new("user.lib");
-        let e = parse(&lib(&[NAND, DFF].concat()), p)
+        let e = parse(&lib(&[NAND, DFF].concat()), p, &[])
             .unwrap_err()
             .to_string();
         assert!(e.contains("user.lib") && e.contains("inverter"), "{e}");
-        let e = parse(&lib(&[INV, DFF].concat()), p)
+        let e = parse(&lib(&[INV, DFF].concat()), p, &[])
             .unwrap_err()
             .to_string();
         assert!(e.contains("2-input NAND"), "{e}");
-        let e = parse(&lib(&[INV, NAND].concat()), p)
+        let e = parse(&lib(&[INV, NAND].concat()), p, &[])
             .unwrap_err()
             .to_string();
         assert!(e.contains("D flip-flop"), "{e}");
-        let e = parse("/* nothing */", p).unwrap_err().to_string();
+        let e = parse("library (t) { }", p, &[]).unwrap_err().to_string();
         assert!(e.contains("no cell groups"), "{e}");
     }
 
     #[test]
+    fn a_parse_error_names_the_file_and_its_line() {
+        let text = "library (t) {\n  time_unit : \"1ns\";\n  cell (I) {\n    area 1;\n  }\n}\n";
+        let e = parse(text, Path::new("bad.lib"), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bad.lib") && e.contains("line 4"), "{e}");
+        let e = parse(&lib("").replace("1ns", "1GE"), Path::new("u.lib"), &[]);
+        assert!(e.is_err());
+    }
+
+    #[test]
+    fn dont_use_removes_cells_from_mapping_and_says_why() {
+        let extra = INV.replace("cell (I)", "cell (X_lpflow_inv)");
+        let text = lib(&[INV, NAND, DFF, extra.as_str()].concat());
+        let l = parse(&text, Path::new("d.lib"), &["ND2*".to_string()]);
+        // ND2 was the only NAND2: refused, by name of what is missing.
+        let e = l.unwrap_err().to_string();
+        assert!(e.contains("2-input NAND"), "{e}");
+        let l = parse(&text, Path::new("d.lib"), &["F?".to_string()]);
+        assert!(l.unwrap_err().to_string().contains("D flip-flop"));
+        let l = parse(&text, Path::new("d.lib"), &[]).unwrap();
+        assert_eq!(l.excluded.len(), 1);
+        assert_eq!(l.excluded[0].cell, "X_lpflow_inv");
+        assert!(l.excluded[0].reason.contains("isolation"));
+        let mapped = std::fs::read_to_string(&l.map_path).unwrap();
+        assert!(!mapped.contains("X_lpflow_inv") && mapped.contains("ND2"));
+        assert!(parse(&text, Path::new("d.lib"), &["[".to_string()]).is_err());
+    }
+
+    #[test]
+    fn tables_interpolate_and_extrapolate() {
+        let t = Table {
+            index_1: vec![0.0, 1.0],
+            index_2: vec![0.0, 2.0],
+            values: vec![1.0, 3.0, 2.0, 4.0],
+        };
+        assert_eq!(t.at(0.0, 0.0), 1.0);
+        assert_eq!(t.at(1.0, 2.0), 4.0);
+        assert_eq!(t.at(0.5, 1.0), 2.5);
+        // Past the last index, the last segment's slope continues.
+        assert_eq!(t.at(2.0, 0.0), 3.0);
+        let s = Table {
+            values: vec![7.0],
+            ..Table::default()
+        };
+        assert_eq!(s.at(5.0, 5.0), 7.0);
+    }
+
+    #[test]
     fn functions_read_as_liberty_writes_them() {
-        let ab = ["A".to_string(), "B".to_string()];
-        let t = |f: &str| truth_table(f, &ab);
         let nand = Some(vec![true, true, true, false]);
         for f in ["!(A&B)", "(A*B)'", "!(A B)", "!A+!B", "A'|B'"] {
-            assert_eq!(t(f), nand, "{f}");
+            let c = NAND.replace("(A B)'", f);
+            let l = parse(
+                &lib(&[INV, c.as_str(), DFF].concat()),
+                Path::new("f.lib"),
+                &[],
+            )
+            .unwrap();
+            assert_eq!(l.cell("ND2").unwrap().truth_table(), nand, "{f}");
         }
-        assert_eq!(t("A^B"), Some(vec![false, true, true, false]));
-        assert_eq!(t("A&C"), None, "an unknown pin");
-        assert_eq!(t("A&"), None, "does not parse");
+        let x = NAND.replace("(A B)'", "A^B");
+        let l = parse(
+            &lib(&[INV, NAND, DFF, x.replace("ND2", "X2").as_str()].concat()),
+            Path::new("f.lib"),
+            &[],
+        )
+        .unwrap();
+        assert_eq!(
+            l.cell("X2").unwrap().truth_table(),
+            Some(vec![false, true, true, false])
+        );
     }
 }

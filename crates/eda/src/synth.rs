@@ -85,8 +85,8 @@ pub fn synthesize(
     hwmodel::outfile::write_atomic(&abc, ABC_SCRIPT.as_bytes()).map_err(io(&abc))?;
     let gen = dir.join("generic.abc");
     hwmodel::outfile::write_atomic(&gen, ABC_GENERIC.as_bytes()).map_err(io(&gen))?;
-    let lib = std::fs::canonicalize(&liberty.path)
-        .map_err(io(&liberty.path))?
+    let lib = std::fs::canonicalize(&liberty.map_path)
+        .map_err(io(&liberty.map_path))?
         .display()
         .to_string();
     let names: Vec<String> = paths

@@ -42,105 +42,40 @@ pub struct CellTiming {
     pub clk_to_q_ps: f64,
 }
 
-/// Pin-to-pin delays of every cell of a Liberty library with scalar delays.
-pub fn library(liberty: &std::path::Path) -> Result<BTreeMap<String, CellTiming>, TimingError> {
-    let path = liberty.display().to_string();
-    let text = std::fs::read_to_string(liberty).map_err(|source| TimingError::Read {
-        path: path.clone(),
-        source,
-    })?;
-    let bad = |reason: String| TimingError::Library {
-        path: path.clone(),
-        reason,
-    };
-    let unit_ps = match text
-        .lines()
-        .find_map(|l| l.trim().strip_prefix("time_unit"))
-        .map(|r| {
-            r.trim_start_matches([' ', ':'])
-                .trim()
-                .trim_matches([';', '"'])
-        }) {
-        Some("1ns") | None => 1000.0,
-        Some("1ps") => 1.0,
-        Some("10ps") => 10.0,
-        Some("100ps") => 100.0,
-        Some(u) => {
-            return Err(bad(format!(
-                "time_unit {u} is not one of 1ns, 1ps, 10ps, 100ps"
-            )))
-        }
-    };
-    let group = |line: &str, name: &str| -> Option<String> {
-        let t = line.trim_start();
-        let rest = t.strip_prefix(name)?.trim_start().strip_prefix('(')?;
-        Some(rest[..rest.find(')')?].trim().trim_matches('"').to_string())
-    };
-    let quoted = |line: &str, key: &str| -> Option<String> {
-        let i = line.find(key)?;
-        let rest = &line[i + key.len()..];
-        let a = rest.find('"')?;
-        let b = rest[a + 1..].find('"')?;
-        Some(rest[a + 1..a + 1 + b].to_string())
-    };
-    let mut cells: BTreeMap<String, CellTiming> = BTreeMap::new();
-    let (mut cell, mut pin, mut related): (Option<String>, Option<String>, Option<String>) =
-        (None, None, None);
-    for line in text.lines() {
-        if let Some(c) = group(line, "cell") {
-            cells.insert(c.clone(), CellTiming::default());
-            cell = Some(c);
-            pin = None;
-            continue;
-        }
-        let Some(c) = cell.as_ref().and_then(|c| cells.get_mut(c)) else {
-            continue;
+/// Pin-to-pin delays of every cell of a library, in ps: each arc's slower edge at the
+/// library's nominal slew and a fan-out-of-four load. Scalar libraries give their one
+/// value; NLDM tables are read at that point, so this is an estimate beside OpenSTA's
+/// sign-off timing, which sees every pin's real slew and load.
+pub fn library(liberty: &crate::liberty::Liberty) -> BTreeMap<String, CellTiming> {
+    let (slew, load) = (liberty.nominal_slew(), liberty.fo4_load());
+    let ps = liberty.time_unit_ps;
+    let mut cells = BTreeMap::new();
+    for c in liberty.cells.iter() {
+        let mut t = CellTiming {
+            inputs: c.inputs.iter().map(|p| p.name.clone()).collect(),
+            outputs: c.outputs.iter().map(|p| p.name.clone()).collect(),
+            sequential: c.ff.is_some() || c.other_state,
+            ..CellTiming::default()
         };
-        if group(line, "ff").is_some() {
-            c.sequential = true;
-        }
-        if let Some(p) = group(line, "pin") {
-            related = None;
-            pin = Some(p);
-        }
-        let Some(p) = pin.clone() else { continue };
-        if line.contains("direction : input") {
-            c.inputs.push(p.clone());
-        }
-        if line.contains("direction : output") {
-            c.outputs.push(p.clone());
-        }
-        if let Some(r) = quoted(line, "related_pin") {
-            related = Some(r);
-        }
-        if line.contains("cell_rise") || line.contains("cell_fall") {
-            let v: f64 = quoted(line, "values")
-                .and_then(|v| v.split(',').next().map(|s| s.trim().to_string()))
-                .and_then(|v| v.parse().ok())
-                .ok_or_else(|| {
-                    bad(format!(
-                        "cell {}: a delay that is not one scalar value: {}",
-                        cell.as_deref().unwrap_or("?"),
-                        line.trim()
-                    ))
-                })?;
-            let from = related.clone().ok_or_else(|| {
-                bad(format!(
-                    "cell {}: a delay without related_pin",
-                    cell.as_deref().unwrap_or("?")
-                ))
-            })?;
-            let ps = v * unit_ps;
-            match c.arcs.iter_mut().find(|(a, b, _)| *a == from && *b == p) {
-                Some(arc) => arc.2 = arc.2.max(ps),
-                None => c.arcs.push((from, p.clone(), ps)),
-            }
-            if c.sequential {
-                c.clk_to_q_ps = c.clk_to_q_ps.max(ps);
+        for o in &c.outputs {
+            for arc in &o.arcs {
+                let d = arc.delay(slew, load) * ps;
+                if arc.clock_edge {
+                    t.clk_to_q_ps = t.clk_to_q_ps.max(d);
+                }
+                match t
+                    .arcs
+                    .iter_mut()
+                    .find(|(a, b, _)| *a == arc.from && *b == o.name)
+                {
+                    Some(x) => x.2 = x.2.max(d),
+                    None => t.arcs.push((arc.from.clone(), o.name.clone(), d)),
+                }
             }
         }
+        cells.insert(c.name.clone(), t);
     }
-    Ok(cells)
+    cells
 }
 
 /// A parsed mapped netlist: declared signal widths, cells and bit-level assigns.

@@ -38,10 +38,14 @@ impl Setup {
     /// Size bounds on, and the cell library `liberty` names, else `$BUMPMUX_LIBERTY`,
     /// else the built-in one. A user's library is checked for the cells the flow needs
     /// now, before any synthesis starts.
-    pub fn new(limits: Limits, liberty: Option<&Path>) -> Result<Setup> {
+    ///
+    /// `dont_use` adds glob patterns of cells synthesis may not map to, beside the
+    /// library's own `dont_use` cells and the default name patterns
+    /// ([`eda::liberty::DEFAULT_DONT_USE`]).
+    pub fn new(limits: Limits, liberty: Option<&Path>, dont_use: &[String]) -> Result<Setup> {
         let env = std::env::var_os(LIBERTY_ENV).filter(|v| !v.is_empty());
         let liberty = match liberty.or(env.as_deref().map(Path::new)) {
-            Some(p) => eda::liberty::read(p)?,
+            Some(p) => eda::liberty::read(p, dont_use)?,
             None => eda::liberty::built_in()?,
         };
         Ok(Setup { limits, liberty })

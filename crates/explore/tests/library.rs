@@ -24,7 +24,7 @@ fn small_wall(dir: &Path) -> PathBuf {
 #[test]
 fn a_sweep_over_lut_bits_buys_accuracy_with_area() {
     let dir = tempfile::tempdir().unwrap();
-    let setup = Setup::new(Limits::default(), None).unwrap();
+    let setup = Setup::new(Limits::default(), None, &[]).unwrap();
     let base = root().join("configs/default.toml");
     let o = sweep::SweepOpts {
         base: &base,
@@ -51,7 +51,7 @@ fn a_sweep_over_lut_bits_buys_accuracy_with_area() {
 #[test]
 fn a_fit_meets_its_bound_and_is_smaller_than_its_base() {
     let dir = tempfile::tempdir().unwrap();
-    let setup = Setup::new(Limits::default(), None).unwrap();
+    let setup = Setup::new(Limits::default(), None, &[]).unwrap();
     let scene = small_wall(dir.path());
     let base = PathBuf::from("wide");
     let out = dir.path().join("fitted.toml");
