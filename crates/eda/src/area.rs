@@ -1,7 +1,9 @@
 //! Area, transistors and timing of whole units: area summed from the synthesis of each
 //! block instance's module (one synthesis per distinct body), plus the top module's
-//! pipeline registers at the library's DFF area; timing from the mapped netlists
-//! stitched through the hierarchy ([`crate::timing`]).
+//! pipeline registers at the library's DFF area. Timing is OpenSTA's sign-off of the
+//! mapped unit ([`crate::sta`]), which decides whether a clock target is met; the mapped
+//! netlists stitched through the hierarchy ([`crate::timing`]) give a fast estimate
+//! beside it.
 
 use crate::flow::UnitRtl;
 use crate::synth::{self, ModuleCost, SynthError};
@@ -50,7 +52,11 @@ pub struct UnitArea {
     /// Register stages, the clock target and the timing of the mapped netlists.
     pub latency: u32,
     pub clock_ps: Option<u32>,
+    /// The stitched estimate: arcs at nominal slew and load, no setup.
     pub timing: UnitTiming,
+    /// OpenSTA's sign-off timing of the mapped unit at the clock target.
+    #[serde(default)]
+    pub sign_off: crate::sta::SignOff,
     /// The delay model's figures for the same schedule (clock-to-Q included).
     pub model_stage_ps: f64,
     pub model_unpipelined_ps: f64,
@@ -65,15 +71,14 @@ impl UnitArea {
             .map(|b| b.cost.area_ge)
             .sum()
     }
-    /// Whether a clock target is missed by more than the delay model's tolerance.
+    /// The stage delay the clock target needs, when OpenSTA finds it missed (WNS < 0).
     pub fn misses_clock(&self) -> Option<f64> {
-        let c = self.clock_ps? as f64;
-        (self.timing.stage_ps > c * (1.0 + rtlgen::delay::TOLERANCE))
-            .then_some(self.timing.stage_ps)
+        self.clock_ps?;
+        (!self.sign_off.met()).then_some(self.sign_off.stage_ps)
     }
-    /// Fragments per second at the achieved clock (one per clock).
+    /// Fragments per second at the fastest clock OpenSTA passes (one per clock).
     pub fn fragments_per_second(&self) -> f64 {
-        1e12 / self.timing.stage_ps.max(1.0)
+        1e12 / self.sign_off.stage_ps.max(1.0)
     }
 }
 
@@ -83,6 +88,8 @@ pub enum AreaError {
     Synth(#[from] SynthError),
     #[error(transparent)]
     Timing(#[from] TimingError),
+    #[error(transparent)]
+    Sta(#[from] crate::sta::StaError),
 }
 
 /// Synthesize the distinct modules of several units (two at a time), sum each unit's
@@ -172,7 +179,7 @@ pub fn units_area(
         let timing = timing::unit_timing(rtl, &netlists, &cells)?;
         let bits = rtl.top_module().register_bits();
         let reg_ge = bits as f64 * DFF_GE;
-        out.push(UnitArea {
+        let mut unit_area = UnitArea {
             unit: u.net.unit,
             area_ge: blocks.iter().map(|b| b.cost.area_ge).sum::<f64>() + reg_ge,
             analytic_ge: blocks.iter().map(|b| b.analytic_ge).sum::<f64>() + reg_ge,
@@ -188,8 +195,17 @@ pub fn units_area(
             model_stage_ps: rtl.schedule.stage_delay_ps,
             model_unpipelined_ps: rtl.schedule.unpipelined_ps,
             timing,
+            sign_off: crate::sta::SignOff::default(),
             blocks,
-        });
+        };
+        unit_area.sign_off = crate::sta::sign_off(
+            rtl,
+            &netlists,
+            liberty,
+            rtl.schedule.clock_ps.map(f64::from),
+            &work.join(format!("sta_{}", u.net.unit)),
+        )?;
+        out.push(unit_area);
     }
     Ok(out)
 }

@@ -256,7 +256,7 @@ pub fn to_verilog(e: &Expr) -> String {
 }
 
 /// A cell left out of mapping, and why.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Excluded {
     pub cell: String,
     pub reason: String,

@@ -14,7 +14,9 @@ use crate::tools::{self, Tool, ToolError};
 use rtlgen::verilog::{Rtl, RtlFile};
 use std::path::Path;
 
-const ABC_SCRIPT: &str = "strash\ndc2\n&get -n\n&dch -f\n&nf\n&put\ntopo\nstime -p\nprint_stats\n";
+/// The ABC mapping script (fast; `&fraig -x` in Yosys's default stalls on wide blocks).
+pub const ABC_SCRIPT: &str =
+    "strash\ndc2\n&get -n\n&dch -f\n&nf\n&put\ntopo\nstime -p\nprint_stats\n";
 /// Generic-gate mapping for the transistor estimate, also without `&fraig -x`.
 const ABC_GENERIC: &str = "strash\ndc2\nmap\n";
 

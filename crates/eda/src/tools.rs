@@ -13,6 +13,8 @@ pub enum Tool {
     Yosys,
     /// The ABC build that ships with Yosys, for combinational equivalence proofs.
     YosysAbc,
+    /// OpenSTA, the sign-off static timer.
+    Sta,
 }
 
 impl Tool {
@@ -23,6 +25,7 @@ impl Tool {
             Tool::Verilator => "verilator",
             Tool::Yosys => "yosys",
             Tool::YosysAbc => "yosys-abc",
+            Tool::Sta => "sta",
         }
     }
     /// Environment variable that overrides the program's path.
@@ -33,6 +36,7 @@ impl Tool {
             Tool::Verilator => "BUMPMUX_VERILATOR",
             Tool::Yosys => "BUMPMUX_YOSYS",
             Tool::YosysAbc => "BUMPMUX_YOSYS_ABC",
+            Tool::Sta => "BUMPMUX_STA",
         }
     }
     /// The Debian package that provides it.
@@ -41,6 +45,7 @@ impl Tool {
             Tool::Iverilog | Tool::Vvp => "iverilog",
             Tool::Verilator => "verilator",
             Tool::Yosys | Tool::YosysAbc => "yosys",
+            Tool::Sta => "opensta",
         }
     }
     fn version_args(self) -> &'static [&'static str] {
@@ -50,6 +55,7 @@ impl Tool {
             Tool::Verilator => &["--version"],
             Tool::Yosys => &["-V"],
             Tool::YosysAbc => &["-q", "version"],
+            Tool::Sta => &["-version"],
         }
     }
 }

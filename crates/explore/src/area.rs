@@ -113,7 +113,13 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
             "NanGate-45 relative areas in NAND2 gate\n\
              equivalents, GE".to_string()
         } else {
-            format!("areas in gate equivalents of its {}-unit NAND2", run.liberty.nand2_area)
+            format!(
+                "areas in µm² and in gate equivalents of its {} µm² NAND2; {} of its {} cells kept out of mapping{}",
+                run.liberty.nand2_area,
+                run.liberty.excluded.len(),
+                run.liberty.cells.len(),
+                excluded_summary(&run.liberty)
+            )
         },
         area::DFF_GE
     );
@@ -157,6 +163,15 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
             a.delay_ps,
             a.model_unpipelined_ps.max(a.model_stage_ps - rtlgen::delay::CLK_TO_Q_PS)
         );
+        if !run.liberty.built_in {
+            let _ = writeln!(
+                o,
+                "Area in the library's unit: **{:.0} µm²** ({:.1} GE of {} µm²).\n",
+                a.area_ge * run.liberty.nand2_area,
+                a.area_ge,
+                run.liberty.nand2_area
+            );
+        }
         o += &timing_markdown(a);
     }
     if let Some(h) = &run.head {
@@ -187,57 +202,96 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
     o
 }
 
-/// A unit's timing: the worst path of each kind across the hierarchy, the achieved
-/// stage delay against the clock target, and the delay model's prediction.
+/// A unit's timing: OpenSTA's worst path of each kind and its verdict at the clock
+/// target, the stitched estimate beside it, and the delay model's prediction.
 fn timing_markdown(a: &UnitArea) -> String {
     let t = &a.timing;
-    let mut o = String::from(
-        "Timing of the mapped netlists stitched through the hierarchy (ps, logic only, as ABC's\n\
-         `stime` counts it; cells on the path):\n\n| path | delay ps | cells |\n|---|---:|---:|\n",
+    let so = &a.sign_off;
+    let mut o = format!(
+        "Sign-off timing by OpenSTA ({}) of the mapped unit (ps; clock-to-Q and setup from the\n\
+         library, the library's nominal slew on the inputs, four NAND2 inputs of load on the\n\
+         outputs), beside the stitched estimate (the mapped netlists' arcs at nominal slew and\n\
+         load, logic only):\n\n\
+         | path | from | to | arrival ps | slack ps | cells | estimate ps |\n|---|---|---|---:|---:|---:|---:|\n",
+        so.version
     );
-    for (what, p) in [
-        ("input to register", t.in_to_reg),
-        ("register to register", t.reg_to_reg),
-        ("register to output", t.reg_to_out),
-        ("input to output", t.in_to_out),
+    for (what, p, e) in [
+        ("input to register", &so.in_to_reg, t.in_to_reg),
+        ("register to register", &so.reg_to_reg, t.reg_to_reg),
+        ("register to output", &so.reg_to_out, t.reg_to_out),
+        ("input to output", &so.in_to_out, t.in_to_out),
     ] {
-        if p.cells > 0 || p.delay_ps > 0.0 {
-            let _ = writeln!(o, "| {what} | {:.0} | {} |", p.delay_ps, p.cells);
+        if let Some(p) = p {
+            let slack = if so.constrained {
+                format!("{:.0}", p.slack_ps)
+            } else {
+                "–".into()
+            };
+            let _ = writeln!(
+                o,
+                "| {what} | `{}` | `{}` | {:.0} | {slack} | {} | {:.0} |",
+                p.startpoint, p.endpoint, p.arrival_ps, p.cells, e.delay_ps
+            );
         }
     }
     let target = match a.clock_ps {
         Some(c) => {
-            let verdict = if a.misses_clock().is_some() {
-                format!(
-                    "**missed** by more than the delay model's {:.0}% tolerance",
-                    rtlgen::delay::TOLERANCE * 100.0
-                )
-            } else if t.stage_ps <= c as f64 {
-                "met".to_string()
+            let verdict = if so.met() {
+                "**met** (WNS ≥ 0)".to_string()
             } else {
+                let worst = so
+                    .worst()
+                    .map(|(g, p)| format!(", worst {g} path `{}` → `{}`", p.startpoint, p.endpoint))
+                    .unwrap_or_default();
                 format!(
-                    "within the delay model's {:.0}% tolerance",
-                    rtlgen::delay::TOLERANCE * 100.0
+                    "**missed**: WNS {:.0} ps, TNS {:.0} ps{worst}",
+                    so.wns_ps, so.tns_ps
                 )
             };
-            format!(" against a target of {c} ps: {verdict}")
+            format!(" Against the target of {c} ps: {verdict}.")
         }
         None => String::new(),
     };
     let _ = writeln!(
         o,
-        "\nLatency {} cycle(s), {} register bits ({} in the blocks). Achieved stage delay {:.0} ps \
-         (critical path + {:.0} ps clock-to-Q){target}; the delay model predicted {:.0} ps. \
-         Throughput {:.1} M fragments/s.\n",
+        "\nLatency {} cycle(s), {} register bits ({} in the blocks). Stage delay {:.0} ps by \
+         OpenSTA (estimate {:.0} ps with {:.0} ps clock-to-Q; the delay model predicted {:.0} ps).{target} \
+         Throughput {:.1} M fragments/s at the stage delay.\n",
         a.latency,
         a.register_bits + a.block_register_bits,
         a.block_register_bits,
+        so.stage_ps,
         t.stage_ps,
         rtlgen::delay::CLK_TO_Q_PS,
         a.model_stage_ps,
         a.fragments_per_second() / 1e6
     );
     o
+}
+
+/// The excluded cells, grouped by reason: `reason (n: first, second, ...)`.
+fn excluded_summary(lib: &eda::liberty::Liberty) -> String {
+    let mut by: std::collections::BTreeMap<&str, Vec<&str>> = std::collections::BTreeMap::new();
+    for e in &lib.excluded {
+        by.entry(e.reason.as_str())
+            .or_default()
+            .push(e.cell.as_str());
+    }
+    if by.is_empty() {
+        return String::new();
+    }
+    let parts: Vec<String> = by
+        .iter()
+        .map(|(r, cells)| {
+            let more = if cells.len() > 3 { ", …" } else { "" };
+            format!(
+                "{r}: {} ({}{more})",
+                cells.len(),
+                cells[..cells.len().min(3)].join(", ")
+            )
+        })
+        .collect();
+    format!(": {}", parts.join("; "))
 }
 
 fn csv(run: &AreaRun) -> String {
@@ -279,6 +333,15 @@ pub struct AreaReport {
     pub config_hash: String,
     pub yosys: String,
     pub library: String,
+    /// The unit of the library's areas (`GE` for the built-in one, `µm²` otherwise) and
+    /// its smallest NAND2 in that unit: `area_ge × nand2_area` is the area in it.
+    #[serde(default)]
+    pub area_unit: String,
+    #[serde(default)]
+    pub nand2_area: f64,
+    /// Cells kept out of mapping, and why.
+    #[serde(default)]
+    pub excluded: Vec<eda::liberty::Excluded>,
     pub units: Vec<UnitArea>,
     pub headline: Option<Headline>,
     pub synthesis_seconds: f64,
@@ -291,6 +354,9 @@ impl AreaReport {
             config_hash: run.cfg.hash(),
             yosys: run.yosys.clone(),
             library: run.liberty.label(),
+            area_unit: run.liberty.area_unit().to_string(),
+            nand2_area: run.liberty.nand2_area,
+            excluded: run.liberty.excluded.clone(),
             units: run.areas.clone(),
             headline: run.head.clone(),
             synthesis_seconds: run.seconds,
@@ -498,17 +564,28 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
             FLAT_AGREEMENT * 100.0
         ));
     }
-    // A clock target that Yosys's netlists miss by more than the delay model's tolerance.
+    // A clock target that OpenSTA finds missed (WNS < 0): named with its worst path.
     if let Some((a, t)) = run
         .areas
         .iter()
         .find_map(|a| a.misses_clock().map(|t| (a, t)))
     {
+        let so = &a.sign_off;
+        let path = so
+            .worst()
+            .map(|(g, p)| {
+                format!(
+                    "; worst path ({g}): `{}` -> `{}`, arrival {:.0} ps, slack {:.0} ps",
+                    p.startpoint, p.endpoint, p.arrival_ps, p.slack_ps
+                )
+            })
+            .unwrap_or_default();
         bad.get_or_insert(format!(
-            "{}: the mapped netlists run at {t:.0} ps a stage, slower than the pipeline.clock_ps target of {} ps by more than the delay model's {:.0}% tolerance",
+            "{}: OpenSTA misses the pipeline.clock_ps target of {} ps: a stage needs {t:.0} ps (WNS {:.0} ps, TNS {:.0} ps){path}",
             a.unit,
             a.clock_ps.unwrap_or(0),
-            rtlgen::delay::TOLERANCE * 100.0
+            so.wns_ps,
+            so.tns_ps
         ));
     }
     if let Some(b) = bad {

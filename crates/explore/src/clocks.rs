@@ -119,9 +119,9 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
          (`scripts/gen-reports.sh clocks`). For each clock target, `[pipeline] clock_ps` is set and\n\
          rtlgen places registers at node granularity, inside the blocks too, by the delay model\n\
          (`docs/delay-model.md`). Each unit is then synthesized per block with {yosys} to\n\
-         `lib/bumpmux_ge.lib`, flip-flops mapped to the library's DFF, and timed across its\n\
-         hierarchy from the mapped netlists. **Achieved** is that timing: the worst\n\
-         register-bounded path plus the DFF's {:.0} ps clock-to-Q. Throughput is one fragment a\n\
+         `lib/bumpmux_ge.lib`, flip-flops mapped to the library's DFF, and timed by OpenSTA.\n\
+         **Achieved** is that timing: the worst register-bounded path with the DFF's {:.0} ps\n\
+         clock-to-Q and its setup; **met** is WNS ≥ 0. Throughput is one fragment a\n\
          clock at the achieved clock. Registers are placed for {guard:.0}% less than the target\n\
          (the delay model's guard band), and the fastest target is the slowest single op plus\n\
          clock-to-Q within that band: registers are not placed inside an op.\n",
@@ -137,11 +137,8 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
         for a in &p.areas {
             let met = match p.clock_ps {
                 None => "–".to_string(),
-                Some(c) if a.timing.stage_ps <= c as f64 => "yes".into(),
-                Some(_) if a.misses_clock().is_none() => {
-                    format!("within {:.0}%", delay::TOLERANCE * 100.0)
-                }
-                Some(_) => "**no**".into(),
+                Some(_) if a.sign_off.met() => "yes".into(),
+                Some(_) => format!("**no** (WNS {:.0} ps)", a.sign_off.wns_ps),
             };
             let _ = writeln!(
                 o,
@@ -152,7 +149,7 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
                 a.register_bits + a.block_register_bits,
                 ClockPoint::register_ge(a),
                 a.area_ge,
-                a.timing.stage_ps,
+                a.sign_off.stage_ps,
                 a.fragments_per_second() / 1e6
             );
         }

@@ -225,7 +225,7 @@ fn measure(o: &SweepOpts, cfg: &Resolved, work: &Path) -> Result<Vec<UnitPoint>>
     for (k, (&unit, u)) in units.iter().zip(&built).enumerate() {
         let analytic: f64 = rtlgen::analytic::pipelined_unit_ge(&u.net, &u.rtl.schedule);
         let (ge, depth, delay_ps, source) = match &areas {
-            Some(a) => (a[k].area_ge, a[k].depth, a[k].timing.stage_ps, "yosys"),
+            Some(a) => (a[k].area_ge, a[k].depth, a[k].sign_off.stage_ps, "yosys"),
             None => (analytic, 0, u.rtl.schedule.stage_delay_ps, "analytic"),
         };
         // Vector-level error: the extremes plus random vectors against the f64 reference.

@@ -92,6 +92,10 @@ impl Rtl {
     pub fn module(&self, name: &str) -> Option<&Module> {
         self.modules.iter().find(|m| m.name == name)
     }
+    /// A module's file.
+    pub fn module_file(&self, name: &str) -> Option<&RtlFile> {
+        self.files.iter().find(|f| f.module == name)
+    }
     pub fn top_module(&self) -> &Module {
         self.module(&self.top)
             .expect("a unit's RTL has its top module")

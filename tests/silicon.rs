@@ -1,0 +1,312 @@
+//! Real cell libraries: NLDM tables read, timed by OpenSTA, and reported in the library's
+//! own units. The always-on tests use an NLDM library made here from the built-in one
+//! (tables whose delays grow with input slew and output load), so they need no
+//! third-party file. The foundry tests read SkyWater sky130 hd from `$BUMPMUX_PDK_DIR`;
+//! without it they say that they skip, and under `CI=true` they fail.
+
+use eda::tools::{self, Tool};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn tools_here() -> bool {
+    for t in [Tool::Yosys, Tool::Sta] {
+        if let Err(e) = tools::find(t) {
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("CI=true and a tool is missing: {e}");
+            }
+            eprintln!("SKIPPED (not under CI): {e}");
+            return false;
+        }
+    }
+    true
+}
+
+/// The sky130 hd typical-corner library, if `$BUMPMUX_PDK_DIR` holds it.
+fn sky130() -> Option<PathBuf> {
+    let dir = std::env::var_os("BUMPMUX_PDK_DIR").filter(|d| !d.is_empty());
+    let found = dir.as_ref().and_then(|d| {
+        ["sky130hd_tt.lib.gz", "sky130hd_tt.lib"]
+            .iter()
+            .map(|f| Path::new(d).join(f))
+            .find(|p| p.is_file())
+    });
+    if found.is_none() {
+        let why = format!(
+            "no sky130hd_tt.lib(.gz) in BUMPMUX_PDK_DIR ({:?})",
+            dir.unwrap_or_default()
+        );
+        if std::env::var("CI").is_ok_and(|v| v == "true") {
+            panic!("CI=true and {why}");
+        }
+        eprintln!("SKIPPED (not under CI): {why}");
+    }
+    found
+}
+
+/// The delay a scalar value `v` becomes at (slew, load) in the NLDM copy.
+fn nldm_value(v: f64, slew: f64, load: f64) -> f64 {
+    v * (1.0 + 0.5 * slew / 0.1) + 2.0 * load
+}
+
+const SLEWS: [f64; 3] = [0.005, 0.05, 0.2];
+const LOADS: [f64; 3] = [0.0005, 0.004, 0.02];
+
+/// The built-in library with every scalar delay and transition made a 3×3 table over
+/// input slew and output load (ns, pF), and every area in µm².
+fn nldm_library(dir: &Path) -> PathBuf {
+    let t = eda::liberty::BUILT_IN_TEXT.replace("library (bumpmux_ge)", "library (nldm45)");
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let template = format!(
+        "  lu_table_template (del_3x3) {{\n    variable_1 : input_net_transition;\n    variable_2 : total_output_net_capacitance;\n    index_1 (\"{}\");\n    index_2 (\"{}\");\n  }}\n",
+        list(&SLEWS),
+        list(&LOADS)
+    );
+    let mut out = String::new();
+    let mut in_constraint = false;
+    for line in t.lines() {
+        let trimmed = line.trim();
+        if trimmed.starts_with("cell (INV)") {
+            out += &template;
+        }
+        if trimmed.starts_with("timing_type : setup_rising")
+            || trimmed.starts_with("timing_type : hold_rising")
+        {
+            in_constraint = true;
+        }
+        if trimmed == "}" {
+            in_constraint = false;
+        }
+        let table = [
+            "cell_rise",
+            "cell_fall",
+            "rise_transition",
+            "fall_transition",
+        ]
+        .iter()
+        .find(|k| trimmed.starts_with(&format!("{k} (scalar)")));
+        match (table, in_constraint) {
+            (Some(k), false) => {
+                let v: f64 = trimmed
+                    .split('"')
+                    .nth(1)
+                    .and_then(|v| v.parse().ok())
+                    .unwrap();
+                let rows: Vec<String> = SLEWS
+                    .iter()
+                    .map(|&s| {
+                        let r: Vec<f64> = LOADS.iter().map(|&l| nldm_value(v, s, l)).collect();
+                        format!("\"{}\"", list(&r))
+                    })
+                    .collect();
+                out += &format!(
+                    "        {k} (del_3x3) {{ index_1 (\"{}\"); index_2 (\"{}\"); values ({}); }}\n",
+                    list(&SLEWS),
+                    list(&LOADS),
+                    rows.join(", ")
+                );
+            }
+            _ => match trimmed
+                .strip_prefix("area : ")
+                .and_then(|a| a.strip_suffix(';'))
+            {
+                Some(a) => {
+                    out += &format!("    area : {:.4};\n", a.parse::<f64>().unwrap() * 0.798)
+                }
+                None => out += &format!("{line}\n"),
+            },
+        }
+    }
+    let p = dir.join("nldm45.lib");
+    std::fs::write(&p, out).unwrap();
+    p
+}
+
+fn area(config: &Path, lib: Option<&Path>, work: &Path, extra: &[&str]) -> std::process::Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_bumpmux"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"))
+        .arg("area")
+        .arg(config)
+        .args(["--format", "json", "--work"])
+        .arg(work)
+        .args(extra)
+        .env_remove("BUMPMUX_LIBERTY");
+    if let Some(l) = lib {
+        c.arg("--liberty").arg(l);
+    }
+    c.output().unwrap()
+}
+
+fn json(out: &std::process::Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn the_nldm_reader_reads_tables_at_their_indices() {
+    let dir = tempfile::tempdir().unwrap();
+    let lib = eda::liberty::read(&nldm_library(dir.path()), &[]).unwrap();
+    assert_eq!(lib.time_unit_ps, 1000.0);
+    assert!((lib.nand2_area - 0.798).abs() < 1e-9, "{}", lib.nand2_area);
+    let nand = lib.cell("NAND2").unwrap();
+    let arc = &nand.outputs[0].arcs[0];
+    let rise = arc.cell_rise.as_ref().unwrap();
+    assert_eq!(rise.index_1, SLEWS);
+    assert_eq!(rise.index_2, LOADS);
+    let scalar = eda::liberty::built_in().unwrap();
+    let v = scalar.cell("NAND2").unwrap().outputs[0].arcs[0].delay(0.0, 0.0);
+    for &s in &SLEWS {
+        for &l in &LOADS {
+            let got = arc.delay(s, l);
+            assert!(
+                (got - nldm_value(v, s, l)).abs() < 1e-9,
+                "({s}, {l}): {got}"
+            );
+        }
+    }
+    // Between indices the table is bilinear, and linear in each variable here.
+    let mid = arc.delay(0.0275, 0.00225);
+    assert!((mid - nldm_value(v, 0.0275, 0.00225)).abs() < 1e-9, "{mid}");
+    let dff = lib.cell("DFF").unwrap();
+    assert!(dff.input("D").unwrap().setup.is_some());
+}
+
+/// OpenSTA sees the tables: loads and slews lengthen the same netlist's paths, and
+/// on the scalar library it agrees with the stitched estimate within 5%.
+#[test]
+fn opensta_times_the_nldm_library_slower_than_the_scalar_one() {
+    if !tools_here() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let lib = nldm_library(dir.path());
+    let cfg = Path::new("configs/minimal.toml");
+    let units = ["--units", "phong"];
+    let scalar = json(&area(cfg, None, &dir.path().join("s"), &units));
+    let nldm = json(&area(cfg, Some(&lib), &dir.path().join("n"), &units));
+    let arrival = |j: &serde_json::Value| {
+        j["units"][0]["sign_off"]["in_to_out"]["arrival_ps"]
+            .as_f64()
+            .unwrap()
+    };
+    let (a_s, a_n) = (arrival(&scalar), arrival(&nldm));
+    assert!(a_s > 1000.0, "scalar arrival {a_s} ps");
+    assert!(a_n > 1.1 * a_s, "NLDM {a_n} ps against scalar {a_s} ps");
+    let estimate = scalar["units"][0]["timing"]["in_to_out"]["delay_ps"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (estimate / a_s - 1.0).abs() < 0.05,
+        "stitched {estimate} ps, OpenSTA {a_s} ps"
+    );
+    assert_eq!(nldm["units"][0]["sign_off"]["version"], "2.0.17");
+}
+
+/// A clock target OpenSTA cannot pass is a non-zero exit that names the stage's path.
+#[test]
+fn a_missed_clock_target_fails_and_names_its_path() {
+    if !tools_here() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("configs/minimal.toml")
+        .unwrap()
+        .replace("[pipeline]\n", "[pipeline]\nclock_ps = 2000\n");
+    let cfg = dir.path().join("fast.toml");
+    std::fs::write(&cfg, text).unwrap();
+    // NLDM delays grow with load, which the placement's model does not know: 2000 ps
+    // stages placed by the scalar model miss under the tables.
+    let lib = nldm_library(dir.path());
+    let out = area(
+        &cfg,
+        Some(&lib),
+        &dir.path().join("w"),
+        &["--units", "phong"],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("OpenSTA misses") && err.contains("WNS") && err.contains("->"),
+        "{err}"
+    );
+}
+
+/// sky130 end to end: mapped without its isolation, tap, fill, clock and delay cells,
+/// reported in µm², timed by OpenSTA, and the mapped netlist simulated at gate level
+/// with cell models from its Liberty functions.
+#[test]
+fn sky130_maps_reports_in_um2_and_simulates_at_gate_level() {
+    if !tools_here() {
+        return;
+    }
+    let Some(lib) = sky130() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let work = dir.path().join("w");
+    let out = area(
+        Path::new("configs/minimal.toml"),
+        Some(&lib),
+        &work,
+        &["--units", "phong", "--gate-level", "300"],
+    );
+    let j = json(&out);
+    let u = &j["units"][0];
+    let ge = u["area_ge"].as_f64().unwrap();
+    assert!(ge > 5000.0, "{ge} GE");
+    // No excluded cell is in any mapped netlist.
+    let excluded: Vec<String> = j["excluded"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["cell"].as_str().unwrap().to_string())
+        .collect();
+    assert!(
+        excluded.iter().any(|c| c.contains("lpflow_isobufsrc")),
+        "{excluded:?}"
+    );
+    assert!(
+        excluded.iter().any(|c| c.contains("clkbuf")),
+        "{excluded:?}"
+    );
+    let mut mapped = 0;
+    let mut files = vec![work.clone()];
+    while let Some(d) = files.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                files.push(p);
+            } else if p.file_name().is_some_and(|f| f == "mapped.v") {
+                let netlist = std::fs::read_to_string(&p).unwrap();
+                mapped += netlist.matches("sky130_fd_sc_hd__").count();
+                for c in &excluded {
+                    assert!(
+                        !netlist.contains(&format!("{c} ")),
+                        "{} maps to excluded {c}",
+                        p.display()
+                    );
+                }
+            }
+        }
+    }
+    assert!(
+        mapped > 1000,
+        "{mapped} sky130 cells in the mapped netlists"
+    );
+    // OpenSTA's path in the library's ns, reported in ps: tens of nanoseconds unpipelined.
+    let so = &u["sign_off"];
+    let arrival = so["in_to_out"]["arrival_ps"].as_f64().unwrap();
+    assert!((5_000.0..200_000.0).contains(&arrival), "{arrival} ps");
+    // Gate level: both simulators passed every vector (the command fails otherwise).
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("gate-level in verilator: 3") && err.contains(" 0 failed"),
+        "{err}"
+    );
+}
