@@ -10,7 +10,9 @@
 # reports/clocks.md (phong, proposed and classic at a series of clock targets), and
 # docs/delay-model.md (the delay model's calibration against ABC).
 # reports/analytic-normals.md (the normal maps against exact normals, about 15 s).
-# Usage: scripts/gen-reports.sh [area|scenes|analytic|reliability|tradeoff|clocks|delay]
+# reports/silicon.md (the default config on sky130 beside the built-in library; needs
+# BUMPMUX_PDK_DIR).
+# Usage: scripts/gen-reports.sh [area|scenes|analytic|reliability|tradeoff|clocks|delay|silicon]
 #   (default: area, scenes and analytic)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -68,6 +70,20 @@ if [[ "$what" == tradeoff ]]; then
     --area-proposed "$T/area-proposed.json" --area-classic "$T/area-classic.json" \
     --fidelity "$T/fidelity.md" --out reports/tradeoff.md
   echo reports/tradeoff.md
+fi
+if [[ "$what" == silicon ]]; then
+  # The default config's units on sky130 hd beside the built-in library (about 10 minutes
+  # on 2 cores). The library comes from $BUMPMUX_PDK_DIR (sky130hd_tt.lib or .lib.gz).
+  bash scripts/ensure-tools.sh
+  pdk="${BUMPMUX_PDK_DIR:?set BUMPMUX_PDK_DIR to the folder holding sky130hd_tt.lib.gz}"
+  lib="$pdk/sky130hd_tt.lib.gz"; [ -f "$lib" ] || lib="$pdk/sky130hd_tt.lib"
+  S=out/silicon; mkdir -p "$S"
+  $B area --config configs/default.toml --format json --work "$S/built-in" > "$S/built-in.json"
+  $B area --config configs/default.toml --format json --liberty "$lib" --work "$S/sky130" > "$S/sky130.json"
+  $B silicon-report --built-in "$S/built-in.json" --foundry "$S/sky130.json" \
+    --command "scripts/gen-reports.sh silicon (bumpmux area --config configs/default.toml --format json [--liberty sky130hd_tt.lib.gz])" \
+    --out reports/silicon.md
+  echo reports/silicon.md
 fi
 if [[ "$what" == clocks ]]; then
   # The three units at equal clock: unpipelined down to the fastest clock the library

@@ -450,6 +450,20 @@ enum Cmd {
         #[arg(long, default_value = "reports/reliability.md")]
         out: PathBuf,
     },
+    /// Assemble reports/silicon.md from two `area --format json` runs of one config: the
+    /// built-in library's and a foundry library's (scripts/gen-reports.sh silicon).
+    #[command(hide = true)]
+    SiliconReport {
+        #[arg(long)]
+        built_in: PathBuf,
+        #[arg(long)]
+        foundry: PathBuf,
+        /// The command line that made the page, recorded in it.
+        #[arg(long)]
+        command: String,
+        #[arg(long, default_value = "reports/silicon.md")]
+        out: PathBuf,
+    },
     /// Assemble reports/tradeoff.md from the sweep, fit, area and bench outputs
     /// (scripts/gen-reports.sh tradeoff runs them).
     #[command(hide = true)]
@@ -913,6 +927,12 @@ fn main() {
             soak,
             out,
         } => reliability::write(corpus, fuzz, soak, out),
+        Cmd::SiliconReport {
+            built_in,
+            foundry,
+            command,
+            out,
+        } => explore::silicon::write(built_in, foundry, command, out),
         Cmd::Clocks {
             config,
             clocks,
@@ -992,7 +1012,9 @@ fn output_paths(cmd: &Cmd) -> Vec<PathBuf> {
         Cmd::Vectors { out, .. } | Cmd::Gen { out, .. } | Cmd::SweepMerge { out, .. } => {
             vec![out.clone()]
         }
-        Cmd::ReliabilityReport { out, .. } | Cmd::TradeoffReport { out, .. } => vec![out.clone()],
+        Cmd::ReliabilityReport { out, .. }
+        | Cmd::TradeoffReport { out, .. }
+        | Cmd::SiliconReport { out, .. } => vec![out.clone()],
         Cmd::Sweep { out, .. } => vec![out.clone()],
         Cmd::Verify { work, .. } | Cmd::Equiv { work, .. } => vec![work.clone()],
         Cmd::Render { out, scene, .. } => vec![render_out(scene, out)],

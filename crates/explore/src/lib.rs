@@ -12,6 +12,7 @@ pub mod clocks;
 pub mod edit;
 pub mod fit;
 pub mod reliability;
+pub mod silicon;
 pub mod soak;
 pub mod sweep;
 pub mod tradeoff;
