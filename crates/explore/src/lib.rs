@@ -24,7 +24,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 
 /// What every exploration shares with the command line: the size limits and the cell
-/// library synthesis maps to. Passed by value; nothing here is global.
+/// library synthesis maps to. Passed by value. (One process-wide switch remains:
+/// `soak` turns on `eda::sim::set_fast_builds` for its Verilator builds.)
 #[derive(Debug, Clone)]
 pub struct Setup {
     pub limits: Limits,

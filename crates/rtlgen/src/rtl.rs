@@ -1,6 +1,7 @@
 //! The emitted RTL as data: its modules with their ports, instances, registers and
 //! whole-signal assigns, beside each module's Verilog text. Area, synthesis, gate-level
-//! runs and timing read this structure; nothing downstream parses the text.
+//! runs and timing read this structure for a unit's wiring; the one reading of printed text
+//! left is module sharing in the area flow (`eda::synth::body_key` compares printed bodies).
 
 use crate::pipeline::Schedule;
 
