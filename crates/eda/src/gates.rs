@@ -15,12 +15,6 @@ use std::path::Path;
 
 #[derive(Debug, thiserror::Error)]
 pub enum GateError {
-    #[error("cannot read the cell library `{path}`")]
-    Read {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
     #[error("cell library `{path}`, cell `{cell}`: {reason}")]
     Cell {
         path: String,

@@ -1,6 +1,7 @@
 //! Unit-level static timing over the mapped netlists: every top-level block's Yosys
 //! netlist, stitched together through the top module's wiring and registers (from
-//! [`rtlgen::rtl`], not from text), timed with the Liberty file's scalar delays.
+//! [`rtlgen::rtl`], not from text), timed with the library model's arcs at nominal slew
+//! and load: a fast estimate beside OpenSTA's sign-off ([`crate::sta`]).
 //!
 //! This is what ABC's `stime` computes, but across the hierarchy: paths start at the
 //! unit's inputs and at register outputs, end at register inputs and at the unit's
@@ -13,14 +14,6 @@ use std::collections::{BTreeMap, HashMap};
 
 #[derive(Debug, thiserror::Error)]
 pub enum TimingError {
-    #[error("cannot read the cell library `{path}`")]
-    Read {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("cell library `{path}`: {reason}")]
-    Library { path: String, reason: String },
     #[error("mapped netlist of `{module}`: {reason}")]
     Netlist { module: String, reason: String },
     #[error("mapped netlist of `{module}` uses cell `{cell}`, which the library lacks")]
