@@ -66,11 +66,40 @@ pub fn point_text(base: &str, settings: &[(String, String)]) -> Result<String> {
         }
         t.insert(last, toml_edit::Item::Value(toml_value(v)));
     }
+    let given = |k: &str| settings.iter().any(|(s, _)| s == k);
     if let Some((_, m)) = settings.iter().find(|(k, _)| k == "specular.method") {
-        let given = |k: &str| settings.iter().any(|(s, _)| s == k);
         specular_method_keys(&mut doc, m, &given);
     }
+    normalizer_method_keys(&mut doc, &given);
     Ok(doc.to_string())
+}
+
+/// The normalizer's method follows the keys a point sets, as the specular method does:
+/// setting `normalizer.newton_steps` (`rsqrt.newton`) without a method means Newton, and
+/// each method drops the other's key (`interp_bits` is the linear method's; Newton steps
+/// on the linear method must be 0). Keys the point sets itself are left alone.
+fn normalizer_method_keys(doc: &mut toml_edit::DocumentMut, given: &dyn Fn(&str) -> bool) {
+    let Some(n) = doc
+        .get_mut("normalizer")
+        .and_then(|s| s.as_table_like_mut())
+    else {
+        return;
+    };
+    if given("normalizer.newton_steps") && !given("normalizer.method") {
+        n.insert("method", toml_edit::value("newton"));
+    }
+    if !given("normalizer.method") && !given("normalizer.newton_steps") {
+        return;
+    }
+    match n.get("method").and_then(|m| m.as_str()) {
+        Some("newton") if !given("normalizer.interp_bits") => {
+            n.remove("interp_bits");
+        }
+        Some("linear") if !given("normalizer.newton_steps") => {
+            n.insert("newton_steps", toml_edit::value(0));
+        }
+        _ => {}
+    }
 }
 
 /// Switching `specular.method` in a sweep brings the keys each method needs, so
@@ -175,4 +204,48 @@ pub fn with_clock(base: &str, clock_ps: Option<u32>) -> Result<String> {
     }
     doc.insert("pipeline", toml_edit::Item::Table(t));
     Ok(doc.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set(base: &str, kv: &[(&str, &str)]) -> String {
+        let s: Vec<(String, String)> = kv
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        point_text(base, &s).unwrap()
+    }
+
+    #[test]
+    fn newton_steps_switch_a_linear_normalizer_to_newton() {
+        let base = "[normalizer]\nmethod = \"linear\"\nnewton_steps = 0\ninterp_bits = 10\n";
+        let t = set(base, &[("normalizer.newton_steps", "2")]);
+        assert!(
+            t.contains("method = \"newton\"") && !t.contains("interp_bits"),
+            "{t}"
+        );
+        // A method the point names wins, and keeps its own keys.
+        let t = set(
+            base,
+            &[
+                ("normalizer.newton_steps", "0"),
+                ("normalizer.method", "linear"),
+            ],
+        );
+        assert!(
+            t.contains("\"linear\"") && t.contains("interp_bits = 10"),
+            "{t}"
+        );
+        let newton = "[normalizer]\nmethod = \"newton\"\nnewton_steps = 2\n";
+        let t = set(newton, &[("normalizer.method", "linear")]);
+        assert!(t.contains("newton_steps = 0"), "{t}");
+        // Untouched when the point sets neither key.
+        let t = set(base, &[("normalizer.lut_bits", "8")]);
+        assert!(
+            t.contains("\"linear\"") && t.contains("interp_bits = 10"),
+            "{t}"
+        );
+    }
 }
