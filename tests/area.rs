@@ -154,8 +154,8 @@ fn analytic_model_tracks_yosys_at_texel8() {
 }
 
 /// The stitched per-block timing agrees with the whole unit synthesized flattened (ABC
-/// across block boundaries) within 10%, unpipelined and pipelined; a pipelined unit's
-/// achieved stage delay is within the delay model's tolerance of its target.
+/// across block boundaries) within 10%, unpipelined and pipelined; a pipelined unit's clock
+/// target is met by OpenSTA (WNS >= 0).
 #[test]
 fn stitched_timing_matches_flattened_synthesis() {
     if !yosys_here() {
