@@ -52,6 +52,11 @@ struct Cli {
     /// diode, clock-buffer and delay cells. Reports list what was excluded.
     #[arg(long = "dont-use", global = true, value_name = "PATTERN")]
     dont_use: Vec<String>,
+    /// Read the delay model's fit to the library from this file (written by `bumpmux
+    /// calibrate --save`) instead of the cache. Clock targets (`pipeline.clock_ps`) are in
+    /// picoseconds of the library in use; the fit is what places registers for them.
+    #[arg(long, global = true, value_name = "FILE")]
+    calibration: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -211,6 +216,15 @@ enum Cmd {
         /// non-zero when they differ by more than 10%. Takes a minute or more per unit.
         #[arg(long)]
         flat_check: bool,
+        /// Energy per fragment: run N fragments through each unit's gate-level netlist
+        /// (Icarus, one a clock), count every net's edges, and price them with the
+        /// library's pin capacitances, internal_power tables and leakage. Reported at the
+        /// clock target, or at OpenSTA's stage delay when there is none.
+        #[arg(long, value_name = "N")]
+        power: Option<u64>,
+        /// The fragments for --power: a scene file's, in raster order (cycled when short).
+        #[arg(long, value_name = "SCENE", requires = "power")]
+        scene: Option<PathBuf>,
     },
     /// Formally prove a block's mapped netlist equal to its RTL.
     ///
@@ -503,16 +517,23 @@ enum Cmd {
         #[arg(long, default_value = "out/clocks")]
         work: PathBuf,
     },
-    /// Calibrate the delay model against Yosys and ABC: every op alone, the chains blocks
-    /// are made of, and every block of the given configs (scripts/gen-reports.sh delay).
-    #[command(hide = true)]
-    DelayCalibration {
-        /// Configs whose blocks to time.
-        #[arg(long, value_delimiter = ',', default_value = "minimal,default,wide")]
+    /// Fit the delay model to the cell library in use (--liberty; the built-in one by
+    /// default): every op alone and the chains blocks are made of, synthesized with the area
+    /// flow and timed by OpenSTA, plus a flip-flop bank for clock-to-Q and setup. The fit is
+    /// saved in the cache under the library's hash, where gen, area, clocks, sweep and fit
+    /// find it (they calibrate on first use otherwise), and held to every distinct block of
+    /// --configs. Prints the page docs/delay-model.md is made of.
+    Calibrate {
+        /// Configs whose blocks to hold the fit to (unpipelined); none to skip.
+        #[arg(long, value_delimiter = ',', default_value = "default")]
         configs: Vec<PathBuf>,
+        /// Write the page here (markdown) instead of printing it.
         #[arg(long, short)]
         out: Option<PathBuf>,
-        #[arg(long, default_value = "out/delay-calibration")]
+        /// Also write the fit (JSON) here, for --calibration.
+        #[arg(long, value_name = "FILE")]
+        save: Option<PathBuf>,
+        #[arg(long, default_value = "out/calibrate")]
         work: PathBuf,
     },
     /// Validate a config and print the resolved format of every node of each unit.
@@ -545,7 +566,7 @@ fn cmd_vectors(
     scene: Option<&Path>,
     setup: &explore::Setup,
 ) -> Result<()> {
-    let cfg = explore::load(config, setup.limits)?;
+    let cfg = explore::load(config, setup)?;
     let rows = match scene {
         Some(p) => Some(explore::scene_vectors(p, &cfg, unit, setup.limits)?),
         None => None,
@@ -616,13 +637,13 @@ fn main() {
         allow_large: cli.allow_large,
     };
     let setup = match explore::Setup::new(limits, cli.liberty.as_deref(), &cli.dont_use) {
-        Ok(s) => s,
+        Ok(s) => s.with_calibration_file(cli.calibration.as_deref()),
         Err(e) => {
             eprintln!("error: {e:#}");
             std::process::exit(1);
         }
     };
-    let load = |p: &Path| explore::load(p, setup.limits);
+    let load = |p: &Path| explore::load(p, &setup);
     // Ctrl-C or SIGTERM: delete the files still being written, so nothing half-written
     // remains, not even under a temporary name.
     let _ = ctrlc::set_handler(|| {
@@ -685,7 +706,7 @@ fn main() {
         } => config_arg(config_pos, config).and_then(|c| {
             let cfg = load(&c)?;
             let units = unit.map(|u| vec![u]).unwrap_or_else(|| cfg.units.clone());
-            rtl::cmd_gen(&cfg, &units, out)
+            rtl::cmd_gen(&cfg, &units, out, &setup.calibration_for(&cfg)?)
         }),
         Cmd::Verify {
             config_pos,
@@ -736,6 +757,8 @@ fn main() {
             report,
             series,
             flat_check,
+            power,
+            scene,
         } => config_arg(config_pos, config).and_then(|c| {
             let cfg = load(&c)?;
             let units = if units.is_empty() {
@@ -752,6 +775,8 @@ fn main() {
                 series: series.clone(),
                 config_path: &c,
                 flat_check: *flat_check,
+                power: *power,
+                power_scene: scene.as_deref(),
                 setup: &setup,
                 charts: &charts::Plotters,
                 print: &print_out,
@@ -941,7 +966,7 @@ fn main() {
         } => load(config).and_then(|cfg| {
             let base = config::read_source(config)?.text;
             let series = if clocks.is_empty() {
-                clocks::default_series(&cfg)?
+                clocks::default_series(&cfg, &setup.calibration()?)?
             } else {
                 clocks.iter().map(|&c| (c > 0).then_some(c)).collect()
             };
@@ -954,7 +979,7 @@ fn main() {
                 &work.join(&cfg.name),
             )?;
             let yosys = eda::tools::find(eda::tools::Tool::Yosys)?.version;
-            let md = clocks::markdown(&cfg.name, &cfg.hash(), &yosys, &pts);
+            let md = clocks::markdown(&cfg.name, &cfg.hash(), &yosys, &setup, &pts)?;
             match out {
                 Some(p) => hwmodel::outfile::write_atomic(p, md.as_bytes())
                     .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display())),
@@ -964,15 +989,19 @@ fn main() {
                 }
             }
         }),
-        Cmd::DelayCalibration { configs, out, work } => clocks::calibrate(&setup, configs, work)
-            .and_then(|md| match out {
-                Some(p) => hwmodel::outfile::write_atomic(p, md.as_bytes())
-                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display())),
-                None => {
-                    print_out(&md);
-                    Ok(())
-                }
-            }),
+        Cmd::Calibrate {
+            configs,
+            out,
+            save,
+            work,
+        } => clocks::calibrate(&setup, configs, save.as_deref(), work).and_then(|md| match out {
+            Some(p) => hwmodel::outfile::write_atomic(p, md.as_bytes())
+                .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display())),
+            None => {
+                print_out(&md);
+                Ok(())
+            }
+        }),
         Cmd::TradeoffReport {
             sweep,
             fits,
@@ -1024,7 +1053,7 @@ fn output_paths(cmd: &Cmd) -> Vec<PathBuf> {
         Cmd::Fit {
             work, out, json, ..
         } => [vec![work.clone(), out.clone()], some(json)].concat(),
-        Cmd::Clocks { out, work, .. } | Cmd::DelayCalibration { out, work, .. } => {
+        Cmd::Clocks { out, work, .. } | Cmd::Calibrate { out, work, .. } => {
             [vec![work.clone()], some(out)].concat()
         }
         Cmd::Bench { .. } | Cmd::CheckConfig { .. } => Vec::new(),

@@ -1,22 +1,27 @@
 //! `bumpmux gen` and `bumpmux verify`.
 
 use anyhow::Result;
-use eda::flow::{build, check_model_sample, port_formats, write_unit};
+use eda::flow::{build_with, check_model_sample, port_formats, write_unit};
 use eda::sim::{self, SimJob, Simulator};
 use hwmodel::vectors::{self, Layout};
 use hwmodel::{Resolved, Unit};
 use std::path::Path;
 use std::time::Instant;
 
-pub fn cmd_gen(cfg: &Resolved, units: &[Unit], out: &Path) -> Result<()> {
+pub fn cmd_gen(
+    cfg: &Resolved,
+    units: &[Unit],
+    out: &Path,
+    cal: &rtlgen::delay::Calibration,
+) -> Result<()> {
     let mut report = String::new();
     for &unit in units {
-        let u = build(cfg, unit)?;
+        let u = build_with(cfg, unit, cal)?;
         let dir = out.join(unit.name());
         write_unit(&u, &dir)?;
         let s = &u.rtl.schedule;
         let target = match s.clock_ps {
-            Some(c) => format!(" (target {c} ps)"),
+            Some(c) => format!(" (target {c} ps of {})", cal.library),
             None => String::new(),
         };
         report += &format!(
@@ -84,7 +89,7 @@ pub struct VerifyOptions<'a> {
 
 pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool> {
     let t_all = Instant::now();
-    let u = build(cfg, unit)?;
+    let u = build_with(cfg, unit, &o.setup.calibration_for(cfg)?)?;
     let vec_dir = o.work.join("vectors");
     let t = Instant::now();
     let scene_rows = match o.scene {

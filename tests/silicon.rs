@@ -310,3 +310,127 @@ fn sky130_maps_reports_in_um2_and_simulates_at_gate_level() {
         "{err}"
     );
 }
+
+/// Simulate `netlist` (cells of `lib`, one input `a`, one output `y`) in Icarus with a
+/// random bit on `a` each `period_ps` for `cycles` periods, and price its edges.
+fn chain_energy(
+    netlist: &str,
+    lib: &eda::liberty::Liberty,
+    period_ps: u64,
+    cycles: u64,
+    dir: &Path,
+) -> eda::power::Power {
+    let used = eda::gates::cells_used([netlist], lib);
+    let cells = eda::gates::cell_models(lib, &used).unwrap();
+    std::fs::write(dir.join("chain.v"), netlist).unwrap();
+    std::fs::write(dir.join("cells.v"), &cells.text).unwrap();
+    let tb = format!(
+        "`timescale 1ps/1ps\nmodule tb;\n  reg a;\n  wire y;\n  integer k;\n  chain dut(.a(a), .y(y));\n  initial begin\n    $dumpfile(\"wave.vcd\");\n    a = 0;\n    #{h};\n    $dumpvars(0, dut);\n    for (k = 0; k < {cycles}; k = k + 1) begin\n      #{period_ps} a = $random;\n    end\n    $finish;\n  end\nendmodule\n",
+        h = period_ps / 2
+    );
+    std::fs::write(dir.join("tb.v"), tb).unwrap();
+    let ok = Command::new("iverilog")
+        .current_dir(dir)
+        .args(["-o", "sim.vvp", "-s", "tb", "tb.v", "chain.v", "cells.v"])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "iverilog failed in {}", dir.display());
+    assert!(Command::new("vvp")
+        .current_dir(dir)
+        .args(["-n", "sim.vvp"])
+        .status()
+        .unwrap()
+        .success());
+    let design = eda::power::Design::flat(netlist, &["y"], lib);
+    eda::power::price(
+        &dir.join("wave.vcd"),
+        &design,
+        lib,
+        cycles,
+        period_ps as f64,
+    )
+    .unwrap()
+}
+
+/// Energy from simulated edges against OpenSTA where its propagation is exact: a chain of
+/// ten sky130 inverters, its input toggling half the clocks (OpenSTA: activity 0.5).
+#[test]
+fn power_of_an_inverter_chain_agrees_with_opensta() {
+    if !tools_here() {
+        return;
+    }
+    let Some(path) = sky130() else { return };
+    let lib = eda::liberty::read(&path, &[]).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let inv = "sky130_fd_sc_hd__inv_1";
+    let mut n = String::from("module chain(a, y);\n  input a;\n  output y;\n");
+    for k in 0..9 {
+        n += &format!("  wire n{k};\n");
+    }
+    for k in 0..10 {
+        let i = if k == 0 {
+            "a".to_string()
+        } else {
+            format!("n{}", k - 1)
+        };
+        let o = if k == 9 {
+            "y".to_string()
+        } else {
+            format!("n{k}")
+        };
+        n += &format!("  {inv} u{k} (.A({i}), .Y({o}));\n");
+    }
+    n += "endmodule\n";
+    let ours = chain_energy(&n, &lib, 10_000, 4000, dir.path());
+    let sta = eda::sta::report_power(
+        &[("chain".into(), n.clone())],
+        "chain",
+        &lib,
+        10_000.0,
+        0.5,
+        &dir.path().join("sta"),
+    )
+    .unwrap();
+    let (i, s) = (
+        ours.microwatts(ours.internal_fj),
+        ours.microwatts(ours.switching_fj),
+    );
+    // The stimulus's own activity: OpenSTA assumes exactly 0.5.
+    let edges_per_cycle = ours.toggles as f64 / ours.cycles as f64 / 11.0;
+    let norm = 0.5 / edges_per_cycle;
+    // By hand: each of the 11 nets has the input's edges; ten drive one inverter input
+    // each, the last a fan-out-of-four load. ½·C·V² per edge; fJ per 10 ns is 0.1 µW.
+    let c = lib.cell(inv).unwrap().input("A").unwrap().capacitance * lib.cap_unit_ff;
+    let load = 10.0 * c + lib.fo4_load() * lib.cap_unit_ff;
+    let by_hand = 0.5 * load * lib.voltage * lib.voltage * edges_per_cycle / 10.0;
+    eprintln!(
+        "inverter chain, {edges_per_cycle:.3} edges a cycle: internal {i:.3} µW, switching {s:.3} µW \
+         (by hand {by_hand:.3}); OpenSTA at 0.5: internal {:.3} µW, switching {:.3} µW",
+        sta.internal_w * 1e6,
+        sta.switching_w * 1e6
+    );
+    assert!(
+        (0.45..0.55).contains(&edges_per_cycle),
+        "{edges_per_cycle} edges a cycle"
+    );
+    assert!(
+        (s / by_hand - 1.0).abs() < 0.02,
+        "switching {s:.3} µW against ½·C·V²·edges·f by hand, {by_hand:.3} µW"
+    );
+    let sta_s = sta.switching_w * 1e6;
+    assert!(
+        (s * norm / sta_s - 1.0).abs() < 0.10,
+        "switching {:.3} µW at activity 0.5 against OpenSTA's {sta_s:.3} µW",
+        s * norm
+    );
+    // OpenSTA 2.0.17 charges rise_power + fall_power on every transition (one sky130
+    // inverter at one table point gives exactly their sum); the Liberty tables are each
+    // edge's own energy, which is what is counted here, so its figure is twice ours.
+    let sta_i = sta.internal_w * 1e6 / 2.0;
+    assert!(
+        (i * norm / sta_i - 1.0).abs() < 0.10,
+        "internal {:.3} µW at activity 0.5 against half OpenSTA's, {sta_i:.3} µW",
+        i * norm
+    );
+}

@@ -29,6 +29,10 @@ pub struct BlockArea {
     pub analytic_ge: f64,
     /// The delay model's longest path in the block, beside ABC's `cost.delay_ps`.
     pub model_delay_ps: f64,
+    /// OpenSTA's longest input-to-output path of the block's netlist alone, at nominal
+    /// slew and a fan-out-of-four load (ps); for blocks without registers.
+    #[serde(default)]
+    pub sta_delay_ps: Option<f64>,
 }
 
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -130,6 +134,34 @@ pub fn units_area(
     for (k, r) in std::mem::take(&mut done) {
         costs.insert(k, r?);
     }
+    // Combinational blocks timed alone by OpenSTA, one session for all.
+    let comb: Vec<(&String, &ModuleCost)> =
+        costs.iter().filter(|(_, c)| c.flip_flops == 0).collect();
+    let renamed: Vec<(String, String)> = comb
+        .iter()
+        .enumerate()
+        .map(|(k, (_, c))| {
+            let name = format!("block{k:03}");
+            let text = c.netlist.replacen(
+                &format!("module {}(", c.module),
+                &format!("module {name}("),
+                1,
+            );
+            (name, text)
+        })
+        .collect();
+    let sta_delays: BTreeMap<String, f64> = if renamed.is_empty() {
+        BTreeMap::new()
+    } else {
+        comb.iter()
+            .map(|(k, _)| (*k).clone())
+            .zip(crate::sta::combinational_delays(
+                &renamed,
+                liberty,
+                &work.join("sta_blocks"),
+            )?)
+            .collect()
+    };
     let cells = timing::library(liberty);
     let mut out = Vec::new();
     for u in units {
@@ -155,7 +187,8 @@ pub fn units_area(
         let mut blocks = Vec::new();
         let mut netlists = BTreeMap::new();
         for (module, instance) in rtl.instances() {
-            let cost = costs[&synth::body_key(rtl, &module)].clone();
+            let key = synth::body_key(rtl, &module);
+            let cost = costs[&key].clone();
             let b = block_of[&instance];
             let kind = u.net.blocks[b].kind.to_string();
             let analytic_ge = analytic.get(&instance).copied().unwrap_or(0.0);
@@ -169,6 +202,7 @@ pub fn units_area(
             );
             blocks.push(BlockArea {
                 model_delay_ps: rtlgen::pipeline::block_path_ps(&u.net, &rtl.schedule, b),
+                sta_delay_ps: sta_delays.get(&key).copied(),
                 instance,
                 kind,
                 module,

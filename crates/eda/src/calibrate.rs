@@ -1,19 +1,168 @@
-//! Calibration runs of the delay model: each case of [`rtlgen::delay`] synthesized alone
-//! and timed by ABC, beside the model's delay for it. The model itself is data in
-//! `rtlgen`; only the measurement needs the tools.
+//! Calibration of the delay model to one cell library: every case of
+//! [`rtlgen::delay::calibration_cases`] synthesized alone with the area flow's script and
+//! timed by OpenSTA, a bank of flip-flops for clock-to-Q and setup, and the model's op
+//! classes scaled to fit. The model itself is data in `rtlgen`; only the measurement
+//! needs the tools.
+//!
+//! A fit is cached under the library's mapping hash ([`Liberty::mapping_hash`]), so each
+//! library is calibrated once per machine; the built-in library's ships with the binary.
 
-use rtlgen::delay::{Case, Measured};
+use crate::liberty::Liberty;
+use crate::synth::SynthError;
+use rtlgen::delay::{self, Calibration, Case, Measured, Scales};
+use rtlgen::verilog::RtlFile;
+use std::path::{Path, PathBuf};
 
-/// Synthesize each case alone (two at a time) and time it with ABC's `stime`, beside the
-/// model's delay for it.
-pub fn measure(
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrateError {
+    #[error(transparent)]
+    Synth(#[from] SynthError),
+    #[error(transparent)]
+    Sta(#[from] crate::sta::StaError),
+    #[error("cannot read the calibration `{path}`: {why}")]
+    Read { path: String, why: String },
+    #[error(
+        "the calibration `{path}` is for library `{library}` (hash {found}), not for `{want_name}` \
+         (hash {want}); run `bumpmux calibrate --liberty` on this library, or pass its own file"
+    )]
+    WrongLibrary {
+        path: String,
+        library: String,
+        found: String,
+        want_name: String,
+        want: String,
+    },
+    #[error("cannot write `{path}`: {source}")]
+    Write {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// A fit and the measurements it was fitted to.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Fit {
+    pub calibration: Calibration,
+    /// Each op case: the built-in model's delay (before scaling) against OpenSTA's.
+    pub cases: Vec<Measured>,
+    /// The chains, with the fitted model: what the guard band is taken from.
+    pub chains: Vec<Measured>,
+    pub yosys: String,
+    pub sta: String,
+    pub seconds: f64,
+}
+
+/// Where a library's calibration is cached.
+pub fn cache_path(liberty: &Liberty) -> PathBuf {
+    crate::workdir::cache_dir()
+        .join("calibration")
+        .join(format!(
+            "{}-{}.json",
+            file_stem(liberty),
+            liberty.mapping_hash()
+        ))
+}
+
+fn file_stem(liberty: &Liberty) -> String {
+    let n = if liberty.name.is_empty() {
+        "library"
+    } else {
+        &liberty.name
+    };
+    n.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}
+
+/// Read a calibration file (a bare [`Calibration`] or a whole [`Fit`]) and check that it
+/// belongs to `liberty`.
+pub fn read(path: &Path, liberty: &Liberty) -> Result<Calibration, CalibrateError> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| CalibrateError::Read {
+        path: shown.clone(),
+        why: e.to_string(),
+    })?;
+    let cal = serde_json::from_str::<Fit>(&text)
+        .map(|f| f.calibration)
+        .or_else(|_| serde_json::from_str::<Calibration>(&text))
+        .map_err(|e| CalibrateError::Read {
+            path: shown.clone(),
+            why: e.to_string(),
+        })?;
+    if cal.library_hash != liberty.mapping_hash() {
+        return Err(CalibrateError::WrongLibrary {
+            path: shown,
+            library: cal.library,
+            found: cal.library_hash,
+            want_name: liberty.label(),
+            want: liberty.mapping_hash(),
+        });
+    }
+    Ok(cal)
+}
+
+/// The calibration for `liberty`: the shipped one for the built-in library, else the cached
+/// fit, else a new fit (minutes of synthesis; `progress` is told each case done).
+pub fn for_library(
+    liberty: &Liberty,
+    work: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Calibration, CalibrateError> {
+    if liberty.built_in {
+        return Ok(Calibration::built_in());
+    }
+    let cached = cache_path(liberty);
+    if cached.exists() {
+        if let Ok(c) = read(&cached, liberty) {
+            return Ok(c);
+        }
+    }
+    let fit = fit(liberty, work, progress)?;
+    save(&fit, &cached)?;
+    Ok(fit.calibration)
+}
+
+/// Write a fit atomically.
+pub fn save(fit: &Fit, path: &Path) -> Result<(), CalibrateError> {
+    let write = |source| CalibrateError::Write {
+        path: path.display().to_string(),
+        source,
+    };
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(write)?;
+    }
+    let text = serde_json::to_string_pretty(fit).expect("a fit serializes") + "\n";
+    hwmodel::outfile::write_atomic(path, text.as_bytes()).map_err(write)
+}
+
+/// The register case: a bank of D flip-flops between ports.
+const REGISTER_CASE: &str =
+    "module calibration_register(input clk, input [7:0] d, output [7:0] q);\n\
+    reg [7:0] r;\n\
+    always @(posedge clk) r <= d;\n\
+    assign q = r;\n\
+    endmodule\n";
+
+/// Synthesize every case with the area flow (two at a time) and return each mapped
+/// netlist, renamed to a module of its own.
+fn synthesize_cases(
     cases: &[Case],
-    cfg: &hwmodel::Resolved,
-    liberty: &crate::liberty::Liberty,
-    work: &std::path::Path,
-) -> Result<Vec<Measured>, crate::synth::SynthError> {
-    let queue = std::sync::Mutex::new((0..cases.len()).collect::<Vec<_>>());
+    liberty: &Liberty,
+    work: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<(String, String)>, SynthError> {
+    // The config only names the cases' headers.
+    let cfg = hwmodel::config::parse(
+        hwmodel::config::built_in("minimal").expect("a built-in config"),
+        "minimal",
+        "minimal",
+    )
+    .expect("the built-in config parses");
+    let cal = Calibration::built_in();
+    let queue = std::sync::Mutex::new((0..cases.len()).rev().collect::<Vec<_>>());
     let out = std::sync::Mutex::new(Vec::new());
+    let done = std::sync::atomic::AtomicUsize::new(0);
     std::thread::scope(|s| {
         for _ in 0..2 {
             s.spawn(|| loop {
@@ -21,24 +170,150 @@ pub fn measure(
                     break;
                 };
                 let c = &cases[k];
-                let sched = rtlgen::pipeline::Schedule::combinational(&c.net);
-                let rtl = rtlgen::verilog::emit_scheduled(cfg, &c.net, sched.clone());
+                let sched = rtlgen::pipeline::Schedule::combinational(&c.net, &cal);
+                let rtl = rtlgen::verilog::emit_scheduled(&cfg, &c.net, sched);
                 let r = crate::synth::synthesize(
                     &rtl.files,
                     &rtl.top,
                     liberty,
                     &work.join(format!("case{k:03}")),
                 )
-                .map(|cost| Measured {
-                    name: c.name.clone(),
-                    model_ps: sched.unpipelined_ps,
-                    abc_ps: cost.delay_ps,
+                .map(|cost| {
+                    let name = format!("calibration_case{k:03}");
+                    let text = cost.netlist.replacen(
+                        &format!("module {}(", rtl.top),
+                        &format!("module {name}("),
+                        1,
+                    );
+                    (name, text)
                 });
                 out.lock().expect("results").push((k, r));
+                progress(
+                    done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1,
+                    cases.len(),
+                );
             });
         }
     });
     let mut v = out.into_inner().expect("results");
     v.sort_by_key(|(k, _)| *k);
     v.into_iter().map(|(_, r)| r).collect()
+}
+
+/// Time each case with OpenSTA beside the model's delay for it under `cal`.
+pub fn measure(
+    cases: &[Case],
+    cal: &Calibration,
+    liberty: &Liberty,
+    work: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<Measured>, CalibrateError> {
+    let netlists = synthesize_cases(cases, liberty, work, progress)?;
+    let timed = crate::sta::combinational_delays(&netlists, liberty, &work.join("sta"))?;
+    Ok(cases
+        .iter()
+        .zip(timed)
+        .map(|(c, t)| Measured {
+            name: c.name.clone(),
+            class: delay::case_class(c).map(str::to_string),
+            model_ps: rtlgen::pipeline::Schedule::combinational(&c.net, cal).unpipelined_ps,
+            timed_ps: t,
+        })
+        .collect())
+}
+
+/// Fit the model to `liberty`: each op class's scale is the geometric mean of OpenSTA's
+/// delay over the model's on that class's cases (so the relative error is balanced
+/// between fast and slow cases); clock-to-Q and setup come from a flip-flop bank; the
+/// guard band is the fitted model's mean underestimate on the chains plus 3%.
+pub fn fit(
+    liberty: &Liberty,
+    work: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Fit, CalibrateError> {
+    let t = std::time::Instant::now();
+    let one = Calibration {
+        library: if liberty.name.is_empty() {
+            liberty.label()
+        } else {
+            liberty.name.clone()
+        },
+        library_hash: liberty.mapping_hash(),
+        scale: Scales::ONE,
+        clk_to_q_ps: 0.0,
+        setup_ps: 0.0,
+        guard: 0.0,
+    };
+    let op_cases = delay::calibration_cases();
+    let chain_cases = delay::chain_cases();
+    let n = op_cases.len() + chain_cases.len();
+    let all: Vec<Case> = op_cases.into_iter().chain(chain_cases).collect();
+    let measured = measure(&all, &one, liberty, work, &|k, _| progress(k, n + 1))?;
+    let (cases, chains): (Vec<_>, Vec<_>) = measured.into_iter().partition(|m| m.class.is_some());
+
+    let mut scale = Scales::ONE;
+    for class in delay::CLASSES {
+        let logs: Vec<f64> = cases
+            .iter()
+            .filter(|m| m.class.as_deref() == Some(class) && m.model_ps > 0.0)
+            .map(|m| (m.timed_ps / m.model_ps).ln())
+            .collect();
+        if !logs.is_empty() {
+            scale.set(class, (logs.iter().sum::<f64>() / logs.len() as f64).exp());
+        }
+    }
+
+    let reg = crate::synth::synthesize(
+        &[RtlFile {
+            module: "calibration_register".into(),
+            text: REGISTER_CASE.into(),
+        }],
+        "calibration_register",
+        liberty,
+        &work.join("register"),
+    )?;
+    let (clk_to_q_ps, setup_ps) = crate::sta::register_timing(
+        "calibration_register",
+        &reg.netlist,
+        liberty,
+        &work.join("register"),
+    )?;
+    progress(n + 1, n + 1);
+
+    let mut calibration = Calibration {
+        scale,
+        clk_to_q_ps,
+        setup_ps,
+        ..one
+    };
+    // The chains under the fitted model: the guard band covers their worst underestimate.
+    let chains: Vec<Measured> = chains
+        .into_iter()
+        .zip(delay::chain_cases())
+        .map(|(m, c)| Measured {
+            model_ps: rtlgen::pipeline::Schedule::combinational(&c.net, &calibration)
+                .unpipelined_ps,
+            ..m
+        })
+        .collect();
+    // The mean underestimate, not the worst: one short chain's miss would otherwise set
+    // the band for every stage, and timing closure widens it where a stage needs more.
+    let under: f64 = chains
+        .iter()
+        .map(|m| (1.0 - m.ratio()).max(0.0))
+        .sum::<f64>()
+        / chains.len().max(1) as f64;
+    calibration.guard = (under + 0.03).clamp(0.05, 0.2);
+    Ok(Fit {
+        calibration,
+        cases,
+        chains,
+        yosys: crate::tools::find(crate::tools::Tool::Yosys)
+            .map(|t| t.version)
+            .unwrap_or_default(),
+        sta: crate::tools::find(crate::tools::Tool::Sta)
+            .map(|t| t.version)
+            .unwrap_or_default(),
+        seconds: t.elapsed().as_secs_f64(),
+    })
 }

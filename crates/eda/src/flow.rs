@@ -55,7 +55,19 @@ pub struct UnitRtl {
     pub testbench: verilog::RtlFile,
 }
 
+/// Trace a unit and emit its RTL, placing registers with the built-in library's delay
+/// calibration (for a clock target in another library's ps, use [`build_with`]).
 pub fn build(cfg: &Resolved, unit: Unit) -> Result<UnitRtl, FlowError> {
+    build_with(cfg, unit, &rtlgen::delay::Calibration::built_in())
+}
+
+/// Trace a unit and emit its RTL, placing registers by the delay model's fit `cal` to the
+/// library the clock target is in.
+pub fn build_with(
+    cfg: &Resolved,
+    unit: Unit,
+    cal: &rtlgen::delay::Calibration,
+) -> Result<UnitRtl, FlowError> {
     if !cfg.has(unit) {
         return Err(FlowError::UnitNotEnabled {
             unit,
@@ -63,7 +75,8 @@ pub fn build(cfg: &Resolved, unit: Unit) -> Result<UnitRtl, FlowError> {
         });
     }
     let net = Netlist::build(cfg, unit).map_err(|source| FlowError::Trace { unit, source })?;
-    let rtl = verilog::emit(cfg, &net).map_err(|source| FlowError::Pipeline { unit, source })?;
+    let rtl =
+        verilog::emit(cfg, &net, cal).map_err(|source| FlowError::Pipeline { unit, source })?;
     let layout = Layout::new(&Model::new(cfg, unit), 0, 0, Vec::new());
     let testbench = testbench::emit(&layout, rtl.latency, &rtl.top);
     Ok(UnitRtl {

@@ -137,6 +137,30 @@ pub fn cell_models(
     })
 }
 
+/// Each block module's mapped netlist, renamed to the unit's module name.
+pub fn block_netlists(
+    area: &UnitArea,
+) -> Result<std::collections::BTreeMap<String, String>, GateError> {
+    let mut m = std::collections::BTreeMap::new();
+    for b in &area.blocks {
+        if m.contains_key(&b.module) {
+            continue;
+        }
+        if b.cost.netlist.is_empty() {
+            return Err(GateError::NoNetlist(b.instance.clone()));
+        }
+        m.insert(
+            b.module.clone(),
+            b.cost.netlist.replacen(
+                &format!("module {}(", b.cost.module),
+                &format!("module {}(", b.module),
+                1,
+            ),
+        );
+    }
+    Ok(m)
+}
+
 /// A unit's RTL with each top-level block replaced by its mapped netlist (renamed to the
 /// unit's module name), and the cell models added. The top module, with its pipeline
 /// registers and wiring, stays RTL.
@@ -147,22 +171,10 @@ pub fn gate_level_rtl(rtl: &Rtl, area: &UnitArea, cells: &RtlFile) -> Result<Rtl
         .find(|f| f.module == rtl.top)
         .expect("top module")
         .clone()];
-    let mut seen = std::collections::BTreeSet::new();
-    for b in &area.blocks {
-        if !seen.insert(b.module.clone()) {
-            continue;
-        }
-        if b.cost.netlist.is_empty() {
-            return Err(GateError::NoNetlist(b.instance.clone()));
-        }
-        let text = b.cost.netlist.replacen(
-            &format!("module {}(", b.cost.module),
-            &format!("module {}(", b.module),
-            1,
-        );
+    for (module, text) in block_netlists(area)? {
         files.push(RtlFile {
-            module: b.module.clone(),
-            text: format!("// Mapped netlist of `{}` from Yosys.\n{text}", b.module),
+            text: format!("// Mapped netlist of `{module}` from Yosys.\n{text}"),
+            module,
         });
     }
     files.push(cells.clone());

@@ -13,6 +13,7 @@ pub mod calibrate;
 pub mod flow;
 pub mod gates;
 pub mod liberty;
+pub mod power;
 pub mod sim;
 pub mod sta;
 pub mod synth;

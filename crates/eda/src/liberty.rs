@@ -73,6 +73,24 @@ impl Table {
         }
     }
 
+    fn from_lookup(t: &liberty_db::table::TableLookUp<DefaultCtx>) -> Table {
+        use liberty_db::table::TableCtx as _;
+        let (mut i1, mut i2) = (t.index_1.clone(), t.index_2.clone());
+        if let Some(tm) = t.extra_ctx.lut_template().as_ref() {
+            if i1.is_empty() {
+                i1 = tm.index_1.clone().unwrap_or_default();
+            }
+            if i2.is_empty() {
+                i2 = tm.index_2.clone().unwrap_or_default();
+            }
+        }
+        Table {
+            index_1: i1,
+            index_2: i2,
+            values: t.values.inner.clone(),
+        }
+    }
+
     /// The value at (x on index_1, y on index_2).
     pub fn at(&self, x: f64, y: f64) -> f64 {
         fn bracket(idx: &[f64], x: f64) -> (usize, f64) {
@@ -144,6 +162,57 @@ impl TimingArc {
     }
 }
 
+/// One `internal_power` group: the energy a pin's rising and falling transitions take
+/// inside the cell, in the library's energy unit (capacitance unit × voltage unit²), by
+/// (input slew, output load) on an output pin and by input slew on an input pin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InternalPower {
+    pub related: Vec<String>,
+    pub rise: Option<Table>,
+    pub fall: Option<Table>,
+}
+
+/// The mean internal energy of a rising (or falling) transition over a pin's groups,
+/// whichever input or state they are for: a simulation counts the pin's edges, not
+/// their causes.
+pub fn internal_energy(groups: &[InternalPower], rise: bool, slew: f64, load: f64) -> f64 {
+    let e: Vec<f64> = groups
+        .iter()
+        .filter_map(|g| {
+            if rise {
+                g.rise.as_ref()
+            } else {
+                g.fall.as_ref()
+            }
+        })
+        .map(|t| t.at(slew, load))
+        .collect();
+    if e.is_empty() {
+        0.0
+    } else {
+        e.iter().sum::<f64>() / e.len() as f64
+    }
+}
+
+fn read_internal(p: &liberty_db::Pin<DefaultCtx>) -> Vec<InternalPower> {
+    p.internal_power
+        .iter()
+        .map(|ip| InternalPower {
+            related: ip.related_pin.inner.iter().cloned().collect(),
+            rise: ip
+                .rise_power
+                .as_ref()
+                .or(ip.power.as_ref())
+                .map(Table::from_lookup),
+            fall: ip
+                .fall_power
+                .as_ref()
+                .or(ip.power.as_ref())
+                .map(Table::from_lookup),
+        })
+        .collect()
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputPin {
     pub name: String,
@@ -152,6 +221,8 @@ pub struct InputPin {
     pub clock: bool,
     /// Setup constraint against the clock (flip-flop data pins), by (clock slew, data slew).
     pub setup: Option<Table>,
+    /// Energy of the pin's own transitions (a flip-flop's clock pin, say).
+    pub internal: Vec<InternalPower>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -160,6 +231,8 @@ pub struct OutputPin {
     /// The function, as the crate's expression tree; `None` for a pin without one.
     pub function: Option<Expr>,
     pub arcs: Vec<TimingArc>,
+    /// Energy of the output's transitions.
+    pub internal: Vec<InternalPower>,
 }
 
 /// An `ff` group: its state variables and the expressions over the cell's pins.
@@ -350,6 +423,29 @@ impl Liberty {
         } else {
             "µm²"
         }
+    }
+    /// Whether any delay depends on the output load (NLDM tables), so that buffering and
+    /// gate sizing pay off in mapping.
+    pub fn load_dependent(&self) -> bool {
+        self.cells.iter().any(|c| {
+            c.outputs.iter().flat_map(|o| &o.arcs).any(|a| {
+                [&a.cell_rise, &a.cell_fall]
+                    .into_iter()
+                    .flatten()
+                    .any(|t| t.index_2.len() >= 2 || t.index_1.len() >= 2)
+            })
+        })
+    }
+    /// The library's content hash with the cells excluded from mapping and the mapping
+    /// script: what a netlist mapped to it, and so a delay calibration, depends on.
+    pub fn mapping_hash(&self) -> String {
+        // The mapping script is part of what a netlist depends on.
+        let mut key = format!("{}\n{}", self.hash, crate::synth::abc_script(self));
+        for e in &self.excluded {
+            key.push('\n');
+            key.push_str(&e.cell);
+        }
+        digest(&key)
     }
     pub fn cell(&self, name: &str) -> Option<&Cell> {
         self.cells.iter().find(|c| c.name == name)
@@ -675,6 +771,7 @@ fn read_cell(c: &liberty_db::Cell<DefaultCtx>, path: &str) -> Result<Cell, Liber
                     capacitance: p.capacitance.unwrap_or(0.0),
                     clock: p.clock == Some(true),
                     setup,
+                    internal: read_internal(p),
                 });
             }
             Some(Direction::Output) => {
@@ -702,6 +799,7 @@ fn read_cell(c: &liberty_db::Cell<DefaultCtx>, path: &str) -> Result<Cell, Liber
                     name: p.name.clone(),
                     function: p.function.as_ref().map(|f| f.expr.clone()),
                     arcs,
+                    internal: read_internal(p),
                 });
             }
             _ => {}

@@ -63,6 +63,9 @@ pub struct SignOff {
     pub stage_ps: f64,
     pub version: String,
     pub seconds: f64,
+    /// The top module as mapped for timing (its blocks instantiated by name).
+    #[serde(skip)]
+    pub top_netlist: String,
 }
 
 impl SignOff {
@@ -150,7 +153,7 @@ pub fn sign_off(
         .module_file(top)
         .expect("a unit's RTL has its top module");
     write(&format!("{top}.v"), &top_file.text)?;
-    write("map.abc", crate::synth::ABC_SCRIPT)?;
+    write("map.abc", crate::synth::abc_script(liberty))?;
     let lib = std::fs::canonicalize(&liberty.map_path)
         .map_err(io(&liberty.map_path))?
         .display()
@@ -187,15 +190,7 @@ pub fn sign_off(
         let _ = writeln!(tcl, "create_clock -name clk -period {period}");
         "[all_inputs]"
     };
-    let _ = write!(
-        tcl,
-        "set_input_delay 0 -clock clk {inputs}\n\
-         set_output_delay 0 -clock clk [all_outputs]\n\
-         set_input_transition {slew} {inputs}\n\
-         set_load {load} [all_outputs]\n",
-        slew = liberty.nominal_slew(),
-        load = liberty.fo4_load(),
-    );
+    io_constraints(&mut tcl, inputs, liberty);
     let groups = [
         (
             "in_to_reg",
@@ -282,6 +277,8 @@ pub fn sign_off(
         stage_ps,
         version: sta.version.clone(),
         seconds,
+        top_netlist: std::fs::read_to_string(dir.join(format!("{top}_mapped.v")))
+            .unwrap_or_default(),
     })
 }
 
@@ -320,5 +317,228 @@ fn read_path(s: &str, unit_ps: f64, liberty: &Liberty) -> Option<StaPath> {
         slack_ps: slack * unit_ps,
         // The report shows one line per cell: its output pin.
         cells,
+    })
+}
+
+/// The SDC lines every run shares: inputs and outputs at zero delay against `clk`, the
+/// library's nominal slew on the inputs and a fan-out-of-four load on the outputs.
+fn io_constraints(tcl: &mut String, inputs: &str, liberty: &Liberty) {
+    let _ = write!(
+        tcl,
+        "set_input_delay 0 -clock clk {inputs}\n\
+         set_output_delay 0 -clock clk [all_outputs]\n\
+         set_input_transition {slew} {inputs}\n\
+         set_load {load} [all_outputs]\n",
+        slew = liberty.nominal_slew(),
+        load = liberty.fo4_load(),
+    );
+}
+
+/// The longest input-to-output path of each combinational module, timed by OpenSTA in one
+/// session (ps, under the constraints of [`sign_off`]). `modules` holds each module's
+/// name and its mapped netlist.
+pub fn combinational_delays(
+    modules: &[(String, String)],
+    liberty: &Liberty,
+    dir: &Path,
+) -> Result<Vec<f64>, StaError> {
+    let sta = tools::find(Tool::Sta)?;
+    let io = |p: &Path| {
+        let path = p.display().to_string();
+        move |source| StaError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let full_lib = std::fs::canonicalize(&liberty.text_path)
+        .map_err(io(&liberty.text_path))?
+        .display()
+        .to_string();
+    let mut tcl = format!("read_liberty {full_lib}\n");
+    for (k, (module, text)) in modules.iter().enumerate() {
+        let file = format!("m{k:03}_{module}.v");
+        let p = dir.join(&file);
+        hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+        let _ = writeln!(
+            tcl,
+            "read_verilog {file}\nlink_design {module}\n\
+             create_clock -name clk -period {period}",
+            period = UNCONSTRAINED_PS / liberty.time_unit_ps
+        );
+        io_constraints(&mut tcl, "[all_inputs]", liberty);
+        let _ = writeln!(
+            tcl,
+            "puts \"@@module {k}\"\nreport_checks -path_delay max -digits 6"
+        );
+    }
+    let p = dir.join("delays.tcl");
+    hwmodel::outfile::write_atomic(&p, tcl.as_bytes()).map_err(io(&p))?;
+    let out = tools::run(
+        &sta,
+        &["-no_splash", "-exit", "delays.tcl"],
+        dir,
+        "delays.log",
+    )?;
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let log = dir.join("delays.log").display().to_string();
+    let mut sections = text.split("@@module ").skip(1);
+    modules
+        .iter()
+        .map(|(module, _)| {
+            let parse = || StaError::Parse {
+                top: module.clone(),
+                what: "a path from an input to an output".into(),
+                log: log.clone(),
+            };
+            let s = sections.next().ok_or_else(parse)?;
+            read_path(s, liberty.time_unit_ps, liberty)
+                .map(|p| p.arrival_ps)
+                .ok_or_else(parse)
+        })
+        .collect()
+}
+
+/// A register's timing as OpenSTA reads it from the library: clock-to-Q into a
+/// fan-out-of-four load, and setup at the nominal slew (ps). `netlist` maps `module`, a
+/// bank of D flip-flops from input `d` to output `q` clocked by `clk`.
+pub fn register_timing(
+    module: &str,
+    netlist: &str,
+    liberty: &Liberty,
+    dir: &Path,
+) -> Result<(f64, f64), StaError> {
+    let sta = tools::find(Tool::Sta)?;
+    let io = |p: &Path| {
+        let path = p.display().to_string();
+        move |source| StaError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let p = dir.join(format!("{module}.v"));
+    hwmodel::outfile::write_atomic(&p, netlist.as_bytes()).map_err(io(&p))?;
+    let full_lib = std::fs::canonicalize(&liberty.text_path)
+        .map_err(io(&liberty.text_path))?
+        .display()
+        .to_string();
+    let period_ps = 1.0e5;
+    let mut tcl = format!(
+        "read_liberty {full_lib}\nread_verilog {module}.v\nlink_design {module}\n\
+         create_clock -name clk -period {} [get_ports clk]\n",
+        period_ps / liberty.time_unit_ps
+    );
+    let inputs = "[delete_from_list [all_inputs] [get_ports clk]]";
+    io_constraints(&mut tcl, inputs, liberty);
+    let _ = write!(
+        tcl,
+        "puts \"@@group in\"\n\
+         report_checks -path_delay max -from {inputs} -to [all_registers -data_pins] -digits 6\n\
+         puts \"@@group out\"\n\
+         report_checks -path_delay max -from [all_registers -clock_pins] -to [all_outputs] -digits 6\n"
+    );
+    let t = dir.join("register.tcl");
+    hwmodel::outfile::write_atomic(&t, tcl.as_bytes()).map_err(io(&t))?;
+    let out = tools::run(
+        &sta,
+        &["-no_splash", "-exit", "register.tcl"],
+        dir,
+        "register.log",
+    )?;
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let parse = |what: &str| StaError::Parse {
+        top: module.to_string(),
+        what: what.to_string(),
+        log: dir.join("register.log").display().to_string(),
+    };
+    let group = |g: &str| {
+        text.split_once(&format!("@@group {g}"))
+            .map(|(_, r)| r.split("@@").next().unwrap_or(""))
+            .and_then(|s| read_path(s, liberty.time_unit_ps, liberty))
+    };
+    let d = group("in").ok_or_else(|| parse("an input-to-register path"))?;
+    let q = group("out").ok_or_else(|| parse("a register-to-output path"))?;
+    // Slack = period - setup - arrival at D.
+    let setup_ps = (period_ps - d.slack_ps - d.arrival_ps).max(0.0);
+    Ok((q.arrival_ps, setup_ps))
+}
+
+/// OpenSTA's power report of a mapped design (W): its own propagated activity from the
+/// inputs' `activity` (edges per clock) at a `clock_ps` clock on port `clk`, or a virtual
+/// clock when there is none.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct StaPower {
+    pub internal_w: f64,
+    pub switching_w: f64,
+    pub leakage_w: f64,
+    pub total_w: f64,
+}
+
+pub fn report_power(
+    files: &[(String, String)],
+    top: &str,
+    liberty: &Liberty,
+    clock_ps: f64,
+    activity: f64,
+    dir: &Path,
+) -> Result<StaPower, StaError> {
+    let sta = tools::find(Tool::Sta)?;
+    let io = |p: &Path| {
+        let path = p.display().to_string();
+        move |source| StaError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let full_lib = std::fs::canonicalize(&liberty.text_path)
+        .map_err(io(&liberty.text_path))?
+        .display()
+        .to_string();
+    let mut tcl = format!("read_liberty {full_lib}\n");
+    for (name, text) in files {
+        let p = dir.join(format!("{name}.v"));
+        hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+        let _ = writeln!(tcl, "read_verilog {name}.v");
+    }
+    let has_clk = files.iter().any(|(_, t)| t.contains(" clk"));
+    let period = clock_ps / liberty.time_unit_ps;
+    let _ = writeln!(tcl, "link_design {top}");
+    let inputs = if has_clk {
+        let _ = writeln!(
+            tcl,
+            "create_clock -name clk -period {period} [get_ports clk]"
+        );
+        "[delete_from_list [all_inputs] [get_ports clk]]"
+    } else {
+        let _ = writeln!(tcl, "create_clock -name clk -period {period}");
+        "[all_inputs]"
+    };
+    io_constraints(&mut tcl, inputs, liberty);
+    let _ = writeln!(
+        tcl,
+        "set_power_activity -input -activity {activity}\nputs \"@@power\"\nreport_power -digits 6"
+    );
+    let p = dir.join("power.tcl");
+    hwmodel::outfile::write_atomic(&p, tcl.as_bytes()).map_err(io(&p))?;
+    let out = tools::run(
+        &sta,
+        &["-no_splash", "-exit", "power.tcl"],
+        dir,
+        "power.log",
+    )?;
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let total = text
+        .split("@@power")
+        .nth(1)
+        .and_then(|s| s.lines().find(|l| l.trim_start().starts_with("Total")))
+        .map(|l| {
+            l.split_whitespace()
+                .filter_map(|w| w.parse::<f64>().ok())
+                .collect::<Vec<_>>()
+        })
+        .filter(|v| v.len() >= 4)
+        .ok_or_else(|| StaError::Parse {
+            top: top.to_string(),
+            what: "a Total line in report_power".into(),
+            log: dir.join("power.log").display().to_string(),
+        })?;
+    Ok(StaPower {
+        internal_w: total[0],
+        switching_w: total[1],
+        leakage_w: total[2],
+        total_w: total[3],
     })
 }

@@ -17,6 +17,21 @@ use std::path::Path;
 /// The ABC mapping script (fast; `&fraig -x` in Yosys's default stalls on wide blocks).
 pub const ABC_SCRIPT: &str =
     "strash\ndc2\n&get -n\n&dch -f\n&nf\n&put\ntopo\nstime -p\nprint_stats\n";
+/// The same mapping, then buffering of high-fanout nets and gate sizing for speed (and
+/// back down for area where no path needs it), for libraries whose delays depend on load
+/// (NLDM tables). Without it a foundry netlist has X1 gates driving a hundred pins: one
+/// sky130 NOR3 on a default normalizer path took 10.8 ns, and the block 46.6 ns against
+/// 24.7 ns with it, for 2.4% more area. Scalar libraries gain nothing from it.
+pub const ABC_SCRIPT_SIZED: &str = "strash\ndc2\n&get -n\n&dch -f\n&nf\n&put\nbuffer -p\nupsize\ndnsize\ntopo\nstime -p\nprint_stats\n";
+
+/// The mapping script for `liberty`.
+pub fn abc_script(liberty: &Liberty) -> &'static str {
+    if liberty.load_dependent() {
+        ABC_SCRIPT_SIZED
+    } else {
+        ABC_SCRIPT
+    }
+}
 /// Generic-gate mapping for the transistor estimate, also without `&fraig -x`.
 const ABC_GENERIC: &str = "strash\ndc2\nmap\n";
 
@@ -84,7 +99,7 @@ pub fn synthesize(
         source: e.source,
     })?;
     let abc = dir.join("map.abc");
-    hwmodel::outfile::write_atomic(&abc, ABC_SCRIPT.as_bytes()).map_err(io(&abc))?;
+    hwmodel::outfile::write_atomic(&abc, abc_script(liberty).as_bytes()).map_err(io(&abc))?;
     let gen = dir.join("generic.abc");
     hwmodel::outfile::write_atomic(&gen, ABC_GENERIC.as_bytes()).map_err(io(&gen))?;
     let lib = std::fs::canonicalize(&liberty.map_path)

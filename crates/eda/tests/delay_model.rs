@@ -1,83 +1,83 @@
-//! The delay model against Yosys and ABC on `lib/bumpmux_ge.lib`: a sample of the ops of
-//! `docs/delay-model.md`, each synthesized alone, and two chains of ops, must stay within
-//! the bands that page records. A constant that drifts from what ABC measures fails here.
+//! The delay model against OpenSTA on `lib/bumpmux_ge.lib`, through the calibration that
+//! ships with the binary: a sample of the op cases of `docs/delay-model.md` and every
+//! chain, each synthesized alone, must stay within the bands that page records. A
+//! constant that drifts from what the library's timing gives fails here, and so does a
+//! shipped calibration that no longer belongs to the built-in library.
 //!
-//! Under CI=true a missing Yosys fails this test; elsewhere it is skipped.
+//! Under CI=true a missing Yosys or OpenSTA fails this test; elsewhere it is skipped.
 
 use eda::tools::{self, Tool};
-use rtlgen::delay;
+use rtlgen::delay::{self, Calibration};
 
-fn yosys_here() -> bool {
-    if let Err(e) = tools::find(Tool::Yosys) {
-        if std::env::var("CI").is_ok_and(|v| v == "true") {
-            panic!("CI=true and yosys is missing: {e}");
+fn tools_here() -> bool {
+    for t in [Tool::Yosys, Tool::Sta] {
+        if let Err(e) = tools::find(t) {
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("CI=true and a tool is missing: {e}");
+            }
+            eprintln!("SKIPPED (not under CI): {e}");
+            return false;
         }
-        eprintln!("SKIPPED (not under CI): {e}");
-        return false;
     }
     true
 }
 
 #[test]
+fn the_shipped_calibration_is_the_built_in_librarys() {
+    let lib = eda::liberty::built_in().unwrap();
+    let cal = Calibration::built_in();
+    assert_eq!(
+        cal.library_hash,
+        lib.mapping_hash(),
+        "lib/bumpmux_ge.lib changed: refit with `bumpmux calibrate --save \
+         crates/rtlgen/calibration/bumpmux_ge.json`"
+    );
+    assert!(cal.clk_to_q_ps > 0.0 && cal.setup_ps >= 0.0);
+    assert!((0.0..0.5).contains(&cal.guard));
+}
+
+#[test]
 fn delay_model_stays_calibrated() {
-    if !yosys_here() {
+    if !tools_here() {
         return;
     }
-    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let cfg = hwmodel::config::load(&root.join("configs/minimal.toml")).unwrap();
     // Every third op case: adders, comparators, muxes, counters, multipliers of every
     // shape, requantizations of every mode, shifters and ROMs all appear.
-    let cases: Vec<delay::Case> = delay::calibration_cases()
+    let mut cases: Vec<delay::Case> = delay::calibration_cases()
         .into_iter()
         .enumerate()
         .filter(|(k, _)| k % 3 == 0)
         .map(|(_, c)| c)
         .collect();
     assert!(cases.len() >= 20);
+    let n_ops = cases.len();
+    cases.extend(delay::chain_cases());
     let work = tempfile::tempdir().unwrap();
     let lib = eda::liberty::built_in().unwrap();
-    let ops = eda::calibrate::measure(&cases, &cfg, &lib, &work.path().join("ops")).unwrap();
+    let cal = Calibration::built_in();
+    let timed = eda::calibrate::measure(&cases, &cal, &lib, work.path(), &|_, _| {}).unwrap();
     let mut bad = Vec::new();
-    for m in &ops {
+    for (k, m) in timed.iter().enumerate() {
         eprintln!(
-            "{}: model {:.0} ps, ABC {:.0} ps ({:.2})",
+            "{}: model {:.0} ps, OpenSTA {:.0} ps ({:.2})",
             m.name,
             m.model_ps,
-            m.abc_ps,
+            m.timed_ps,
             m.ratio()
         );
         // docs/delay-model.md: each op alone within 25% (the requantizations' rounding
-        // modes are the widest spread).
-        if !(0.75..=1.25).contains(&m.ratio()) {
+        // modes are the widest spread), each chain within 20%.
+        let band = if k < n_ops { 0.75..=1.25 } else { 0.8..=1.2 };
+        if !band.contains(&m.ratio()) {
             bad.push(format!(
-                "{}: model {:.0} ps, ABC {:.0} ps",
-                m.name, m.model_ps, m.abc_ps
-            ));
-        }
-    }
-    let chains: Vec<delay::Case> = delay::chain_cases()
-        .into_iter()
-        .filter(|c| c.name.starts_with("u16.14") || c.name.starts_with("cross"))
-        .collect();
-    assert_eq!(chains.len(), 2);
-    for m in eda::calibrate::measure(&chains, &cfg, &lib, &work.path().join("chains")).unwrap() {
-        eprintln!(
-            "{}: model {:.0} ps, ABC {:.0} ps ({:.2})",
-            m.name,
-            m.model_ps,
-            m.abc_ps,
-            m.ratio()
-        );
-        if !(0.85..=1.15).contains(&m.ratio()) {
-            bad.push(format!(
-                "{}: model {:.0} ps, ABC {:.0} ps",
-                m.name, m.model_ps, m.abc_ps
+                "{}: model {:.0} ps, OpenSTA {:.0} ps",
+                m.name, m.model_ps, m.timed_ps
             ));
         }
     }
     assert!(
         bad.is_empty(),
-        "the delay model drifted from ABC:\n  {}",
+        "the delay model drifted from OpenSTA:\n  {}",
         bad.join("\n  ")
     );
 }

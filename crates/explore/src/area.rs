@@ -56,9 +56,38 @@ pub struct AreaRun {
     pub yosys: String,
     /// The cell library it was mapped to.
     pub liberty: eda::liberty::Liberty,
+    /// The delay model's fit registers were first placed by.
+    pub calibration: rtlgen::delay::Calibration,
+    /// Timing closure, per unit in `built` order.
+    pub closure: Vec<Closure>,
     pub seconds: f64,
 }
 
+/// How a unit's clock target was closed: each placement's guard band and OpenSTA's stage
+/// delay for it, the last one the placement kept.
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+pub struct Closure {
+    pub unit: Option<Unit>,
+    /// (guard band, OpenSTA stage delay ps, WNS ps) per placement tried.
+    pub tries: Vec<(f64, f64, f64)>,
+}
+
+impl Closure {
+    /// Placements after the first.
+    pub fn iterations(&self) -> usize {
+        self.tries.len().saturating_sub(1)
+    }
+}
+
+/// Placements timing closure tries before it gives up on a target.
+pub const MAX_PLACEMENTS: usize = 5;
+
+/// Synthesize and sign off every unit, closing each clock target: while OpenSTA finds a
+/// unit's target missed (WNS < 0), its registers are placed again for a budget shrunk by
+/// the measured overshoot (a wider guard band) and it is synthesized again, until the
+/// target is met, a placement fails (an op that one stage cannot hold), or
+/// [`MAX_PLACEMENTS`] placements are spent. The last placement is kept either way, and a
+/// miss is reported by the caller.
 pub fn synthesize(
     setup: &crate::Setup,
     cfg: &Resolved,
@@ -66,13 +95,63 @@ pub fn synthesize(
     work: &Path,
 ) -> Result<AreaRun> {
     let t = std::time::Instant::now();
-    let built = units
+    let cal = setup.calibration_for(cfg)?;
+    let lib = setup.liberty.clone();
+    let mut built = units
         .iter()
-        .map(|&u| eda::flow::build(cfg, u))
+        .map(|&u| eda::flow::build_with(cfg, u, &cal))
         .collect::<Result<Vec<_>, _>>()?;
     let refs: Vec<&UnitRtl> = built.iter().collect();
-    let lib = setup.liberty.clone();
-    let areas = area::units_area(&refs, &lib, work)?;
+    let mut areas = area::units_area(&refs, &lib, work)?;
+    let mut closure: Vec<Closure> = units
+        .iter()
+        .map(|&u| Closure {
+            unit: Some(u),
+            tries: Vec::new(),
+        })
+        .collect();
+    let mut guard = vec![cal.guard; units.len()];
+    for k in 0..units.len() {
+        let so = &areas[k].sign_off;
+        closure[k].tries.push((guard[k], so.stage_ps, so.wns_ps));
+    }
+    if let Some(clock) = cfg.pipeline_clock_ps.map(f64::from) {
+        for round in 1..MAX_PLACEMENTS {
+            let missed: Vec<usize> = (0..units.len())
+                .filter(|&k| !areas[k].sign_off.met())
+                .collect();
+            if missed.is_empty() {
+                break;
+            }
+            let mut retry = Vec::new();
+            for &k in &missed {
+                // Shrink the budget by the overshoot, and a little more, so that the next
+                // placement aims under the clock by what this one missed it by.
+                let over = areas[k].sign_off.stage_ps / clock;
+                let g = 1.0 - (1.0 - guard[k]) / (over * 1.01);
+                match eda::flow::build_with(cfg, units[k], &cal.with_guard(g)) {
+                    Ok(u) => {
+                        guard[k] = g;
+                        built[k] = u;
+                        retry.push(k);
+                    }
+                    // An op no stage of that budget holds: keep the last placement.
+                    Err(_) => continue,
+                }
+            }
+            if retry.is_empty() {
+                break;
+            }
+            let refs: Vec<&UnitRtl> = retry.iter().map(|&k| &built[k]).collect();
+            let again = area::units_area(&refs, &lib, &work.join(format!("closure{round}")))?;
+            for (&k, a) in retry.iter().zip(again) {
+                closure[k]
+                    .tries
+                    .push((guard[k], a.sign_off.stage_ps, a.sign_off.wns_ps));
+                areas[k] = a;
+            }
+        }
+    }
     let yosys = eda::tools::find(eda::tools::Tool::Yosys)?.version;
     Ok(AreaRun {
         cfg: cfg.clone(),
@@ -81,6 +160,8 @@ pub fn synthesize(
         areas,
         yosys,
         liberty: lib,
+        calibration: cal,
+        closure,
         seconds: t.elapsed().as_secs_f64(),
     })
 }
@@ -126,14 +207,14 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
     for a in areas {
         let _ = writeln!(
             o,
-            "## {}\n\n| block | module | cells | GE | model GE | transistors | depth | delay ps | model ps |\n|---|---|---:|---:|---:|---:|---:|---:|---:|",
+            "## {}\n\n| block | module | cells | GE | model GE | transistors | depth | delay ps | OpenSTA ps | model ps |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
             a.unit
         );
         for b in &a.blocks {
             let c = &b.cost;
             let _ = writeln!(
                 o,
-                "| {} | {} | {} | {:.1} | {:.0} | {} | {} | {:.0} | {:.0} |",
+                "| {} | {} | {} | {:.1} | {:.0} | {} | {} | {:.0} | {} | {:.0} |",
                 b.instance,
                 c.module,
                 c.cells,
@@ -142,26 +223,30 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
                 c.transistors,
                 c.depth,
                 c.delay_ps,
+                b.sta_delay_ps
+                    .map(|d| format!("{d:.0}"))
+                    .unwrap_or_else(|| "–".into()),
                 b.model_delay_ps
             );
         }
         if a.register_bits > 0 {
             let _ = writeln!(
                 o,
-                "| top-level registers ({} bits, at the DFF's area) | | {} | {:.1} | {:.0} | | | | |",
+                "| top-level registers ({} bits, at the DFF's area) | | {} | {:.1} | {:.0} | | | | | |",
                 a.register_bits, a.register_bits, a.register_ge, a.register_ge
             );
         }
         let _ = writeln!(
             o,
-            "| **total** | | **{}** | **{:.1}** | {:.0} | **{}** | {} (critical path) | {:.0} | {:.0} |\n",
+            "| **total** | | **{}** | **{:.1}** | {:.0} | **{}** | {} (critical path) | {:.0} | | {:.0} |\n",
             a.cells,
             a.area_ge,
             a.analytic_ge,
             a.transistors,
             a.depth,
             a.delay_ps,
-            a.model_unpipelined_ps.max(a.model_stage_ps - rtlgen::delay::CLK_TO_Q_PS)
+            a.model_unpipelined_ps
+                .max(a.model_stage_ps - run.calibration.clk_to_q_ps)
         );
         if !run.liberty.built_in {
             let _ = writeln!(
@@ -172,7 +257,24 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
                 run.liberty.nand2_area
             );
         }
-        o += &timing_markdown(a);
+        o += &timing_markdown(a, &run.calibration);
+        if let Some(c) = run.closure.iter().find(|c| c.unit == Some(a.unit)) {
+            if c.iterations() > 0 {
+                let tries: Vec<String> = c
+                    .tries
+                    .iter()
+                    .map(|(g, st, w)| {
+                        format!("guard {:.1}%: stage {st:.0} ps, WNS {w:.0} ps", g * 100.0)
+                    })
+                    .collect();
+                let _ = writeln!(
+                    o,
+                    "Timing closure placed the registers {} times: {}.\n",
+                    c.tries.len(),
+                    tries.join("; ")
+                );
+            }
+        }
     }
     if let Some(h) = &run.head {
         let _ = writeln!(o, "## Headline\n\n| difference | texture filter shared (paper) | texture filter in full |\n|---|---:|---:|");
@@ -204,7 +306,7 @@ fn markdown(run: &AreaRun, timed: bool) -> String {
 
 /// A unit's timing: OpenSTA's worst path of each kind and its verdict at the clock
 /// target, the stitched estimate beside it, and the delay model's prediction.
-fn timing_markdown(a: &UnitArea) -> String {
+fn timing_markdown(a: &UnitArea, cal: &rtlgen::delay::Calibration) -> String {
     let t = &a.timing;
     let so = &a.sign_off;
     let mut o = format!(
@@ -262,7 +364,7 @@ fn timing_markdown(a: &UnitArea) -> String {
         a.block_register_bits,
         so.stage_ps,
         t.stage_ps,
-        rtlgen::delay::CLK_TO_Q_PS,
+        cal.clk_to_q_ps,
         a.model_stage_ps,
         a.fragments_per_second() / 1e6
     );
@@ -375,6 +477,147 @@ fn json(run: &AreaRun) -> Result<String> {
     Ok(serde_json::to_string_pretty(&AreaReport::of(run))? + "\n")
 }
 
+/// Energy per fragment of every unit of a run: `count` fragments (a scene's, else random
+/// vectors) through its gate-level netlist at its clock target, or at OpenSTA's stage
+/// delay when it has none.
+pub fn power(
+    run: &AreaRun,
+    count: u64,
+    scene: Option<&Path>,
+    setup: &crate::Setup,
+    work: &Path,
+) -> Result<Vec<(Unit, eda::power::Power)>> {
+    let stimulus = |unit: Unit, count: u64| -> Result<Vec<Vec<i128>>> {
+        match scene {
+            Some(sc) => {
+                let mut frags = crate::scene_vectors(sc, &run.cfg, unit, setup.limits)?;
+                anyhow::ensure!(
+                    !frags.is_empty(),
+                    "{}: the scene has no fragments",
+                    sc.display()
+                );
+                // Cycle the scene's fragments when it has fewer than asked for.
+                let n = frags.len();
+                while (frags.len() as u64) < count {
+                    frags.push(frags[frags.len() % n].clone());
+                }
+                frags.truncate(count as usize);
+                Ok(frags)
+            }
+            None => Ok(Vec::new()),
+        }
+    };
+    power_of(run, count, &stimulus, work)
+}
+
+/// [`power`] with the fragments of each unit given by `stimulus` (none: `count` random
+/// vectors).
+pub fn power_of(
+    run: &AreaRun,
+    count: u64,
+    stimulus: &dyn Fn(Unit, u64) -> Result<Vec<Vec<i128>>>,
+    work: &Path,
+) -> Result<Vec<(Unit, eda::power::Power)>> {
+    let used = gates::cells_used(
+        run.areas
+            .iter()
+            .flat_map(|a| a.blocks.iter().map(|b| b.cost.netlist.as_str())),
+        &run.liberty,
+    );
+    let cells = gates::cell_models(&run.liberty, &used)?;
+    let mut out = Vec::new();
+    for (u, a) in run.built.iter().zip(&run.areas) {
+        let dir = work.join(format!("power_{}", a.unit));
+        let vec_dir = dir.join("vectors");
+        let count = count.max(64 + a.latency as u64);
+        let frags = stimulus(a.unit, count)?;
+        let vectors = match frags.is_empty() {
+            false => {
+                let (layout, _) = hwmodel::vectors::write_vectors(
+                    &run.cfg,
+                    a.unit,
+                    hwmodel::vectors::Stream::Given(&frags),
+                    &vec_dir,
+                    &|_| {},
+                )?;
+                layout.vectors
+            }
+            true => {
+                let (layout, _) = hwmodel::vectors::write_vectors(
+                    &run.cfg,
+                    a.unit,
+                    hwmodel::vectors::Stream::Random { count, seed: 7 },
+                    &vec_dir,
+                    &|_| {},
+                )?;
+                layout.vectors
+            }
+        };
+        let rtl = gates::gate_level_rtl(&u.rtl, a, &cells)?;
+        let clock = a.clock_ps.map(f64::from).unwrap_or(a.sign_off.stage_ps);
+        let p = eda::power::measure(
+            &rtl,
+            &u.testbench,
+            &gates::block_netlists(a)?,
+            &run.liberty,
+            &vec_dir,
+            vectors,
+            clock,
+            &dir,
+        )?;
+        out.push((a.unit, p));
+    }
+    Ok(out)
+}
+
+/// The power table: per unit, energy per fragment by kind, power at the clock, and what
+/// the normal mux and the classic perturbation take.
+pub fn power_markdown(run: &AreaRun, rows: &[(Unit, eda::power::Power)], source: &str) -> String {
+    let mut o = format!(
+        "## Energy per fragment\n\n{source} through each unit's gate-level netlist in Icarus, one a\n\
+         clock; every net's edges counted from the VCD (zero-delay: no glitches). Switching is\n\
+         ½·C·V² per edge over the pins each net drives, internal the cells' `internal_power`\n\
+         tables at nominal slew and the net's load, leakage the cells' over one clock ({} V).\n\n\
+         | unit | clock ps | fragments | internal fJ | switching fJ | leakage fJ | **energy pJ / fragment** | of it, clock | power µW | normal mux | classic perturb |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        run.liberty.voltage
+    );
+    for (u, p) in rows {
+        let kind_share = |kind: &str| {
+            let a = run.areas.iter().find(|a| a.unit == *u);
+            let e: f64 = a
+                .map(|a| {
+                    a.blocks
+                        .iter()
+                        .filter(|b| b.kind == kind)
+                        .map(|b| p.by_block.get(&b.instance).copied().unwrap_or(0.0))
+                        .sum()
+                })
+                .unwrap_or(0.0);
+            if e > 0.0 {
+                format!("{:.2}%", 100.0 * e / p.energy_fj())
+            } else {
+                "–".into()
+            }
+        };
+        let _ = writeln!(
+            o,
+            "| {u} | {:.0} | {} | {:.0} | {:.0} | {:.1} | **{:.2}** | {:.0}% | {:.0} | {} | {} |",
+            p.clock_ps,
+            p.cycles,
+            p.internal_fj,
+            p.switching_fj,
+            p.leakage_fj,
+            p.energy_fj() / 1000.0,
+            100.0 * p.clock_fj / p.energy_fj().max(1e-12),
+            p.microwatts(p.energy_fj()),
+            kind_share("normal_mux"),
+            kind_share("classic_perturb"),
+        );
+    }
+    o
+}
+
 /// Vectors through every unit's gate-level netlist, in each simulator (seed 1).
 pub fn gate_level(run: &AreaRun, sims: &[(Simulator, u64)], work: &Path) -> Result<Vec<GateCheck>> {
     Ok(gates::verify_gate_level(
@@ -420,6 +663,10 @@ pub struct AreaOpts<'a> {
     pub config_path: &'a Path,
     /// Cross-check the stitched timing against flattened synthesis.
     pub flat_check: bool,
+    /// Energy per fragment from this many fragments through the gate-level netlists: a
+    /// scene's (`power_scene`), else random vectors.
+    pub power: Option<u64>,
+    pub power_scene: Option<&'a Path>,
     pub setup: &'a crate::Setup,
     /// Draws the report's charts.
     pub charts: &'a dyn crate::Charts,
@@ -525,6 +772,10 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
     } else {
         None
     };
+    let power_rows = match o.power {
+        Some(n) => Some(power(&run, n, o.power_scene, o.setup, o.work)?),
+        None => None,
+    };
     let mut bad = checks.iter().flatten().find(|c| c.failed > 0).map(|c| {
         format!(
             "gate-level {} in {}: {} of {} vectors mismatched; first: {}\n  reproduce: {}",
@@ -550,6 +801,14 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
             if let (Some(f), "md") = (&flat, o.format) {
                 text += "\n";
                 text += &flat_markdown(f);
+            }
+            if let (Some(p), "md") = (&power_rows, o.format) {
+                let source = match o.power_scene {
+                    Some(s) => format!("Fragments of `{}`", s.display()),
+                    None => "Random vectors".into(),
+                };
+                text += "\n";
+                text += &power_markdown(&run, p, &source);
             }
             (o.print)(&text);
         }
@@ -737,7 +996,7 @@ pub fn equiv(
     limit: u64,
     work: &Path,
 ) -> Result<String> {
-    let u = eda::flow::build(cfg, unit)?;
+    let u = eda::flow::build_with(cfg, unit, &setup.calibration_for(cfg)?)?;
     let instances = u.rtl.instances();
     let Some((module, _)) = instances.iter().find(|(_, inst)| {
         inst.trim_end_matches(|c: char| c.is_ascii_digit())

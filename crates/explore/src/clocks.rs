@@ -1,10 +1,10 @@
 //! Speed: `bumpmux clocks` (phong, proposed and classic pipelined to one clock target
-//! after another, synthesized, and compared at equal clock) and the hidden
-//! `bumpmux delay-calibration` (the delay model against ABC, written to
-//! docs/delay-model.md).
+//! after another, synthesized, and compared at equal clock) and `bumpmux calibrate`
+//! (the delay model fitted to a library and held to OpenSTA, the page
+//! docs/delay-model.md is made of).
 
 pub use crate::edit::with_clock;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use eda::area::{self, UnitArea};
 use hwmodel::{Resolved, Unit};
 use rtlgen::delay;
@@ -12,19 +12,21 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// The fastest clock the delay model allows for a unit: its slowest single op, which
-/// registers do not split, plus clock-to-Q.
-pub fn fastest_clock(cfg: &Resolved, unit: Unit) -> Result<f64> {
+/// registers do not split, plus clock-to-Q and setup, within the guard band.
+pub fn fastest_clock(cfg: &Resolved, unit: Unit, cal: &delay::Calibration) -> Result<f64> {
     let net = ir::Netlist::build(cfg, unit)?;
     let slowest = (0..net.nodes.len())
-        .map(|id| delay::op_delay_ps(&net, id))
+        .map(|id| delay::op_delay_ps(&net, id, cal))
         .fold(0.0, f64::max);
-    Ok((slowest + delay::CLK_TO_Q_PS) / (1.0 - rtlgen::pipeline::GUARD_BAND))
+    Ok(cal.clock_for(slowest))
 }
 
 /// One clock target's synthesis of every unit.
 pub struct ClockPoint {
     pub clock_ps: Option<u32>,
     pub areas: Vec<UnitArea>,
+    /// How each unit's target was closed (placements tried).
+    pub closure: Vec<crate::area::Closure>,
 }
 
 impl ClockPoint {
@@ -51,22 +53,24 @@ impl ClockPoint {
 /// The default series: unpipelined, then clock targets spaced evenly on a log scale from
 /// a third of the slowest unit's unpipelined delay down to the fastest the library
 /// allows, rounded to 50 ps.
-pub fn default_series(cfg: &Resolved) -> Result<Vec<Option<u32>>> {
+pub fn default_series(cfg: &Resolved, cal: &delay::Calibration) -> Result<Vec<Option<u32>>> {
     let mut fastest: f64 = 0.0;
     let mut slowest: f64 = 0.0;
     for &u in &cfg.units {
-        fastest = fastest.max(fastest_clock(cfg, u)?);
+        fastest = fastest.max(fastest_clock(cfg, u, cal)?);
         let net = ir::Netlist::build(cfg, u)?;
-        slowest = slowest.max(rtlgen::pipeline::Schedule::combinational(&net).stage_delay_ps);
+        slowest = slowest.max(rtlgen::pipeline::Schedule::combinational(&net, cal).stage_delay_ps);
     }
     let top = (slowest / 3.0).max(fastest * 1.2);
+    // Round to 50 ps on a fast library, to whole ns on a slow one.
+    let step = if fastest > 5000.0 { 1000.0 } else { 50.0 };
     let n = 4;
     let mut v = vec![None];
     for i in 0..n {
         let f = i as f64 / (n - 1) as f64;
         let c = top * (fastest / top).powf(f);
         // Round up, so the fastest point stays feasible.
-        let c = ((c / 50.0).ceil() * 50.0) as u32;
+        let c = ((c / step).ceil() * step) as u32;
         if !v.contains(&Some(c)) {
             v.push(Some(c));
         }
@@ -83,20 +87,23 @@ pub fn run(
     clocks: &[Option<u32>],
     work: &Path,
 ) -> Result<Vec<ClockPoint>> {
-    let lib = &setup.liberty;
     let mut out = Vec::new();
     let pb = crate::progress(clocks.len() as u64, "clock targets");
     for &c in clocks {
         let text = with_clock(base_text, c)?;
         let cfg = setup.parse(&text, name, name)?;
-        let built = units
-            .iter()
-            .map(|&u| eda::flow::build(&cfg, u))
-            .collect::<Result<Vec<_>, _>>()?;
-        let refs: Vec<&eda::flow::UnitRtl> = built.iter().collect();
         let tag = c.map(|c| c.to_string()).unwrap_or_else(|| "none".into());
-        let areas = area::units_area(&refs, lib, &work.join(format!("clock_{tag}")))?;
-        out.push(ClockPoint { clock_ps: c, areas });
+        let run = crate::area::synthesize(setup, &cfg, units, &work.join(format!("clock_{tag}")))?;
+        eprintln!(
+            "{}: synthesized and timed in {:.0} s",
+            clock_label(c),
+            run.seconds
+        );
+        out.push(ClockPoint {
+            clock_ps: c,
+            areas: run.areas,
+            closure: run.closure,
+        });
         pb.inc(1);
     }
     pb.finish_and_clear();
@@ -110,7 +117,15 @@ fn clock_label(c: Option<u32>) -> String {
 
 /// The equal-clock report: per clock target and unit, stages, register bits, GE with the
 /// registers, achieved stage delay and throughput; the headline ratio at each clock.
-pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> String {
+pub fn markdown(
+    cfg_name: &str,
+    hash: &str,
+    yosys: &str,
+    setup: &crate::Setup,
+    pts: &[ClockPoint],
+) -> Result<String> {
+    let cal = setup.calibration()?;
+    let lib = &setup.liberty;
     let mut o = String::new();
     let _ = writeln!(
         o,
@@ -118,20 +133,25 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
          Generated by `bumpmux clocks --config configs/{cfg_name}.toml --out reports/clocks.md`\n\
          (`scripts/gen-reports.sh clocks`). For each clock target, `[pipeline] clock_ps` is set and\n\
          rtlgen places registers at node granularity, inside the blocks too, by the delay model\n\
-         (`docs/delay-model.md`). Each unit is then synthesized per block with {yosys} to\n\
-         `lib/bumpmux_ge.lib`, flip-flops mapped to the library's DFF, and timed by OpenSTA.\n\
-         **Achieved** is that timing: the worst register-bounded path with the DFF's {:.0} ps\n\
-         clock-to-Q and its setup; **met** is WNS ≥ 0. Throughput is one fragment a\n\
-         clock at the achieved clock. Registers are placed for {guard:.0}% less than the target\n\
-         (the delay model's guard band), and the fastest target is the slowest single op plus\n\
-         clock-to-Q within that band: registers are not placed inside an op.\n",
-        delay::CLK_TO_Q_PS,
-        guard = rtlgen::pipeline::GUARD_BAND * 100.0
+         fitted to the library (`docs/delay-model.md`). Each unit is then synthesized per block\n\
+         with {yosys} to {libname}, flip-flops mapped to the library's DFF, and timed by OpenSTA.\n\
+         **Achieved** is that timing: the worst register-bounded path with the DFF's {cq:.0} ps\n\
+         clock-to-Q and {setup:.0} ps setup; **met** is WNS ≥ 0. Throughput is one fragment a\n\
+         clock at the achieved clock. Registers are first placed for {guard:.0}% less than the\n\
+         target (the calibration's guard band); where OpenSTA finds a target missed, timing\n\
+         closure places them again for a budget shrunk by the overshoot (**placements**). The\n\
+         fastest target is the slowest single op plus clock-to-Q and setup within the band:\n\
+         registers are not placed inside an op.\n",
+        libname = lib.label(),
+        cq = cal.clk_to_q_ps,
+        setup = cal.setup_ps,
+        guard = cal.guard * 100.0
     );
     let _ = writeln!(
         o,
-        "| clock target | unit | stages | register bits | register GE | GE with registers | achieved ps | met | M fragments/s |\n\
-         |---|---|---:|---:|---:|---:|---:|---|---:|"
+        "| clock target | unit | stages | register bits | register GE | GE with registers | {unit} | achieved ps | WNS ps | met | placements | M fragments/s |\n\
+         |---|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|",
+        unit = if lib.built_in { "library area" } else { "µm²" }
     );
     for p in pts {
         for a in &p.areas {
@@ -140,16 +160,24 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
                 Some(_) if a.sign_off.met() => "yes".into(),
                 Some(_) => format!("**no** (WNS {:.0} ps)", a.sign_off.wns_ps),
             };
+            let placements = p
+                .closure
+                .iter()
+                .find(|c| c.unit == Some(a.unit))
+                .map(|c| c.tries.len())
+                .unwrap_or(1);
             let _ = writeln!(
                 o,
-                "| {} | {} | {} | {} | {:.0} | {:.0} | {:.0} | {met} | {:.1} |",
+                "| {} | {} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {met} | {placements} | {:.1} |",
                 clock_label(p.clock_ps),
                 a.unit,
                 a.latency,
                 a.register_bits + a.block_register_bits,
                 ClockPoint::register_ge(a),
                 a.area_ge,
+                a.area_ge * lib.nand2_area,
                 a.sign_off.stage_ps,
+                a.sign_off.wns_ps,
                 a.fragments_per_second() / 1e6
             );
         }
@@ -227,53 +255,63 @@ pub fn markdown(cfg_name: &str, hash: &str, yosys: &str, pts: &[ClockPoint]) -> 
             worst_cs / worst_ps.abs().max(1.0)
         );
     }
-    o
+    Ok(o)
 }
 
-/// The delay-model calibration page: each op alone, the chains blocks are made of, and
-/// every block of the given configs, the model's delay against ABC's `stime`.
+/// The delay-model calibration page for one library: the fit, each op alone and the
+/// chains blocks are made of, and every distinct block of the given configs, the
+/// calibrated model's delay against OpenSTA's.
 pub fn calibration_markdown(
-    ops: &[delay::Measured],
-    chains: &[delay::Measured],
+    fit: &eda::calibrate::Fit,
     blocks: &[(String, String, delay::Measured)],
     units: &[(String, delay::Measured)],
-    yosys: &str,
+    lib: &eda::liberty::Liberty,
 ) -> String {
+    let cal = &fit.calibration;
     let worst = |v: &mut dyn Iterator<Item = f64>| v.map(|r| (r - 1.0).abs()).fold(0.0, f64::max);
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "# The delay model and its calibration\n\n\
-         rtlgen places pipeline registers by a per-op delay model (`crates/rtlgen/src/delay.rs`),\n\
-         in the cell library's delay unit (ps). It works per bit: each node's result is a\n\
-         vector of bit arrival times, so a ripple-carry adder fed by a multiplier starts on the\n\
-         product's early low bits, as ABC's netlist does. Its constants come from synthesizing\n\
-         each op alone with the area flow's script ({yosys}, `lib/bumpmux_ge.lib`, ABC `&nf`\n\
-         mapping, `stime`):\n\n\
-         - carry chains (`$add`, `$sub`, the rounding increment): {carry} ps a bit, a ripple;\n\
-         - multipliers: `A(s) + B(s)·l` for operand widths s ≤ l, from a table of s; a squarer\n  \
-           folds its symmetric partial products; a product whose low bits a requantization\n  \
-           drops hides {overlap:.0}% of its delay in the rounding;\n\
-         - shifters {shift} ps per shift-amount bit, leading-zero counters 12 ps a bit, ROMs 28 ps\n  \
-           per address bit, muxes 38 ps, comparators logarithmic in width;\n\
-         - saturation: a flag over the dropped top bits, then a mux on every bit.\n\n\
-         A stage's budget is the clock target less a {guard:.0}% guard band (the model's worst\n\
-         stage-level shortfall against the netlists over the clock series of\n\
-         `reports/clocks.md`), clock-to-Q ({cq:.0} ps) included. `bumpmux area`\n\
-         exits non-zero when Yosys's netlists miss a target by more than the model's stated\n\
-         tolerance of {tol:.0}%. Regenerate this page with `scripts/gen-reports.sh delay`;\n\
-         `crates/rtlgen/tests/delay_model.rs` holds the model to a sample of the op table.\n",
-        carry = 24,
-        overlap = 17,
-        shift = 38,
-        cq = delay::CLK_TO_Q_PS,
-        guard = rtlgen::pipeline::GUARD_BAND * 100.0,
-        tol = delay::TOLERANCE * 100.0
+        "# The delay model calibrated to {name}\n\n\
+         Generated by `bumpmux calibrate` ({yosys}, {sta}); library hash {hash}.\n\n\
+         rtlgen places pipeline registers by a per-op delay model (`crates/rtlgen/src/delay.rs`).\n\
+         It works per bit: each node's result is a vector of bit arrival times, so a\n\
+         ripple-carry adder fed by a multiplier starts on the product's early low bits, as the\n\
+         mapped netlist does. Its constants were measured on the built-in library; a library's\n\
+         calibration scales each class of op to it, each scale the geometric mean of OpenSTA's\n\
+         delay over the model's on that class's cases (every case one op alone, synthesized with\n\
+         the area flow's script and timed by OpenSTA at the library's nominal slew into a\n\
+         fan-out-of-four load).\n\n\
+         | op class | scale |\n|---|---:|",
+        name = lib.label(),
+        yosys = fit.yosys,
+        sta = fit.sta,
+        hash = cal.library_hash,
     );
+    for c in delay::CLASSES {
+        let _ = writeln!(o, "| {c} | {:.3} |", cal.scale.get(c));
+    }
+    let _ = writeln!(
+        o,
+        "\nA flip-flop bank gives clock-to-Q {:.1} ps and setup {:.1} ps. The guard band, {:.1}%,\n\
+         is the fitted model's mean underestimate on the chains plus 3% (5% to 20%); a stage's\n\
+         budget is the clock less the band and the setup. Timing closure widens it for a unit\n\
+         whose target OpenSTA still finds missed.\n",
+        cal.clk_to_q_ps,
+        cal.setup_ps,
+        cal.guard * 100.0
+    );
+    let scaled = |m: &delay::Measured| {
+        let k = m.class.as_deref().map(|c| cal.scale.get(c)).unwrap_or(1.0);
+        delay::Measured {
+            model_ps: m.model_ps * k,
+            ..m.clone()
+        }
+    };
     let table = |o: &mut String, title: &str, rows: &[delay::Measured]| {
         let _ = writeln!(
             o,
-            "\n## {title}\n\nWorst |model / ABC − 1|: {:.1}%.\n\n| case | model ps | ABC ps | model / ABC |\n|---|---:|---:|---:|",
+            "\n## {title}\n\nWorst |model / OpenSTA − 1|: {:.1}%.\n\n| case | model ps | OpenSTA ps | model / OpenSTA |\n|---|---:|---:|---:|",
             100.0 * worst(&mut rows.iter().map(|m| m.ratio()))
         );
         for m in rows {
@@ -282,98 +320,111 @@ pub fn calibration_markdown(
                 "| {} | {:.0} | {:.0} | {:.2} |",
                 m.name,
                 m.model_ps,
-                m.abc_ps,
+                m.timed_ps,
                 m.ratio()
             );
         }
     };
-    table(&mut o, "Each op alone", ops);
-    table(&mut o, "Chains of ops", chains);
-    let _ = writeln!(
-        o,
-        "\n## Every block of the shipped configs\n\nEach distinct block module once (identical bodies share a module). Worst |model / ABC − 1|: {:.1}%.\n\n| config | module | model ps | ABC ps | model / ABC |\n|---|---|---:|---:|---:|",
-        100.0 * worst(&mut blocks.iter().map(|b| b.2.ratio()))
-    );
-    for (c, m, b) in blocks {
+    let ops: Vec<delay::Measured> = fit.cases.iter().map(scaled).collect();
+    table(&mut o, "Each op alone, calibrated", &ops);
+    table(&mut o, "Chains of ops, calibrated", &fit.chains);
+    if !blocks.is_empty() {
         let _ = writeln!(
             o,
-            "| {c} | {m} | {:.0} | {:.0} | {:.2} |",
-            b.model_ps,
-            b.abc_ps,
-            b.ratio()
+            "\n## Every block of the configs\n\nEach distinct block module once (identical bodies share a module), unpipelined, timed\nalone by OpenSTA. Worst |model / OpenSTA − 1|: {:.1}%.\n\n| config | module | model ps | OpenSTA ps | model / OpenSTA |\n|---|---|---:|---:|---:|",
+            100.0 * worst(&mut blocks.iter().map(|b| b.2.ratio()))
         );
+        for (c, m, b) in blocks {
+            let _ = writeln!(
+                o,
+                "| {c} | {m} | {:.0} | {:.0} | {:.2} |",
+                b.model_ps,
+                b.timed_ps,
+                b.ratio()
+            );
+        }
     }
-    let _ = writeln!(
-        o,
-        "\n## Whole units, unpipelined\n\nThe model's critical path against the stitched timing of the mapped netlists (which\n`bumpmux area --flat-check` holds to flattened synthesis within 10%). Worst |model / ABC − 1|: {:.1}%.\n\n| config and unit | model ps | netlists ps | model / netlists |\n|---|---:|---:|---:|",
-        100.0 * worst(&mut units.iter().map(|u| u.1.ratio()))
-    );
-    for (n, m) in units {
+    if !units.is_empty() {
         let _ = writeln!(
             o,
-            "| {n} | {:.0} | {:.0} | {:.2} |",
-            m.model_ps,
-            m.abc_ps,
-            m.ratio()
+            "\n## Whole units, unpipelined\n\nThe model's critical path against OpenSTA's input-to-output path of the mapped unit.\nWorst |model / OpenSTA − 1|: {:.1}%.\n\n| config and unit | model ps | OpenSTA ps | model / OpenSTA |\n|---|---:|---:|---:|",
+            100.0 * worst(&mut units.iter().map(|u| u.1.ratio()))
         );
+        for (n, m) in units {
+            let _ = writeln!(
+                o,
+                "| {n} | {:.0} | {:.0} | {:.2} |",
+                m.model_ps,
+                m.timed_ps,
+                m.ratio()
+            );
+        }
     }
     o
 }
 
-/// Run the calibration: every op case, every chain case, every block of `configs`.
+/// `bumpmux calibrate`: fit the delay model to the library in use, save the fit in the
+/// cache (and at `save`), and hold the fit to every distinct block of `configs`
+/// (unpipelined). Returns the page.
 pub fn calibrate(
     setup: &crate::Setup,
     configs: &[std::path::PathBuf],
+    save: Option<&Path>,
     work: &Path,
 ) -> Result<String> {
     let lib = setup.liberty.clone();
-    let first = crate::load(
-        configs.first().context("give at least one config")?,
-        setup.limits,
-    )?;
-    let ops =
-        eda::calibrate::measure(&delay::calibration_cases(), &first, &lib, &work.join("ops"))?;
-    let chains =
-        eda::calibrate::measure(&delay::chain_cases(), &first, &lib, &work.join("chains"))?;
+    let fit = setup.fit_calibration()?;
+    eda::calibrate::save(&fit, &eda::calibrate::cache_path(&lib))?;
+    if let Some(p) = save {
+        eda::calibrate::save(&fit, p)?;
+    }
+    let cal = fit.calibration.clone();
+    let setup = setup.clone().with_fixed_calibration(cal.clone());
     let mut blocks = Vec::new();
     let mut units = Vec::new();
     for path in configs {
-        let cfg = crate::load(path, setup.limits)?;
+        let cfg = crate::load(path, &setup)?;
         // Unpipelined, as the model's block figures are.
         let text = with_clock(&hwmodel::config::read_source(path)?.text, None)?;
         let cfg = setup.parse(&text, &cfg.name, &cfg.name)?;
         let built = cfg
             .units
             .iter()
-            .map(|&u| eda::flow::build(&cfg, u))
+            .map(|&u| eda::flow::build_with(&cfg, u, &cal))
             .collect::<Result<Vec<_>, _>>()?;
         let refs: Vec<&eda::flow::UnitRtl> = built.iter().collect();
         let areas = area::units_area(&refs, &lib, &work.join(&cfg.name))?;
         let mut seen = std::collections::BTreeSet::new();
         for a in &areas {
             for b in &a.blocks {
+                let Some(timed_ps) = b.sta_delay_ps else {
+                    continue;
+                };
                 if seen.insert(b.cost.module.clone()) {
                     blocks.push((
                         cfg.name.clone(),
                         b.cost.module.clone(),
                         delay::Measured {
                             name: b.instance.clone(),
+                            class: None,
                             model_ps: b.model_delay_ps,
-                            abc_ps: b.cost.delay_ps,
+                            timed_ps,
                         },
                     ));
                 }
             }
-            units.push((
-                format!("{} {}", cfg.name, a.unit),
-                delay::Measured {
-                    name: a.unit.to_string(),
-                    model_ps: a.model_unpipelined_ps,
-                    abc_ps: a.timing.critical.delay_ps,
-                },
-            ));
+            if let Some(p) = &a.sign_off.in_to_out {
+                units.push((
+                    format!("{} {}", cfg.name, a.unit),
+                    delay::Measured {
+                        name: a.unit.to_string(),
+                        class: None,
+                        model_ps: a.model_unpipelined_ps,
+                        timed_ps: p.arrival_ps,
+                    },
+                ));
+            }
         }
     }
-    let yosys = eda::tools::find(eda::tools::Tool::Yosys)?.version;
-    Ok(calibration_markdown(&ops, &chains, &blocks, &units, &yosys))
+    Ok(calibration_markdown(&fit, &blocks, &units, &lib))
 }

@@ -369,7 +369,7 @@ impl Trials<'_> {
     }
 
     fn ge(&self, cfg: &Resolved) -> Result<f64> {
-        crate::unit_ge(cfg, self.unit)
+        crate::unit_ge_with(cfg, self.unit, &self.o.setup.calibration_for(cfg)?)
     }
 
     /// The worst score over the scenes if every one meets the bound, else the first miss.
@@ -959,7 +959,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             frags.extend(prep.vectors(unit));
         }
         frags.truncate(o.rtl_vectors as usize);
-        let u = eda::flow::build(&cfg, unit)?;
+        let u = eda::flow::build_with(&cfg, unit, &o.setup.calibration_for(&cfg)?)?;
         let vec_dir = o.work.join("vectors");
         let (layout, _) = hwmodel::vectors::write_vectors(
             &cfg,
@@ -992,7 +992,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     let default_text = config::built_in("default").expect("default is built in");
     let (default_ge, default_score) = match config::parse(default_text, "default", "default") {
         Ok(d) if d.has(unit) => (
-            crate::unit_ge(&d, unit)?,
+            crate::unit_ge_with(&d, unit, &o.setup.calibration_for(&d)?)?,
             score(&d, unit, &scenes).map_err(|e| format!("{e:#}")),
         ),
         _ => (
@@ -1147,7 +1147,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     hwmodel::outfile::write_atomic(o.out, text.as_bytes())
         .with_context(|| format!("writing {}", o.out.display()))?;
     let net = ir::Netlist::build(&cfg, unit)?;
-    let sched = rtlgen::pipeline::schedule(&cfg, &net)?;
+    let sched = rtlgen::pipeline::schedule(&cfg, &net, &o.setup.calibration_for(&cfg)?)?;
     Ok(FitResult {
         clock_ps: o.clock_ps,
         latency: sched.latency,

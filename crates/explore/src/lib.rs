@@ -31,6 +31,10 @@ pub struct Setup {
     pub limits: Limits,
     /// The cell library Yosys maps to and gate-level simulation models.
     pub liberty: eda::liberty::Liberty,
+    /// A calibration file that pins the delay model's fit (`--calibration`).
+    pub calibration_file: Option<std::path::PathBuf>,
+    /// The delay model's fit to `liberty`, read or fitted on first use.
+    calibration: std::sync::Arc<std::sync::OnceLock<rtlgen::delay::Calibration>>,
 }
 
 /// The environment variable naming a Liberty file, as `--liberty` does.
@@ -50,7 +54,78 @@ impl Setup {
             Some(p) => eda::liberty::read(p, dont_use)?,
             None => eda::liberty::built_in()?,
         };
-        Ok(Setup { limits, liberty })
+        Ok(Setup {
+            limits,
+            liberty,
+            calibration_file: None,
+            calibration: Default::default(),
+        })
+    }
+    /// The same setup with this calibration in use.
+    pub fn with_fixed_calibration(mut self, cal: rtlgen::delay::Calibration) -> Setup {
+        self.calibration = std::sync::Arc::new(std::sync::OnceLock::from(cal));
+        self
+    }
+    /// The same setup with the delay calibration pinned to a file.
+    pub fn with_calibration_file(mut self, file: Option<&Path>) -> Setup {
+        self.calibration_file = file.map(Path::to_path_buf);
+        self.calibration = Default::default();
+        self
+    }
+    /// The delay model's fit to the library in use: the file given, the shipped fit of the
+    /// built-in library, the cached fit, or a new one (minutes of synthesis, with a
+    /// progress bar). What `clock_ps` is read through.
+    pub fn calibration(&self) -> Result<rtlgen::delay::Calibration> {
+        if let Some(c) = self.calibration.get() {
+            return Ok(c.clone());
+        }
+        let cal = match &self.calibration_file {
+            Some(f) => eda::calibrate::read(f, &self.liberty)?,
+            None if self.liberty.built_in => rtlgen::delay::Calibration::built_in(),
+            None => {
+                let cached = eda::calibrate::cache_path(&self.liberty);
+                match eda::calibrate::read(&cached, &self.liberty) {
+                    Ok(c) => c,
+                    Err(_) => {
+                        eprintln!(
+                            "calibrating the delay model to {} (once; cached in {})",
+                            self.liberty.label(),
+                            cached.display()
+                        );
+                        let fit = self.fit_calibration()?;
+                        eda::calibrate::save(&fit, &cached)?;
+                        fit.calibration
+                    }
+                }
+            }
+        };
+        Ok(self.calibration.get_or_init(|| cal).clone())
+    }
+    /// The calibration a config's registers are placed by: the library's when the config
+    /// pipelines (a clock target is in the library's ps), else the built-in one, which then
+    /// places nothing and so needs no fit.
+    pub fn calibration_for(&self, cfg: &Resolved) -> Result<rtlgen::delay::Calibration> {
+        if cfg.pipeline_clock_ps.is_some() || cfg.pipeline_stages.is_some_and(|s| s > 0) {
+            self.calibration()
+        } else {
+            Ok(rtlgen::delay::Calibration::built_in())
+        }
+    }
+    /// Fit the delay model to the library in use now, with a progress bar.
+    pub fn fit_calibration(&self) -> Result<eda::calibrate::Fit> {
+        let work = tempfile::tempdir()?;
+        let pb = ProgressBar::new(1);
+        pb.set_style(
+            ProgressStyle::with_template("calibrating [{bar:40}] {pos}/{len} cases ({eta})")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        let fit = eda::calibrate::fit(&self.liberty, work.path(), &|k, n| {
+            pb.set_length(n as u64);
+            pb.set_position(k as u64);
+        });
+        pb.finish_and_clear();
+        Ok(fit?)
     }
     /// Parse a config's text with these limits.
     pub fn parse(&self, text: &str, path: &str, name: &str) -> Result<Resolved> {
@@ -90,9 +165,16 @@ impl Charts for NoCharts {
 
 /// The analytic GE of a config's unit, its pipeline registers included (the estimate the
 /// size bound, `fit` and `attribute` use).
+/// Registers are placed by the built-in library's calibration; [`unit_ge_with`] takes
+/// another.
 pub fn unit_ge(cfg: &Resolved, unit: Unit) -> Result<f64> {
+    unit_ge_with(cfg, unit, &rtlgen::delay::Calibration::built_in())
+}
+
+/// [`unit_ge`] with registers placed by the calibration `cal`.
+pub fn unit_ge_with(cfg: &Resolved, unit: Unit, cal: &rtlgen::delay::Calibration) -> Result<f64> {
     let net = ir::Netlist::build(cfg, unit)?;
-    let sched = rtlgen::pipeline::schedule(cfg, &net)?;
+    let sched = rtlgen::pipeline::schedule(cfg, &net, cal)?;
     Ok(rtlgen::analytic::pipelined_unit_ge(&net, &sched))
 }
 
@@ -114,14 +196,16 @@ pub fn progress(total: u64, what: &str) -> ProgressBar {
     pb
 }
 
-/// Load a config file, refusing a pipeline no unit can meet and (unless
-/// `limits.allow_large`) a unit past [`MAX_UNIT_GE`].
-pub fn load(path: &Path, limits: Limits) -> Result<Resolved> {
+/// Load a config file, refusing a pipeline no unit can meet in the library of `setup` and
+/// (unless `limits.allow_large`) a unit past [`MAX_UNIT_GE`].
+pub fn load(path: &Path, setup: &Setup) -> Result<Resolved> {
+    let limits = setup.limits;
     let cfg = config::load_with(path, limits)?;
-    check_pipeline(&cfg, path)?;
+    let cal = setup.calibration_for(&cfg)?;
+    check_pipeline(&cfg, path, &cal)?;
     if !limits.allow_large {
         for &unit in &cfg.units {
-            let ge = unit_ge(&cfg, unit)?;
+            let ge = unit_ge_with(&cfg, unit, &cal)?;
             if ge > MAX_UNIT_GE {
                 anyhow::bail!(
                     "{}: the {unit} unit would be about {:.1}M GE (the analytic estimate; \
@@ -138,10 +222,10 @@ pub fn load(path: &Path, limits: Limits) -> Result<Resolved> {
 }
 
 /// Refuse a `[pipeline]` section no unit can meet, naming the key and its line.
-pub fn check_pipeline(cfg: &Resolved, path: &Path) -> Result<()> {
+pub fn check_pipeline(cfg: &Resolved, path: &Path, cal: &rtlgen::delay::Calibration) -> Result<()> {
     for &unit in &cfg.units {
         let net = ir::Netlist::build(cfg, unit)?;
-        if let Err(e) = rtlgen::pipeline::schedule(cfg, &net) {
+        if let Err(e) = rtlgen::pipeline::schedule(cfg, &net, cal) {
             let key = match e {
                 rtlgen::pipeline::PipelineError::OpTooSlow { .. } => "pipeline.clock_ps",
                 rtlgen::pipeline::PipelineError::Contradiction { .. } => "pipeline.stages",

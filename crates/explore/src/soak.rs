@@ -88,9 +88,11 @@ pub fn soak_config(seed: u64, k: u64) -> (String, Resolved) {
     loop {
         let (text, cfg) = random_valid(&mut rng, &format!("soak{k:05}"));
         let schedulable = cfg.units.iter().all(|&u| {
-            ir::Netlist::build(&cfg, u)
-                .ok()
-                .is_some_and(|net| rtlgen::pipeline::schedule(&cfg, &net).is_ok())
+            ir::Netlist::build(&cfg, u).ok().is_some_and(|net| {
+                // Soak runs on the built-in library.
+                rtlgen::pipeline::schedule(&cfg, &net, &rtlgen::delay::Calibration::built_in())
+                    .is_ok()
+            })
         });
         if schedulable {
             return (text, cfg);

@@ -202,9 +202,10 @@ fn measure(o: &SweepOpts, cfg: &Resolved, work: &Path) -> Result<Vec<UnitPoint>>
     } else {
         o.units.iter().copied().filter(|u| cfg.has(*u)).collect()
     };
+    let cal = o.setup.calibration_for(cfg)?;
     let built: Vec<eda::flow::UnitRtl> = units
         .iter()
-        .map(|&u| eda::flow::build(cfg, u))
+        .map(|&u| eda::flow::build_with(cfg, u, &cal))
         .collect::<Result<_, _>>()?;
     let areas = if o.analytic {
         None

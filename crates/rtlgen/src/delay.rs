@@ -14,13 +14,135 @@ use hwmodel::Unit;
 use ir::{Netlist, NodeId, Op, Trace};
 use std::sync::Arc;
 
-/// Clock-to-Q of the library's DFF: every register-launched path starts this late, and a
-/// stage's delay is this plus its logic.
-pub const CLK_TO_Q_PS: f64 = 60.0;
+/// The model's fit to one cell library: how much slower (or faster) each class of op is
+/// there than in the built-in library the constants below were measured on, and the
+/// library's register timing. Placement reads every delay through one of these, so
+/// `clock_ps` means picoseconds of the library in use.
+///
+/// `eda::calibrate` fits one by synthesizing [`calibration_cases`] on a library and timing
+/// them with OpenSTA; the built-in library's ships with the binary
+/// ([`Calibration::built_in`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Calibration {
+    /// The library's name and content hash (`eda::liberty::Liberty::hash`): a calibration
+    /// applies to that file only.
+    pub library: String,
+    pub library_hash: String,
+    /// Library ps per model ps, by op class.
+    pub scale: Scales,
+    /// The DFF's clock-to-Q at the nominal slew and a fan-out-of-four load (ps): every
+    /// register-launched path starts this late.
+    pub clk_to_q_ps: f64,
+    /// The DFF's setup time (ps): a stage must end this much before the clock edge.
+    pub setup_ps: f64,
+    /// Registers are placed for this fraction less than the clock target: the model's worst
+    /// underestimate on the calibration chains. Timing closure raises it where a target
+    /// still misses.
+    pub guard: f64,
+}
 
-/// The model's stated tolerance: ABC's figure for a path may exceed the model's by this
-/// fraction before a clock target counts as missed.
-pub const TOLERANCE: f64 = 0.15;
+/// Library ps per model ps, for each class of op.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Scales {
+    /// Adders, subtractors and negation (ripple chains).
+    pub add: f64,
+    /// Multipliers and squarers.
+    pub mul: f64,
+    /// Rounding and saturation.
+    pub requant: f64,
+    pub cmp: f64,
+    pub select: f64,
+    pub lzc: f64,
+    pub shift: f64,
+    pub lut: f64,
+}
+
+/// The op classes a calibration scales, by name (the keys of [`Scales`]).
+pub const CLASSES: [&str; 8] = [
+    "add", "mul", "requant", "cmp", "select", "lzc", "shift", "lut",
+];
+
+impl Scales {
+    pub const ONE: Scales = Scales {
+        add: 1.0,
+        mul: 1.0,
+        requant: 1.0,
+        cmp: 1.0,
+        select: 1.0,
+        lzc: 1.0,
+        shift: 1.0,
+        lut: 1.0,
+    };
+    /// The class of an op, by name; `None` for ops that cost no logic.
+    pub fn class(op: &Op) -> Option<&'static str> {
+        Some(match op {
+            Op::Add(..) | Op::Sub(..) | Op::Neg(_) => "add",
+            Op::Mul(..) => "mul",
+            Op::Requant(..) => "requant",
+            Op::Cmp(..) => "cmp",
+            Op::Select(..) => "select",
+            Op::Lzc(_) => "lzc",
+            Op::Shl(..) | Op::Shr(..) => "shift",
+            Op::Lut(..) => "lut",
+            Op::Input(_) | Op::Const(_) | Op::Scale(_) | Op::Slice(..) => return None,
+        })
+    }
+    pub fn get(&self, class: &str) -> f64 {
+        match class {
+            "add" => self.add,
+            "mul" => self.mul,
+            "requant" => self.requant,
+            "cmp" => self.cmp,
+            "select" => self.select,
+            "lzc" => self.lzc,
+            "shift" => self.shift,
+            "lut" => self.lut,
+            _ => 1.0,
+        }
+    }
+    pub fn set(&mut self, class: &str, v: f64) {
+        match class {
+            "add" => self.add = v,
+            "mul" => self.mul = v,
+            "requant" => self.requant = v,
+            "cmp" => self.cmp = v,
+            "select" => self.select = v,
+            "lzc" => self.lzc = v,
+            "shift" => self.shift = v,
+            "lut" => self.lut = v,
+            _ => {}
+        }
+    }
+    fn of(&self, op: &Op) -> f64 {
+        Self::class(op).map(|c| self.get(c)).unwrap_or(1.0)
+    }
+}
+
+/// The built-in library's calibration, as `bumpmux calibrate` wrote it.
+const BUILT_IN: &str = include_str!("../calibration/bumpmux_ge.json");
+
+impl Calibration {
+    /// The calibration of the built-in library (`lib/bumpmux_ge.lib`), shipped with the
+    /// binary; a test holds it to that library's hash.
+    pub fn built_in() -> Calibration {
+        serde_json::from_str(BUILT_IN).expect("the shipped calibration is valid JSON")
+    }
+    /// The same calibration with another guard band (timing closure's step).
+    pub fn with_guard(&self, guard: f64) -> Calibration {
+        Calibration {
+            guard,
+            ..self.clone()
+        }
+    }
+    /// A stage's budget for the model's logic plus clock-to-Q at `clock_ps`.
+    pub fn budget_ps(&self, clock_ps: f64) -> f64 {
+        clock_ps * (1.0 - self.guard) - self.setup_ps
+    }
+    /// The slowest clock the calibration would place a stage of `delay_ps` logic into.
+    pub fn clock_for(&self, delay_ps: f64) -> f64 {
+        (delay_ps + self.clk_to_q_ps + self.setup_ps) / (1.0 - self.guard)
+    }
+}
 
 fn lg(w: u32) -> f64 {
     (w.max(2) as f64).log2()
@@ -127,8 +249,30 @@ fn ripple(bits: &[Option<f64>], starts: usize, carry_in: f64, per_bit: f64, sum:
         .collect()
 }
 
-/// The bit arrivals of node `id`'s result, given its operands' (in operand order).
-pub fn profile(net: &Netlist, id: NodeId, ops: &[&[f64]]) -> Profile {
+/// The bit arrivals of node `id`'s result in library `cal`, given its operands' (in
+/// operand order).
+///
+/// Every profile below is a max-plus expression of the operands' arrivals and the
+/// op's constants, so scaling all of an op's constants by `k` is the same as reading
+/// the operands in units of `k` and scaling the result back.
+pub fn profile(net: &Netlist, id: NodeId, ops: &[&[f64]], cal: &Calibration) -> Profile {
+    let k = cal.scale.of(&net.nodes[id].op);
+    if k == 1.0 {
+        return model_profile(net, id, ops, cal);
+    }
+    let scaled: Vec<Vec<f64>> = ops
+        .iter()
+        .map(|p| p.iter().map(|t| t / k).collect())
+        .collect();
+    let refs: Vec<&[f64]> = scaled.iter().map(|p| p.as_slice()).collect();
+    model_profile(net, id, &refs, cal)
+        .into_iter()
+        .map(|t| t * k)
+        .collect()
+}
+
+/// The profile in the built-in library's units.
+fn model_profile(net: &Netlist, id: NodeId, ops: &[&[f64]], cal: &Calibration) -> Profile {
     let n = &net.nodes[id];
     let f = n.fmt;
     let w = f.width() as usize;
@@ -196,7 +340,8 @@ pub fn profile(net: &Netlist, id: NodeId, ops: &[&[f64]]) -> Profile {
             // (measured: u16.14 · u28.28 to u16.14 takes 1,042 ps, the product alone 1,148).
             let drops = q.fmt.frac() < fmt(a).frac();
             if drops && matches!(net.nodes[a].op, Op::Mul(..)) {
-                let early = MUL_REQUANT_OVERLAP * op_delay_ps(net, a);
+                // In model units, as the rest of this profile.
+                let early = MUL_REQUANT_OVERLAP * op_delay_ps(net, a, cal) / cal.scale.of(&n.op);
                 let p: Vec<f64> = ops[0].iter().map(|t| (t - early).max(0.0)).collect();
                 requant_profile(&p, fmt(a), q)
             } else {
@@ -300,8 +445,9 @@ fn requant_profile(pa: &[f64], fa: Format, q: Quantizer) -> Profile {
     vec![t; w]
 }
 
-/// Critical-path delay of node `id` alone, its operands all arriving at 0, in ps.
-pub fn op_delay_ps(net: &Netlist, id: NodeId) -> f64 {
+/// Critical-path delay of node `id` alone, its operands all arriving at 0, in ps of `cal`'s
+/// library.
+pub fn op_delay_ps(net: &Netlist, id: NodeId, cal: &Calibration) -> f64 {
     let ops: Vec<Vec<f64>> = net.nodes[id]
         .op
         .operands()
@@ -309,7 +455,7 @@ pub fn op_delay_ps(net: &Netlist, id: NodeId) -> f64 {
         .map(|&o| vec![0.0; net.nodes[o].fmt.width() as usize])
         .collect();
     let refs: Vec<&[f64]> = ops.iter().map(|p| p.as_slice()).collect();
-    latest(&profile(net, id, &refs))
+    latest(&profile(net, id, &refs, cal))
 }
 
 /// One calibration case: a named op alone in a unit.
@@ -450,18 +596,32 @@ pub fn calibration_cases() -> Vec<Case> {
     v
 }
 
-/// One calibration measurement: the model's delay of a case against ABC's.
-#[derive(Debug, Clone, serde::Serialize)]
+/// One calibration measurement: the model's delay of a case against the timer's.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Measured {
     pub name: String,
+    /// The op class the case calibrates (a chain: `None`).
+    pub class: Option<String>,
     pub model_ps: f64,
-    pub abc_ps: f64,
+    /// The timer's delay (OpenSTA's arrival, or ABC's `stime`), ps.
+    pub timed_ps: f64,
 }
 
 impl Measured {
     pub fn ratio(&self) -> f64 {
-        self.model_ps / self.abc_ps.max(1e-9)
+        self.model_ps / self.timed_ps.max(1e-9)
     }
+}
+
+/// The class a case calibrates: the class of its one costly op.
+pub fn case_class(c: &Case) -> Option<&'static str> {
+    let classes: std::collections::BTreeSet<_> = c
+        .net
+        .nodes
+        .iter()
+        .filter_map(|n| Scales::class(&n.op))
+        .collect();
+    (classes.len() == 1).then(|| *classes.iter().next().expect("one class"))
 }
 
 /// Ops in the chains the blocks are made of, timed together: what the model's

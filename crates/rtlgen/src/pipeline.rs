@@ -9,35 +9,34 @@
 //! latency 0 is combinational.
 //!
 //! Placement is as soon as possible: a node joins its latest operand's stage unless its
-//! arrival there would pass the clock budget (the target less [`GUARD_BAND`]), in which
+//! arrival there would pass the clock budget (the target less the calibration's guard
+//! band and the DFF's setup, [`Calibration::budget_ps`]), in which
 //! case it starts the next stage with all its operands registered. Constants (and nodes computed from constants only)
 //! are stage-free: they are never registered.
 
-use crate::delay::{latest, op_delay_ps, profile, Profile, CLK_TO_Q_PS};
-
-/// Registers are placed for this much less than the clock target: the delay model's
-/// worst stage-level underestimate against Yosys's netlists over the clock series of
-/// `reports/clocks.md` was 11.7%, and a target should be met, not nearly met.
-pub const GUARD_BAND: f64 = 0.12;
+use crate::delay::{latest, op_delay_ps, profile, Calibration, Profile};
 use hwmodel::Resolved;
 use ir::{Netlist, NodeId, Op};
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PipelineError {
     #[error(
-        "pipeline.clock_ps = {clock_ps} cannot be met: the {op} `{node}` in block `{block}` \
-         alone takes {delay_ps:.0} ps by the delay model, plus {CLK_TO_Q_PS:.0} ps of \
-         clock-to-Q and the {guard:.0}% guard band; registers are not placed inside one op, so \
-         the clock must be at least {need:.0} ps",
-        guard = GUARD_BAND * 100.0,
-        need = (delay_ps + CLK_TO_Q_PS) / (1.0 - GUARD_BAND)
+        "pipeline.clock_ps = {clock_ps} cannot be met on {library}: the {op} `{node}` in \
+         block `{block}` alone takes {delay_ps:.0} ps by the delay model, plus {clk_to_q_ps:.0} ps \
+         of clock-to-Q, {setup_ps:.0} ps of setup and the {guard_pct:.0}% guard band; registers \
+         are not placed inside one op, so the clock must be at least {need_ps:.0} ps"
     )]
     OpTooSlow {
         clock_ps: u32,
+        library: String,
         op: &'static str,
         node: String,
         block: String,
         delay_ps: f64,
+        clk_to_q_ps: f64,
+        setup_ps: f64,
+        guard_pct: f64,
+        need_ps: f64,
     },
     #[error(
         "pipeline.stages = {stages} and pipeline.clock_ps = {clock_ps} contradict each other: \
@@ -69,18 +68,20 @@ pub struct Schedule {
     pub stage_delay_ps: f64,
     /// The model's delay of the whole unit without registers (ps, from the inputs).
     pub unpipelined_ps: f64,
+    /// The library fit the delays were read through.
+    pub calibration: Calibration,
 }
 
 impl Schedule {
     /// No registers: every node in stage 0.
-    pub fn combinational(net: &Netlist) -> Schedule {
-        let at: Vec<f64> = arrivals(net).iter().map(|p| latest(p)).collect();
+    pub fn combinational(net: &Netlist, cal: &Calibration) -> Schedule {
+        let at: Vec<f64> = arrivals(net, cal).iter().map(|p| latest(p)).collect();
         let unpipelined_ps = net
             .outputs
             .iter()
             .map(|&(_, id)| at[id])
             .fold(0.0, f64::max);
-        let arrival_ps: Vec<f64> = at.iter().map(|a| a + CLK_TO_Q_PS).collect();
+        let arrival_ps: Vec<f64> = at.iter().map(|a| a + cal.clk_to_q_ps).collect();
         Schedule {
             stage: vec![0; net.nodes.len()],
             stage_free: stage_free(net),
@@ -89,6 +90,7 @@ impl Schedule {
             stage_delay_ps: latest(&arrival_ps),
             arrival_ps,
             unpipelined_ps,
+            calibration: cal.clone(),
         }
     }
 
@@ -140,7 +142,7 @@ fn stage_free(net: &Netlist) -> Vec<bool> {
 }
 
 /// Bit arrivals of every node from the inputs, without registers (ps, inputs at 0).
-pub fn arrivals(net: &Netlist) -> Vec<Profile> {
+pub fn arrivals(net: &Netlist, cal: &Calibration) -> Vec<Profile> {
     let mut at: Vec<Profile> = Vec::with_capacity(net.nodes.len());
     for id in 0..net.nodes.len() {
         let ops: Vec<&[f64]> = net.nodes[id]
@@ -149,19 +151,23 @@ pub fn arrivals(net: &Netlist) -> Vec<Profile> {
             .iter()
             .map(|&o| at[o].as_slice())
             .collect();
-        let p = profile(net, id, &ops);
+        let p = profile(net, id, &ops, cal);
         at.push(p);
     }
     at
 }
 
 /// Place registers for a budget of `clock_ps` per stage (clock-to-Q included).
-fn place_for_clock(net: &Netlist, clock_ps: f64) -> Result<(Vec<u32>, Vec<f64>), NodeId> {
+fn place_for_clock(
+    net: &Netlist,
+    clock_ps: f64,
+    cal: &Calibration,
+) -> Result<(Vec<u32>, Vec<f64>), NodeId> {
     let free = stage_free(net);
     let n = net.nodes.len();
     let mut stage = vec![0u32; n];
     let mut at: Vec<Profile> = Vec::with_capacity(n);
-    let registered = |o: NodeId| vec![CLK_TO_Q_PS; net.nodes[o].fmt.width() as usize];
+    let registered = |o: NodeId| vec![cal.clk_to_q_ps; net.nodes[o].fmt.width() as usize];
     for id in 0..n {
         let node = &net.nodes[id];
         let operands = node.op.operands();
@@ -184,7 +190,7 @@ fn place_for_clock(net: &Netlist, clock_ps: f64) -> Result<(Vec<u32>, Vec<f64>),
             })
             .collect();
         let refs: Vec<&[f64]> = here.iter().map(|p| p.as_slice()).collect();
-        let p = profile(net, id, &refs);
+        let p = profile(net, id, &refs, cal);
         if free[id] || live.is_empty() || latest(&p) <= clock_ps {
             stage[id] = s0;
             at.push(p);
@@ -201,7 +207,7 @@ fn place_for_clock(net: &Netlist, clock_ps: f64) -> Result<(Vec<u32>, Vec<f64>),
             })
             .collect();
         let refs: Vec<&[f64]> = regs.iter().map(|p| p.as_slice()).collect();
-        let p = profile(net, id, &refs);
+        let p = profile(net, id, &refs, cal);
         if latest(&p) > clock_ps {
             return Err(id);
         }
@@ -219,31 +225,41 @@ fn latency_of(net: &Netlist, stage: &[u32]) -> u32 {
         .unwrap_or(0)
 }
 
-fn describe(net: &Netlist, id: NodeId, clock_ps: u32) -> PipelineError {
+fn describe(net: &Netlist, id: NodeId, clock_ps: u32, cal: &Calibration) -> PipelineError {
     let n = &net.nodes[id];
     let node = n
         .label
         .clone()
         .unwrap_or_else(|| format!("{} ({})", n.op.name(), n.fmt));
+    let delay_ps = op_delay_ps(net, id, cal);
     PipelineError::OpTooSlow {
         clock_ps,
+        library: cal.library.clone(),
         op: n.op.name(),
         node,
         block: net.blocks[n.block].name.clone(),
-        delay_ps: op_delay_ps(net, id),
+        delay_ps,
+        clk_to_q_ps: cal.clk_to_q_ps,
+        setup_ps: cal.setup_ps,
+        guard_pct: cal.guard * 100.0,
+        need_ps: cal.clock_for(delay_ps),
     }
 }
 
 /// The unit's schedule for the config's `[pipeline]` section: a clock target, a stage
 /// count, both (the stage count may pad the clock's placement, never shorten it), or
-/// neither (combinational).
-pub fn schedule(cfg: &Resolved, net: &Netlist) -> Result<Schedule, PipelineError> {
-    let flat = Schedule::combinational(net);
+/// neither (combinational). Delays are read through `cal`, the fit to the library in use.
+pub fn schedule(
+    cfg: &Resolved,
+    net: &Netlist,
+    cal: &Calibration,
+) -> Result<Schedule, PipelineError> {
+    let flat = Schedule::combinational(net, cal);
     let unpipelined_ps = flat.unpipelined_ps;
     let (stage, at, latency) = match (cfg.pipeline_clock_ps, cfg.pipeline_stages) {
         (Some(clock), stages) => {
-            let (stage, at) = place_for_clock(net, clock as f64 * (1.0 - GUARD_BAND))
-                .map_err(|id| describe(net, id, clock))?;
+            let (stage, at) = place_for_clock(net, cal.budget_ps(clock as f64), cal)
+                .map_err(|id| describe(net, id, clock, cal))?;
             let needed = latency_of(net, &stage);
             let latency = match stages {
                 Some(s) if s < needed => {
@@ -264,11 +280,12 @@ pub fn schedule(cfg: &Resolved, net: &Netlist) -> Result<Schedule, PipelineError
             // The fastest clock that needs no more than `stages` stages (bisection on the
             // model), then pad at the outputs if the ops cannot be split that finely.
             let slowest_op = (0..net.nodes.len())
-                .map(|id| op_delay_ps(net, id))
+                .map(|id| op_delay_ps(net, id, cal))
                 .fold(0.0, f64::max);
-            let (mut lo, mut hi) = (slowest_op + CLK_TO_Q_PS, unpipelined_ps + CLK_TO_Q_PS);
+            let cq = cal.clk_to_q_ps;
+            let (mut lo, mut hi) = (slowest_op + cq, unpipelined_ps + cq);
             let fits = |c: f64| {
-                place_for_clock(net, c)
+                place_for_clock(net, c, cal)
                     .ok()
                     .filter(|(st, _)| latency_of(net, st) <= stages)
             };
@@ -298,6 +315,7 @@ pub fn schedule(cfg: &Resolved, net: &Netlist) -> Result<Schedule, PipelineError
         arrival_ps: at,
         stage_delay_ps,
         unpipelined_ps,
+        calibration: cal.clone(),
     })
 }
 
@@ -323,7 +341,7 @@ pub fn block_path_ps(net: &Netlist, sched: &Schedule, b: usize) -> f64 {
             })
             .collect();
         let refs: Vec<&[f64]> = ops.iter().map(|p| p.as_slice()).collect();
-        let p = profile(net, id, &refs);
+        let p = profile(net, id, &refs, &sched.calibration);
         worst = worst.max(latest(&p));
         at[id] = Some(p);
     }

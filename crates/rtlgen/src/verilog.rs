@@ -684,9 +684,14 @@ fn requant(
 }
 
 /// Emit the RTL of one unit: place its registers by the config's `[pipeline]` section,
-/// then lower and print every module.
-pub fn emit(cfg: &Resolved, net: &Netlist) -> Result<Rtl, PipelineError> {
-    let sched = crate::pipeline::schedule(cfg, net)?;
+/// then lower and print every module. `cal` is the delay model's fit to the cell library
+/// the clock target is in.
+pub fn emit(
+    cfg: &Resolved,
+    net: &Netlist,
+    cal: &crate::delay::Calibration,
+) -> Result<Rtl, PipelineError> {
+    let sched = crate::pipeline::schedule(cfg, net, cal)?;
     Ok(emit_scheduled(cfg, net, sched))
 }
 
