@@ -210,32 +210,154 @@ fn opensta_times_the_nldm_library_slower_than_the_scalar_one() {
     assert_eq!(nldm["units"][0]["sign_off"]["version"], "2.0.17");
 }
 
-/// A clock target OpenSTA cannot pass is a non-zero exit that names the stage's path.
+/// A calibration claiming the library is 2.5 times faster than it is: placement puts the
+/// slowest op alone in a stage that OpenSTA finds far over the clock, and timing closure
+/// cannot split it.
+fn lying_calibration(lib: &eda::liberty::Liberty) -> rtlgen::delay::Calibration {
+    let mut scale = rtlgen::delay::Scales::ONE;
+    for c in rtlgen::delay::CLASSES {
+        scale.set(c, 0.4);
+    }
+    rtlgen::delay::Calibration {
+        library: lib.name.clone(),
+        library_hash: lib.mapping_hash(),
+        scale,
+        clk_to_q_ps: 10.0,
+        setup_ps: 0.0,
+        guard: 0.05,
+    }
+}
+
+/// A clock target OpenSTA cannot pass, even after timing closure, is a non-zero exit that
+/// names the stage's path.
 #[test]
 fn a_missed_clock_target_fails_and_names_its_path() {
     if !tools_here() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
+    let lib_path = nldm_library(dir.path());
+    let lib = eda::liberty::read(&lib_path, &[]).unwrap();
+    let cal = lying_calibration(&lib);
+    let cal_file = dir.path().join("lying.json");
+    std::fs::write(&cal_file, serde_json::to_string(&cal).unwrap()).unwrap();
+    let base = hwmodel::config::load(Path::new("configs/minimal.toml")).unwrap();
+    let clock = 1.1
+        * hwmodel::Unit::ALL
+            .iter()
+            .map(|&u| explore::clocks::fastest_clock(&base, u, &cal).unwrap())
+            .fold(0.0, f64::max);
     let text = std::fs::read_to_string("configs/minimal.toml")
         .unwrap()
-        .replace("[pipeline]\n", "[pipeline]\nclock_ps = 2000\n");
+        .replace(
+            "[pipeline]\n",
+            &format!("[pipeline]\nclock_ps = {}\n", clock.ceil()),
+        );
     let cfg = dir.path().join("fast.toml");
     std::fs::write(&cfg, text).unwrap();
-    // NLDM delays grow with load, which the placement's model does not know: 2000 ps
-    // stages placed by the scalar model miss under the tables.
-    let lib = nldm_library(dir.path());
+    let cal_arg = cal_file.display().to_string();
     let out = area(
         &cfg,
-        Some(&lib),
+        Some(&lib_path),
         &dir.path().join("w"),
-        &["--units", "phong"],
+        &["--units", "phong", "--calibration", &cal_arg],
     );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
         err.contains("OpenSTA misses") && err.contains("WNS") && err.contains("->"),
         "{err}"
+    );
+}
+
+/// The delay model fitted to the NLDM copy: its ops are slower there than in the
+/// scalar library they were measured on, its flip-flop's clock-to-Q longer; the fit
+/// belongs to that library only, and a pinned fit is what places registers.
+#[test]
+fn a_calibration_fits_the_nldm_library_and_belongs_to_it() {
+    if !tools_here() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let lib_path = nldm_library(dir.path());
+    let lib = eda::liberty::read(&lib_path, &[]).unwrap();
+    let pick = |cases: Vec<rtlgen::delay::Case>, names: &[&str]| -> Vec<rtlgen::delay::Case> {
+        let v: Vec<_> = cases
+            .into_iter()
+            .filter(|c| names.contains(&c.name.as_str()))
+            .collect();
+        assert_eq!(v.len(), names.len());
+        v
+    };
+    let ops = pick(
+        rtlgen::delay::calibration_cases(),
+        &["add s16+s16", "mul s8*s8", "select 16", "lut 6 -> 12"],
+    );
+    let chains = pick(rtlgen::delay::chain_cases(), &["lerp u8.8 by u6.6"]);
+    let fit =
+        eda::calibrate::fit_with(&lib, ops, chains, &dir.path().join("fit"), &|_, _| {}).unwrap();
+    let cal = &fit.calibration;
+    let built_in = rtlgen::delay::Calibration::built_in();
+    for c in ["add", "mul", "select", "lut"] {
+        let k = cal.scale.get(c);
+        assert!((1.02..3.0).contains(&k), "{c}: scale {k}");
+    }
+    // Classes without a case keep the model's own constants.
+    assert_eq!(cal.scale.get("shift"), 1.0);
+    assert!(cal.clk_to_q_ps > built_in.clk_to_q_ps, "{cal:?}");
+    assert!((0.05..=0.2).contains(&cal.guard), "{cal:?}");
+    let file = dir.path().join("nldm.json");
+    eda::calibrate::save(&fit, &file).unwrap();
+    assert_eq!(&eda::calibrate::read(&file, &lib).unwrap(), cal);
+    let wrong = eda::calibrate::read(&file, &eda::liberty::built_in().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        wrong.contains("not for") && wrong.contains("bumpmux calibrate"),
+        "{wrong}"
+    );
+    // Pinned, it places registers for a clock in the library's ps, with no fit of its own.
+    let text = std::fs::read_to_string("configs/minimal.toml")
+        .unwrap()
+        .replace("[pipeline]\n", "[pipeline]\nclock_ps = 2500\n");
+    let cfg = dir.path().join("p.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let gen = |lib: Option<&Path>, cal: Option<&Path>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_bumpmux"));
+        c.arg("gen")
+            .arg(&cfg)
+            .args(["--unit", "phong", "--out"])
+            .arg(dir.path().join("g"));
+        if let Some(l) = lib {
+            c.arg("--liberty").arg(l);
+        }
+        if let Some(f) = cal {
+            c.arg("--calibration").arg(f);
+        }
+        let out = c.env_remove("BUMPMUX_LIBERTY").output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let unpipelined = |s: &str| -> f64 {
+        s.split("unpipelined path ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let on_nldm = gen(Some(&lib_path), Some(&file));
+    let on_built_in = gen(None, None);
+    assert!(on_nldm.contains("of nldm45"), "{on_nldm}");
+    assert!(
+        unpipelined(&on_nldm) > 1.05 * unpipelined(&on_built_in),
+        "{on_nldm}\n{on_built_in}"
     );
 }
 
@@ -433,4 +555,76 @@ fn power_of_an_inverter_chain_agrees_with_opensta() {
         "internal {:.3} µW at activity 0.5 against half OpenSTA's, {sta_i:.3} µW",
         i * norm
     );
+}
+
+/// Energy with only the clock switching, against OpenSTA with no input activity: minimal
+/// phong pipelined on sky130 (the calibration pinned to the one in docs/), every fragment
+/// the same.
+#[test]
+fn clock_only_power_agrees_with_opensta() {
+    if !tools_here() {
+        return;
+    }
+    let Some(path) = sky130() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let setup = explore::Setup::new(hwmodel::config::Limits::default(), Some(&path), &[])
+        .unwrap()
+        .with_calibration_file(Some(Path::new(
+            "docs/calibration/sky130_fd_sc_hd__tt_025C_1v80.json",
+        )));
+    let text = std::fs::read_to_string("configs/minimal.toml")
+        .unwrap()
+        .replace("[pipeline]\n", "[pipeline]\nclock_ps = 20000\n");
+    let cfg_path = dir.path().join("p.toml");
+    std::fs::write(&cfg_path, text).unwrap();
+    let cfg = explore::load(&cfg_path, &setup).unwrap();
+    let unit = hwmodel::Unit::Phong;
+    let run = explore::area::synthesize(&setup, &cfg, &[unit], &dir.path().join("w")).unwrap();
+    let a = &run.areas[0];
+    assert!(
+        a.latency >= 1 && a.register_bits > 0,
+        "{} stages",
+        a.latency
+    );
+    let inputs =
+        hwmodel::vectors::Layout::new(&hwmodel::vectors::Model::new(&cfg, unit), 0, 0, vec![])
+            .inputs
+            .len();
+    let same = |_: hwmodel::Unit, n: u64| Ok(vec![vec![0i128; inputs]; n as usize]);
+    let ours = explore::area::power_of(&run, 200, &same, &dir.path().join("p")).unwrap();
+    let p = &ours[0].1;
+    let mut files = vec![(run.built[0].rtl.top.clone(), a.sign_off.top_netlist.clone())];
+    files.extend(eda::gates::block_netlists(a).unwrap());
+    let sta = eda::sta::report_power(
+        &files,
+        &run.built[0].rtl.top,
+        &run.liberty,
+        20_000.0,
+        0.0,
+        &dir.path().join("sta"),
+    )
+    .unwrap();
+    let (i, s) = (p.microwatts(p.internal_fj), p.microwatts(p.switching_fj));
+    eprintln!(
+        "clock only, {} register bits: internal {i:.2} µW, switching {s:.2} µW, clock {:.0}% of it; OpenSTA internal {:.2} µW, switching {:.2} µW",
+        a.register_bits + a.block_register_bits,
+        100.0 * p.clock_fj / p.energy_fj(),
+        sta.internal_w * 1e6,
+        sta.switching_w * 1e6
+    );
+    // Nothing but the clock net and the flip-flops' clock pins switches.
+    assert!(
+        p.clock_fj > 0.99 * (p.internal_fj + p.switching_fj),
+        "{p:?}"
+    );
+    // OpenSTA 2.0.17 charges rise_power + fall_power on every edge (see the inverter
+    // chain), so its internal figure is twice the tables' per-edge energy; and it counts no
+    // switching on an ideal clock net, which is counted here (its pins' capacitance).
+    let sta_i = sta.internal_w * 1e6 / 2.0;
+    assert!(
+        (i / sta_i - 1.0).abs() < 0.10,
+        "internal {i:.2} µW against half OpenSTA's, {sta_i:.2} µW"
+    );
+    assert_eq!(sta.switching_w, 0.0);
+    assert!(s > 0.0);
 }

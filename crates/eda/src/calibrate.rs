@@ -231,6 +231,23 @@ pub fn fit(
     work: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Fit, CalibrateError> {
+    fit_with(
+        liberty,
+        delay::calibration_cases(),
+        delay::chain_cases(),
+        work,
+        progress,
+    )
+}
+
+/// [`fit`] over given op cases and chains (a class with no case keeps the scale 1).
+pub fn fit_with(
+    liberty: &Liberty,
+    op_cases: Vec<Case>,
+    chain_cases: Vec<Case>,
+    work: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Fit, CalibrateError> {
     let t = std::time::Instant::now();
     let one = Calibration {
         library: if liberty.name.is_empty() {
@@ -244,12 +261,14 @@ pub fn fit(
         setup_ps: 0.0,
         guard: 0.0,
     };
-    let op_cases = delay::calibration_cases();
-    let chain_cases = delay::chain_cases();
     let n = op_cases.len() + chain_cases.len();
+    let n_ops = op_cases.len();
     let all: Vec<Case> = op_cases.into_iter().chain(chain_cases).collect();
     let measured = measure(&all, &one, liberty, work, &|k, _| progress(k, n + 1))?;
-    let (cases, chains): (Vec<_>, Vec<_>) = measured.into_iter().partition(|m| m.class.is_some());
+    let chain_nets: Vec<Case> = all.into_iter().skip(n_ops).collect();
+    let mut measured = measured;
+    let chains = measured.split_off(n_ops);
+    let cases = measured;
 
     let mut scale = Scales::ONE;
     for class in delay::CLASSES {
@@ -289,7 +308,7 @@ pub fn fit(
     // The chains under the fitted model: the guard band covers their worst underestimate.
     let chains: Vec<Measured> = chains
         .into_iter()
-        .zip(delay::chain_cases())
+        .zip(chain_nets)
         .map(|(m, c)| Measured {
             model_ps: rtlgen::pipeline::Schedule::combinational(&c.net, &calibration)
                 .unpipelined_ps,

@@ -4,8 +4,9 @@
 //!
 //! - switching: ½·C·V² per edge, C the input capacitances of the pins the net drives (a
 //!   fan-out-of-four load on a unit output);
-//! - internal: each cell pin's `internal_power` energy per rising and falling edge, at the
-//!   library's nominal slew and the net's load (the mean over the pin's groups);
+//! - internal: each cell pin's `internal_power` energy per rising and falling edge (the
+//!   mean over the pin's groups), at the net's load and a one-level slew: a cell-driven
+//!   net's slew is its driver's output transition at the nominal input slew;
 //! - leakage: every cell's leakage over the stream's time at the clock.
 //!
 //! Icarus gives one VCD identifier to every name of a net (ports included), so a net is
@@ -86,6 +87,8 @@ struct Net {
     clock: bool,
     /// The block whose cell (or register) drives it.
     driver_block: Option<String>,
+    /// Its first name in the VCD.
+    name: String,
 }
 
 /// A pin of a cell instance, seen in the VCD.
@@ -115,8 +118,9 @@ fn instances(netlist: &str, liberty: &Liberty) -> HashMap<String, String> {
     m
 }
 
-/// Run `count` vectors of `vec_dir` through `rtl` (the gate-level unit, cell models
-/// included) in Icarus and measure its power at `clock_ps`.
+/// Run the `vectors` vectors of `vec_dir` through `rtl` (the gate-level unit, cell models
+/// included) in Icarus and measure its power at `clock_ps`, over the vectors after the
+/// first `skip` (the extremes the vector files open with).
 #[allow(clippy::too_many_arguments)]
 pub fn measure(
     rtl: &Rtl,
@@ -125,6 +129,7 @@ pub fn measure(
     liberty: &Liberty,
     vec_dir: &Path,
     vectors: u64,
+    skip: u64,
     clock_ps: f64,
     dir: &Path,
 ) -> Result<Power, PowerError> {
@@ -157,8 +162,8 @@ pub fn measure(
             .to_string()
     };
     // Vectors go in from cycle 3, one a cycle: count a window inside the stream, after
-    // the pipeline has filled.
-    let from = 8 + rtl.latency as u64;
+    // the skipped vectors have left the pipeline.
+    let from = 8 + skip + rtl.latency as u64;
     let to = (vectors + 2).max(from + 1);
     let run = [
         "-n".to_string(),
@@ -291,6 +296,9 @@ pub fn price(
     let mut visit = |path: &[String], v: &vcd::Var| {
         let name = v.reference.trim_start_matches('\\').trim().to_string();
         let net = nets.entry(v.code).or_default();
+        if net.name.is_empty() {
+            net.name = format!("{}.{name}", path.join("."));
+        }
         net.width = net.width.max(v.size as usize);
         // path: [tb, dut, ...]
         match path.len() {

@@ -531,7 +531,7 @@ pub fn power_of(
         let vec_dir = dir.join("vectors");
         let count = count.max(64 + a.latency as u64);
         let frags = stimulus(a.unit, count)?;
-        let vectors = match frags.is_empty() {
+        let (vectors, skip) = match frags.is_empty() {
             false => {
                 let (layout, _) = hwmodel::vectors::write_vectors(
                     &run.cfg,
@@ -540,7 +540,7 @@ pub fn power_of(
                     &vec_dir,
                     &|_| {},
                 )?;
-                layout.vectors
+                (layout.vectors, layout.extremes)
             }
             true => {
                 let (layout, _) = hwmodel::vectors::write_vectors(
@@ -550,7 +550,7 @@ pub fn power_of(
                     &vec_dir,
                     &|_| {},
                 )?;
-                layout.vectors
+                (layout.vectors, layout.extremes)
             }
         };
         let rtl = gates::gate_level_rtl(&u.rtl, a, &cells)?;
@@ -562,6 +562,7 @@ pub fn power_of(
             &run.liberty,
             &vec_dir,
             vectors,
+            skip,
             clock,
             &dir,
         )?;
