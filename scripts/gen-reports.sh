@@ -78,12 +78,19 @@ if [[ "$what" == silicon ]]; then
   pdk="${BUMPMUX_PDK_DIR:?set BUMPMUX_PDK_DIR to the folder holding sky130hd_tt.lib.gz}"
   lib="$pdk/sky130hd_tt.lib.gz"; [ -f "$lib" ] || lib="$pdk/sky130hd_tt.lib"
   S=out/silicon; mkdir -p "$S"
-  $B area --config configs/default.toml --format json --work "$S/built-in" > "$S/built-in.json"
-  $B area --config configs/default.toml --format json --liberty "$lib" --work "$S/sky130" > "$S/sky130.json"
+  scene=configs/scenes/brick_wall.toml
+  $B area --config configs/default.toml --format json --power 400 --scene "$scene" \
+    --work "$S/built-in" > "$S/built-in.json"
+  $B area --config configs/default.toml --format json --power 400 --scene "$scene" \
+    --liberty "$lib" --work "$S/sky130" > "$S/sky130.json"
   $B silicon-report --built-in "$S/built-in.json" --foundry "$S/sky130.json" \
-    --command "scripts/gen-reports.sh silicon (bumpmux area --config configs/default.toml --format json [--liberty sky130hd_tt.lib.gz])" \
+    --command "scripts/gen-reports.sh silicon (bumpmux area --config configs/default.toml --format json --power 400 --scene $scene [--liberty sky130hd_tt.lib.gz])" \
     --out reports/silicon.md
-  echo reports/silicon.md
+  # The equal-clock series on sky130 (about 30 minutes; calibrates first if the cache
+  # has no fit for the library).
+  $B --liberty "$lib" clocks --config configs/default.toml --out reports/clocks-sky130.md \
+    --work "$S/clocks"
+  echo reports/silicon.md reports/clocks-sky130.md
 fi
 if [[ "$what" == clocks ]]; then
   # The three units at equal clock: unpipelined down to the fastest clock the library
@@ -93,9 +100,18 @@ if [[ "$what" == clocks ]]; then
   echo reports/clocks.md
 fi
 if [[ "$what" == delay ]]; then
-  # The delay model against ABC: every op alone, chains, every block of the shipped
-  # configs (about 10 minutes on 2 cores).
+  # The delay model fitted to the built-in library and held to OpenSTA: every op alone,
+  # chains, every block of the default config (about 6 minutes on 2 cores); with
+  # BUMPMUX_PDK_DIR, the same for sky130 hd (about 10 minutes more). The built-in fit is
+  # the one the binary ships.
   bash scripts/ensure-tools.sh
-  $B delay-calibration --out docs/delay-model.md --work out/delay-calibration
+  $B calibrate --configs configs/default.toml --save crates/rtlgen/calibration/bumpmux_ge.json \
+    --out docs/delay-model.md --work out/calibrate/built-in
+  if [ -n "${BUMPMUX_PDK_DIR:-}" ]; then
+    lib="$BUMPMUX_PDK_DIR/sky130hd_tt.lib.gz"; [ -f "$lib" ] || lib="$BUMPMUX_PDK_DIR/sky130hd_tt.lib"
+    $B --liberty "$lib" calibrate --configs configs/default.toml \
+      --save docs/calibration/sky130_fd_sc_hd__tt_025C_1v80.json \
+      --out docs/delay-model-sky130.md --work out/calibrate/sky130
+  fi
   echo docs/delay-model.md
 fi

@@ -265,7 +265,7 @@ pub fn price(
         path: vcd_path.display().to_string(),
         why,
     };
-    let f = std::fs::File::open(&vcd_path).map_err(|e| read_err(e.to_string()))?;
+    let f = std::fs::File::open(vcd_path).map_err(|e| read_err(e.to_string()))?;
     let mut parser = vcd::Parser::new(std::io::BufReader::new(f));
     let header = parser.parse_header().map_err(|e| read_err(e.to_string()))?;
 

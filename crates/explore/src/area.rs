@@ -447,6 +447,17 @@ pub struct AreaReport {
     pub units: Vec<UnitArea>,
     pub headline: Option<Headline>,
     pub synthesis_seconds: f64,
+    /// Timing closure per unit (placements tried).
+    #[serde(default)]
+    pub closure: Vec<Closure>,
+    /// Energy per fragment per unit (`--power`), and what stream it was measured on.
+    #[serde(default)]
+    pub power: Vec<(Unit, eda::power::Power)>,
+    #[serde(default)]
+    pub power_stream: String,
+    /// The normal mux's and the classic perturbation's share of their unit's energy.
+    #[serde(default)]
+    pub power_shares: Vec<(Unit, String, f64)>,
 }
 
 impl AreaReport {
@@ -461,6 +472,10 @@ impl AreaReport {
             excluded: run.liberty.excluded.clone(),
             units: run.areas.clone(),
             headline: run.head.clone(),
+            closure: run.closure.clone(),
+            power: Vec::new(),
+            power_stream: String::new(),
+            power_shares: Vec::new(),
             synthesis_seconds: run.seconds,
         }
     }
@@ -473,8 +488,37 @@ impl AreaReport {
     }
 }
 
-fn json(run: &AreaRun) -> Result<String> {
-    Ok(serde_json::to_string_pretty(&AreaReport::of(run))? + "\n")
+fn json(
+    run: &AreaRun,
+    power: Option<&[(Unit, eda::power::Power)]>,
+    stream: &str,
+) -> Result<String> {
+    let mut r = AreaReport::of(run);
+    if let Some(p) = power {
+        r.power = p.to_vec();
+        r.power_stream = stream.to_string();
+        for (u, pw) in p {
+            for kind in ["normal_mux", "classic_perturb"] {
+                if let Some(e) = kind_energy(run, *u, pw, kind) {
+                    r.power_shares
+                        .push((*u, kind.to_string(), e / pw.energy_fj()));
+                }
+            }
+        }
+    }
+    Ok(serde_json::to_string_pretty(&r)? + "\n")
+}
+
+/// The energy per fragment of a unit's blocks of one kind (fJ), when it has any.
+fn kind_energy(run: &AreaRun, unit: Unit, p: &eda::power::Power, kind: &str) -> Option<f64> {
+    let a = run.areas.iter().find(|a| a.unit == unit)?;
+    let blocks: Vec<_> = a.blocks.iter().filter(|b| b.kind == kind).collect();
+    (!blocks.is_empty()).then(|| {
+        blocks
+            .iter()
+            .map(|b| p.by_block.get(&b.instance).copied().unwrap_or(0.0))
+            .sum()
+    })
 }
 
 /// Energy per fragment of every unit of a run: `count` fragments (a scene's, else random
@@ -584,22 +628,9 @@ pub fn power_markdown(run: &AreaRun, rows: &[(Unit, eda::power::Power)], source:
         run.liberty.voltage
     );
     for (u, p) in rows {
-        let kind_share = |kind: &str| {
-            let a = run.areas.iter().find(|a| a.unit == *u);
-            let e: f64 = a
-                .map(|a| {
-                    a.blocks
-                        .iter()
-                        .filter(|b| b.kind == kind)
-                        .map(|b| p.by_block.get(&b.instance).copied().unwrap_or(0.0))
-                        .sum()
-                })
-                .unwrap_or(0.0);
-            if e > 0.0 {
-                format!("{:.2}%", 100.0 * e / p.energy_fj())
-            } else {
-                "–".into()
-            }
+        let kind_share = |kind: &str| match kind_energy(run, *u, p, kind) {
+            Some(e) => format!("{:.2}%", 100.0 * e / p.energy_fj()),
+            None => "–".into(),
         };
         let _ = writeln!(
             o,
@@ -777,6 +808,10 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
         Some(n) => Some(power(&run, n, o.power_scene, o.setup, o.work)?),
         None => None,
     };
+    let power_source = match o.power_scene {
+        Some(s) => format!("Fragments of `{}`", s.display()),
+        None => "Random vectors".into(),
+    };
     let mut bad = checks.iter().flatten().find(|c| c.failed > 0).map(|c| {
         format!(
             "gate-level {} in {}: {} of {} vectors mismatched; first: {}\n  reproduce: {}",
@@ -791,7 +826,7 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
     match &o.report {
         None => {
             let mut text = match o.format {
-                "json" => json(&run)?,
+                "json" => json(&run, power_rows.as_deref(), &power_source)?,
                 "csv" => csv(&run),
                 _ => markdown(&run, true),
             };
@@ -804,12 +839,8 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
                 text += &flat_markdown(f);
             }
             if let (Some(p), "md") = (&power_rows, o.format) {
-                let source = match o.power_scene {
-                    Some(s) => format!("Fragments of `{}`", s.display()),
-                    None => "Random vectors".into(),
-                };
                 text += "\n";
-                text += &power_markdown(&run, p, &source);
+                text += &power_markdown(&run, p, &power_source);
             }
             (o.print)(&text);
         }

@@ -227,7 +227,7 @@ pub fn check_pipeline(cfg: &Resolved, path: &Path, cal: &rtlgen::delay::Calibrat
         let net = ir::Netlist::build(cfg, unit)?;
         if let Err(e) = rtlgen::pipeline::schedule(cfg, &net, cal) {
             let key = match e {
-                rtlgen::pipeline::PipelineError::OpTooSlow { .. } => "pipeline.clock_ps",
+                rtlgen::pipeline::PipelineError::OpTooSlow(_) => "pipeline.clock_ps",
                 rtlgen::pipeline::PipelineError::Contradiction { .. } => "pipeline.stages",
             };
             let text = config::read_source(path)

@@ -125,7 +125,15 @@ impl Calibration {
     /// The calibration of the built-in library (`lib/bumpmux_ge.lib`), shipped with the
     /// binary; a test holds it to that library's hash.
     pub fn built_in() -> Calibration {
-        serde_json::from_str(BUILT_IN).expect("the shipped calibration is valid JSON")
+        // `bumpmux calibrate --save` writes the whole fit, the calibration under a key.
+        #[derive(serde::Deserialize)]
+        struct Fit {
+            calibration: Calibration,
+        }
+        serde_json::from_str::<Fit>(BUILT_IN)
+            .map(|f| f.calibration)
+            .or_else(|_| serde_json::from_str(BUILT_IN))
+            .expect("the shipped calibration is valid JSON")
     }
     /// The same calibration with another guard band (timing closure's step).
     pub fn with_guard(&self, guard: f64) -> Calibration {

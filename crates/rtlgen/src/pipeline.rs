@@ -18,26 +18,31 @@ use crate::delay::{latest, op_delay_ps, profile, Calibration, Profile};
 use hwmodel::Resolved;
 use ir::{Netlist, NodeId, Op};
 
+/// A clock target one op alone does not fit in.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "pipeline.clock_ps = {clock_ps} cannot be met on {library}: the {op} `{node}` in \
+     block `{block}` alone takes {delay_ps:.0} ps by the delay model, plus {clk_to_q_ps:.0} ps \
+     of clock-to-Q, {setup_ps:.0} ps of setup and the {guard_pct:.0}% guard band; registers \
+     are not placed inside one op, so the clock must be at least {need_ps:.0} ps"
+)]
+pub struct OpTooSlow {
+    pub clock_ps: u32,
+    pub library: String,
+    pub op: &'static str,
+    pub node: String,
+    pub block: String,
+    pub delay_ps: f64,
+    pub clk_to_q_ps: f64,
+    pub setup_ps: f64,
+    pub guard_pct: f64,
+    pub need_ps: f64,
+}
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PipelineError {
-    #[error(
-        "pipeline.clock_ps = {clock_ps} cannot be met on {library}: the {op} `{node}` in \
-         block `{block}` alone takes {delay_ps:.0} ps by the delay model, plus {clk_to_q_ps:.0} ps \
-         of clock-to-Q, {setup_ps:.0} ps of setup and the {guard_pct:.0}% guard band; registers \
-         are not placed inside one op, so the clock must be at least {need_ps:.0} ps"
-    )]
-    OpTooSlow {
-        clock_ps: u32,
-        library: String,
-        op: &'static str,
-        node: String,
-        block: String,
-        delay_ps: f64,
-        clk_to_q_ps: f64,
-        setup_ps: f64,
-        guard_pct: f64,
-        need_ps: f64,
-    },
+    #[error(transparent)]
+    OpTooSlow(Box<OpTooSlow>),
     #[error(
         "pipeline.stages = {stages} and pipeline.clock_ps = {clock_ps} contradict each other: \
          the clock target needs {needed} stages for the {unit} unit; give more stages, a \
@@ -232,7 +237,7 @@ fn describe(net: &Netlist, id: NodeId, clock_ps: u32, cal: &Calibration) -> Pipe
         .clone()
         .unwrap_or_else(|| format!("{} ({})", n.op.name(), n.fmt));
     let delay_ps = op_delay_ps(net, id, cal);
-    PipelineError::OpTooSlow {
+    PipelineError::OpTooSlow(Box::new(OpTooSlow {
         clock_ps,
         library: cal.library.clone(),
         op: n.op.name(),
@@ -243,7 +248,7 @@ fn describe(net: &Netlist, id: NodeId, clock_ps: u32, cal: &Calibration) -> Pipe
         setup_ps: cal.setup_ps,
         guard_pct: cal.guard * 100.0,
         need_ps: cal.clock_for(delay_ps),
-    }
+    }))
 }
 
 /// The unit's schedule for the config's `[pipeline]` section: a clock target, a stage

@@ -12,7 +12,7 @@ module classic_dot_1 (
     input  wire [13:0] b_x,  // s14.12
     input  wire [13:0] b_y,  // s14.12
     input  wire [13:0] b_z,  // s14.12
-    output wire [14:0] dot_d1,  // u15.14
+    output wire [14:0] dot,  // u15.14
     output wire [14:0] dot_d2  // u15.14
 );
     reg  [27:0] v_0;  // s28.24
@@ -49,7 +49,7 @@ module classic_dot_1 (
         v_7 = v_5 >= v_6;
         v_8_dot_clamped = v_7 ? v_6 : v_5;
     end
-    assign dot_d1 = v_8_dot_clamped_d1;
+    assign dot = v_8_dot_clamped;
     assign dot_d2 = v_8_dot_clamped_d2;
     always @(posedge clk) begin
         v_8_dot_clamped_d1 <= v_8_dot_clamped;

@@ -8,12 +8,13 @@ module classic_specular_power (
     input  wire clk,
     input  wire [2:0] exponent,  // u3.0
     input  wire [14:0] n_dot_h,  // u15.14
-    input  wire [14:0] n_dot_h_d1,  // u15.14
+    input  wire [14:0] n_dot_h_d2,  // u15.14
     output wire [14:0] specular  // u15.14
 );
     reg  [29:0] v_0;  // u30.28
     reg  [14:0] v_1;  // u15.14
     reg  [14:0] v_1_d1;
+    reg  [14:0] v_1_d2;
     reg  [29:0] v_2;  // u30.28
     reg  [14:0] v_3;  // u15.14
     reg  [14:0] v_3_d1;
@@ -25,6 +26,7 @@ module classic_specular_power (
     reg  [14:0] v_7_d1;
     reg  [29:0] v_8;  // u30.28
     reg  [14:0] v_9;  // u15.14
+    reg  [14:0] v_9_d1;
     reg  [29:0] v_10;  // u30.28
     reg  [14:0] v_11;  // u15.14
     reg  [29:0] v_12;  // u30.28
@@ -136,7 +138,7 @@ module classic_specular_power (
         v_1_hi = |v_1_r[16:15];
         v_1_lo = 1'b0;
         v_1 = v_1_hi ? 15'h7fff : (v_1_lo ? 15'h0 : v_1_r[14:0]);
-        v_2 = {{15{1'b0}}, v_1} * {{15{1'b0}}, v_1};
+        v_2 = {{15{1'b0}}, v_1_d1} * {{15{1'b0}}, v_1_d1};
         v_3_e = v_2;
         v_3_inc = v_3_e[13];
         v_3_f = v_3_e[29:14];
@@ -160,7 +162,7 @@ module classic_specular_power (
         v_7_hi = |v_7_r[16:15];
         v_7_lo = 1'b0;
         v_7 = v_7_hi ? 15'h7fff : (v_7_lo ? 15'h0 : v_7_r[14:0]);
-        v_8 = {{15{1'b0}}, v_7_d1} * {{15{1'b0}}, v_7_d1};
+        v_8 = {{15{1'b0}}, v_7} * {{15{1'b0}}, v_7};
         v_9_e = v_8;
         v_9_inc = v_9_e[13];
         v_9_f = v_9_e[29:14];
@@ -168,7 +170,7 @@ module classic_specular_power (
         v_9_hi = |v_9_r[16:15];
         v_9_lo = 1'b0;
         v_9 = v_9_hi ? 15'h7fff : (v_9_lo ? 15'h0 : v_9_r[14:0]);
-        v_10 = {{15{1'b0}}, v_9} * {{15{1'b0}}, v_9};
+        v_10 = {{15{1'b0}}, v_9_d1} * {{15{1'b0}}, v_9_d1};
         v_11_e = v_10;
         v_11_inc = v_11_e[13];
         v_11_f = v_11_e[29:14];
@@ -189,7 +191,7 @@ module classic_specular_power (
         v_16 = v_15_d5 ? v_11 : v_13;
         v_17 = 3'h5;
         v_18 = exponent == v_17;
-        v_19 = v_18_d5 ? v_9 : v_16;
+        v_19 = v_18_d5 ? v_9_d1 : v_16;
         v_20 = 3'h4;
         v_21 = exponent == v_20;
         v_22 = v_21_d5 ? v_7_d1 : v_19;
@@ -201,17 +203,19 @@ module classic_specular_power (
         v_28 = v_27_d5 ? v_3_d1 : v_25;
         v_29 = 3'h1;
         v_30 = exponent == v_29;
-        v_31 = v_30_d5 ? v_1_d1 : v_28;
+        v_31 = v_30_d5 ? v_1_d2 : v_28;
         v_32 = 3'h0;
         v_33 = exponent == v_32;
-        v_34_specular = v_33_d5 ? n_dot_h_d1 : v_31;
+        v_34_specular = v_33_d5 ? n_dot_h_d2 : v_31;
     end
     assign specular = v_34_specular;
     always @(posedge clk) begin
         v_1_d1 <= v_1;
+        v_1_d2 <= v_1_d1;
         v_3_d1 <= v_3;
         v_5_d1 <= v_5;
         v_7_d1 <= v_7;
+        v_9_d1 <= v_9;
         v_15_d1 <= v_15;
         v_15_d2 <= v_15_d1;
         v_15_d3 <= v_15_d2;

@@ -12,9 +12,9 @@ module proposed_normalizer (
     input  wire [13:0] v_y_d1_p,  // s14.12
     input  wire [13:0] v_z_p,  // s14.12
     input  wire [13:0] v_z_d1_p,  // s14.12
-    output wire [13:0] n_x,  // s14.12
-    output wire [13:0] n_y,  // s14.12
-    output wire [13:0] n_z  // s14.12
+    output wire [13:0] n_x_d1,  // s14.12
+    output wire [13:0] n_y_d1,  // s14.12
+    output wire [13:0] n_z_d1  // s14.12
 );
     reg  [27:0] v_0;  // s28.24
     reg  [27:0] v_1;  // s28.24
@@ -46,18 +46,18 @@ module proposed_normalizer (
     reg  [29:0] v_23;  // s30.26
     reg  [29:0] v_24;  // s30.28
     reg  [29:0] v_25;  // s30.28
-    reg  [29:0] v_25_d1;
     reg  [13:0] v_26;  // s14.12
+    reg  [13:0] v_26_d1;
     reg  [29:0] v_27;  // s30.26
     reg  [29:0] v_28;  // s30.28
     reg  [29:0] v_29;  // s30.28
-    reg  [29:0] v_29_d1;
     reg  [13:0] v_30;  // s14.12
+    reg  [13:0] v_30_d1;
     reg  [29:0] v_31;  // s30.26
     reg  [29:0] v_32;  // s30.28
     reg  [29:0] v_33;  // s30.28
-    reg  [29:0] v_33_d1;
     reg  [13:0] v_34;  // s14.12
+    reg  [13:0] v_34_d1;
     reg  [29:0] v_5_sumsq_r;
     reg  [4:0] v_9_r;
     reg  [31:0] v_15_e;
@@ -140,7 +140,7 @@ module proposed_normalizer (
         v_23 = $signed({{16{v_x_d1_p[13]}}, v_x_d1_p}) * $signed({{14{1'b0}}, v_22_rsqrt});
         v_24 = v_23;
         v_25 = v_24 << v_7_half_shift_d1;
-        v_26_e = v_25_d1;
+        v_26_e = v_25;
         v_26_inc = v_26_e[15];
         v_26_f = v_26_e[29:16];
         v_26_r = {v_26_f[13], v_26_f} + {{14{1'b0}}, v_26_inc};
@@ -151,7 +151,7 @@ module proposed_normalizer (
         v_27 = $signed({{16{v_y_d1_p[13]}}, v_y_d1_p}) * $signed({{14{1'b0}}, v_22_rsqrt});
         v_28 = v_27;
         v_29 = v_28 << v_7_half_shift_d1;
-        v_30_e = v_29_d1;
+        v_30_e = v_29;
         v_30_inc = v_30_e[15];
         v_30_f = v_30_e[29:16];
         v_30_r = {v_30_f[13], v_30_f} + {{14{1'b0}}, v_30_inc};
@@ -162,7 +162,7 @@ module proposed_normalizer (
         v_31 = $signed({{16{v_z_d1_p[13]}}, v_z_d1_p}) * $signed({{14{1'b0}}, v_22_rsqrt});
         v_32 = v_31;
         v_33 = v_32 << v_7_half_shift_d1;
-        v_34_e = v_33_d1;
+        v_34_e = v_33;
         v_34_inc = v_34_e[15];
         v_34_f = v_34_e[29:16];
         v_34_r = {v_34_f[13], v_34_f} + {{14{1'b0}}, v_34_inc};
@@ -181,17 +181,17 @@ module proposed_normalizer (
         v_15_lo = 1'b0;
         v_15 = v_15_hi ? 16'hffff : (v_15_lo ? 16'h0 : v_15_r[15:0]);
     end
-    assign n_x = v_26;
-    assign n_y = v_30;
-    assign n_z = v_34;
+    assign n_x_d1 = v_26_d1;
+    assign n_y_d1 = v_30_d1;
+    assign n_z_d1 = v_34_d1;
     always @(posedge clk) begin
         v_7_half_shift_d1 <= v_7_half_shift;
         v_11_reduced_sumsq_d1 <= v_11_reduced_sumsq;
         v_13_d1 <= v_13;
         v_15_d1 <= v_15;
-        v_25_d1 <= v_25;
-        v_29_d1 <= v_29;
-        v_33_d1 <= v_33;
+        v_26_d1 <= v_26;
+        v_30_d1 <= v_30;
+        v_34_d1 <= v_34;
     end
     wire unused_ok = &{1'b0, v_5_sumsq_r, v_15_e, v_17_e, v_22_rsqrt_e, v_26_e, v_30_e, v_34_e, v_6};
 endmodule
