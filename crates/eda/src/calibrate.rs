@@ -4,7 +4,7 @@
 //! classes scaled to fit. The model itself is data in `rtlgen`; only the measurement
 //! needs the tools.
 //!
-//! A fit is cached under the library's mapping hash ([`Liberty::mapping_hash`]), so each
+//! A fit is cached under the library's mapping hash ([`mapping_hash`]), so each
 //! library is calibrated once per machine; the built-in library's ships with the binary.
 
 use crate::liberty::Liberty;
@@ -40,6 +40,22 @@ pub enum CalibrateError {
     },
 }
 
+/// The library's content hash with the cells excluded from mapping and the ABC script
+/// used: what a netlist mapped to it, and so a delay calibration, depends on.
+pub fn mapping_hash(liberty: &Liberty) -> String {
+    use sha2::{Digest, Sha256};
+    let mut key = format!("{}\n{}", liberty.hash, crate::synth::abc_script(liberty));
+    for e in &liberty.excluded {
+        key.push('\n');
+        key.push_str(&e.cell);
+    }
+    Sha256::digest(key.as_bytes())
+        .iter()
+        .take(6)
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
 /// A fit and the measurements it was fitted to.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Fit {
@@ -60,7 +76,7 @@ pub fn cache_path(liberty: &Liberty) -> PathBuf {
         .join(format!(
             "{}-{}.json",
             file_stem(liberty),
-            liberty.mapping_hash()
+            mapping_hash(liberty)
         ))
 }
 
@@ -90,13 +106,13 @@ pub fn read(path: &Path, liberty: &Liberty) -> Result<Calibration, CalibrateErro
             path: shown.clone(),
             why: e.to_string(),
         })?;
-    if cal.library_hash != liberty.mapping_hash() {
+    if cal.library_hash != mapping_hash(liberty) {
         return Err(CalibrateError::WrongLibrary {
             path: shown,
             library: cal.library,
             found: cal.library_hash,
             want_name: liberty.label(),
-            want: liberty.mapping_hash(),
+            want: mapping_hash(liberty),
         });
     }
     Ok(cal)
@@ -255,7 +271,7 @@ pub fn fit_with(
         } else {
             liberty.name.clone()
         },
-        library_hash: liberty.mapping_hash(),
+        library_hash: mapping_hash(liberty),
         scale: Scales::ONE,
         clk_to_q_ps: 0.0,
         setup_ps: 0.0,

@@ -436,17 +436,6 @@ impl Liberty {
             })
         })
     }
-    /// The library's content hash with the cells excluded from mapping and the mapping
-    /// script: what a netlist mapped to it, and so a delay calibration, depends on.
-    pub fn mapping_hash(&self) -> String {
-        // The mapping script is part of what a netlist depends on.
-        let mut key = format!("{}\n{}", self.hash, crate::synth::abc_script(self));
-        for e in &self.excluded {
-            key.push('\n');
-            key.push_str(&e.cell);
-        }
-        digest(&key)
-    }
     pub fn cell(&self, name: &str) -> Option<&Cell> {
         self.cells.iter().find(|c| c.name == name)
     }

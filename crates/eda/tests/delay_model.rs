@@ -28,7 +28,7 @@ fn the_shipped_calibration_is_the_built_in_librarys() {
     let cal = Calibration::built_in();
     assert_eq!(
         cal.library_hash,
-        lib.mapping_hash(),
+        eda::calibrate::mapping_hash(&lib),
         "lib/bumpmux_ge.lib changed: refit with `bumpmux calibrate --save \
          crates/rtlgen/calibration/bumpmux_ge.json`"
     );
