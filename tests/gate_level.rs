@@ -2,8 +2,9 @@
 //! shipped library, the mapped netlists replace the RTL blocks, and the same bit-true
 //! vectors run through Icarus Verilog (with cell models read from the Liberty functions)
 //! and Verilator. The minimal config runs here (Icarus simulates a default-config netlist
-//! at about 3 vectors/s); `bumpmux area --report` re-verifies the default config. Formal equivalence of RTL and netlist is proved for the normal mux and
-//! the normalizer, and a netlist with one gate changed must fail that proof.
+//! at about 3 vectors/s); `bumpmux area --report` re-verifies the default config. Formal equivalence of RTL and netlist is proved for the normal mux at
+//! every shipped config and for the default config's normalizer and dot, and a netlist
+//! with one gate changed must fail that proof.
 //!
 //! Under CI=true a missing tool fails these tests; elsewhere they are skipped.
 
@@ -199,11 +200,15 @@ fn normal_mux_is_formally_equivalent_at_every_shipped_config() {
     }
 }
 
+/// The shipped default's two hardest blocks. The gold side is Yosys's own `synth -flatten
+/// -noabc` of the RTL, the netlist ABC was handed, so the multipliers have the same
+/// structure on both sides of the miter: about 25 s and 45 s of one core (a gold side
+/// from `prep` and `techmap` left the default normalizer undecided after 1,500 s).
 #[test]
-fn minimal_normalizer_is_formally_equivalent() {
+fn default_normalizer_and_dot_are_formally_equivalent() {
     if !tools_here() {
         return;
     }
-    // About 230 s of one core on a quiet machine; the limit leaves room for a loaded one.
-    prove("minimal", "normalizer", 1200);
+    prove("default", "normalizer", 900);
+    prove("default", "dot", 900);
 }

@@ -275,11 +275,13 @@ pub struct Equivalence {
 }
 
 /// Prove a block's mapped netlist equal to its RTL. Yosys builds a miter of the two
-/// (`miter -equiv -flatten`, cells read from the Liberty functions, ROMs mapped to logic)
-/// and writes it as an AIG; ABC's `iprove` (SAT sweeping with fraiging) decides whether
-/// its output can ever be 1. Yosys's own `equiv_simple`/`equiv_induct` and `sat -prove`
-/// did not finish within ten minutes on a normalizer, whose multipliers defeat plain
-/// SAT; `iprove` proves the minimal config's normalizer in about four minutes.
+/// (`miter -equiv -flatten`, cells read from the Liberty functions) and writes it as an
+/// AIG; ABC's `iprove` (SAT sweeping with fraiging) decides whether its output can ever
+/// be 1. The gold side is the RTL through `synth -flatten -noabc`, the same generic netlist
+/// the area flow hands ABC, so both sides' multipliers share their structure and sweeping
+/// finds the internal equivalences: the default normalizer proves in about 45 s, against
+/// undecided after 1,500 s with a gold side from `prep` and `techmap`. What stays unproved
+/// is Yosys's own lowering of the RTL to that generic netlist.
 pub fn equivalence(
     rtl_files: &[RtlFile],
     module: &str,
@@ -317,8 +319,7 @@ pub fn equivalence(
         .collect();
     let script = format!(
         "read_verilog {files}\n\
-         prep -flatten -top {module}\n\
-         memory_map\n\
+         synth -flatten -noabc -top {module}\n\
          opt_clean\n\
          rename {module} gold\n\
          design -stash gold\n\
