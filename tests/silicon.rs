@@ -220,7 +220,7 @@ fn lying_calibration(lib: &eda::liberty::Liberty) -> rtlgen::delay::Calibration 
     }
     rtlgen::delay::Calibration {
         library: lib.name.clone(),
-        library_hash: eda::calibrate::mapping_hash(&lib),
+        library_hash: eda::calibrate::mapping_hash(lib),
         scale,
         clk_to_q_ps: 10.0,
         setup_ps: 0.0,

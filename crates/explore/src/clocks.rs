@@ -142,7 +142,11 @@ pub fn markdown(
          closure places them again for a budget shrunk by the overshoot (**placements**). The\n\
          fastest target is the slowest single op plus clock-to-Q and setup within the band:\n\
          registers are not placed inside an op.\n",
-        libname = lib.label(),
+        libname = if lib.built_in {
+            format!("`{}`", lib.label())
+        } else {
+            format!("`{}`", cal.library)
+        },
         cq = cal.clk_to_q_ps,
         setup = cal.setup_ps,
         guard = cal.guard * 100.0
