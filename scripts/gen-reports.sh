@@ -79,12 +79,12 @@ if [[ "$what" == silicon ]]; then
   lib="$pdk/sky130hd_tt.lib.gz"; [ -f "$lib" ] || lib="$pdk/sky130hd_tt.lib"
   S=out/silicon; mkdir -p "$S"
   scene=configs/scenes/brick_wall.toml
-  $B area --config configs/default.toml --format json --power 400 --scene "$scene" \
+  $B area --config configs/default.toml --format json --power 120 --scene "$scene" \
     --work "$S/built-in" > "$S/built-in.json"
-  $B area --config configs/default.toml --format json --power 400 --scene "$scene" \
+  $B area --config configs/default.toml --format json --power 120 --scene "$scene" \
     --liberty "$lib" --work "$S/sky130" > "$S/sky130.json"
   $B silicon-report --built-in "$S/built-in.json" --foundry "$S/sky130.json" \
-    --command "scripts/gen-reports.sh silicon (bumpmux area --config configs/default.toml --format json --power 400 --scene $scene [--liberty sky130hd_tt.lib.gz])" \
+    --command "scripts/gen-reports.sh silicon (bumpmux area --config configs/default.toml --format json --power 120 --scene $scene [--liberty sky130hd_tt.lib.gz])" \
     --out reports/silicon.md
   # The equal-clock series on sky130 (about 30 minutes; calibrates first if the cache
   # has no fit for the library).

@@ -240,9 +240,12 @@ enum Cmd {
         #[arg(long, short, default_value = "proposed")]
         unit: Unit,
         /// Block kind: normal_mux, normalizer, dot, interpolator, ...
-        #[arg(long, short)]
-        block: String,
-        /// Give up after this many seconds.
+        #[arg(long, short, required_unless_present = "all")]
+        block: Option<String>,
+        /// Prove every distinct block of every unit of the config, and print a table.
+        #[arg(long, conflicts_with = "block")]
+        all: bool,
+        /// Give up after this many seconds (per block).
         #[arg(long, default_value_t = 600)]
         limit: u64,
         #[arg(long, default_value = "out/equiv")]
@@ -787,10 +790,14 @@ fn main() {
             config,
             unit,
             block,
+            all,
             limit,
             work,
         } => load(config)
-            .and_then(|cfg| area::equiv(&setup, &cfg, *unit, block, *limit, work))
+            .and_then(|cfg| match (block, all) {
+                (Some(b), _) => area::equiv(&setup, &cfg, *unit, b, *limit, work),
+                (None, _) => area::equiv_all(&setup, &cfg, *limit, work),
+            })
             .map(|line| print_out(&line)),
         Cmd::Soak {
             configs,

@@ -1049,8 +1049,71 @@ pub fn equiv(
             kinds.into_iter().collect::<Vec<_>>().join(", ")
         );
     };
+    prove_module(setup, cfg, &u.rtl, module, limit, work).and_then(|p| match p.verdict {
+        gates::Verdict::Proved => Ok(p.line),
+        gates::Verdict::Differs => bail!("{}{module}: the netlist differs from the RTL", p.line),
+        gates::Verdict::Undecided => bail!("{}{module}: undecided within {limit} s", p.line),
+    })
+}
+
+/// `bumpmux equiv --all`: every distinct block module of every unit of `cfg`, proved in
+/// turn; a table of block, method, seconds and verdict. An error unless all are proved.
+pub fn equiv_all(setup: &crate::Setup, cfg: &Resolved, limit: u64, work: &Path) -> Result<String> {
+    let cal = setup.calibration_for(cfg)?;
+    let mut o = format!(
+        "Every block of config `{}` (hash {}) against its RTL: a miter of the mapped netlist and \
+         Yosys's `synth -flatten -noabc` of the RTL, decided by ABC `iprove` (limit {limit} s each).\n\n\
+         | block | cells | AIG nodes | seconds | verdict |\n|---|---:|---:|---:|---|\n",
+        cfg.name,
+        cfg.hash()
+    );
+    let mut seen = std::collections::BTreeSet::new();
+    let mut bad = Vec::new();
+    for &unit in &cfg.units {
+        let u = eda::flow::build_with(cfg, unit, &cal)?;
+        for (module, _) in u.rtl.instances() {
+            if !seen.insert(eda::synth::body_key(&u.rtl, &module)) {
+                continue;
+            }
+            let p = prove_module(setup, cfg, &u.rtl, &module, limit, work)?;
+            let v = p.verdict;
+            let _ = writeln!(
+                o,
+                "| {module} | {} | {} | {:.1} | {v:?} |",
+                p.cells, p.nodes, p.seconds
+            );
+            eprintln!("{module}: {v:?} in {:.1} s", p.seconds);
+            if v != gates::Verdict::Proved {
+                bad.push(format!("{module}: {v:?}"));
+            }
+        }
+    }
+    if !bad.is_empty() {
+        bail!("{o}\nnot proved: {}", bad.join(", "));
+    }
+    Ok(o)
+}
+
+/// One block's proof.
+struct Proof {
+    verdict: gates::Verdict,
+    cells: u64,
+    nodes: u64,
+    seconds: f64,
+    line: String,
+}
+
+/// Synthesize one module and prove its netlist equal to its RTL.
+fn prove_module(
+    setup: &crate::Setup,
+    cfg: &Resolved,
+    rtl: &rtlgen::verilog::Rtl,
+    module: &str,
+    limit: u64,
+    work: &Path,
+) -> Result<Proof> {
     let lib = &setup.liberty;
-    let files = eda::synth::closure(&u.rtl, module);
+    let files = eda::synth::closure(rtl, module);
     let dir = work.join(&cfg.name).join(module);
     let cost = eda::synth::synthesize(&files, module, lib, &dir.join("synth"))?;
     let e = gates::equivalence(
@@ -1070,9 +1133,11 @@ pub fn equiv(
         e.seconds,
         dir.display()
     );
-    match e.verdict {
-        gates::Verdict::Proved => Ok(line),
-        gates::Verdict::Differs => bail!("{line}{module}: the netlist differs from the RTL"),
-        gates::Verdict::Undecided => bail!("{line}{module}: undecided within {limit} s"),
-    }
+    Ok(Proof {
+        verdict: e.verdict,
+        cells: cost.cells,
+        nodes: e.miter_nodes,
+        seconds: e.seconds,
+        line,
+    })
 }
