@@ -622,7 +622,7 @@ pub fn power_markdown(run: &AreaRun, rows: &[(Unit, eda::power::Power)], source:
         "## Energy per fragment\n\n{source} through each unit's gate-level netlist in Icarus, one a\n\
          clock; every net's edges counted from the VCD (zero-delay: no glitches). Switching is\n\
          ½·C·V² per edge over the pins each net drives, internal the cells' `internal_power`\n\
-         tables at nominal slew and the net's load, leakage the cells' over one clock ({} V).\n\n\
+         tables at the net's load and its driver's output slew, leakage the cells' over one clock ({} V).\n\n\
          | unit | clock ps | fragments | internal fJ | switching fJ | leakage fJ | **energy pJ / fragment** | of it, clock | power µW | normal mux | classic perturb |\n\
          |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         run.liberty.voltage
