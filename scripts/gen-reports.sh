@@ -78,19 +78,20 @@ if [[ "$what" == silicon ]]; then
   pdk="${BUMPMUX_PDK_DIR:?set BUMPMUX_PDK_DIR to the folder holding sky130hd_tt.lib.gz}"
   lib="$pdk/sky130hd_tt.lib.gz"; [ -f "$lib" ] || lib="$pdk/sky130hd_tt.lib"
   S=out/silicon; mkdir -p "$S"
-  scene=configs/scenes/brick_wall.toml
-  $B area --config configs/default.toml --format json --power 120 --scene "$scene" \
-    --work "$S/built-in" > "$S/built-in.json"
-  $B area --config configs/default.toml --format json --power 120 --scene "$scene" \
-    --liberty "$lib" --work "$S/sky130" > "$S/sky130.json"
+  $B area --config configs/default.toml --format json --work "$S/built-in" > "$S/built-in.json"
+  $B area --config configs/default.toml --format json --liberty "$lib" --work "$S/sky130" > "$S/sky130.json"
   $B silicon-report --built-in "$S/built-in.json" --foundry "$S/sky130.json" \
-    --command "scripts/gen-reports.sh silicon (bumpmux area --config configs/default.toml --format json --power 120 --scene $scene [--liberty sky130hd_tt.lib.gz])" \
+    --command "scripts/gen-reports.sh silicon (bumpmux area --config configs/default.toml --format json [--liberty sky130hd_tt.lib.gz])" \
     --out reports/silicon.md
+  # Energy per fragment on a bump-mapped scene, minimal widths (Icarus with a VCD runs a
+  # default-config netlist at well under a fragment a second, so the default takes an hour).
+  $B area --config configs/minimal.toml --power 100 --scene configs/scenes/grazing_light.toml \
+    --liberty "$lib" --work "$S/power" > "$S/power-minimal-sky130.md"
   # The equal-clock series on sky130 (about 30 minutes; calibrates first if the cache
   # has no fit for the library).
   $B --liberty "$lib" clocks --config configs/default.toml --out reports/clocks-sky130.md \
     --work "$S/clocks"
-  echo reports/silicon.md reports/clocks-sky130.md
+  echo reports/silicon.md reports/clocks-sky130.md "$S/power-minimal-sky130.md"
 fi
 if [[ "$what" == clocks ]]; then
   # The three units at equal clock: unpipelined down to the fastest clock the library
