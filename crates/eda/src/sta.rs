@@ -389,6 +389,10 @@ pub fn combinational_delays(
                 log: log.clone(),
             };
             let s = sections.next().ok_or_else(parse)?;
+            // A block with no logic between its ports (constant outputs, say) has no path.
+            if s.contains("No paths found") {
+                return Ok(0.0);
+            }
             read_path(s, liberty.time_unit_ps, liberty)
                 .map(|p| p.arrival_ps)
                 .ok_or_else(parse)
