@@ -54,41 +54,51 @@ pub struct Table {
     pub values: Vec<f64>,
 }
 
+/// A lookup-table template's two indices, when it gives them.
+type TemplateIndices<'a> = (&'a Option<Vec<f64>>, &'a Option<Vec<f64>>);
+
 impl Table {
-    fn from_timing(t: &TimingTableLookUp<DefaultCtx>) -> Table {
-        let (mut i1, mut i2) = (t.index_1.clone(), t.index_2.clone());
-        // A table that writes no index takes its template's.
-        if let Some(tm) = t.extra_ctx.lut_template.as_ref() {
-            if i1.is_empty() {
-                i1 = tm.index_1.clone().unwrap_or_default();
+    /// A table from its indices and values; an index the table does not write is its
+    /// template's.
+    fn with_template(
+        index_1: &[f64],
+        index_2: &[f64],
+        values: &[f64],
+        template: Option<TemplateIndices>,
+    ) -> Table {
+        let pick = |own: &[f64], t: Option<&Option<Vec<f64>>>| {
+            if own.is_empty() {
+                t.and_then(|t| t.clone()).unwrap_or_default()
+            } else {
+                own.to_vec()
             }
-            if i2.is_empty() {
-                i2 = tm.index_2.clone().unwrap_or_default();
-            }
-        }
+        };
         Table {
-            index_1: i1,
-            index_2: i2,
-            values: t.values.clone(),
+            index_1: pick(index_1, template.map(|t| t.0)),
+            index_2: pick(index_2, template.map(|t| t.1)),
+            values: values.to_vec(),
         }
+    }
+
+    fn from_timing(t: &TimingTableLookUp<DefaultCtx>) -> Table {
+        let tm = t.extra_ctx.lut_template.as_ref();
+        Table::with_template(
+            &t.index_1,
+            &t.index_2,
+            &t.values,
+            tm.map(|tm| (&tm.index_1, &tm.index_2)),
+        )
     }
 
     fn from_lookup(t: &liberty_db::table::TableLookUp<DefaultCtx>) -> Table {
         use liberty_db::table::TableCtx as _;
-        let (mut i1, mut i2) = (t.index_1.clone(), t.index_2.clone());
-        if let Some(tm) = t.extra_ctx.lut_template().as_ref() {
-            if i1.is_empty() {
-                i1 = tm.index_1.clone().unwrap_or_default();
-            }
-            if i2.is_empty() {
-                i2 = tm.index_2.clone().unwrap_or_default();
-            }
-        }
-        Table {
-            index_1: i1,
-            index_2: i2,
-            values: t.values.inner.clone(),
-        }
+        let tm = t.extra_ctx.lut_template().as_ref();
+        Table::with_template(
+            &t.index_1,
+            &t.index_2,
+            &t.values.inner,
+            tm.map(|tm| (&tm.index_1, &tm.index_2)),
+        )
     }
 
     /// The value at (x on index_1, y on index_2).

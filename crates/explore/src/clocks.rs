@@ -11,6 +11,19 @@ use rtlgen::delay;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// The `--liberty FILE` a page's command line shows (none for the built-in library).
+fn liberty_arg(lib: &eda::liberty::Liberty) -> String {
+    if lib.built_in {
+        return String::new();
+    }
+    let file = lib
+        .path
+        .file_name()
+        .map(|f| f.to_string_lossy())
+        .unwrap_or_default();
+    format!(" --liberty {file}")
+}
+
 /// The fastest clock the delay model allows for a unit: its slowest single op, which
 /// registers do not split, plus clock-to-Q and setup, within the guard band.
 pub fn fastest_clock(cfg: &Resolved, unit: Unit, cal: &delay::Calibration) -> Result<f64> {
@@ -142,14 +155,7 @@ pub fn markdown(
          closure places them again for a budget shrunk by the overshoot (**placements**). The\n\
          fastest target is the slowest single op plus clock-to-Q and setup within the band:\n\
          registers are not placed inside an op.\n",
-        lib_arg = if lib.built_in {
-            String::new()
-        } else {
-            format!(
-                " --liberty {}",
-                lib.path.file_name().map(|f| f.to_string_lossy()).unwrap_or_default()
-            )
-        },
+        lib_arg = liberty_arg(lib),
         out = if lib.built_in {
             "reports/clocks.md"
         } else {
@@ -302,14 +308,7 @@ pub fn calibration_markdown(
          fan-out-of-four load).\n\n\
          | op class | scale |\n|---|---:|",
         name = cal.library,
-        lib_arg = if lib.built_in {
-            String::new()
-        } else {
-            format!(
-                " --liberty {}",
-                lib.path.file_name().map(|f| f.to_string_lossy()).unwrap_or_default()
-            )
-        },
+        lib_arg = liberty_arg(lib),
         yosys = fit.yosys,
         sta = fit.sta,
         hash = cal.library_hash,
