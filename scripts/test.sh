@@ -5,6 +5,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/ensure-tools.sh
+# A fresh seed every run, so that the soak, the compiled-reading tests and the testbench's
+# bubbles and reset point see new stimulus each time; BUMPMUX_SEED=N replays a run.
+export BUMPMUX_SEED="${BUMPMUX_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
+echo "BUMPMUX_SEED=$BUMPMUX_SEED (replay this run: BUMPMUX_SEED=$BUMPMUX_SEED bash scripts/test.sh)"
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 cargo test --workspace --quiet

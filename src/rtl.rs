@@ -164,6 +164,7 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
             vectors: layout.vectors,
             work: o.work,
             vcd: None,
+            stimulus: sim::Stimulus::from_env(),
         };
         let r = sim::simulate(s, &job)?;
         let pass = r.passed_all(layout.vectors);

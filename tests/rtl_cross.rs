@@ -99,6 +99,7 @@ fn run_job(job: &Job, dir: &Path) -> Result<(), String> {
             vectors: layout.vectors,
             work: dir,
             vcd: None,
+            stimulus: eda::sim::Stimulus::from_env(),
         };
         let r = sim::simulate(s, &j).map_err(|e| e.to_string())?;
         eprintln!(
@@ -198,6 +199,7 @@ fn testbench_catches_a_one_lsb_error() {
             vectors: layout.vectors,
             work: dir.path(),
             vcd: None,
+            stimulus: eda::sim::Stimulus::from_env(),
         };
         let r = sim::simulate(s, &j).unwrap();
         assert_eq!(
@@ -219,6 +221,7 @@ fn testbench_catches_a_one_lsb_error() {
         vectors: layout.vectors,
         work: &vcd_dir,
         vcd: Some((40, 60)),
+        stimulus: eda::sim::Stimulus::from_env(),
     };
     sim::simulate(Simulator::Icarus, &j).unwrap();
     let wave = std::fs::read_to_string(vcd_dir.join("icarus/wave.vcd")).unwrap();
@@ -252,6 +255,7 @@ fn simulate_edited(
         vectors: layout.vectors,
         work: &dir.join(s.name()),
         vcd: None,
+        stimulus: eda::sim::Stimulus::from_env(),
     };
     let r = sim::simulate(s, &j).unwrap();
     (

@@ -66,7 +66,10 @@ fn short_soak_finds_no_disagreement() {
         ],
         work.path(),
     );
-    assert!(ok, "soak (seed {seed}) failed:\n{text}");
+    assert!(
+        ok,
+        "soak (seed {seed}) failed:\n{text}\nreplay: BUMPMUX_SEED={seed} cargo test --test soak"
+    );
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(work.path().join("soak.json")).unwrap())
             .unwrap();

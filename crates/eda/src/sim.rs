@@ -143,6 +143,70 @@ fn ccache_present() -> bool {
     })
 }
 
+/// The testbench's stimulus noise: the xorshift seed that draws bubbles and the data seen
+/// while `in_valid` is low, the bubble rate, and where the mid-stream reset falls. Both
+/// simulators read it as plusargs, so one stimulus replays in either.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Stimulus {
+    /// The xorshift32 state (never 0, which would stick).
+    pub seed: u32,
+    /// A bubble before a vector with probability `bubble` / 256.
+    pub bubble: u32,
+    /// The reset after this many thousandths of the vectors are out (500: halfway).
+    pub reset_permille: u32,
+}
+
+impl Default for Stimulus {
+    /// The testbench's own defaults.
+    fn default() -> Self {
+        Stimulus {
+            seed: 0x2545_f491,
+            bubble: 32,
+            reset_permille: 500,
+        }
+    }
+}
+
+impl Stimulus {
+    /// A stimulus drawn from `seed`: another xorshift state, a bubble rate from 1 in 32 to
+    /// 3 in 8, and the reset anywhere from the first vector to the last.
+    pub fn from_seed(seed: u64) -> Stimulus {
+        // splitmix64, so that nearby seeds give unrelated stimuli.
+        let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut next = || {
+            z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut x = z;
+            x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            x ^ (x >> 31)
+        };
+        Stimulus {
+            seed: (next() as u32).max(1),
+            bubble: 8 + (next() % 89) as u32,
+            reset_permille: (next() % 1000) as u32,
+        }
+    }
+    /// The stimulus of `BUMPMUX_SEED` when it is set (how `scripts/test.sh` varies every
+    /// run), else the testbench's defaults.
+    pub fn from_env() -> Stimulus {
+        match std::env::var("BUMPMUX_SEED")
+            .ok()
+            .and_then(|s| s.trim().parse::<u64>().ok())
+        {
+            Some(seed) => Stimulus::from_seed(seed),
+            None => Stimulus::default(),
+        }
+    }
+    /// The plusargs for `vectors` vectors.
+    pub fn plusargs(&self, vectors: u64) -> Vec<String> {
+        vec![
+            format!("+SEED={}", self.seed),
+            format!("+BUBBLE={}", self.bubble),
+            format!("+RESET_AT={}", vectors * self.reset_permille as u64 / 1000),
+        ]
+    }
+}
+
 /// Simulation inputs: the RTL and testbench files, the vector files and the count.
 pub struct SimJob<'a> {
     pub rtl: &'a Rtl,
@@ -154,9 +218,12 @@ pub struct SimJob<'a> {
     pub work: &'a Path,
     /// Dump `wave.vcd` over this window of cycles (Icarus).
     pub vcd: Option<(u64, u64)>,
+    /// Bubbles, idle data and the reset.
+    pub stimulus: Stimulus,
 }
 
-/// [`simulate`] over a vector directory written by `hwmodel::vectors::write_vectors`.
+/// [`simulate`] over a vector directory written by `hwmodel::vectors::write_vectors`, with
+/// the stimulus of `BUMPMUX_SEED` ([`Stimulus::from_env`]).
 pub fn simulate_vectors(
     sim: Simulator,
     rtl: &Rtl,
@@ -164,6 +231,27 @@ pub fn simulate_vectors(
     vec_dir: &Path,
     vectors: u64,
     work: &Path,
+) -> Result<SimResult, SimError> {
+    simulate_vectors_with(
+        sim,
+        rtl,
+        testbench,
+        vec_dir,
+        vectors,
+        work,
+        Stimulus::from_env(),
+    )
+}
+
+/// [`simulate_vectors`] with a given stimulus.
+pub fn simulate_vectors_with(
+    sim: Simulator,
+    rtl: &Rtl,
+    testbench: &RtlFile,
+    vec_dir: &Path,
+    vectors: u64,
+    work: &Path,
+    stimulus: Stimulus,
 ) -> Result<SimResult, SimError> {
     let (inputs_hex, expected_hex) = (vec_dir.join("inputs.hex"), vec_dir.join("expected.hex"));
     simulate(
@@ -176,6 +264,7 @@ pub fn simulate_vectors(
             vectors,
             work,
             vcd: None,
+            stimulus,
         },
     )
 }
@@ -206,6 +295,7 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
     };
     let vec_arg = format!("+VEC={}", abs(job.inputs_hex));
     let exp_arg = format!("+EXP={}", abs(job.expected_hex));
+    let noise = job.stimulus.plusargs(job.vectors);
     let tb = job.testbench.module.as_str();
     let t0 = Instant::now();
     let (version, out, command, build_secs, cached) = match sim {
@@ -226,6 +316,7 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
                 vec_arg.clone(),
                 exp_arg.clone(),
             ];
+            run_args.extend(noise.iter().cloned());
             if let Some((from, to)) = job.vcd {
                 run_args.push(format!("+VCD_FROM={from}"));
                 run_args.push(format!("+VCD_TO={to}"));
@@ -254,16 +345,10 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
                 version: v.version.clone(),
             };
             let n_arg = format!("+N={}", job.vectors);
-            let out = tools::run(
-                &bin,
-                &[vec_arg.as_str(), exp_arg.as_str(), n_arg.as_str()],
-                &dir,
-                "run.log",
-            )?;
-            let cmd = format!(
-                "cd {} && {VERILATOR_BIN} {vec_arg} {exp_arg} {n_arg}",
-                dir.display()
-            );
+            let mut args = vec![vec_arg.as_str(), exp_arg.as_str(), n_arg.as_str()];
+            args.extend(noise.iter().map(String::as_str));
+            let out = tools::run(&bin, &args, &dir, "run.log")?;
+            let cmd = format!("cd {} && {VERILATOR_BIN} {}", dir.display(), args.join(" "));
             (v.version, out, cmd, build, cached)
         }
     };
@@ -544,5 +629,26 @@ mod tests {
         assert_eq!(h.0, 0x6c62272e07bb014262b821756295c58d);
         h.bytes(b"a");
         assert_eq!(h.0, 0xd228cb696f1a8caf78912b704e4a8964);
+    }
+
+    /// A seed gives one stimulus every time, nearby seeds unrelated ones, and every field
+    /// stays inside what the testbench reads.
+    #[test]
+    fn a_seed_replays_its_stimulus() {
+        let all: Vec<Stimulus> = (0..200).map(Stimulus::from_seed).collect();
+        assert_eq!(Stimulus::from_seed(12345), Stimulus::from_seed(12345));
+        for w in all.windows(2) {
+            assert_ne!(w[0], w[1]);
+        }
+        for s in &all {
+            assert!(s.seed != 0 && (8..=96).contains(&s.bubble) && s.reset_permille < 1000);
+            let a = s.plusargs(1000);
+            assert_eq!(a[2], format!("+RESET_AT={}", s.reset_permille));
+        }
+        let resets: std::collections::BTreeSet<u32> =
+            all.iter().map(|s| s.reset_permille / 100).collect();
+        assert_eq!(resets.len(), 10, "the reset falls anywhere in the stream");
+        let d = Stimulus::default().plusargs(10);
+        assert_eq!(d, ["+SEED=625341585", "+BUBBLE=32", "+RESET_AT=5"]);
     }
 }

@@ -8,9 +8,19 @@ use ir::compiled::{Compiled, Ranges};
 use ir::Netlist;
 use rand::SeedableRng;
 
+/// The run's seed: `BUMPMUX_SEED` (which `scripts/test.sh` draws fresh every run), else
+/// `fallback`; offset per test so that two tests never share a stream.
+fn seed(fallback: u64, offset: u64) -> u64 {
+    std::env::var("BUMPMUX_SEED")
+        .ok()
+        .and_then(|s| s.trim().parse::<u64>().ok())
+        .map(|s| s.wrapping_add(offset))
+        .unwrap_or(fallback)
+}
+
 #[test]
 fn compiled_reading_matches_model_on_random_configs() {
-    let seed = 77;
+    let seed = seed(77, 0);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut checked = 0;
     for k in 0..100 {
@@ -26,7 +36,8 @@ fn compiled_reading_matches_model_on_random_configs() {
                 assert_eq!(
                     m.eval(v).to_vec(),
                     got,
-                    "config {k} (seed {seed}), {unit}, vector {v:?}\n{text}"
+                    "config {k} (seed {seed}), {unit}, vector {v:?}\n{text}\nreplay: BUMPMUX_SEED={} cargo test -p eda --test compiled_vs_model",
+                    std::env::var("BUMPMUX_SEED").unwrap_or_default()
                 );
                 checked += 1;
             }
@@ -40,7 +51,7 @@ fn compiled_reading_matches_model_on_random_configs() {
 /// into batches gives the same ranges as one batch.
 #[test]
 fn node_ranges_cover_exactly_what_was_computed() {
-    let seed = 78;
+    let seed = seed(78, 1);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     for k in 0..20 {
         let (text, cfg) = random_valid(&mut rng, &format!("r{k}"));

@@ -68,6 +68,7 @@ fn run(s: Simulator, rtl: &Rtl, tb: &RtlFile, vec_dir: &Path, n: u64, work: &Pat
             vectors: n,
             work,
             vcd: None,
+            stimulus: sim::Stimulus::default(),
         },
     )
     .unwrap()
@@ -393,6 +394,7 @@ fn a_vector_file_shorter_than_the_count_is_refused_by_name() {
             vectors: layout.vectors + 5,
             work: work.path(),
             vcd: None,
+            stimulus: sim::Stimulus::default(),
         },
     )
     .unwrap_err();
@@ -429,6 +431,7 @@ fn run_err(u: &UnitRtl, vec_dir: &Path, n: u64, work: &Path) -> String {
             vectors: n,
             work,
             vcd: None,
+            stimulus: sim::Stimulus::default(),
         },
     )
     .unwrap_err()

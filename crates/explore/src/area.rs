@@ -82,10 +82,14 @@ impl Closure {
 /// Placements timing closure tries before it gives up on a target.
 pub const MAX_PLACEMENTS: usize = 5;
 
+/// Halvings of the band's step timing closure tries when a placement fails.
+const BISECTIONS: usize = 6;
+
 /// Synthesize and sign off every unit, closing each clock target: while OpenSTA finds a
 /// unit's target missed (WNS < 0), its registers are placed again for a budget shrunk by
 /// the measured overshoot (a wider guard band) and it is synthesized again, until the
-/// target is met, a placement fails (an op that one stage cannot hold), or
+/// target is met, no wider band places (an op that one stage cannot hold: the step is
+/// halved towards the last band first), or
 /// [`MAX_PLACEMENTS`] placements are spent. The last placement is kept either way, and a
 /// miss is reported by the caller.
 pub fn synthesize(
@@ -128,15 +132,26 @@ pub fn synthesize(
                 // Shrink the budget by the overshoot, and a little more, so that the next
                 // placement aims under the clock by what this one missed it by.
                 let over = areas[k].sign_off.stage_ps / clock;
-                let g = 1.0 - (1.0 - guard[k]) / (over * 1.01);
-                match eda::flow::build_with(cfg, units[k], &cal.with_guard(g)) {
-                    Ok(u) => {
-                        guard[k] = g;
-                        built[k] = u;
-                        retry.push(k);
+                let want = 1.0 - (1.0 - guard[k]) / (over * 1.01);
+                // An op no stage of that budget holds: bisect towards the last band for the
+                // tightest budget that still places, and keep the last placement if none does.
+                let (lo, mut g) = (guard[k], want);
+                for _ in 0..BISECTIONS {
+                    match eda::flow::build_with(cfg, units[k], &cal.with_guard(g)) {
+                        Ok(u) => {
+                            guard[k] = g;
+                            built[k] = u;
+                            retry.push(k);
+                            break;
+                        }
+                        Err(_) => {
+                            let mid = (lo + g) / 2.0;
+                            if mid - lo < 0.002 {
+                                break;
+                            }
+                            g = mid;
+                        }
                     }
-                    // An op no stage of that budget holds: keep the last placement.
-                    Err(_) => continue,
                 }
             }
             if retry.is_empty() {

@@ -205,7 +205,17 @@ fn sim_check(
     layout: &vectors::Layout,
     work: &Path,
 ) -> Result<Option<String>> {
-    let r = sim::simulate_vectors(s, rtl, &u.testbench, vec_dir, layout.vectors, work)?;
+    // Each config's bubbles, idle data and reset point follow its seed, so that a soak
+    // varies them and `--seed` replays them.
+    let r = sim::simulate_vectors_with(
+        s,
+        rtl,
+        &u.testbench,
+        vec_dir,
+        layout.vectors,
+        work,
+        sim::Stimulus::from_seed(layout.seed),
+    )?;
     if !r.passed_all(layout.vectors) {
         return Ok(Some(format!(
             "{}: {} passed, {} failed of {}; first mismatch: {}\n    rerun the simulation: {}",
