@@ -3,8 +3,10 @@
 //!
 //! The source is copied, installed into a temporary root from the copy, and the copy
 //! deleted before the binary runs `gen`, `verify`, `area` and `fit`. The install builds
-//! in its own target directory (`target/install-test`; a nested cargo cannot share the
-//! test's), so the first run compiles the dependencies once.
+//! with the test profile in the test's own target directory (cargo has released it by the
+//! time tests run), so it reuses every dependency the suite compiled and builds only the
+//! workspace's crates again; the copy's `bumpmux` replaces `target/debug/bumpmux`, which is
+//! the same source built from another path.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -76,11 +78,18 @@ fn the_installed_binary_needs_no_source_tree() {
     copy_source(&root, &src);
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("target"))
-        .join("install-test");
+        .unwrap_or_else(|| root.join("target"));
     let prefix = tmp.path().join("root");
     let out = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
-        .args(["install", "--quiet", "--locked", "--offline", "--path"])
+        .args([
+            "install",
+            "--quiet",
+            "--locked",
+            "--offline",
+            "--profile",
+            "test",
+            "--path",
+        ])
         .arg(&src)
         .arg("--root")
         .arg(&prefix)
@@ -115,7 +124,14 @@ fn the_installed_binary_needs_no_source_tree() {
             "verilator",
         ],
     );
-    assert!(v.contains("5000") || v.contains("passed"), "{v}");
+    // The verdict: every vector (5000 random ones and the extremes) passed in Verilator.
+    let line = v
+        .lines()
+        .find(|l| l.trim_start().starts_with("verilator ") && l.contains(" passed, "))
+        .unwrap_or_else(|| panic!("no Verilator verdict line:\n{v}"));
+    let passed: u64 = line.split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!(passed > 5000 && line.contains(" passed, 0 failed"), "{line}");
+    assert!(v.contains("proposed: PASS in "), "{v}");
     let a = run(
         &bin,
         &empty,
