@@ -503,9 +503,11 @@ enum Cmd {
     /// with the registers, the achieved stage delay and the throughput, with the headline
     /// (classic − phong) / (proposed − phong) at each clock.
     ///
-    /// The default series runs from unpipelined down to the fastest clock the cell
-    /// library allows (the slowest single op, which registers do not split). Each point
-    /// synthesizes every unit: about a minute a point at the default config on 2 cores.
+    /// The default series runs from unpipelined down to the fastest clock the delay model
+    /// allows in the cell library (the slowest single op, which registers do not split).
+    /// Where OpenSTA finds that target missed after timing closure, targets 10% slower
+    /// follow (up to 3) until every unit closes. Each point synthesizes every unit: about a
+    /// minute a point at the default config on the built-in library, several on sky130.
     Clocks {
         /// Width config (TOML); its own [pipeline] section is replaced at each point.
         #[arg(long, short)]
@@ -972,10 +974,15 @@ fn main() {
             work,
         } => load(config).and_then(|cfg| {
             let base = config::read_source(config)?.text;
-            let series = if clocks.is_empty() {
-                clocks::default_series(&cfg, &setup.calibration()?)?
+            // The default series reaches down to the fastest clock that closes; a given one
+            // is run as given.
+            let (series, floor) = if clocks.is_empty() {
+                (clocks::default_series(&cfg, &setup.calibration()?)?, true)
             } else {
-                clocks.iter().map(|&c| (c > 0).then_some(c)).collect()
+                (
+                    clocks.iter().map(|&c| (c > 0).then_some(c)).collect(),
+                    false,
+                )
             };
             let pts = clocks::run(
                 &setup,
@@ -983,6 +990,7 @@ fn main() {
                 &cfg.name,
                 &cfg.units,
                 &series,
+                floor,
                 &work.join(&cfg.name),
             )?;
             let yosys = eda::tools::find(eda::tools::Tool::Yosys)?.version;

@@ -130,7 +130,10 @@ fn the_installed_binary_needs_no_source_tree() {
         .find(|l| l.trim_start().starts_with("verilator ") && l.contains(" passed, "))
         .unwrap_or_else(|| panic!("no Verilator verdict line:\n{v}"));
     let passed: u64 = line.split_whitespace().nth(1).unwrap().parse().unwrap();
-    assert!(passed > 5000 && line.contains(" passed, 0 failed"), "{line}");
+    assert!(
+        passed > 5000 && line.contains(" passed, 0 failed"),
+        "{line}"
+    );
     assert!(v.contains("proposed: PASS in "), "{v}");
     let a = run(
         &bin,

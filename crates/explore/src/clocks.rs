@@ -40,7 +40,19 @@ pub struct ClockPoint {
     pub areas: Vec<UnitArea>,
     /// How each unit's target was closed (placements tried).
     pub closure: Vec<crate::area::Closure>,
+    /// Added after the series because a faster target missed (see [`run`]'s `floor`).
+    pub floor_search: bool,
 }
+
+impl ClockPoint {
+    /// Whether every unit meets the target (the unpipelined point has none to meet).
+    pub fn all_met(&self) -> bool {
+        self.clock_ps.is_none() || self.areas.iter().all(|a| a.sign_off.met())
+    }
+}
+
+/// Slower targets tried, 10% apart, when a series' fastest one misses.
+pub const FLOOR_STEPS: usize = 3;
 
 impl ClockPoint {
     fn unit(&self, u: Unit) -> Option<&UnitArea> {
@@ -91,18 +103,23 @@ pub fn default_series(cfg: &Resolved, cal: &delay::Calibration) -> Result<Vec<Op
     Ok(v)
 }
 
-/// Synthesize every unit of `base` at each clock target.
+/// Synthesize every unit of `base` at each clock target. With `floor`, when the last
+/// target misses for some unit (a path the delay model underestimates more than the guard
+/// band and closure can absorb), up to [`FLOOR_STEPS`] targets 10% slower each follow it,
+/// until one closes for every unit: the series then reaches down to the fastest clock that
+/// closes, and the miss stays in the report beside it.
 pub fn run(
     setup: &crate::Setup,
     base_text: &str,
     name: &str,
     units: &[Unit],
     clocks: &[Option<u32>],
+    floor: bool,
     work: &Path,
 ) -> Result<Vec<ClockPoint>> {
     let mut out = Vec::new();
     let pb = crate::progress(clocks.len() as u64, "clock targets");
-    for &c in clocks {
+    let point = |c: Option<u32>, floor_search: bool| -> Result<ClockPoint> {
         let text = with_clock(base_text, c)?;
         let cfg = setup.parse(&text, name, name)?;
         let tag = c.map(|c| c.to_string()).unwrap_or_else(|| "none".into());
@@ -112,12 +129,29 @@ pub fn run(
             clock_label(c),
             run.seconds
         );
-        out.push(ClockPoint {
+        Ok(ClockPoint {
             clock_ps: c,
             areas: run.areas,
             closure: run.closure,
-        });
+            floor_search,
+        })
+    };
+    for &c in clocks {
+        out.push(point(c, false)?);
         pb.inc(1);
+    }
+    if floor {
+        for _ in 0..FLOOR_STEPS {
+            let Some(last) = out.last().filter(|p| !p.all_met()) else {
+                break;
+            };
+            let Some(c) = last.clock_ps else { break };
+            let step = if c > 5000 { 1000.0 } else { 50.0 };
+            let slower = ((c as f64 * 1.1 / step).ceil() * step) as u32;
+            pb.inc_length(1);
+            out.push(point(Some(slower), true)?);
+            pb.inc(1);
+        }
     }
     pb.finish_and_clear();
     Ok(out)
@@ -205,6 +239,31 @@ pub fn markdown(
                 a.fragments_per_second() / 1e6
             );
         }
+    }
+    if let Some(k) = pts.iter().position(|p| p.floor_search) {
+        let missed = &pts[k - 1];
+        let units: Vec<String> = missed
+            .areas
+            .iter()
+            .filter(|a| !a.sign_off.met())
+            .map(|a| a.unit.to_string())
+            .collect();
+        let fastest = pts[k..]
+            .iter()
+            .find(|p| p.all_met())
+            .and_then(|p| p.clock_ps);
+        let _ = writeln!(
+            o,
+            "\nThe series' fastest target, {}, misses for {} even after closure: a path there is\n\
+             slower in the library than the delay model and its band allow. Targets 10% slower\n\
+             each followed it; {}.",
+            clock_label(missed.clock_ps),
+            units.join(" and "),
+            match fastest {
+                Some(c) => format!("the fastest clock that closes for every unit is {c} ps"),
+                None => format!("none of the {} tried closed", pts.len() - k),
+            }
+        );
     }
     let _ = writeln!(
         o,
