@@ -323,9 +323,17 @@ enum Cmd {
         /// Also write the totals as JSON.
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
-        /// Corrupt one expected output of each simulated unit (checks the checker).
-        #[arg(long, hide = true)]
-        inject_fault: bool,
+        /// Plant a fault in each simulated unit (checks the checker): `expected` flips one
+        /// expected output, `rtl` one adder of the Verilog.
+        #[arg(
+            long,
+            hide = true,
+            value_name = "KIND",
+            num_args = 0..=1,
+            default_missing_value = "expected",
+            value_parser = ["expected", "rtl"]
+        )]
+        inject_fault: Option<String>,
     },
     /// Sweep a grid of configs: area, depth, latency, error and throughput per point.
     ///
@@ -829,7 +837,10 @@ fn main() {
                 work: work.clone(),
                 keep: *keep,
                 json: json.clone(),
-                inject_fault: *inject_fault,
+                inject_fault: inject_fault.as_deref().map(|f| match f {
+                    "rtl" => soak::Fault::Rtl,
+                    _ => soak::Fault::Expected,
+                }),
                 setup: setup.clone(),
             };
             soak::run(&o).and_then(|s| {

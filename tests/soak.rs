@@ -149,4 +149,30 @@ fn soak_reports_a_disagreement_with_its_reproduction() {
     );
     // The failing config's directory, with its TOML, is kept for reproduction.
     assert!(work.path().join("soak/00003/config.toml").exists());
+    // An adder of the RTL made an XOR: the simulators see the Verilog disagree.
+    let work = tempfile::tempdir().unwrap();
+    let (ok, text) = soak(
+        &[
+            "--configs",
+            "1",
+            "--first",
+            "3",
+            "--vectors",
+            "200",
+            "--icarus-every",
+            "1",
+            "--gate-every",
+            "0",
+            "--inject-fault",
+            "rtl",
+        ],
+        work.path(),
+    );
+    assert!(!ok, "a flipped operator in the RTL went unnoticed:\n{text}");
+    for sim in ["verilator: ", "icarus: "] {
+        assert!(
+            text.contains(sim) && text.contains(" failed of "),
+            "{sim}{text}"
+        );
+    }
 }

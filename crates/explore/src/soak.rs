@@ -36,10 +36,20 @@ pub struct SoakOpts {
     pub work: PathBuf,
     pub keep: bool,
     pub json: Option<PathBuf>,
-    /// Corrupt one expected output before simulating, to show that a disagreement is
-    /// caught and reported (tests/soak.rs).
-    pub inject_fault: bool,
+    /// A fault planted before simulating, to show that a disagreement is caught and
+    /// reported (tests/soak.rs).
+    pub inject_fault: Option<Fault>,
     pub setup: crate::Setup,
+}
+
+/// A fault the soak can plant in each simulated unit, to check the checker.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fault {
+    /// One expected output's lowest bit flipped.
+    Expected,
+    /// One operator of the RTL flipped: the first adder of the colour combine (or of the
+    /// first block that has one) made an XOR, so the Verilog no longer computes the model.
+    Rtl,
 }
 
 /// What one config went through.
@@ -244,6 +254,30 @@ fn corrupt_expected(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Turn the first `+` of the colour combine's RTL (else of the first block with one) into
+/// `^`: the same widths, so the RTL still lints and builds, but not the model's sum.
+fn flip_an_adder(rtl: &mut rtlgen::verilog::Rtl) -> Result<()> {
+    let has_add = |t: &str| {
+        t.lines()
+            .any(|l| l.trim_start().starts_with("v_") && l.contains(" + "))
+    };
+    let k = rtl
+        .files
+        .iter()
+        .position(|f| f.module.ends_with("_combine") && has_add(&f.text))
+        .or_else(|| rtl.files.iter().position(|f| has_add(&f.text)))
+        .context("no adder in the RTL to flip")?;
+    let f = &mut rtl.files[k];
+    let line = f
+        .text
+        .lines()
+        .find(|l| l.trim_start().starts_with("v_") && l.contains(" + "))
+        .expect("an adder line")
+        .to_string();
+    f.text = f.text.replacen(&line, &line.replacen(" + ", " ^ ", 1), 1);
+    Ok(())
+}
+
 fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
     let mut res = ConfigResult {
         index: k,
@@ -270,8 +304,11 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
                 continue;
             }
             let w = dir.join(unit.name());
-            if o.inject_fault {
-                corrupt_expected(&vec_dir.join("expected.hex"))?;
+            let mut u = u;
+            match o.inject_fault {
+                Some(Fault::Expected) => corrupt_expected(&vec_dir.join("expected.hex"))?,
+                Some(Fault::Rtl) => flip_an_adder(&mut u.rtl)?,
+                None => {}
             }
             sim::lint(&u.rtl, &w.join("lint")).map_err(|e| anyhow::anyhow!("{unit}: lint: {e}"))?;
             let mut sims = vec![Simulator::Verilator];
