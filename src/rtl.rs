@@ -165,6 +165,7 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
             work: o.work,
             vcd: None,
             stimulus: sim::Stimulus::from_env(),
+            flags: sim::SimFlags::default(),
         };
         let r = sim::simulate(s, &job)?;
         let pass = r.passed_all(layout.vectors);

@@ -107,6 +107,60 @@ fn pipelined_minimal_netlists_pass_the_model_vectors() {
     gate_level(&cfg, 20, 5_000);
 }
 
+/// Why every Verilator run passes `-fno-const-bit-op-tree`: Verilator 5.006's bit-op-tree
+/// constant folding mis-simulates the mapped minimal classic netlist (XOR and adder trees of
+/// cells; phong's and proposed's happen to pass), while the same netlist with the option
+/// passes. On another Verilator version the
+/// test asks that the netlist pass either way, which says the workaround can go.
+#[test]
+fn verilator_bit_op_tree_folding_breaks_mapped_netlists() {
+    if !tools_here() {
+        return;
+    }
+    let cfg = load("minimal");
+    let work = tempfile::tempdir().unwrap();
+    let built = vec![build(&cfg, Unit::Classic).unwrap()];
+    let refs: Vec<_> = built.iter().collect();
+    let lib = eda::liberty::built_in().unwrap();
+    let areas = area::units_area(&refs, &lib, &work.path().join("synth")).unwrap();
+    let run = |fold: bool| {
+        let flags = eda::sim::SimFlags {
+            const_bit_op_tree: fold,
+            ..Default::default()
+        };
+        let checks = gates::verify_gate_level_with(
+            &lib,
+            &cfg,
+            &built,
+            &areas,
+            &[(Simulator::Verilator, 2000)],
+            23,
+            &work.path().join(if fold { "fold" } else { "nofold" }),
+            flags,
+        )
+        .unwrap();
+        eprintln!(
+            "bit-op-tree folding {fold}: {} of {} wrong",
+            checks[0].failed, checks[0].vectors
+        );
+        checks[0].failed
+    };
+    let version = tools::find(Tool::Verilator).unwrap().version;
+    assert_eq!(run(false), 0, "the workaround holds");
+    let folded = run(true);
+    if version.contains("5.006") {
+        assert!(
+            folded > 0,
+            "{version}: bit-op-tree folding no longer breaks the netlist"
+        );
+    } else {
+        assert_eq!(
+            folded, 0,
+            "{version} still mis-simulates the netlist with folding"
+        );
+    }
+}
+
 /// A real gate-level bug: the first two-input gate becomes its complement (NAND2 into
 /// AND2, XOR2 into XNOR2, ...), or, in a netlist of muxes only, the first MUX2 has its
 /// data inputs swapped.

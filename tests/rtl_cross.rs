@@ -100,6 +100,7 @@ fn run_job(job: &Job, dir: &Path) -> Result<(), String> {
             work: dir,
             vcd: None,
             stimulus: eda::sim::Stimulus::from_env(),
+            flags: eda::sim::SimFlags::default(),
         };
         let r = sim::simulate(s, &j).map_err(|e| e.to_string())?;
         eprintln!(
@@ -200,6 +201,7 @@ fn testbench_catches_a_one_lsb_error() {
             work: dir.path(),
             vcd: None,
             stimulus: eda::sim::Stimulus::from_env(),
+            flags: eda::sim::SimFlags::default(),
         };
         let r = sim::simulate(s, &j).unwrap();
         assert_eq!(
@@ -222,6 +224,7 @@ fn testbench_catches_a_one_lsb_error() {
         work: &vcd_dir,
         vcd: Some((40, 60)),
         stimulus: eda::sim::Stimulus::from_env(),
+        flags: eda::sim::SimFlags::default(),
     };
     sim::simulate(Simulator::Icarus, &j).unwrap();
     let wave = std::fs::read_to_string(vcd_dir.join("icarus/wave.vcd")).unwrap();
@@ -239,6 +242,26 @@ fn simulate_edited(
     s: Simulator,
     dir: &Path,
 ) -> (u64, u64, String, u64) {
+    simulate_edited_with(
+        u,
+        edit,
+        count,
+        s,
+        dir,
+        eda::sim::Stimulus::from_env(),
+        eda::sim::SimFlags::default(),
+    )
+}
+
+fn simulate_edited_with(
+    u: &eda::flow::UnitRtl,
+    edit: impl Fn(&str, &str) -> String,
+    count: u64,
+    s: Simulator,
+    dir: &Path,
+    stimulus: eda::sim::Stimulus,
+    flags: eda::sim::SimFlags,
+) -> (u64, u64, String, u64) {
     let cfg_name = "pipelined";
     let cfg = load(cfg_name);
     let vec_dir = dir.join("vectors");
@@ -255,7 +278,8 @@ fn simulate_edited(
         vectors: layout.vectors,
         work: &dir.join(s.name()),
         vcd: None,
-        stimulus: eda::sim::Stimulus::from_env(),
+        stimulus,
+        flags,
     };
     let r = sim::simulate(s, &j).unwrap();
     (
@@ -307,6 +331,104 @@ fn testbench_catches_a_lost_reset_and_an_x_on_a_valid_output() {
         assert!(f > 0, "{}: an X on a valid output passed", s.name());
         assert!(m.contains("X on a valid output"), "{}: {m}", s.name());
     }
+}
+
+/// The run's seed (`BUMPMUX_SEED`, drawn fresh by `scripts/test.sh`), else 1.
+fn run_seed() -> u64 {
+    std::env::var("BUMPMUX_SEED")
+        .ok()
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or(1)
+}
+
+/// Every unit of the pipelined config, bit-exact under the other flag sets: Verilator with
+/// every X a random value (seeded from the run's seed) at `-O3` without the gate-level
+/// workaround, and Icarus at `-g2012`. And what only X randomization sees: a valid
+/// pipeline that is never reset passes two-state Verilator (its flops start at 0) when the
+/// stream has no mid-stream reset, and fails once its flops start random.
+#[test]
+fn pipelined_units_pass_four_state_verilator_o3_and_icarus_2012() {
+    if !simulators() {
+        return;
+    }
+    let cfg = load("pipelined");
+    let seed = run_seed();
+    let dir = tempfile::tempdir().unwrap();
+    let strict = eda::sim::SimFlags {
+        x_seed: Some(seed as u32),
+        o3: true,
+        const_bit_op_tree: true,
+        sv2012: false,
+    };
+    let sv2012 = eda::sim::SimFlags {
+        sv2012: true,
+        ..Default::default()
+    };
+    for &unit in &cfg.units {
+        let u = build(&cfg, unit).unwrap();
+        for (s, flags) in [(Simulator::Verilator, strict), (Simulator::Icarus, sv2012)] {
+            let (p, f, m, n) = simulate_edited_with(
+                &u,
+                |_, t| t.to_string(),
+                1500,
+                s,
+                &dir.path().join(format!("{unit}-{}", s.name())),
+                eda::sim::Stimulus::from_env(),
+                flags,
+            );
+            assert_eq!(
+                (p, f),
+                (n, 0),
+                "{unit} in {} with {flags:?}: {m}\nreplay: BUMPMUX_SEED={seed} cargo test --test rtl_cross pipelined_units",
+                s.name()
+            );
+        }
+    }
+    let u = build(&cfg, Unit::Phong).unwrap();
+    let top = u.rtl.top.clone();
+    let never_reset = |module: &str, t: &str| {
+        if module == top {
+            t.replace("if (rst) valid_pipe <=", "if (1'b0) valid_pipe <=")
+        } else {
+            t.to_string()
+        }
+    };
+    let no_mid_reset = eda::sim::Stimulus {
+        reset_permille: 1000,
+        ..eda::sim::Stimulus::from_env()
+    };
+    let (p, f, m, n) = simulate_edited_with(
+        &u,
+        never_reset,
+        300,
+        Simulator::Verilator,
+        &dir.path().join("two-state"),
+        no_mid_reset,
+        eda::sim::SimFlags::default(),
+    );
+    assert_eq!((p, f), (n, 0), "two-state Verilator: {m}");
+    // The valid flops start random: with several of them, all three seeds starting at
+    // zero has odds of 2^-(3 x latency).
+    let caught = (0..3).any(|k| {
+        let flags = eda::sim::SimFlags {
+            x_seed: Some((seed as u32).wrapping_add(k)),
+            ..Default::default()
+        };
+        let (_, f, _, _) = simulate_edited_with(
+            &u,
+            never_reset,
+            300,
+            Simulator::Verilator,
+            &dir.path().join(format!("x{k}")),
+            no_mid_reset,
+            flags,
+        );
+        f > 0
+    });
+    assert!(
+        caught,
+        "random X initialization missed a valid pipeline that is never reset"
+    );
 }
 
 /// The pipelined config: registers inside the normalizer, every node no earlier than its

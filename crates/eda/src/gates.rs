@@ -218,6 +218,30 @@ pub fn verify_gate_level(
     seed: u64,
     work: &Path,
 ) -> Result<Vec<GateCheck>, GateError> {
+    verify_gate_level_with(
+        liberty,
+        cfg,
+        built,
+        areas,
+        sims,
+        seed,
+        work,
+        crate::sim::SimFlags::default(),
+    )
+}
+
+/// [`verify_gate_level`] with other simulator flags.
+#[allow(clippy::too_many_arguments)]
+pub fn verify_gate_level_with(
+    liberty: &crate::liberty::Liberty,
+    cfg: &hwmodel::Resolved,
+    built: &[crate::flow::UnitRtl],
+    areas: &[UnitArea],
+    sims: &[(crate::sim::Simulator, u64)],
+    seed: u64,
+    work: &Path,
+    flags: crate::sim::SimFlags,
+) -> Result<Vec<GateCheck>, GateError> {
     let used = cells_used(
         areas
             .iter()
@@ -233,13 +257,21 @@ pub fn verify_gate_level(
             let vec_dir = dir.join("vectors");
             let (layout, _) =
                 hwmodel::vectors::write_set(cfg, a.unit, count, seed, &vec_dir, &|_| {})?;
-            let r = crate::sim::simulate_vectors(
+            let (inputs_hex, expected_hex) =
+                (vec_dir.join("inputs.hex"), vec_dir.join("expected.hex"));
+            let r = crate::sim::simulate(
                 s,
-                &rtl,
-                &u.testbench,
-                &vec_dir,
-                layout.vectors,
-                &dir,
+                &crate::sim::SimJob {
+                    rtl: &rtl,
+                    testbench: &u.testbench,
+                    inputs_hex: &inputs_hex,
+                    expected_hex: &expected_hex,
+                    vectors: layout.vectors,
+                    work: &dir,
+                    vcd: None,
+                    stimulus: crate::sim::Stimulus::from_env(),
+                    flags,
+                },
             )?;
             eprintln!(
                 "{} {} gate-level in {}: {} passed, {} failed (build {:.1} s, run {:.1} s)",

@@ -152,7 +152,8 @@ pub struct Stimulus {
     pub seed: u32,
     /// A bubble before a vector with probability `bubble` / 256.
     pub bubble: u32,
-    /// The reset after this many thousandths of the vectors are out (500: halfway).
+    /// The reset after this many thousandths of the vectors are out (500: halfway; 1000 or
+    /// more: no mid-stream reset, only the one at the start).
     pub reset_permille: u32,
 }
 
@@ -202,9 +203,30 @@ impl Stimulus {
         vec![
             format!("+SEED={}", self.seed),
             format!("+BUBBLE={}", self.bubble),
-            format!("+RESET_AT={}", vectors * self.reset_permille as u64 / 1000),
+            if self.reset_permille >= 1000 {
+                "+RESET_AT=-1".to_string()
+            } else {
+                format!("+RESET_AT={}", vectors * self.reset_permille as u64 / 1000)
+            },
         ]
     }
+}
+
+/// Simulator settings beyond the defaults, which every run uses unless a test asks for
+/// more: Verilator two-state at `-O1` with the bit-op-tree workaround, Icarus `-g2005`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SimFlags {
+    /// Verilator four-state-like: every X a random value (`--x-assign unique
+    /// --x-initial unique`), drawn at run time from `+verilator+seed+N` with
+    /// `+verilator+rand+reset+2`, so that an output that depends on an uninitialized
+    /// register or an X differs from run to run and from the model.
+    pub x_seed: Option<u32>,
+    /// Verilator at `-O3` instead of `-O1`.
+    pub o3: bool,
+    /// Verilator without `-fno-const-bit-op-tree` (the workaround for mapped netlists).
+    pub const_bit_op_tree: bool,
+    /// Icarus `-g2012` instead of `-g2005`.
+    pub sv2012: bool,
 }
 
 /// Simulation inputs: the RTL and testbench files, the vector files and the count.
@@ -220,6 +242,7 @@ pub struct SimJob<'a> {
     pub vcd: Option<(u64, u64)>,
     /// Bubbles, idle data and the reset.
     pub stimulus: Stimulus,
+    pub flags: SimFlags,
 }
 
 /// [`simulate`] over a vector directory written by `hwmodel::vectors::write_vectors`, with
@@ -265,6 +288,7 @@ pub fn simulate_vectors_with(
             work,
             vcd: None,
             stimulus,
+            flags: SimFlags::default(),
         },
     )
 }
@@ -303,7 +327,16 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
             let iv = tools::find(Tool::Iverilog)?;
             let vvp = tools::find(Tool::Vvp)?;
             let param = format!("-P{tb}.N={}", job.vectors);
-            let mut args = vec!["-g2005", "-Wall", "-s", tb, "-o", "sim.vvp", param.as_str()];
+            let generation = if job.flags.sv2012 { "-g2012" } else { "-g2005" };
+            let mut args = vec![
+                generation,
+                "-Wall",
+                "-s",
+                tb,
+                "-o",
+                "sim.vvp",
+                param.as_str(),
+            ];
             if job.vcd.is_some() {
                 args.push("-DBUMPMUX_VCD");
             }
@@ -337,7 +370,15 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
                     source,
                 }
             })?;
-            let cached = verilator_binary(&v, &harness.top, &files, &main_cpp, &names, &dir)?;
+            let cached = verilator_binary(
+                &v,
+                &harness.top,
+                &files,
+                &main_cpp,
+                &names,
+                &dir,
+                &job.flags,
+            )?;
             let build = t0.elapsed().as_secs_f64();
             let bin = Found {
                 tool: Tool::Verilator,
@@ -347,6 +388,17 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
             let n_arg = format!("+N={}", job.vectors);
             let mut args = vec![vec_arg.as_str(), exp_arg.as_str(), n_arg.as_str()];
             args.extend(noise.iter().map(String::as_str));
+            let x_args: Vec<String> = job
+                .flags
+                .x_seed
+                .map(|seed| {
+                    vec![
+                        "+verilator+rand+reset+2".to_string(),
+                        format!("+verilator+seed+{}", seed.max(1)),
+                    ]
+                })
+                .unwrap_or_default();
+            args.extend(x_args.iter().map(String::as_str));
             let out = tools::run(&bin, &args, &dir, "run.log")?;
             let cmd = format!("cd {} && {VERILATOR_BIN} {}", dir.display(), args.join(" "));
             (v.version, out, cmd, build, cached)
@@ -377,7 +429,7 @@ const VERILATOR_BIN: &str = "obj/sim";
 const CACHE_ENTRIES: usize = 32;
 
 /// Verilator's arguments, less the source files.
-fn verilator_flags(top: &str) -> Vec<String> {
+fn verilator_flags(top: &str, flags: &SimFlags) -> Vec<String> {
     let mut args: Vec<String> = [
         "--cc",
         "--exe",
@@ -391,14 +443,20 @@ fn verilator_flags(top: &str) -> Vec<String> {
         "-o",
         "sim",
         "-Wno-fatal",
-        "-O1",
-        // Verilator 5.006's bit-op-tree constant folding mis-simulates mapped
-        // gate-level netlists (XOR/adder trees; cf. verilator#4709 and #4842):
-        // 876 of 2019 minimal phong vectors wrong with it, none without.
-        "-fno-const-bit-op-tree",
     ]
     .map(String::from)
     .into();
+    args.push(if flags.o3 { "-O3" } else { "-O1" }.into());
+    if !flags.const_bit_op_tree {
+        // Verilator 5.006's bit-op-tree constant folding mis-simulates mapped
+        // gate-level netlists (XOR/adder trees of cells; verilator#4059, #4842): 1,852
+        // of 2,019 minimal classic vectors wrong with it, none without
+        // (docs/verification.md; tests/gate_level.rs shows it).
+        args.push("-fno-const-bit-op-tree".into());
+    }
+    if flags.x_seed.is_some() {
+        args.extend(["--x-assign", "unique", "--x-initial", "unique"].map(String::from));
+    }
     // ccache, when present, keeps Verilator's runtime library and unchanged
     // modules compiled across builds: a build drops from about 5 s to under 3 s.
     if ccache_present() {
@@ -420,8 +478,9 @@ fn verilator_binary(
     main_cpp: &str,
     names: &[String],
     dir: &Path,
+    sim_flags: &SimFlags,
 ) -> Result<bool, SimError> {
-    let flags = verilator_flags(top);
+    let flags = verilator_flags(top, sim_flags);
     let key = cache_key(v, &flags, files, main_cpp);
     let io = |p: &Path| {
         let path = p.display().to_string();

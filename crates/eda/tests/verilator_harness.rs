@@ -69,6 +69,7 @@ fn run(s: Simulator, rtl: &Rtl, tb: &RtlFile, vec_dir: &Path, n: u64, work: &Pat
             work,
             vcd: None,
             stimulus: sim::Stimulus::default(),
+            flags: sim::SimFlags::default(),
         },
     )
     .unwrap()
@@ -395,6 +396,7 @@ fn a_vector_file_shorter_than_the_count_is_refused_by_name() {
             work: work.path(),
             vcd: None,
             stimulus: sim::Stimulus::default(),
+            flags: sim::SimFlags::default(),
         },
     )
     .unwrap_err();
@@ -432,6 +434,7 @@ fn run_err(u: &UnitRtl, vec_dir: &Path, n: u64, work: &Path) -> String {
             work,
             vcd: None,
             stimulus: sim::Stimulus::default(),
+            flags: sim::SimFlags::default(),
         },
     )
     .unwrap_err()
