@@ -337,3 +337,50 @@ fn a_library_missing_a_needed_cell_is_refused_by_name() {
         "{err}"
     );
 }
+
+/// Every unit of the shipped pipelined config meets its clock target by OpenSTA, the timer
+/// that decides "met" (WNS ≥ 0 on the mapped netlist, timing closure included), with the
+/// register stages the target asks for; `area` exits 0 only then.
+#[test]
+fn the_shipped_pipelined_config_meets_its_clock_by_opensta() {
+    if !yosys_here() {
+        return;
+    }
+    let work = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "area",
+            "configs/pipelined.toml",
+            "--format",
+            "json",
+            "--work",
+        ])
+        .arg(work.path())
+        .env_remove("BUMPMUX_LIBERTY")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "area on pipelined.toml failed:\n{text}"
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let units = j["units"].as_array().unwrap();
+    assert_eq!(units.len(), 3);
+    for u in units {
+        let so = &u["sign_off"];
+        let clock = so["clock_ps"].as_f64().expect("a clock target");
+        let wns = so["wns_ps"].as_f64().unwrap();
+        let stage = so["stage_ps"].as_f64().unwrap();
+        assert!(so["constrained"].as_bool().unwrap(), "{u}");
+        assert!(
+            wns >= 0.0 && stage <= clock,
+            "{}: OpenSTA finds stage {stage} ps, WNS {wns} ps at {clock} ps",
+            u["unit"]
+        );
+        assert!(u["latency"].as_u64().unwrap() >= 2, "{}", u["unit"]);
+        // The register-to-register path exists and is what the stage is.
+        assert!(so["reg_to_reg"].is_object(), "{so}");
+    }
+}

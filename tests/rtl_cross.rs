@@ -432,12 +432,14 @@ fn pipelined_units_pass_four_state_verilator_o3_and_icarus_2012() {
 }
 
 /// The pipelined config: registers inside the normalizer, every node no earlier than its
-/// operands, the delay model's stage delay within the target, and identical bodies with
-/// identical cuts sharing a module.
+/// operands, and identical bodies with identical cuts sharing a module.
 #[test]
 fn a_clock_target_places_registers_inside_the_blocks() {
     let cfg = load("pipelined");
-    let clock = cfg.pipeline_clock_ps.expect("pipelined.toml sets clock_ps") as f64;
+    assert!(
+        cfg.pipeline_clock_ps.is_some(),
+        "pipelined.toml sets clock_ps"
+    );
     let u = build(&cfg, Unit::Proposed).unwrap();
     let s = &u.rtl.schedule;
     assert!(
@@ -445,7 +447,9 @@ fn a_clock_target_places_registers_inside_the_blocks() {
         "latency {}",
         u.rtl.latency
     );
-    assert!(s.stage_delay_ps <= clock, "{} > {clock}", s.stage_delay_ps);
+    // Whether the stages meet the clock is OpenSTA's to say, on the mapped netlist
+    // (tests/area.rs, the_shipped_pipelined_config_meets_its_clock_by_opensta); the
+    // scheduler aims under the clock by construction, so its own figure proves nothing.
     for (id, n) in u.net.nodes.iter().enumerate() {
         for o in n.op.operands() {
             assert!(s.stage_free[o] || s.stage[o] <= s.stage[id], "node {id}");
