@@ -497,6 +497,10 @@ fn renders_are_within_derived_bounds_of_the_truth() {
                 let p = render::prepare_with_height(&s, &c, HeightField::Waves).unwrap();
                 let px = analytic::pixels(&p, &HeightField::Waves, Unit::Proposed, 0).unwrap();
                 let (mut n, mut worst_map, mut worst_dp, mut worst_l) = (0, 0.0f64, 0.0f64, 0.0f64);
+                // Pixels left out, by reason: outside the window (the footprint crosses
+                // its edge), a footprint bound too wide to mean anything, and a datapath
+                // bound that reaches 1 (no angle to assert).
+                let (mut outside, mut wide, mut no_dp) = (0usize, 0usize, 0usize);
                 for q in &px {
                     let r = footprint(filter, q.lod, m);
                     let w = case.window;
@@ -504,7 +508,12 @@ fn renders_are_within_derived_bounds_of_the_truth() {
                         (a == 0.0 && b == 1.0) || (x - r >= a && x + r <= b)
                     };
                     let bound = eps0 + (g * r).to_degrees();
-                    if !inside(q.uv[0], w[0]) || !inside(q.uv[1], w[1]) || bound > 60.0 {
+                    if !inside(q.uv[0], w[0]) || !inside(q.uv[1], w[1]) {
+                        outside += 1;
+                        continue;
+                    }
+                    if bound > 60.0 {
+                        wide += 1;
                         continue;
                     }
                     n += 1;
@@ -518,7 +527,11 @@ fn renders_are_within_derived_bounds_of_the_truth() {
                         q.uv,
                         q.lod
                     );
-                    if let Some(db) = datapath_bound_deg(&c, q) {
+                    let db = datapath_bound_deg(&c, q);
+                    if db.is_none() {
+                        no_dp += 1;
+                    }
+                    if let Some(db) = db {
                         let e = q.datapath_deg();
                         worst_dp = worst_dp.max(e / db);
                         assert!(
@@ -545,6 +558,22 @@ fn renders_are_within_derived_bounds_of_the_truth() {
                         );
                     }
                 }
+                assert_eq!(n + outside + wide, px.len());
+                // Every checked pixel had a datapath bound, and the footprint bound is
+                // too wide on at most an eighth of the window (measured: at most 839 of
+                // 7,784, the torus with trilinear filtering, where LOD spreads the
+                // footprint over the tube's curvature; none on the plane, strip, patch).
+                assert_eq!(
+                    no_dp, 0,
+                    "{} {space:?} {filter:?}: {no_dp} pixels without a datapath bound",
+                    case.name
+                );
+                assert!(
+                    wide * 8 <= n + wide,
+                    "{} {space:?} {filter:?}: {wide} of {} pixels in the window left out for a bound over 60°",
+                    case.name,
+                    n + wide
+                );
                 assert!(
                     n * 2 >= px.len(),
                     "{} {space:?} {filter:?}: only {n} of {} pixels checked",
@@ -552,7 +581,7 @@ fn renders_are_within_derived_bounds_of_the_truth() {
                     px.len()
                 );
                 eprintln!(
-                    "{} {space:?} {filter:?}: {n} pixels; worst map/bound {worst_map:.2}, datapath/bound {worst_dp:.2}, L/bound {worst_l:.2}",
+                    "{} {space:?} {filter:?}: {n} pixels; worst map/bound {worst_map:.2}, datapath/bound {worst_dp:.2}, L/bound {worst_l:.2}; left out: {outside} outside the window, {wide} with a bound over 60°, {no_dp} without a datapath bound",
                     case.name
                 );
             }
