@@ -122,15 +122,6 @@ fn verdict(sim: Simulator, text: &str) -> Result<(u64, u64, Option<String>), Sim
     })
 }
 
-static FAST_BUILDS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// Compile Verilator models at C++ -O0 from now on: about 40% quicker to build, slower
-/// to run, which pays for runs of a few thousand vectors (`bumpmux soak`). It changes no
-/// simulated value.
-pub fn set_fast_builds(on: bool) {
-    FAST_BUILDS.store(on, std::sync::atomic::Ordering::Relaxed);
-}
-
 fn ccache_present() -> bool {
     static PRESENT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *PRESENT.get_or_init(|| {
@@ -227,6 +218,9 @@ pub struct SimFlags {
     pub const_bit_op_tree: bool,
     /// Icarus `-g2012` instead of `-g2005`.
     pub sv2012: bool,
+    /// Verilator's C++ at -O0: about 40% quicker to build, slower to run, which pays for
+    /// runs of a few thousand vectors (`bumpmux soak`). It changes no simulated value.
+    pub fast_build: bool,
 }
 
 /// Simulation inputs: the RTL and testbench files, the vector files and the count.
@@ -263,10 +257,12 @@ pub fn simulate_vectors(
         vectors,
         work,
         Stimulus::from_env(),
+        SimFlags::default(),
     )
 }
 
-/// [`simulate_vectors`] with a given stimulus.
+/// [`simulate_vectors`] with a given stimulus and flags.
+#[allow(clippy::too_many_arguments)]
 pub fn simulate_vectors_with(
     sim: Simulator,
     rtl: &Rtl,
@@ -275,6 +271,7 @@ pub fn simulate_vectors_with(
     vectors: u64,
     work: &Path,
     stimulus: Stimulus,
+    flags: SimFlags,
 ) -> Result<SimResult, SimError> {
     let (inputs_hex, expected_hex) = (vec_dir.join("inputs.hex"), vec_dir.join("expected.hex"));
     simulate(
@@ -288,7 +285,7 @@ pub fn simulate_vectors_with(
             work,
             vcd: None,
             stimulus,
-            flags: SimFlags::default(),
+            flags,
         },
     )
 }
@@ -462,7 +459,7 @@ fn verilator_flags(top: &str, flags: &SimFlags) -> Vec<String> {
     if ccache_present() {
         args.extend(["-MAKEFLAGS".into(), "OBJCACHE=ccache".into()]);
     }
-    if FAST_BUILDS.load(std::sync::atomic::Ordering::Relaxed) {
+    if flags.fast_build {
         args.extend(["-MAKEFLAGS".into(), "OPT_FAST=-O0".into()]);
     }
     args

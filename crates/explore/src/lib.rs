@@ -24,8 +24,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 
 /// What every exploration shares with the command line: the size limits and the cell
-/// library synthesis maps to. Passed by value. (One process-wide switch remains:
-/// `soak` turns on `eda::sim::set_fast_builds` for its Verilator builds.)
+/// library synthesis maps to. Passed by value.
 #[derive(Debug, Clone)]
 pub struct Setup {
     pub limits: Limits,

@@ -42,6 +42,15 @@ pub struct SoakOpts {
     pub setup: crate::Setup,
 }
 
+/// The soak's Verilator builds: C++ at -O0, quicker to build for its short runs.
+const FAST: sim::SimFlags = sim::SimFlags {
+    x_seed: None,
+    o3: false,
+    const_bit_op_tree: false,
+    sv2012: false,
+    fast_build: true,
+};
+
 /// A fault the soak can plant in each simulated unit, to check the checker.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fault {
@@ -225,6 +234,7 @@ fn sim_check(
         layout.vectors,
         work,
         sim::Stimulus::from_seed(layout.seed),
+        FAST,
     )?;
     if !r.passed_all(layout.vectors) {
         return Ok(Some(format!(
@@ -325,7 +335,7 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
             if gate {
                 let lib = &o.setup.liberty;
                 let areas = eda::area::units_area(&[&u], lib, &w.join("synth"))?;
-                let checks = eda::gates::verify_gate_level(
+                let checks = eda::gates::verify_gate_level_with(
                     lib,
                     &cfg,
                     std::slice::from_ref(&u),
@@ -333,6 +343,7 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
                     &[(Simulator::Verilator, o.vectors)],
                     o.seed,
                     &w,
+                    FAST,
                 )?;
                 for c in checks {
                     if c.failed > 0 {
@@ -393,7 +404,6 @@ pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
             tools.push(format!("{}: {}", t.program(), f.version));
         }
     }
-    sim::set_fast_builds(true);
     let start = Instant::now();
     let pb = indicatif::ProgressBar::new(o.configs);
     // Unattended runs (a log file, a batch job) get a line per 5% instead of a bar.
