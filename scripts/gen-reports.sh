@@ -95,8 +95,8 @@ if [[ "$what" == silicon ]]; then
 fi
 if [[ "$what" == clocks ]]; then
   # The three units at equal clock: unpipelined down to the fastest clock the library
-  # allows, each point synthesized, timed by OpenSTA and closed (15 to 35 minutes on 2
-  # cores).
+  # allows, each point synthesized, timed by OpenSTA and closed (36 minutes on 2 cores
+  # measured beside other syntheses).
   bash scripts/ensure-tools.sh
   $B clocks --config configs/default.toml --out reports/clocks.md --work out/clocks
   echo reports/clocks.md
