@@ -115,13 +115,9 @@ fn short_soak_finds_no_disagreement() {
     );
 }
 
-#[test]
-fn soak_reports_a_disagreement_with_its_reproduction() {
-    if !simulators() {
-        return;
-    }
-    let work = tempfile::tempdir().unwrap();
-    let (ok, text) = soak(
+/// Config 3 of seed 1 alone, 200 vectors, with a fault of `kind` planted.
+fn faulted_soak(kind: &str, icarus_every: &str, work: &std::path::Path) -> (bool, String) {
+    soak(
         &[
             "--configs",
             "1",
@@ -130,13 +126,23 @@ fn soak_reports_a_disagreement_with_its_reproduction() {
             "--vectors",
             "200",
             "--icarus-every",
-            "0",
+            icarus_every,
             "--gate-every",
             "0",
             "--inject-fault",
+            kind,
         ],
-        work.path(),
-    );
+        work,
+    )
+}
+
+#[test]
+fn soak_reports_a_disagreement_with_its_reproduction() {
+    if !simulators() {
+        return;
+    }
+    let work = tempfile::tempdir().unwrap();
+    let (ok, text) = faulted_soak("expected", "0", work.path());
     assert!(!ok, "an injected fault went unnoticed:\n{text}");
     assert!(text.contains("DISAGREEMENT: config 3"), "{text}");
     assert!(
@@ -151,23 +157,7 @@ fn soak_reports_a_disagreement_with_its_reproduction() {
     assert!(work.path().join("soak/00003/config.toml").exists());
     // An adder of the RTL made an XOR: the simulators see the Verilog disagree.
     let work = tempfile::tempdir().unwrap();
-    let (ok, text) = soak(
-        &[
-            "--configs",
-            "1",
-            "--first",
-            "3",
-            "--vectors",
-            "200",
-            "--icarus-every",
-            "1",
-            "--gate-every",
-            "0",
-            "--inject-fault",
-            "rtl",
-        ],
-        work.path(),
-    );
+    let (ok, text) = faulted_soak("rtl", "1", work.path());
     assert!(!ok, "a flipped operator in the RTL went unnoticed:\n{text}");
     for sim in ["verilator: ", "icarus: "] {
         assert!(

@@ -267,23 +267,20 @@ fn corrupt_expected(path: &Path) -> Result<()> {
 /// Turn the first `+` of the colour combine's RTL (else of the first block with one) into
 /// `^`: the same widths, so the RTL still lints and builds, but not the model's sum.
 fn flip_an_adder(rtl: &mut rtlgen::verilog::Rtl) -> Result<()> {
-    let has_add = |t: &str| {
+    let adder = |t: &str| {
         t.lines()
-            .any(|l| l.trim_start().starts_with("v_") && l.contains(" + "))
+            .find(|l| l.trim_start().starts_with("v_") && l.contains(" + "))
+            .map(str::to_string)
     };
-    let k = rtl
+    let (k, line) = rtl
         .files
         .iter()
-        .position(|f| f.module.ends_with("_combine") && has_add(&f.text))
-        .or_else(|| rtl.files.iter().position(|f| has_add(&f.text)))
+        .enumerate()
+        .filter(|(_, f)| f.module.ends_with("_combine"))
+        .chain(rtl.files.iter().enumerate())
+        .find_map(|(k, f)| adder(&f.text).map(|l| (k, l)))
         .context("no adder in the RTL to flip")?;
     let f = &mut rtl.files[k];
-    let line = f
-        .text
-        .lines()
-        .find(|l| l.trim_start().starts_with("v_") && l.contains(" + "))
-        .expect("an adder line")
-        .to_string();
     f.text = f.text.replacen(&line, &line.replacen(" + ", " ^ ", 1), 1);
     Ok(())
 }
