@@ -335,10 +335,7 @@ fn testbench_catches_a_lost_reset_and_an_x_on_a_valid_output() {
 
 /// The run's seed (`BUMPMUX_SEED`, drawn fresh by `scripts/test.sh`), else 1.
 fn run_seed() -> u64 {
-    std::env::var("BUMPMUX_SEED")
-        .ok()
-        .and_then(|s| s.trim().parse().ok())
-        .unwrap_or(1)
+    eda::sim::env_seed().unwrap_or(1)
 }
 
 /// Every unit of the pipelined config, bit-exact under the other flag sets: Verilator with

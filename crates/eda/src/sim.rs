@@ -159,6 +159,13 @@ impl Default for Stimulus {
     }
 }
 
+/// The run's seed, `BUMPMUX_SEED` (which `scripts/test.sh` draws fresh every run), if set.
+pub fn env_seed() -> Option<u64> {
+    std::env::var("BUMPMUX_SEED")
+        .ok()
+        .and_then(|s| s.trim().parse::<u64>().ok())
+}
+
 impl Stimulus {
     /// A stimulus drawn from `seed`: another xorshift state, a bubble rate from 1 in 32 to
     /// 3 in 8, and the reset anywhere from the first vector to the last.
@@ -181,10 +188,7 @@ impl Stimulus {
     /// The stimulus of `BUMPMUX_SEED` when it is set (how `scripts/test.sh` varies every
     /// run), else the testbench's defaults.
     pub fn from_env() -> Stimulus {
-        match std::env::var("BUMPMUX_SEED")
-            .ok()
-            .and_then(|s| s.trim().parse::<u64>().ok())
-        {
+        match env_seed() {
             Some(seed) => Stimulus::from_seed(seed),
             None => Stimulus::default(),
         }

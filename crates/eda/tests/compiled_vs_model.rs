@@ -11,9 +11,7 @@ use rand::SeedableRng;
 /// The run's seed: `BUMPMUX_SEED` (which `scripts/test.sh` draws fresh every run), else
 /// `fallback`; offset per test so that two tests never share a stream.
 fn seed(fallback: u64, offset: u64) -> u64 {
-    std::env::var("BUMPMUX_SEED")
-        .ok()
-        .and_then(|s| s.trim().parse::<u64>().ok())
+    eda::sim::env_seed()
         .map(|s| s.wrapping_add(offset))
         .unwrap_or(fallback)
 }
