@@ -227,6 +227,12 @@ pub struct SimFlags {
     pub fast_build: bool,
 }
 
+/// Verilator takes `+verilator+seed+N` only for 0 < N < 2^31; any u32 maps into that range,
+/// distinct seeds below 2^31 staying distinct.
+fn verilator_seed(seed: u32) -> u32 {
+    (seed & 0x7fff_ffff).max(1)
+}
+
 /// Simulation inputs: the RTL and testbench files, the vector files and the count.
 pub struct SimJob<'a> {
     pub rtl: &'a Rtl,
@@ -395,7 +401,7 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
                 .map(|seed| {
                     vec![
                         "+verilator+rand+reset+2".to_string(),
-                        format!("+verilator+seed+{}", seed.max(1)),
+                        format!("+verilator+seed+{}", verilator_seed(seed)),
                     ]
                 })
                 .unwrap_or_default();
@@ -654,6 +660,15 @@ fn evict(root: &Path, keep: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_x_seed_is_one_verilator_accepts() {
+        for seed in [0, 1, 0x7fff_ffff, 0x8000_0000, 0x9d8c_7a4e, u32::MAX] {
+            let v = verilator_seed(seed);
+            assert!(v > 0 && v < 1 << 31, "{seed:#x} -> {v}");
+        }
+        assert_eq!(verilator_seed(12345), 12345);
+    }
 
     #[test]
     fn eviction_keeps_the_most_recently_used_entries() {
