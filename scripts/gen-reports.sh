@@ -12,7 +12,8 @@
 # reports/analytic-normals.md (the normal maps against exact normals, about 15 s).
 # reports/silicon.md (the default config on sky130 beside the built-in library; needs
 # BUMPMUX_PDK_DIR).
-# Usage: scripts/gen-reports.sh [area|scenes|analytic|reliability|tradeoff|clocks|delay|silicon]
+# reports/proofs.md (every block of every shipped config proved equal to its RTL).
+# Usage: scripts/gen-reports.sh [area|scenes|analytic|proofs|reliability|tradeoff|clocks|delay|silicon]
 #   (default: area, scenes and analytic)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -92,6 +93,27 @@ if [[ "$what" == silicon ]]; then
   $B --liberty "$lib" clocks --config configs/default.toml --out reports/clocks-sky130.md \
     --work "$S/clocks"
   echo reports/silicon.md reports/clocks-sky130.md "$S/power-minimal-sky130.md"
+fi
+if [[ "$what" == all || "$what" == proofs ]]; then
+  # Every distinct block of every shipped config proved equal to its RTL (bumpmux equiv
+  # --all, two proofs at a time).
+  bash scripts/ensure-tools.sh
+  P=out/proofs; mkdir -p "$P"
+  {
+    echo "# Formal equivalence: every block's mapped netlist against its RTL"
+    echo
+    echo "Made by \`scripts/gen-reports.sh proofs\`: \`bumpmux equiv --config C --all\` for every"
+    echo "shipped config, on the built-in cell library. The method and what it trusts are in"
+    echo "[docs/verification.md](../docs/verification.md)."
+    for c in default pipelined wide texel8 minimal; do
+      echo
+      echo "## $c"
+      echo
+      $B equiv --config "$c" --all --work "$P/work"
+    done
+  } > "$P/proofs.md"
+  mv "$P/proofs.md" reports/proofs.md
+  echo reports/proofs.md
 fi
 if [[ "$what" == clocks ]]; then
   # The three units at equal clock: unpipelined down to the fastest clock the library

@@ -228,10 +228,12 @@ enum Cmd {
     },
     /// Formally prove a block's mapped netlist equal to its RTL.
     ///
-    /// Synthesizes the block to lib/bumpmux_ge.lib, builds a miter of RTL and netlist in
-    /// Yosys and lets ABC's `iprove` decide it. Prints Proved, Differs or Undecided (the
-    /// time limit ran out). Muxes and adders prove in seconds; multipliers are hard for
-    /// SAT, so a normalizer takes minutes at the minimal config.
+    /// Synthesizes the block to the cell library, builds a miter of the netlist and
+    /// Yosys's `synth -flatten -noabc` of the RTL, and lets ABC's `iprove` decide it. A
+    /// block with register stages is unrolled past the unit's latency and its last frame
+    /// proved. Prints Proved, Differs or Undecided (the time limit ran out). `--all`
+    /// proves every distinct block of every unit and prints a table; every block of the
+    /// shipped default proves in seconds to about a minute each.
     Equiv {
         /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined,
         /// texel8).
@@ -248,6 +250,9 @@ enum Cmd {
         /// Give up after this many seconds (per block).
         #[arg(long, default_value_t = 600)]
         limit: u64,
+        /// Blocks proved at once with --all (each proof is one Yosys and one ABC process).
+        #[arg(long, short, default_value_t = 2)]
+        jobs: usize,
         #[arg(long, default_value = "out/equiv")]
         work: PathBuf,
     },
@@ -802,11 +807,12 @@ fn main() {
             block,
             all,
             limit,
+            jobs,
             work,
         } => load(config)
             .and_then(|cfg| match (block, all) {
                 (Some(b), _) => area::equiv(&setup, &cfg, *unit, b, *limit, work),
-                (None, _) => area::equiv_all(&setup, &cfg, *limit, work),
+                (None, _) => area::equiv_all(&setup, &cfg, *limit, *jobs, work),
             })
             .map(|line| print_out(&line)),
         Cmd::Soak {

@@ -212,12 +212,13 @@ fn prove(cfg: &str, kind: &str, limit_s: u64) {
         &cost.netlist,
         &lib,
         &work.path().join("eq"),
+        gates::stages_to_unroll(&u.rtl, &module),
         limit,
     )
     .unwrap();
     eprintln!(
-        "{cfg} {module}: {:?} ({} AIG nodes) in {:.1} s",
-        e.verdict, e.miter_nodes, e.seconds
+        "{cfg} {module}: {:?} by {} ({} AIG nodes) in {:.1} s",
+        e.verdict, e.method, e.miter_nodes, e.seconds
     );
     assert_eq!(
         e.verdict,
@@ -230,6 +231,7 @@ fn prove(cfg: &str, kind: &str, limit_s: u64) {
         &inject_bug(&cost.netlist),
         &lib,
         &work.path().join("bug"),
+        gates::stages_to_unroll(&u.rtl, &module),
         limit,
     )
     .unwrap();
@@ -254,15 +256,59 @@ fn normal_mux_is_formally_equivalent_at_every_shipped_config() {
     }
 }
 
-/// The shipped default's two hardest blocks. The gold side is Yosys's own `synth -flatten
-/// -noabc` of the RTL, the netlist ABC was handed, so the multipliers have the same
-/// structure on both sides of the miter: about 25 s and 45 s of one core (a gold side
-/// from `prep` and `techmap` left the default normalizer undecided after 1,500 s).
+/// `bumpmux equiv --all` on the minimal config: every distinct block of its three units
+/// proved, and the table says so block by block.
 #[test]
-fn default_normalizer_and_dot_are_formally_equivalent() {
+fn every_block_of_minimal_is_proved_by_equiv_all() {
+    if !tools_here() {
+        return;
+    }
+    let work = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
+        .args([
+            "equiv", "--config", "minimal", "--all", "--limit", "300", "--work",
+        ])
+        .arg(work.path())
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| block"))
+        .collect();
+    for kind in [
+        "normalizer",
+        "dot",
+        "normal_mux",
+        "classic_perturb",
+        "texture_filter",
+    ] {
+        assert!(
+            rows.iter()
+                .any(|r| r.contains(&format!("_{kind} |")) && r.ends_with("| Proved |")),
+            "no proved {kind} in:\n{text}"
+        );
+    }
+    assert!(rows.iter().all(|r| r.ends_with("| Proved |")), "{text}");
+}
+
+/// The shipped default's hardest block, and the same block with register stages inside
+/// it. The gold side is Yosys's own `synth -flatten -noabc` of the RTL, the netlist ABC
+/// was handed, so the multipliers have the same structure on both sides of the miter:
+/// about 25 s of one core (a gold side from `prep` and `techmap` left the default
+/// normalizer undecided after 1,500 s). The pipelined one is proved on a miter unrolled
+/// past its latency; `bumpmux equiv --all` proves every other block
+/// (`scripts/gen-reports.sh proofs`).
+#[test]
+fn default_and_pipelined_normalizers_are_formally_equivalent() {
     if !tools_here() {
         return;
     }
     prove("default", "normalizer", 900);
-    prove("default", "dot", 900);
+    prove("pipelined", "normalizer", 900);
 }

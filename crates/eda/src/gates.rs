@@ -23,6 +23,8 @@ pub enum GateError {
     },
     #[error("block `{0}` has no mapped netlist; synthesize it first")]
     NoNetlist(String),
+    #[error("equivalence check: {0}")]
+    Proof(String),
     #[error(transparent)]
     Synth(#[from] SynthError),
     #[error(transparent)]
@@ -296,11 +298,27 @@ pub fn verify_gate_level_with(
     Ok(out)
 }
 
+/// The register stages an equivalence check of `module` must unroll: none for a
+/// combinational block, else the unit's latency, which bounds every block's.
+pub fn stages_to_unroll(rtl: &Rtl, module: &str) -> u32 {
+    let registered = rtl.closure(module).iter().any(|f| {
+        rtl.module(&f.module)
+            .is_some_and(|m| !m.registers.is_empty())
+    });
+    if registered {
+        rtl.latency
+    } else {
+        0
+    }
+}
+
 /// What a formal equivalence check of one block proved.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Equivalence {
     pub module: String,
     pub verdict: Verdict,
+    /// How it was decided: `combinational miter` or `miter unrolled N frames`.
+    pub method: String,
     /// And-inverter graph nodes of the miter.
     pub miter_nodes: u64,
     pub seconds: f64,
@@ -314,12 +332,21 @@ pub struct Equivalence {
 /// finds the internal equivalences: the default normalizer proves in about 45 s, against
 /// undecided after 1,500 s with a gold side from `prep` and `techmap`. What stays unproved
 /// is Yosys's own lowering of the RTL to that generic netlist.
+///
+/// A block with register stages (`latency` > 0) is checked as an unrolled miter. Its data
+/// registers have no reset, and synthesis may store a register inverted or fold one whose
+/// input is constant, so the two sides have no common initial state to compare from. A
+/// block's registers only feed forward, though: `latency` cycles after any state, its
+/// outputs are a function of the inputs of those cycles alone. ABC unrolls the miter
+/// `latency + 2` frames and proves the last frame's output cone, which reaches no initial
+/// state, combinationally: equal in every cycle once the pipeline has filled.
 pub fn equivalence(
     rtl_files: &[RtlFile],
     module: &str,
     netlist: &str,
     liberty: &crate::liberty::Liberty,
     dir: &Path,
+    latency: u32,
     limit: std::time::Duration,
 ) -> Result<Equivalence, GateError> {
     let yosys = tools::find(Tool::Yosys).map_err(SynthError::from)?;
@@ -367,6 +394,7 @@ pub fn equivalence(
          flatten\n\
          techmap\n\
          opt -fast\n\
+         dffunmap\n\
          aigmap\n\
          write_aiger -zinit miter.aig\n",
         files = names.join(" ")
@@ -383,8 +411,24 @@ pub fn equivalence(
     .map_err(SynthError::from)?;
     let log = dir.join("iprove.log");
     let out_file = std::fs::File::create(&log).map_err(io(&log))?;
+    let (method, abc_script) = if latency == 0 {
+        (
+            "combinational miter".to_string(),
+            "read_aiger miter.aig; strash; print_stats; iprove".to_string(),
+        )
+    } else {
+        let frames = latency + 2;
+        (
+            format!("miter unrolled {frames} frames"),
+            format!(
+                "read_aiger miter.aig; strash; print_stats; frames -F {frames}; \
+                 cone -O {last}; strash; print_stats; iprove",
+                last = frames - 1
+            ),
+        )
+    };
     let mut child = std::process::Command::new(&abc.path)
-        .args(["-c", "read_aiger miter.aig; strash; print_stats; iprove"])
+        .args(["-c", &abc_script])
         .current_dir(dir)
         .stdout(out_file.try_clone().map_err(io(&log))?)
         .stderr(out_file)
@@ -417,16 +461,35 @@ pub fn equivalence(
     } else {
         Verdict::Undecided
     };
+    // The last statistics line: the miter as proved (the unrolled cone, when unrolled).
     let miter_nodes = text
         .lines()
+        .rev()
         .find_map(|l| {
             let i = l.find("and =")?;
             l[i + 5..].split_whitespace().next()?.parse().ok()
         })
         .unwrap_or(0);
+    // An unrolled cone must hold no latch: one would mean it reached an initial state.
+    if latency > 0 && verdict == Verdict::Proved {
+        let cone_latches = text
+            .lines()
+            .rev()
+            .find_map(|l| {
+                let i = l.find("lat =")?;
+                l[i + 5..].split_whitespace().next()?.parse::<u64>().ok()
+            });
+        if cone_latches != Some(0) {
+            return Err(GateError::Proof(format!(
+                "{}: the unrolled cone of {module} still holds latches ({cone_latches:?})",
+                log.display()
+            )));
+        }
+    }
     Ok(Equivalence {
         module: module.to_string(),
         verdict,
+        method,
         miter_nodes,
         seconds,
     })

@@ -143,9 +143,12 @@ pub struct Stimulus {
     pub seed: u32,
     /// A bubble before a vector with probability `bubble` / 256.
     pub bubble: u32,
-    /// The reset after this many thousandths of the vectors are out (500: halfway; 1000 or
-    /// more: no mid-stream reset, only the one at the start).
+    /// The first mid-stream reset after this many thousandths of the vectors are out
+    /// (500: halfway; 1000 or more: no mid-stream reset, only the one at the start).
     pub reset_permille: u32,
+    /// Mid-stream resets in all, and the thousandths of the vectors between two of them.
+    pub resets: u32,
+    pub reset_gap_permille: u32,
 }
 
 impl Default for Stimulus {
@@ -155,6 +158,8 @@ impl Default for Stimulus {
             seed: 0x2545_f491,
             bubble: 32,
             reset_permille: 500,
+            resets: 1,
+            reset_gap_permille: 125,
         }
     }
 }
@@ -168,7 +173,8 @@ pub fn env_seed() -> Option<u64> {
 
 impl Stimulus {
     /// A stimulus drawn from `seed`: another xorshift state, a bubble rate from 1 in 32 to
-    /// 3 in 8, and the reset anywhere from the first vector to the last.
+    /// 3 in 8, the first reset anywhere from the first vector to the last, and one to four
+    /// resets up to a quarter of the stream apart (none apart: back to back).
     pub fn from_seed(seed: u64) -> Stimulus {
         // splitmix64, so that nearby seeds give unrelated stimuli.
         let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
@@ -183,6 +189,8 @@ impl Stimulus {
             seed: (next() as u32).max(1),
             bubble: 8 + (next() % 89) as u32,
             reset_permille: (next() % 1000) as u32,
+            resets: 1 + (next() % 4) as u32,
+            reset_gap_permille: (next() % 251) as u32,
         }
     }
     /// The stimulus of `BUMPMUX_SEED` when it is set (how `scripts/test.sh` varies every
@@ -203,6 +211,11 @@ impl Stimulus {
             } else {
                 format!("+RESET_AT={}", vectors * self.reset_permille as u64 / 1000)
             },
+            format!("+RESETS={}", self.resets),
+            format!(
+                "+RESET_GAP={}",
+                vectors * self.reset_gap_permille as u64 / 1000
+            ),
         ]
     }
 }
@@ -717,13 +730,27 @@ mod tests {
         }
         for s in &all {
             assert!(s.seed != 0 && (8..=96).contains(&s.bubble) && s.reset_permille < 1000);
+            assert!((1..=4).contains(&s.resets) && s.reset_gap_permille <= 250);
             let a = s.plusargs(1000);
             assert_eq!(a[2], format!("+RESET_AT={}", s.reset_permille));
+            assert_eq!(a[3], format!("+RESETS={}", s.resets));
+            assert_eq!(a[4], format!("+RESET_GAP={}", s.reset_gap_permille));
         }
         let resets: std::collections::BTreeSet<u32> =
             all.iter().map(|s| s.reset_permille / 100).collect();
         assert_eq!(resets.len(), 10, "the reset falls anywhere in the stream");
-        let d = Stimulus::default().plusargs(10);
-        assert_eq!(d, ["+SEED=625341585", "+BUBBLE=32", "+RESET_AT=5"]);
+        let counts: std::collections::BTreeSet<u32> = all.iter().map(|s| s.resets).collect();
+        assert_eq!(counts.len(), 4, "one to four resets");
+        let d = Stimulus::default().plusargs(80);
+        assert_eq!(
+            d,
+            [
+                "+SEED=625341585",
+                "+BUBBLE=32",
+                "+RESET_AT=40",
+                "+RESETS=1",
+                "+RESET_GAP=10"
+            ]
+        );
     }
 }

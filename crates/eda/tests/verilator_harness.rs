@@ -150,6 +150,15 @@ fn benches_agree(u: &UnitRtl, cfg: &Resolved, count: u64) {
     for extra in [
         &["+SEED=7", "+BUBBLE=100", "+RESET_AT=3"][..],
         &["+SEED=123456789", "+BUBBLE=0", "+RESET_AT=-1"],
+        // Several resets, back to back and spread out: both benches drop and resend alike.
+        &[
+            "+SEED=99",
+            "+BUBBLE=40",
+            "+RESET_AT=10",
+            "+RESETS=4",
+            "+RESET_GAP=0",
+        ],
+        &["+SEED=5", "+RESET_AT=0", "+RESETS=3", "+RESET_GAP=200"],
         &["+BUBBLE=-1"], // every cycle a bubble, as Verilog compares unsigned: a timeout
     ] {
         let (a, b) = rerun_both(work.path(), &vec_dir, n, extra);

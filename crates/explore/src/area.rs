@@ -1071,38 +1071,74 @@ pub fn equiv(
     })
 }
 
-/// `bumpmux equiv --all`: every distinct block module of every unit of `cfg`, proved in
-/// turn; a table of block, method, seconds and verdict. An error unless all are proved.
-pub fn equiv_all(setup: &crate::Setup, cfg: &Resolved, limit: u64, work: &Path) -> Result<String> {
+/// `bumpmux equiv --all`: every distinct block module of every unit of `cfg`, proved
+/// `jobs` at a time (each proof is one Yosys and one ABC process); a table of block,
+/// method, seconds and verdict, in the units' order. An error unless all are proved.
+pub fn equiv_all(
+    setup: &crate::Setup,
+    cfg: &Resolved,
+    limit: u64,
+    jobs: usize,
+    work: &Path,
+) -> Result<String> {
+    use rayon::prelude::*;
+    let t = std::time::Instant::now();
     let cal = setup.calibration_for(cfg)?;
-    let mut o = format!(
-        "Every block of config `{}` (hash {}) against its RTL: a miter of the mapped netlist and \
-         Yosys's `synth -flatten -noabc` of the RTL, decided by ABC `iprove` (limit {limit} s each).\n\n\
-         | block | cells | AIG nodes | seconds | verdict |\n|---|---:|---:|---:|---|\n",
-        cfg.name,
-        cfg.hash()
-    );
     let mut seen = std::collections::BTreeSet::new();
-    let mut bad = Vec::new();
+    let mut blocks = Vec::new();
     for &unit in &cfg.units {
-        let u = eda::flow::build_with(cfg, unit, &cal)?;
-        for (module, _) in u.rtl.instances() {
-            if !seen.insert(eda::synth::body_key(&u.rtl, &module)) {
-                continue;
-            }
-            let p = prove_module(setup, cfg, &u.rtl, &module, limit, work)?;
-            let v = p.verdict;
-            let _ = writeln!(
-                o,
-                "| {module} | {} | {} | {:.1} | {v:?} |",
-                p.cells, p.nodes, p.seconds
-            );
-            eprintln!("{module}: {v:?} in {:.1} s", p.seconds);
-            if v != gates::Verdict::Proved {
-                bad.push(format!("{module}: {v:?}"));
+        let u = std::sync::Arc::new(eda::flow::build_with(cfg, unit, &cal)?.rtl);
+        for (module, _) in u.instances() {
+            if seen.insert(eda::synth::body_key(&u, &module)) {
+                blocks.push((u.clone(), module));
             }
         }
     }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .context("starting the proof threads")?;
+    let proofs: Vec<Result<Proof>> = pool.install(|| {
+        blocks
+            .par_iter()
+            .map(|(rtl, module)| {
+                let p = prove_module(setup, cfg, rtl, module, limit, work)?;
+                eprintln!(
+                    "{module}: {:?} by {} in {:.1} s",
+                    p.verdict, p.method, p.seconds
+                );
+                Ok(p)
+            })
+            .collect()
+    });
+    let mut o = format!(
+        "Every block of config `{}` (hash {}) against its RTL: a miter of the mapped netlist and \
+         Yosys's `synth -flatten -noabc` of the RTL, decided by ABC `iprove` (limit {limit} s each). \
+         A block with register stages is unrolled past the unit's latency and its last frame proved.\n\n\
+         | block | method | cells | AIG nodes | seconds | verdict |\n|---|---|---:|---:|---:|---|\n",
+        cfg.name,
+        cfg.hash()
+    );
+    let mut bad = Vec::new();
+    for ((_, module), p) in blocks.iter().zip(proofs) {
+        let p = p?;
+        let v = p.verdict;
+        let _ = writeln!(
+            o,
+            "| {module} | {} | {} | {} | {:.1} | {v:?} |",
+            p.method, p.cells, p.nodes, p.seconds
+        );
+        if v != gates::Verdict::Proved {
+            bad.push(format!("{module}: {v:?}"));
+        }
+    }
+    let _ = writeln!(
+        o,
+        "\n{} blocks, {} proved, in {:.0} s of wall time with {jobs} job(s) (synthesis included).",
+        blocks.len(),
+        blocks.len() - bad.len(),
+        t.elapsed().as_secs_f64()
+    );
     if !bad.is_empty() {
         bail!("{o}\nnot proved: {}", bad.join(", "));
     }
@@ -1112,6 +1148,7 @@ pub fn equiv_all(setup: &crate::Setup, cfg: &Resolved, limit: u64, work: &Path) 
 /// One block's proof.
 struct Proof {
     verdict: gates::Verdict,
+    method: String,
     cells: u64,
     nodes: u64,
     seconds: f64,
@@ -1137,19 +1174,22 @@ fn prove_module(
         &cost.netlist,
         lib,
         &dir.join("miter"),
+        gates::stages_to_unroll(rtl, module),
         std::time::Duration::from_secs(limit),
     )?;
     let line = format!(
-        "{module} ({} cells, {:.1} GE) against its RTL: {:?} ({} AIG nodes in the miter, {:.1} s, limit {limit} s)\n  work directory: {}\n",
+        "{module} ({} cells, {:.1} GE) against its RTL: {:?} by {} ({} AIG nodes, {:.1} s, limit {limit} s)\n  work directory: {}\n",
         cost.cells,
         cost.area_ge,
         e.verdict,
+        e.method,
         e.miter_nodes,
         e.seconds,
         dir.display()
     );
     Ok(Proof {
         verdict: e.verdict,
+        method: e.method.clone(),
         cells: cost.cells,
         nodes: e.miter_nodes,
         seconds: e.seconds,

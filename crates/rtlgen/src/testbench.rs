@@ -56,7 +56,7 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
     let junk_words = iw.div_ceil(32);
     let _ = writeln!(
         t,
-        "    // Stimulus noise: a xorshift32 stream drives bubbles and the data seen while\n    // in_valid is low, the same in every simulator.\n    reg [31:0] rng;\n    reg [{}:0] junk;\n    integer bubble, reset_at, resets, tail;",
+        "    // Stimulus noise: a xorshift32 stream drives bubbles and the data seen while\n    // in_valid is low, the same in every simulator.\n    reg [31:0] rng;\n    reg [{}:0] junk;\n    integer bubble, reset_at, reset_count, reset_gap, resets, rphase, tail;",
         32 * junk_words - 1
     );
     t += r#"    function [31:0] xorshift(input [31:0] x);
@@ -69,7 +69,7 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
     endfunction
     initial begin
         sent = 0; seen = 0; passed = 0; failed = 0; first_fail = -1; cycle = 0;
-        vcd_from = -1; vcd_to = -1; resets = 0; tail = 0;
+        vcd_from = -1; vcd_to = -1; resets = 0; rphase = 0; tail = 0;
         cur = {IW{1'b0}};
         if (!$value$plusargs("VEC=%s", vec_file)) begin
             $display("error: +VEC=<inputs.hex> is missing");
@@ -80,9 +80,13 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
             $finish;
         end
         // +BUBBLE=k: a bubble before a vector with probability k/256 (default 32);
-        // +RESET_AT=v: reset once after v vectors are out (default N/2; -1: never).
+        // +RESET_AT=v: the first mid-stream reset after v vectors are out (default N/2;
+        // -1: never); +RESETS=r resets in all (default 1), +RESET_GAP=g vectors apart
+        // (default N/8).
         if (!$value$plusargs("BUBBLE=%d", bubble)) bubble = 32;
         if (!$value$plusargs("RESET_AT=%d", reset_at)) reset_at = N / 2;
+        if (!$value$plusargs("RESETS=%d", reset_count)) reset_count = 1;
+        if (!$value$plusargs("RESET_GAP=%d", reset_gap)) reset_gap = N / 8;
         if (!$value$plusargs("SEED=%d", rng)) rng = 32'h2545f491;
         if (rng == 0) rng = 32'h2545f491;
         $readmemh(vec_file, vin);
@@ -135,9 +139,9 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
                     $finish;
                 end
             end
-            if (resets == 0 && reset_at >= 0 && seen >= reset_at && LAT > 0) begin
+            if (resets < reset_count && reset_at >= 0 && seen >= reset_at + resets * reset_gap && LAT > 0) begin
                 // A reset in mid-stream: vectors in flight are dropped and sent again.
-                resets = 1;
+                rphase = 1;
                 rst <= 1'b1;
                 in_valid <= 1'b0;
                 cur <= junk[IW-1:0];
@@ -150,16 +154,17 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
                 cur <= junk[IW-1:0];
                 in_valid <= 1'b0;
             end
-            if (cycle > 2 * N + LAT + 256) begin
+            if (cycle > 2 * N + LAT + 256 + resets * (2 * LAT + 8)) begin
                 $display("TIMEOUT: %0d of %0d outputs seen", seen, N);
                 $display("%0d passed, %0d failed", passed, N - passed);
                 $finish;
             end
-        end else if (resets == 1) begin
+        end else if (rphase == 1) begin
             // Two cycles of reset, then the stream resumes.
-            resets = 2;
-        end else if (resets == 2) begin
-            resets = 3;
+            rphase = 2;
+        end else if (rphase == 2) begin
+            rphase = 0;
+            resets = resets + 1;
             rst <= 1'b0;
         end
     end
