@@ -117,46 +117,77 @@ fn verilator_bit_op_tree_folding_breaks_mapped_netlists() {
     if !tools_here() {
         return;
     }
-    let cfg = load("minimal");
+    let on = eda::sim::SimFlags {
+        const_bit_op_tree: true,
+        ..Default::default()
+    };
+    workaround_is_needed(&load("minimal"), Unit::Classic, "bit-op-tree folding", on);
+}
+
+/// Verilator 5.006's DFG optimizer mis-simulates the mapped netlist of a trilinear proposed
+/// unit that `bumpmux soak --seed 47347357` drew (config 153), while Icarus passes the
+/// same netlist and ABC proves every block of it equal to its RTL; with `-fno-dfg` it
+/// passes. Same rule as above on another Verilator version.
+#[test]
+fn verilator_dfg_optimization_breaks_a_mapped_netlist() {
+    if !tools_here() {
+        return;
+    }
+    let cfg = config::load(&root().join("tests/data/verilator_dfg_netlist.toml")).unwrap();
+    let on = eda::sim::SimFlags {
+        dfg: true,
+        ..Default::default()
+    };
+    workaround_is_needed(&cfg, Unit::Proposed, "the DFG optimizer", on);
+}
+
+/// The unit's netlist passes 2,000 vectors in Verilator with the default flags, and fails
+/// some with `on` (a workaround turned off) on Verilator 5.006; on another version, it
+/// must pass either way, which says the workaround can go.
+fn workaround_is_needed(cfg: &Resolved, unit: Unit, what: &str, on: eda::sim::SimFlags) {
     let work = tempfile::tempdir().unwrap();
-    let built = vec![build(&cfg, Unit::Classic).unwrap()];
+    let built = vec![build(cfg, unit).unwrap()];
     let refs: Vec<_> = built.iter().collect();
     let lib = eda::liberty::built_in().unwrap();
     let areas = area::units_area(&refs, &lib, &work.path().join("synth")).unwrap();
-    let run = |fold: bool| {
-        let flags = eda::sim::SimFlags {
-            const_bit_op_tree: fold,
-            ..Default::default()
-        };
+    let run = |flags: eda::sim::SimFlags, dir: &str| {
         let checks = gates::verify_gate_level_with(
             &lib,
-            &cfg,
+            cfg,
             &built,
             &areas,
             &[(Simulator::Verilator, 2000)],
             23,
-            &work.path().join(if fold { "fold" } else { "nofold" }),
+            &work.path().join(dir),
             flags,
         )
         .unwrap();
         eprintln!(
-            "bit-op-tree folding {fold}: {} of {} wrong",
-            checks[0].failed, checks[0].vectors
+            "{what} {}: {} of {} wrong",
+            if dir == "on" { "on" } else { "off" },
+            checks[0].failed,
+            checks[0].vectors
         );
         checks[0].failed
     };
+    // C++ at -O0 both times: quicker to build, and it changes no simulated value.
+    let fast = |f: eda::sim::SimFlags| eda::sim::SimFlags {
+        fast_build: true,
+        ..f
+    };
     let version = tools::find(Tool::Verilator).unwrap().version;
-    assert_eq!(run(false), 0, "the workaround holds");
-    let folded = run(true);
+    assert_eq!(
+        run(fast(Default::default()), "off"),
+        0,
+        "the workarounds hold"
+    );
+    let wrong = run(fast(on), "on");
     if version.contains("5.006") {
-        assert!(
-            folded > 0,
-            "{version}: bit-op-tree folding no longer breaks the netlist"
-        );
+        assert!(wrong > 0, "{version}: {what} no longer breaks the netlist");
     } else {
         assert_eq!(
-            folded, 0,
-            "{version} still mis-simulates the netlist with folding"
+            wrong, 0,
+            "{version} still mis-simulates the netlist with {what}"
         );
     }
 }

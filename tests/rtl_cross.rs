@@ -355,6 +355,7 @@ fn pipelined_units_pass_four_state_verilator_o3_and_icarus_2012() {
         x_seed: Some(seed as u32),
         o3: true,
         const_bit_op_tree: true,
+        dfg: true,
         ..Default::default()
     };
     let sv2012 = eda::sim::SimFlags {

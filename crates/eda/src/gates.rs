@@ -472,13 +472,10 @@ pub fn equivalence(
         .unwrap_or(0);
     // An unrolled cone must hold no latch: one would mean it reached an initial state.
     if latency > 0 && verdict == Verdict::Proved {
-        let cone_latches = text
-            .lines()
-            .rev()
-            .find_map(|l| {
-                let i = l.find("lat =")?;
-                l[i + 5..].split_whitespace().next()?.parse::<u64>().ok()
-            });
+        let cone_latches = text.lines().rev().find_map(|l| {
+            let i = l.find("lat =")?;
+            l[i + 5..].split_whitespace().next()?.parse::<u64>().ok()
+        });
         if cone_latches != Some(0) {
             return Err(GateError::Proof(format!(
                 "{}: the unrolled cone of {module} still holds latches ({cone_latches:?})",

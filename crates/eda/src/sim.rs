@@ -233,6 +233,9 @@ pub struct SimFlags {
     pub o3: bool,
     /// Verilator without `-fno-const-bit-op-tree` (the workaround for mapped netlists).
     pub const_bit_op_tree: bool,
+    /// Verilator without `-fno-dfg`: its data-flow-graph optimizer on, which mis-simulates
+    /// some mapped netlists in Verilator 5.006 (the second workaround).
+    pub dfg: bool,
     /// Icarus `-g2012` instead of `-g2005`.
     pub sv2012: bool,
     /// Verilator's C++ at -O0: about 40% quicker to build, slower to run, which pays for
@@ -473,6 +476,13 @@ fn verilator_flags(top: &str, flags: &SimFlags) -> Vec<String> {
         // of 2,019 minimal classic vectors wrong with it, none without
         // (docs/verification.md; tests/gate_level.rs shows it).
         args.push("-fno-const-bit-op-tree".into());
+    }
+    if !flags.dfg {
+        // Verilator 5.006's DFG optimizer mis-simulates some mapped netlists too: a
+        // trilinear proposed unit's netlist (tests/data/verilator_dfg_netlist.toml, found
+        // by the soak) had 769 of 1,029 vectors wrong with it and none without, while
+        // Icarus passed the same netlist and ABC proved every block equal to its RTL.
+        args.push("-fno-dfg".into());
     }
     if flags.x_seed.is_some() {
         args.extend(["--x-assign", "unique", "--x-initial", "unique"].map(String::from));

@@ -47,6 +47,7 @@ const FAST: sim::SimFlags = sim::SimFlags {
     x_seed: None,
     o3: false,
     const_bit_op_tree: false,
+    dfg: false,
     sv2012: false,
     fast_build: true,
 };
