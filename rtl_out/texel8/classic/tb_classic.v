@@ -110,7 +110,7 @@ module tb_classic;
     // in_valid is low, the same in every simulator.
     reg [31:0] rng;
     reg [927:0] junk;
-    integer bubble, reset_at, resets, tail;
+    integer bubble, reset_at, reset_count, reset_gap, resets, rphase, tail;
     function [31:0] xorshift(input [31:0] x);
         reg [31:0] y;
         begin
@@ -121,7 +121,7 @@ module tb_classic;
     endfunction
     initial begin
         sent = 0; seen = 0; passed = 0; failed = 0; first_fail = -1; cycle = 0;
-        vcd_from = -1; vcd_to = -1; resets = 0; tail = 0;
+        vcd_from = -1; vcd_to = -1; resets = 0; rphase = 0; tail = 0;
         cur = {IW{1'b0}};
         if (!$value$plusargs("VEC=%s", vec_file)) begin
             $display("error: +VEC=<inputs.hex> is missing");
@@ -132,9 +132,13 @@ module tb_classic;
             $finish;
         end
         // +BUBBLE=k: a bubble before a vector with probability k/256 (default 32);
-        // +RESET_AT=v: reset once after v vectors are out (default N/2; -1: never).
+        // +RESET_AT=v: the first mid-stream reset after v vectors are out (default N/2;
+        // -1: never); +RESETS=r resets in all (default 1), +RESET_GAP=g vectors apart
+        // (default N/8).
         if (!$value$plusargs("BUBBLE=%d", bubble)) bubble = 32;
         if (!$value$plusargs("RESET_AT=%d", reset_at)) reset_at = N / 2;
+        if (!$value$plusargs("RESETS=%d", reset_count)) reset_count = 1;
+        if (!$value$plusargs("RESET_GAP=%d", reset_gap)) reset_gap = N / 8;
         if (!$value$plusargs("SEED=%d", rng)) rng = 32'h2545f491;
         if (rng == 0) rng = 32'h2545f491;
         $readmemh(vec_file, vin);
@@ -187,9 +191,9 @@ module tb_classic;
                     $finish;
                 end
             end
-            if (resets == 0 && reset_at >= 0 && seen >= reset_at && LAT > 0) begin
+            if (resets < reset_count && reset_at >= 0 && seen >= reset_at + resets * reset_gap && LAT > 0) begin
                 // A reset in mid-stream: vectors in flight are dropped and sent again.
-                resets = 1;
+                rphase = 1;
                 rst <= 1'b1;
                 in_valid <= 1'b0;
                 cur <= junk[IW-1:0];
@@ -202,16 +206,17 @@ module tb_classic;
                 cur <= junk[IW-1:0];
                 in_valid <= 1'b0;
             end
-            if (cycle > 2 * N + LAT + 256) begin
+            if (cycle > 2 * N + LAT + 256 + resets * (2 * LAT + 8)) begin
                 $display("TIMEOUT: %0d of %0d outputs seen", seen, N);
                 $display("%0d passed, %0d failed", passed, N - passed);
                 $finish;
             end
-        end else if (resets == 1) begin
+        end else if (rphase == 1) begin
             // Two cycles of reset, then the stream resumes.
-            resets = 2;
-        end else if (resets == 2) begin
-            resets = 3;
+            rphase = 2;
+        end else if (rphase == 2) begin
+            rphase = 0;
+            resets = resets + 1;
             rst <= 1'b0;
         end
     end
