@@ -163,10 +163,8 @@ fn workaround_is_needed(cfg: &Resolved, unit: Unit, what: &str, on: eda::sim::Si
         )
         .unwrap();
         eprintln!(
-            "{what} {}: {} of {} wrong",
-            if dir == "on" { "on" } else { "off" },
-            checks[0].failed,
-            checks[0].vectors
+            "{what} {dir}: {} of {} wrong",
+            checks[0].failed, checks[0].vectors
         );
         checks[0].failed
     };

@@ -312,6 +312,15 @@ pub fn stages_to_unroll(rtl: &Rtl, module: &str) -> u32 {
     }
 }
 
+/// The number after `key` (`and =`, `lat =`) on the last line of ABC's `print_stats`
+/// output that has it.
+fn last_stat(text: &str, key: &str) -> Option<u64> {
+    text.lines().rev().find_map(|l| {
+        let i = l.find(key)?;
+        l[i + key.len()..].split_whitespace().next()?.parse().ok()
+    })
+}
+
 /// What a formal equivalence check of one block proved.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Equivalence {
@@ -462,20 +471,10 @@ pub fn equivalence(
         Verdict::Undecided
     };
     // The last statistics line: the miter as proved (the unrolled cone, when unrolled).
-    let miter_nodes = text
-        .lines()
-        .rev()
-        .find_map(|l| {
-            let i = l.find("and =")?;
-            l[i + 5..].split_whitespace().next()?.parse().ok()
-        })
-        .unwrap_or(0);
+    let miter_nodes = last_stat(&text, "and =").unwrap_or(0);
     // An unrolled cone must hold no latch: one would mean it reached an initial state.
     if latency > 0 && verdict == Verdict::Proved {
-        let cone_latches = text.lines().rev().find_map(|l| {
-            let i = l.find("lat =")?;
-            l[i + 5..].split_whitespace().next()?.parse::<u64>().ok()
-        });
+        let cone_latches = last_stat(&text, "lat =");
         if cone_latches != Some(0) {
             return Err(GateError::Proof(format!(
                 "{}: the unrolled cone of {module} still holds latches ({cone_latches:?})",
@@ -490,4 +489,19 @@ pub fn equivalence(
         miter_nodes,
         seconds,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    /// ABC's statistics lines as `print_stats` writes them (with the colour codes it
+    /// puts around the name): the last line that has the key counts.
+    #[test]
+    fn last_stat_reads_the_last_statistics_line() {
+        let log = "\u{1b}[1;37mmiter                         :\u{1b}[0m i/o =  221/    1  lat =  137  and =  41722  lev =208\n\
+                   \u{1b}[1;37mmiter_4_frames_po0_03         :\u{1b}[0m i/o =   84/    1  lat =    0  and =  41292  lev =389\n\
+                   UNSATISFIABLE  Time =    18.57 sec\n";
+        assert_eq!(super::last_stat(log, "and ="), Some(41292));
+        assert_eq!(super::last_stat(log, "lat ="), Some(0));
+        assert_eq!(super::last_stat("Error: no network", "and ="), None);
+    }
 }
