@@ -110,8 +110,10 @@ fn pipelined_minimal_netlists_pass_the_model_vectors() {
 /// Why every Verilator run passes `-fno-const-bit-op-tree`: Verilator 5.006's bit-op-tree
 /// constant folding mis-simulates the mapped minimal classic netlist (XOR and adder trees of
 /// cells; phong's and proposed's happen to pass), while the same netlist with the option
-/// passes. On another Verilator version the
-/// test asks that the netlist pass either way, which says the workaround can go.
+/// passes. The folding needs the gate pass on to go wrong here (with `-fno-gate` this
+/// netlist passes with folding on, and with folding off it passes with the gate pass on),
+/// so the test turns both on. On another Verilator version the test asks that the netlist
+/// pass either way, which says the workaround can go.
 #[test]
 fn verilator_bit_op_tree_folding_breaks_mapped_netlists() {
     if !tools_here() {
@@ -119,6 +121,7 @@ fn verilator_bit_op_tree_folding_breaks_mapped_netlists() {
     }
     let on = eda::sim::SimFlags {
         const_bit_op_tree: true,
+        gate: true,
         ..Default::default()
     };
     workaround_is_needed(&load("minimal"), Unit::Classic, "bit-op-tree folding", on);
@@ -139,6 +142,24 @@ fn verilator_dfg_optimization_breaks_a_mapped_netlist() {
         ..Default::default()
     };
     workaround_is_needed(&cfg, Unit::Proposed, "the DFG optimizer", on);
+}
+
+/// Verilator 5.006's gate pass mis-simulates the mapped netlist of a pipelined bilinear
+/// proposed unit that `bumpmux soak --seed 2670355818` drew (config 194: 622 of 1,029
+/// vectors wrong; its second normalizer's netlist is the trigger), while Icarus passes the
+/// same netlist; with `-fno-gate` it passes. Same rule as above on another Verilator
+/// version.
+#[test]
+fn verilator_gate_optimization_breaks_a_mapped_netlist() {
+    if !tools_here() {
+        return;
+    }
+    let cfg = config::load(&root().join("tests/data/verilator_gate_netlist.toml")).unwrap();
+    let on = eda::sim::SimFlags {
+        gate: true,
+        ..Default::default()
+    };
+    workaround_is_needed(&cfg, Unit::Proposed, "the gate pass", on);
 }
 
 /// The unit's netlist passes 2,000 vectors in Verilator with the default flags, and fails

@@ -356,6 +356,7 @@ fn pipelined_units_pass_four_state_verilator_o3_and_icarus_2012() {
         o3: true,
         const_bit_op_tree: true,
         dfg: true,
+        gate: true,
         ..Default::default()
     };
     let sv2012 = eda::sim::SimFlags {

@@ -116,7 +116,12 @@ fn short_soak_finds_no_disagreement() {
 }
 
 /// Config 3 of seed 1 alone, 200 vectors, with a fault of `kind` planted.
-fn faulted_soak(kind: &str, icarus_every: &str, work: &std::path::Path) -> (bool, String) {
+fn faulted_soak(
+    kind: &str,
+    icarus_every: &str,
+    gate_every: &str,
+    work: &std::path::Path,
+) -> (bool, String) {
     soak(
         &[
             "--configs",
@@ -128,7 +133,7 @@ fn faulted_soak(kind: &str, icarus_every: &str, work: &std::path::Path) -> (bool
             "--icarus-every",
             icarus_every,
             "--gate-every",
-            "0",
+            gate_every,
             "--inject-fault",
             kind,
         ],
@@ -142,7 +147,7 @@ fn soak_reports_a_disagreement_with_its_reproduction() {
         return;
     }
     let work = tempfile::tempdir().unwrap();
-    let (ok, text) = faulted_soak("expected", "0", work.path());
+    let (ok, text) = faulted_soak("expected", "0", "0", work.path());
     assert!(!ok, "an injected fault went unnoticed:\n{text}");
     assert!(text.contains("DISAGREEMENT: config 3"), "{text}");
     assert!(
@@ -155,9 +160,10 @@ fn soak_reports_a_disagreement_with_its_reproduction() {
     );
     // The failing config's directory, with its TOML, is kept for reproduction.
     assert!(work.path().join("soak/00003/config.toml").exists());
-    // An adder of the RTL made an XOR: the simulators see the Verilog disagree.
+    // An adder of the RTL made an XOR: the simulators see the Verilog disagree, and so
+    // does its netlist, in Verilator and then, for the second opinion, in Icarus.
     let work = tempfile::tempdir().unwrap();
-    let (ok, text) = faulted_soak("rtl", "1", work.path());
+    let (ok, text) = faulted_soak("rtl", "1", "1", work.path());
     assert!(!ok, "a flipped operator in the RTL went unnoticed:\n{text}");
     for sim in ["verilator: ", "icarus: "] {
         assert!(
@@ -165,4 +171,10 @@ fn soak_reports_a_disagreement_with_its_reproduction() {
             "{sim}{text}"
         );
     }
+    assert!(
+        text.contains("gate-level netlist in verilator: ")
+            && text.contains("the same netlist in Icarus: ")
+            && text.contains("vectors wrong too: the netlist is wrong"),
+        "{text}"
+    );
 }

@@ -31,6 +31,11 @@ pub enum GateError {
     Sim(#[from] crate::sim::SimError),
     #[error(transparent)]
     Vectors(#[from] hwmodel::vectors::VectorsError),
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
 }
 
 /// The library cells a set of mapped netlists instantiates: every line's first word that
@@ -209,6 +214,15 @@ pub struct GateCheck {
     pub command: String,
 }
 
+impl GateCheck {
+    /// The index of the first vector that failed, when the testbench named one.
+    pub fn first_failing_vector(&self) -> Option<u64> {
+        self.first_mismatch
+            .as_deref()
+            .and_then(crate::sim::mismatch_vector)
+    }
+}
+
 /// Run the extremes plus `count` random vectors (stream `seed`) through every unit's
 /// gate-level netlist (mapped blocks, RTL top) in each simulator of `sims`.
 pub fn verify_gate_level(
@@ -259,43 +273,118 @@ pub fn verify_gate_level_with(
             let vec_dir = dir.join("vectors");
             let (layout, _) =
                 hwmodel::vectors::write_set(cfg, a.unit, count, seed, &vec_dir, &|_| {})?;
-            let (inputs_hex, expected_hex) =
-                (vec_dir.join("inputs.hex"), vec_dir.join("expected.hex"));
-            let r = crate::sim::simulate(
-                s,
-                &crate::sim::SimJob {
-                    rtl: &rtl,
-                    testbench: &u.testbench,
-                    inputs_hex: &inputs_hex,
-                    expected_hex: &expected_hex,
-                    vectors: layout.vectors,
-                    work: &dir,
-                    vcd: None,
-                    stimulus: crate::sim::Stimulus::from_env(),
-                    flags,
-                },
-            )?;
-            eprintln!(
-                "{} {} gate-level in {}: {} passed, {} failed (build {:.1} s, run {:.1} s)",
-                cfg.name,
+            out.push(gate_run(
+                &cfg.name,
+                &rtl,
+                u,
                 a.unit,
-                s.name(),
-                r.passed,
-                r.failed,
-                r.build_secs,
-                r.run_secs
-            );
-            out.push(GateCheck {
-                unit: a.unit,
-                sim: s,
-                vectors: layout.vectors,
-                failed: r.not_passed(layout.vectors),
-                first_mismatch: r.first_mismatch,
-                command: r.command,
-            });
+                s,
+                &vec_dir,
+                layout.vectors,
+                &dir,
+                flags,
+            )?);
         }
     }
     Ok(out)
+}
+
+/// A second run of one unit's netlist in `sim`, on the first `keep` vectors of the set in
+/// `vec_dir` (one written by [`verify_gate_level_with`]). Icarus takes seconds a vector on
+/// the larger mapped netlists, so a second opinion on another simulator's failure reads
+/// only the vectors up to the first one that failed.
+#[allow(clippy::too_many_arguments)]
+pub fn verify_gate_level_prefix(
+    liberty: &crate::liberty::Liberty,
+    cfg: &hwmodel::Resolved,
+    built: &crate::flow::UnitRtl,
+    area: &UnitArea,
+    sim: crate::sim::Simulator,
+    vec_dir: &Path,
+    keep: u64,
+    work: &Path,
+    flags: crate::sim::SimFlags,
+) -> Result<GateCheck, GateError> {
+    let used = cells_used(area.blocks.iter().map(|b| b.cost.netlist.as_str()), liberty);
+    let cells = cell_models(liberty, &used)?;
+    let rtl = gate_level_rtl(&built.rtl, area, &cells)?;
+    let dir = work.join(format!("gates_{}_{}_first{keep}", area.unit, sim.name()));
+    let prefix_dir = dir.join("vectors");
+    let mut kept = 0;
+    for name in ["inputs.hex", "expected.hex"] {
+        let (from, to) = (vec_dir.join(name), prefix_dir.join(name));
+        let io = |path: &Path| {
+            let path = path.display().to_string();
+            move |source| GateError::Io { path, source }
+        };
+        let text = std::fs::read_to_string(&from).map_err(io(&from))?;
+        let lines: Vec<&str> = text
+            .lines()
+            .filter(|l| !l.trim().is_empty())
+            .take(keep as usize)
+            .collect();
+        kept = lines.len() as u64;
+        std::fs::create_dir_all(&prefix_dir).map_err(io(&prefix_dir))?;
+        hwmodel::outfile::write_atomic(&to, (lines.join("\n") + "\n").as_bytes())
+            .map_err(io(&to))?;
+    }
+    gate_run(
+        &cfg.name,
+        &rtl,
+        built,
+        area.unit,
+        sim,
+        &prefix_dir,
+        kept,
+        &dir,
+        flags,
+    )
+}
+
+/// One simulation of a gate-level `rtl` on the vector files in `vec_dir`.
+#[allow(clippy::too_many_arguments)]
+fn gate_run(
+    config: &str,
+    rtl: &Rtl,
+    u: &crate::flow::UnitRtl,
+    unit: hwmodel::Unit,
+    s: crate::sim::Simulator,
+    vec_dir: &Path,
+    vectors: u64,
+    dir: &Path,
+    flags: crate::sim::SimFlags,
+) -> Result<GateCheck, GateError> {
+    let (inputs_hex, expected_hex) = (vec_dir.join("inputs.hex"), vec_dir.join("expected.hex"));
+    let r = crate::sim::simulate(
+        s,
+        &crate::sim::SimJob {
+            rtl,
+            testbench: &u.testbench,
+            inputs_hex: &inputs_hex,
+            expected_hex: &expected_hex,
+            vectors,
+            work: dir,
+            vcd: None,
+            stimulus: crate::sim::Stimulus::from_env(),
+            flags,
+        },
+    )?;
+    eprintln!(
+        "{config} {unit} gate-level in {}: {} passed, {} failed (build {:.1} s, run {:.1} s)",
+        s.name(),
+        r.passed,
+        r.failed,
+        r.build_secs,
+        r.run_secs
+    );
+    Ok(GateCheck {
+        unit,
+        sim: s,
+        vectors,
+        failed: r.not_passed(vectors),
+        first_mismatch: r.first_mismatch,
+        command: r.command,
+    })
 }
 
 /// The register stages an equivalence check of `module` must unroll: none for a

@@ -122,6 +122,16 @@ fn verdict(sim: Simulator, text: &str) -> Result<(u64, u64, Option<String>), Sim
     })
 }
 
+/// The index of the vector in a testbench mismatch line (`MISMATCH vector K cycle C: ...`),
+/// the format the testbench and the C++ harness both print.
+pub fn mismatch_vector(line: &str) -> Option<u64> {
+    line.strip_prefix("MISMATCH vector ")?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
 fn ccache_present() -> bool {
     static PRESENT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *PRESENT.get_or_init(|| {
@@ -221,7 +231,8 @@ impl Stimulus {
 }
 
 /// Simulator settings beyond the defaults, which every run uses unless a test asks for
-/// more: Verilator two-state at `-O1` with the bit-op-tree workaround, Icarus `-g2005`.
+/// more: Verilator two-state at `-O1` with its three workarounds (no bit-op-tree folding,
+/// no DFG optimizer, no gate pass), Icarus `-g2005`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SimFlags {
     /// Verilator four-state-like: every X a random value (`--x-assign unique
@@ -236,6 +247,9 @@ pub struct SimFlags {
     /// Verilator without `-fno-dfg`: its data-flow-graph optimizer on, which mis-simulates
     /// some mapped netlists in Verilator 5.006 (the second workaround).
     pub dfg: bool,
+    /// Verilator without `-fno-gate`: its gate-level inlining pass on, which mis-simulates
+    /// some mapped netlists in Verilator 5.006 (the third workaround).
+    pub gate: bool,
     /// Icarus `-g2012` instead of `-g2005`.
     pub sv2012: bool,
     /// Verilator's C++ at -O0: about 40% quicker to build, slower to run, which pays for
@@ -484,6 +498,13 @@ fn verilator_flags(top: &str, flags: &SimFlags) -> Vec<String> {
         // Icarus passed the same netlist and ABC proved every block equal to its RTL.
         args.push("-fno-dfg".into());
     }
+    if !flags.gate {
+        // And its gate pass (the inlining of logic between variables): two pipelined
+        // proposed netlists of `bumpmux soak --seed 2670355818` (configs 194 and 214;
+        // tests/data/verilator_gate_netlist.toml) had 622 and 775 of 1,029 vectors wrong
+        // with it and none without, while Icarus passed both netlists.
+        args.push("-fno-gate".into());
+    }
     if flags.x_seed.is_some() {
         args.extend(["--x-assign", "unique", "--x-initial", "unique"].map(String::from));
     }
@@ -683,6 +704,18 @@ fn evict(root: &Path, keep: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_mismatch_line_names_its_vector() {
+        let line = "MISMATCH vector 5 cycle 11: output differs; inputs 00 expected 09 got 06";
+        assert_eq!(mismatch_vector(line), Some(5));
+        assert_eq!(
+            mismatch_vector("MISMATCH vector 1029 cycle 2: X"),
+            Some(1029)
+        );
+        assert_eq!(mismatch_vector("TIMEOUT: 3 of 9 outputs seen"), None);
+        assert_eq!(mismatch_vector("MISMATCH vector x cycle 2"), None);
+    }
 
     #[test]
     fn every_x_seed_is_one_verilator_accepts() {

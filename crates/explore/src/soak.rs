@@ -48,9 +48,13 @@ const FAST: sim::SimFlags = sim::SimFlags {
     o3: false,
     const_bit_op_tree: false,
     dfg: false,
+    gate: false,
     sv2012: false,
     fast_build: true,
 };
+
+/// Vectors of a gate-level second opinion in Icarus when the failing run named no vector.
+const SECOND_OPINION_VECTORS: u64 = 32;
 
 /// A fault the soak can plant in each simulated unit, to check the checker.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -345,8 +349,39 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
                 )?;
                 for c in checks {
                     if c.failed > 0 {
+                        // Verilator 5.006 has mis-simulated correct netlists in three of its
+                        // passes (docs/verification.md), so the same netlist goes through
+                        // Icarus too, on the vectors up to Verilator's first failure (Icarus
+                        // is slow on netlists): the verdict stays a disagreement either way,
+                        // and the line says whose it most likely is.
+                        let keep = c
+                            .first_failing_vector()
+                            .map_or(SECOND_OPINION_VECTORS, |k| k + 1)
+                            .min(c.vectors);
+                        let icarus = eda::gates::verify_gate_level_prefix(
+                            lib,
+                            &cfg,
+                            &u,
+                            &areas[0],
+                            Simulator::Icarus,
+                            &w.join(format!("gates_{unit}_verilator")).join("vectors"),
+                            keep,
+                            &w,
+                            FAST,
+                        );
+                        let second = match icarus {
+                            Ok(i) if i.failed == 0 => format!(
+                                "the same netlist passes its first {} vectors in Icarus, Verilator's first failure included: most likely a Verilator defect (docs/verification.md lists the ones met so far)",
+                                i.vectors
+                            ),
+                            Ok(i) => format!(
+                                "the same netlist in Icarus: {} of its first {} vectors wrong too: the netlist is wrong",
+                                i.failed, i.vectors
+                            ),
+                            Err(e) => format!("the same netlist in Icarus: {e}"),
+                        };
                         res.failures.push(format!(
-                            "{unit}: gate-level netlist in {}: {} of {} vectors wrong; first: {}\n    rerun: {}",
+                            "{unit}: gate-level netlist in {}: {} of {} vectors wrong; first: {}\n    rerun: {}\n    {second}",
                             c.sim.name(),
                             c.failed,
                             c.vectors,
