@@ -15,7 +15,10 @@
 //!   perturbation (random Fu, Fv, Pu, Pv against eq. 4);
 //! * units: phong and proposed under eight method configs against `reference::shade`,
 //!   with a per-vector bound on the shading normal and on the output codes propagated
-//!   from the block bounds.
+//!   from the block bounds;
+//! * vector files: the `inputs.hex` / `expected.hex` / `layout.json` the simulators read,
+//!   decoded here by port name (not through the model's `read_inputs`) and held to the
+//!   same bounds, with a swapped port pair shown to break them.
 
 mod derived;
 
@@ -29,7 +32,7 @@ use hwmodel::datapath::{Eval, Quantizer, Table};
 use hwmodel::fixed::{Format, Fx, Overflow, Quant};
 use hwmodel::reference::{self, RealSource};
 use hwmodel::tables;
-use hwmodel::units::{read_inputs, Tri, Unit};
+use hwmodel::units::{read_inputs, FragmentInputs, Tri, Unit};
 use hwmodel::vectors::{self, Model};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -671,6 +674,59 @@ fn direction(c: &Resolved, v: DVec3, e_in: f64) -> f64 {
 /// extremes' weights sum past 1) saturate by design and are skipped.
 fn check_unit(c: &Resolved, unit: Unit, raws: &[i128], model: &mut Model) -> Option<(f64, i128)> {
     let ins = read_inputs(&mut RealSource::new(raws), c, unit);
+    let b = unit_bound(c, unit, &ins)?;
+    let got_n = DVec3::from(model.eval_normal(raws));
+    let nlsb = c.normalizer.out.fmt.lsb();
+    let mut worst_n: f64 = 0.0;
+    for k in 0..3 {
+        let e = (got_n[k] - b.want.normal[k]).abs();
+        worst_n = worst_n.max(e / nlsb);
+        assert!(
+            e <= b.normal + 1e-15,
+            "{} {unit}: shading normal component {k} {} vs reference {}: {e:e} > derived {:e}\n{raws:?}",
+            c.name,
+            got_n[k],
+            b.want.normal[k],
+            b.normal
+        );
+    }
+    let got = model.eval(raws);
+    let worst_c = check_codes(c, unit, &b, got, &format!("{raws:?}"));
+    Some((worst_n, worst_c))
+}
+
+/// What the reference says of one fragment, and how far a bit-true unit may stray.
+struct UnitBound {
+    want: reference::Shaded,
+    /// Per component of the shading normal.
+    normal: f64,
+    /// Per output channel, in output LSBs.
+    codes: [i128; 3],
+}
+
+/// Each output code of `got` within its derived bound of the reference's code; the worst
+/// error in LSBs.
+fn check_codes(c: &Resolved, unit: Unit, b: &UnitBound, got: [i128; 3], what: &str) -> i128 {
+    let want_codes = reference::output_codes(c, &b.want);
+    let mut worst_c = 0;
+    for k in 0..3 {
+        let e = (got[k] - want_codes[k]).abs();
+        worst_c = worst_c.max(e);
+        assert!(
+            e <= b.codes[k],
+            "{} {unit}: channel {k} code {} vs reference {}: {e} > derived {} LSB\n{what}",
+            c.name,
+            got[k],
+            want_codes[k],
+            b.codes[k]
+        );
+    }
+    worst_c
+}
+
+/// The reference's shading of `ins` and the bounds propagated from the block bounds, or
+/// None when the exact interpolation leaves the interpolator's output format.
+fn unit_bound(c: &Resolved, unit: Unit, ins: &FragmentInputs<f64>) -> Option<UnitBound> {
     let (w1, w2) = (ins.w1, ins.w2);
     let ip = c.interp.out;
     let bump = unit == Unit::Proposed && ins.bump == Some(1.0);
@@ -689,27 +745,13 @@ fn check_unit(c: &Resolved, unit: Unit, raws: &[i128], model: &mut Model) -> Opt
     if !in_range(v, ip.fmt) || !in_range(l, ip.fmt) || !h.is_none_or(|h| in_range(h, ip.fmt)) {
         return None;
     }
-    let got_n = DVec3::from(model.eval_normal(raws));
-    let want = reference::shade(c, unit, raws);
+    let want = reference::shade_inputs(c, unit, ins);
     let s3 = 3f64.sqrt();
     let en = if v.length() > 0.0 {
         direction(c, v, e_v)
     } else {
         0.0
     };
-    let nlsb = c.normalizer.out.fmt.lsb();
-    let mut worst_n: f64 = 0.0;
-    for k in 0..3 {
-        let e = (got_n[k] - want.normal[k]).abs();
-        worst_n = worst_n.max(e / nlsb);
-        assert!(
-            e <= en + 1e-15,
-            "{} {unit}: shading normal component {k} {} vs reference {}: {e:e} > derived {en:e}\n{raws:?}",
-            c.name,
-            got_n[k],
-            want.normal[k]
-        );
-    }
     // Propagate to the output: |n_b·l_b - n·l| <= Δn (1 + Δl) + Δl, plus the dot's
     // rounding; the clamps are 1-Lipschitz.
     let two = 2.0 + s3 * normalizer_bound(&c.normalizer);
@@ -733,26 +775,18 @@ fn check_unit(c: &Resolved, unit: Unit, raws: &[i128], model: &mut Model) -> Opt
         }
         _ => 0.0,
     };
-    let got = model.eval(raws);
-    let want_codes = reference::output_codes(c, &want);
     let lsb = c.combine.out.fmt.lsb();
     let ks = ins.ks.unwrap_or([0.0; 3]);
-    let mut worst_c = 0;
-    for k in 0..3 {
+    // Two monotone quantizations of values dc apart differ by at most floor(dc) + 1.
+    let codes = std::array::from_fn(|k| {
         let dc = ins.kd[k] * ddiff + ks[k] * dspec;
-        // Two monotone quantizations of values dc apart differ by at most floor(dc) + 1.
-        let bound = (dc / lsb).floor() as i128 + 1;
-        let e = (got[k] - want_codes[k]).abs();
-        worst_c = worst_c.max(e);
-        assert!(
-            e <= bound,
-            "{} {unit}: channel {k} code {} vs reference {}: {e} > derived {bound} LSB\n{raws:?}",
-            c.name,
-            got[k],
-            want_codes[k]
-        );
-    }
-    Some((worst_n, worst_c))
+        (dc / lsb).floor() as i128 + 1
+    });
+    Some(UnitBound {
+        want,
+        normal: en,
+        codes,
+    })
 }
 
 #[test]
@@ -785,4 +819,244 @@ fn units_agree_with_the_f64_reference_within_derived_bounds() {
             eprintln!("{line}");
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------
+// Vector files read by port name.
+
+/// One port of `layout.json`, read here with serde_json rather than through the model's
+/// `Layout`, so that the test shares no decoding with the model.
+struct Port {
+    name: String,
+    width: u32,
+    signed: bool,
+    frac: u32,
+    lsb: u32,
+}
+
+fn ports(layout: &serde_json::Value, key: &str) -> Vec<Port> {
+    layout[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("layout.json has no `{key}`"))
+        .iter()
+        .map(|p| Port {
+            name: p["name"].as_str().unwrap().to_string(),
+            width: p["width"].as_u64().unwrap() as u32,
+            signed: p["signed"].as_bool().unwrap(),
+            frac: p["frac"].as_u64().unwrap() as u32,
+            lsb: p["lsb"].as_u64().unwrap() as u32,
+        })
+        .collect()
+}
+
+/// Each port's integer code in one line of a hex vector file: the line's last digit holds
+/// bits 0..4, and a signed port is two's complement.
+fn decode_line(line: &str, ports: &[Port]) -> std::collections::HashMap<String, (i64, u32)> {
+    let bits: Vec<bool> = line
+        .trim()
+        .chars()
+        .rev()
+        .flat_map(|ch| {
+            let d = ch.to_digit(16).unwrap_or_else(|| panic!("not hex: {line}"));
+            (0..4).map(move |b| (d >> b) & 1 == 1)
+        })
+        .collect();
+    ports
+        .iter()
+        .map(|p| {
+            let mut v: i64 = 0;
+            for i in (0..p.width).rev() {
+                v = (v << 1) | i64::from(bits[(p.lsb + i) as usize]);
+            }
+            if p.signed && v >> (p.width - 1) & 1 == 1 {
+                v -= 1 << p.width;
+            }
+            (p.name.clone(), (v, p.frac))
+        })
+        .collect()
+}
+
+/// Port values taken by name, each once.
+struct ByName(std::collections::HashMap<String, (i64, u32)>);
+
+impl ByName {
+    fn take(&mut self, name: String) -> f64 {
+        let (v, frac) = self
+            .0
+            .remove(&name)
+            .unwrap_or_else(|| panic!("no port `{name}` in layout.json"));
+        v as f64 / f64::powi(2.0, frac as i32)
+    }
+    fn tri(&mut self, prefix: &str) -> Tri<f64> {
+        std::array::from_fn(|v| ["x", "y", "z"].map(|a| self.take(format!("{prefix}{v}_{a}"))))
+    }
+    fn rgb(&mut self, prefix: &str) -> [f64; 3] {
+        ["r", "g", "b"].map(|ch| self.take(format!("{prefix}_{ch}")))
+    }
+    fn fetch<const C: usize>(
+        &mut self,
+        prefix: &str,
+        comps: [&str; C],
+        filter: Filter,
+    ) -> Fetch<f64, C> {
+        let (levels, corners) = match filter {
+            Filter::Nearest => (1, 1),
+            Filter::Bilinear => (1, 4),
+            Filter::Trilinear => (2, 4),
+        };
+        let levels = (0..levels)
+            .map(|l| Level {
+                texels: ["00", "10", "01", "11"][..corners]
+                    .iter()
+                    .map(|t| comps.map(|c| self.take(format!("{prefix}{l}_{t}_{c}"))))
+                    .collect(),
+                fu: (corners == 4).then(|| self.take(format!("fu{l}"))),
+                fv: (corners == 4).then(|| self.take(format!("fv{l}"))),
+            })
+            .collect();
+        let lod = (filter == Filter::Trilinear).then(|| self.take("lod".into()));
+        Fetch { levels, lod }
+    }
+}
+
+/// A fragment's inputs from its ports by name, as the paper names the quantities: the
+/// barycentric weights, the vertex normals, light and half vectors, the material, and the
+/// unit's texture fetch. Every port of the layout must be used.
+fn inputs_by_name(
+    c: &Resolved,
+    unit: Unit,
+    ports: std::collections::HashMap<String, (i64, u32)>,
+) -> FragmentInputs<f64> {
+    let mut p = ByName(ports);
+    let specular = c.specular.is_some();
+    let filter = c.texture.filter;
+    let ins = FragmentInputs {
+        w1: p.take("w1".into()),
+        w2: p.take("w2".into()),
+        n: p.tri("n"),
+        l: p.tri("l"),
+        h: specular.then(|| p.tri("h")),
+        ka: p.rgb("ka"),
+        kd: p.rgb("kd"),
+        ks: specular.then(|| p.rgb("ks")),
+        exponent: specular.then(|| p.take("exponent".into())),
+        bump: (unit == Unit::Proposed).then(|| p.take("bump".into())),
+        normal_map: (unit == Unit::Proposed).then(|| p.fetch("t", ["x", "y", "z"], filter)),
+        pu: (unit == Unit::Classic).then(|| p.tri("pu")),
+        pv: (unit == Unit::Classic).then(|| p.tri("pv")),
+        gradient: (unit == Unit::Classic).then(|| p.fetch("g", ["u", "v"], filter)),
+    };
+    let mut left: Vec<&String> = p.0.keys().collect();
+    left.sort();
+    assert!(left.is_empty(), "{unit}: ports no quantity reads: {left:?}");
+    ins
+}
+
+/// One vector file set as written for the simulators, read back by port name.
+struct VectorFiles {
+    inputs: Vec<Port>,
+    outputs: Vec<Port>,
+    lines: Vec<(String, String)>,
+}
+
+fn vector_files(c: &Resolved, unit: Unit, count: u64, seed: u64) -> VectorFiles {
+    let dir = tempfile::tempdir().unwrap();
+    vectors::write_set(c, unit, count, seed, dir.path(), &|_| {}).unwrap();
+    let read = |f: &str| std::fs::read_to_string(dir.path().join(f)).unwrap();
+    let layout: serde_json::Value = serde_json::from_str(&read("layout.json")).unwrap();
+    let (inputs, outputs) = (ports(&layout, "inputs"), ports(&layout, "outputs"));
+    // The fields tile the line: no gap, no overlap.
+    for (ps, key) in [(&inputs, "input_bits"), (&outputs, "output_bits")] {
+        let mut spans: Vec<(u32, u32)> = ps.iter().map(|p| (p.lsb, p.lsb + p.width)).collect();
+        spans.sort();
+        let mut end = 0;
+        for (lo, hi) in spans {
+            assert_eq!(lo, end, "{unit}: {key} not tiled by its ports");
+            end = hi;
+        }
+        assert_eq!(
+            u64::from(end),
+            layout[key].as_u64().unwrap(),
+            "{unit}: {key}"
+        );
+    }
+    let (i, e) = (read("inputs.hex"), read("expected.hex"));
+    let lines: Vec<(String, String)> = i
+        .lines()
+        .zip(e.lines())
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect();
+    assert_eq!(lines.len() as u64, layout["vectors"].as_u64().unwrap());
+    VectorFiles {
+        inputs,
+        outputs,
+        lines,
+    }
+}
+
+fn rgb_codes(line: &str, outputs: &[Port]) -> [i128; 3] {
+    let mut o = decode_line(line, outputs);
+    ["r", "g", "b"].map(|ch| i128::from(o.remove(ch).expect("an r, g, b output").0))
+}
+
+/// The vector files the simulators read, decoded by port name from `layout.json` with a
+/// decoder of this test's own, and shaded by the reference: a port-order, naming or
+/// decoding fault in `read_inputs` would be shared by the model, the RTL and the compiled
+/// reading, which all read through it, but not by this reading. Every expected code is
+/// within the derived bound of the reference's.
+#[test]
+fn vector_files_read_by_port_name_agree_with_the_reference() {
+    for (name, c) in matrix() {
+        for unit in [Unit::Phong, Unit::Proposed] {
+            let f = vector_files(&c, unit, 3000, 41);
+            let (mut n, mut worst) = (0, 0);
+            for (k, (i, e)) in f.lines.iter().enumerate() {
+                let ins = inputs_by_name(&c, unit, decode_line(i, &f.inputs));
+                if let Some(b) = unit_bound(&c, unit, &ins) {
+                    n += 1;
+                    let got = rgb_codes(e, &f.outputs);
+                    let what = format!("vector {k}: inputs {i} expected {e}");
+                    worst = worst.max(check_codes(&c, unit, &b, got, &what));
+                }
+            }
+            assert!(
+                n * 10 >= f.lines.len() * 9,
+                "{name} {unit}: only {n} of {} vectors checked",
+                f.lines.len()
+            );
+            eprintln!("files {name} {unit}: {n} vectors by port name, worst code {worst} LSB");
+        }
+    }
+}
+
+/// The reading above has teeth: with the light and half vectors' ports read the wrong way
+/// round, which `read_inputs` itself could do unseen, most vectors leave their bounds.
+#[test]
+fn a_swapped_port_pair_leaves_the_bounds() {
+    let (_, c) = matrix().swap_remove(5);
+    let f = vector_files(&c, Unit::Phong, 500, 43);
+    let (mut n, mut out) = (0, 0);
+    for (i, e) in &f.lines {
+        let mut ports = decode_line(i, &f.inputs);
+        for v in 0..3 {
+            for a in ["x", "y", "z"] {
+                let (l, h) = (format!("l{v}_{a}"), format!("h{v}_{a}"));
+                let (lv, hv) = (ports[&l], ports[&h]);
+                ports.insert(l, hv);
+                ports.insert(h, lv);
+            }
+        }
+        let ins = inputs_by_name(&c, Unit::Phong, ports);
+        if let Some(b) = unit_bound(&c, Unit::Phong, &ins) {
+            n += 1;
+            let want = reference::output_codes(&c, &b.want);
+            let got = rgb_codes(e, &f.outputs);
+            out += usize::from((0..3).any(|k| (got[k] - want[k]).abs() > b.codes[k]));
+        }
+    }
+    assert!(
+        n >= 400 && out * 2 > n,
+        "{out} of {n} vectors out of bounds"
+    );
+    eprintln!("swapped l and h: {out} of {n} vectors out of bounds");
 }
