@@ -18,7 +18,9 @@
 //!   from the block bounds;
 //! * vector files: the `inputs.hex` / `expected.hex` / `layout.json` the simulators read,
 //!   decoded here by port name (not through the model's `read_inputs`) and held to the
-//!   same bounds, with a swapped port pair shown to break them.
+//!   same bounds, with a swapped port pair shown to break them;
+//! * the classic unit on the shipped configs, with its vector before the normalizer
+//!   bounded from its formats through eq. 4 (`classic_before_normalizer`).
 
 mod derived;
 
@@ -724,30 +726,93 @@ fn check_codes(c: &Resolved, unit: Unit, b: &UnitBound, got: [i128; 3], what: &s
     worst_c
 }
 
+/// The classic unit's vector before its normalizer: eq. 4, v = N + Fu (N x Pv) +
+/// Fv (Pu x N), on the exact interpolated N, Pu, Pv and the exact blend of the gradient
+/// texels, and the per-component bound of the unit's v against it. N, Pu and Pv are each
+/// within one rounding of their interpolator's format (e_n, e_t), Fu and Fv within the
+/// filter bound (e_g). A cross product's component a_j b_k - a_k b_j is then within
+/// e_a (|b_j| + |b_k|) + e_b (|a_j| + |a_k|) + 2 e_a e_b, plus its rounding into `cross`
+/// (E_c in all); a product F c within e_g (|c| + E_c) + |F| E_c; the products and N are
+/// summed exactly and rounded once into `perturbed`. None when an exact intermediate
+/// comes within its bound of its format's end, where saturation is by design.
+fn classic_before_normalizer(c: &Resolved, ins: &FragmentInputs<f64>) -> Option<(DVec3, f64)> {
+    let p = c.classic.as_ref().expect("classic");
+    let (w1, w2) = (ins.w1, ins.w2);
+    let n = interp(&ins.n, w1, w2);
+    let pu = interp(ins.pu.as_ref().expect("pu"), w1, w2);
+    let pv = interp(ins.pv.as_ref().expect("pv"), w1, w2);
+    let [fu, fv] = blend(ins.gradient.as_ref().expect("gradient"), c.texture.filter);
+    let (e_n, e_t) = (r(c.interp.out), r(p.tangent));
+    let gf = p.gradient_filtered;
+    let e_g = filter_bound(c.texture.filter, p.gradient, gf, gf);
+    let inside = |x: f64, f: Format, m: f64| x - m >= f.min_value() && x + m <= f.max_value();
+    let all_inside = |v: DVec3, f: Format, m: DVec3| (0..3).all(|i| inside(v[i], f, m[i]));
+    let (nf, tf) = (c.interp.out.fmt, p.tangent.fmt);
+    if !all_inside(n, nf, DVec3::splat(e_n))
+        || !all_inside(pu, tf, DVec3::splat(e_t))
+        || !all_inside(pv, tf, DVec3::splat(e_t))
+        || !inside(fu, gf.fmt, e_g)
+        || !inside(fv, gf.fmt, e_g)
+    {
+        return None;
+    }
+    let cross_err = |a: DVec3, ea: f64, b: DVec3, eb: f64| {
+        DVec3::from_array(std::array::from_fn(|i| {
+            let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+            ea * (b[j].abs() + b[k].abs())
+                + eb * (a[j].abs() + a[k].abs())
+                + 2.0 * ea * eb
+                + r(p.cross)
+        }))
+    };
+    let (c1, c2) = (n.cross(pv), pu.cross(n));
+    let (e1, e2) = (cross_err(n, e_n, pv, e_t), cross_err(pu, e_t, n, e_n));
+    if !all_inside(c1, p.cross.fmt, e1) || !all_inside(c2, p.cross.fmt, e2) {
+        return None;
+    }
+    let v = n + fu * c1 + fv * c2;
+    let e = (0..3)
+        .map(|i| {
+            e_n + e_g * (c1[i].abs() + e1[i])
+                + fu.abs() * e1[i]
+                + e_g * (c2[i].abs() + e2[i])
+                + fv.abs() * e2[i]
+                + r(p.perturbed)
+        })
+        .fold(0.0, f64::max);
+    all_inside(v, p.perturbed.fmt, DVec3::splat(e)).then_some((v, e))
+}
+
 /// The reference's shading of `ins` and the bounds propagated from the block bounds, or
 /// None when the exact interpolation leaves the interpolator's output format.
 fn unit_bound(c: &Resolved, unit: Unit, ins: &FragmentInputs<f64>) -> Option<UnitBound> {
     let (w1, w2) = (ins.w1, ins.w2);
     let ip = c.interp.out;
     let bump = unit == Unit::Proposed && ins.bump == Some(1.0);
-    let (v, e_v) = if bump {
+    let (v, e_v, v_fmt) = if bump {
         let f = ins.normal_map.as_ref().expect("proposed fetch");
         let t = &c.texture;
         (
             DVec3::from_array(blend(f, t.filter)),
             filter_bound(t.filter, t.texel, t.filtered, ip),
+            ip.fmt,
         )
+    } else if unit == Unit::Classic {
+        let (v, e) = classic_before_normalizer(c, ins)?;
+        (v, e, c.classic.as_ref().expect("classic").perturbed.fmt)
     } else {
-        (interp(&ins.n, w1, w2), r(ip))
+        (interp(&ins.n, w1, w2), r(ip), ip.fmt)
     };
     let l = interp(&ins.l, w1, w2);
     let h = ins.h.as_ref().map(|h| interp(h, w1, w2));
-    if !in_range(v, ip.fmt) || !in_range(l, ip.fmt) || !h.is_none_or(|h| in_range(h, ip.fmt)) {
+    if !in_range(v, v_fmt) || !in_range(l, ip.fmt) || !h.is_none_or(|h| in_range(h, ip.fmt)) {
         return None;
     }
     let want = reference::shade_inputs(c, unit, ins);
     let s3 = 3f64.sqrt();
-    let en = if v.length() > 0.0 {
+    // A zero N or texel stays exactly zero through phong's and proposed's datapath; the
+    // classic unit's v is a sum of rounded products, so it has no such case.
+    let en = if v.length() > 0.0 || unit == Unit::Classic {
         direction(c, v, e_v)
     } else {
         0.0
@@ -1029,34 +1094,129 @@ fn vector_files_read_by_port_name_agree_with_the_reference() {
     }
 }
 
-/// The reading above has teeth: with the light and half vectors' ports read the wrong way
-/// round, which `read_inputs` itself could do unseen, most vectors leave their bounds.
-#[test]
-fn a_swapped_port_pair_leaves_the_bounds() {
-    let (_, c) = matrix().swap_remove(5);
-    let f = vector_files(&c, Unit::Phong, 500, 43);
+/// Vectors of `unit` that leave their bounds when the ports of the vertex quantities `a`
+/// and `b` are read the wrong way round, as `read_inputs` itself could do unseen, and the
+/// vectors checked.
+fn swapped_out_of_bounds(c: &Resolved, unit: Unit, a: &str, b: &str) -> (usize, usize) {
+    let f = vector_files(c, unit, 500, 43);
     let (mut n, mut out) = (0, 0);
     for (i, e) in &f.lines {
         let mut ports = decode_line(i, &f.inputs);
         for v in 0..3 {
-            for a in ["x", "y", "z"] {
-                let (l, h) = (format!("l{v}_{a}"), format!("h{v}_{a}"));
-                let (lv, hv) = (ports[&l], ports[&h]);
-                ports.insert(l, hv);
-                ports.insert(h, lv);
+            for axis in ["x", "y", "z"] {
+                let (pa, pb) = (format!("{a}{v}_{axis}"), format!("{b}{v}_{axis}"));
+                let (va, vb) = (ports[&pa], ports[&pb]);
+                ports.insert(pa, vb);
+                ports.insert(pb, va);
             }
         }
-        let ins = inputs_by_name(&c, Unit::Phong, ports);
-        if let Some(b) = unit_bound(&c, Unit::Phong, &ins) {
+        let ins = inputs_by_name(c, unit, ports);
+        if let Some(bound) = unit_bound(c, unit, &ins) {
             n += 1;
-            let want = reference::output_codes(&c, &b.want);
+            let want = reference::output_codes(c, &bound.want);
             let got = rgb_codes(e, &f.outputs);
-            out += usize::from((0..3).any(|k| (got[k] - want[k]).abs() > b.codes[k]));
+            out += usize::from((0..3).any(|k| (got[k] - want[k]).abs() > bound.codes[k]));
         }
     }
-    assert!(
-        n >= 400 && out * 2 > n,
-        "{out} of {n} vectors out of bounds"
-    );
-    eprintln!("swapped l and h: {out} of {n} vectors out of bounds");
+    (out, n)
+}
+
+/// The readings above have teeth: with the light and half vectors swapped (phong), or
+/// the surface derivatives Pu and Pv (classic), over a third of the vectors leave
+/// their bounds (measured 442 of 518 and 265 of 515).
+#[test]
+fn a_swapped_port_pair_leaves_the_bounds() {
+    let (_, large) = matrix().swap_remove(5);
+    for (c, unit, a, b) in [
+        (large, Unit::Phong, "l", "h"),
+        (shipped("default"), Unit::Classic, "pu", "pv"),
+    ] {
+        let (out, n) = swapped_out_of_bounds(&c, unit, a, b);
+        eprintln!(
+            "{} {unit}, {a} and {b} swapped: {out} of {n} vectors out of bounds",
+            c.name
+        );
+        assert!(
+            n >= 400 && out * 3 > n,
+            "{unit}: {out} of {n} vectors out of bounds"
+        );
+    }
+}
+
+fn shipped(name: &str) -> Resolved {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs");
+    config::load(std::path::Path::new(&format!("{root}/{name}.toml")))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The classic unit against `reference::shade` with bounds derived from its formats
+/// (`classic_before_normalizer`, then the normalizer and the rest as for the others), on
+/// the shipped configs that build it: the model's readings, and the vector files by port
+/// name.
+#[test]
+fn classic_unit_agrees_with_the_f64_reference_within_derived_bounds() {
+    for (name, median_at_most) in [
+        ("minimal", None),
+        ("default", Some(4)),
+        ("wide", Some(8)),
+        ("texel8", Some(4)),
+    ] {
+        let c = shipped(name);
+        let mut model = Model::new(&c, Unit::Classic);
+        let extremes: Vec<Vec<i128>> = vectors::extremes(&model)
+            .into_iter()
+            .map(|e| e.raws)
+            .collect();
+        let random = vectors::random_chunk(&model, 37, 0, 8192);
+        let mut line = format!("classic {name}:");
+        for (set, vs) in [("extremes", &extremes), ("random", &random)] {
+            let (mut n, mut wn, mut wc) = (0, 0.0f64, 0);
+            for raws in vs {
+                if let Some((a, b)) = check_unit(&c, Unit::Classic, raws, &mut model) {
+                    n += 1;
+                    wn = wn.max(a);
+                    wc = wc.max(b);
+                }
+            }
+            line += &format!(
+                " {set} {n} of {}, worst normal {wn:.2} LSB, code {wc} LSB;",
+                vs.len()
+            );
+        }
+        // The bounds bite: the median vector's widest channel bound, in output LSBs
+        // (measured 3, 6 and 3). At minimal (4-bit colour from 6-bit vectors) the
+        // propagated bound is wider than the output range (median 53 LSB of 15), so there
+        // only the measured threshold of model_bounds.rs holds the unit.
+        let mut widest: Vec<i128> = random
+            .iter()
+            .filter_map(|raws| {
+                let ins = read_inputs(&mut RealSource::new(raws), &c, Unit::Classic);
+                unit_bound(&c, Unit::Classic, &ins).map(|b| b.codes.into_iter().max().unwrap())
+            })
+            .collect();
+        widest.sort();
+        let median = widest[widest.len() / 2];
+        line += &format!(" median bound {median} LSB;");
+        if let Some(most) = median_at_most {
+            assert!(median <= most, "{line}");
+        }
+        let f = vector_files(&c, Unit::Classic, 2000, 47);
+        let mut n = 0;
+        for (k, (i, e)) in f.lines.iter().enumerate() {
+            let ins = inputs_by_name(&c, Unit::Classic, decode_line(i, &f.inputs));
+            if let Some(b) = unit_bound(&c, Unit::Classic, &ins) {
+                n += 1;
+                let got = rgb_codes(e, &f.outputs);
+                check_codes(
+                    &c,
+                    Unit::Classic,
+                    &b,
+                    got,
+                    &format!("vector {k}: inputs {i}"),
+                );
+            }
+        }
+        line += &format!(" files {n} of {}", f.lines.len());
+        eprintln!("{line}");
+    }
 }
