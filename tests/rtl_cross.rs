@@ -519,12 +519,38 @@ fn stage_counts_and_impossible_targets() {
         .expect("contradiction refused")
         .to_string();
     assert!(e.contains("contradict"), "{e}");
-    let cfg = with("clock_ps = 100");
-    let e = build(&cfg, Unit::Phong)
-        .err()
-        .expect("impossible clock refused")
-        .to_string();
-    assert!(e.contains("cannot be met") && e.contains("ps"), "{e}");
+    // An impossible clock is refused once: the refusal names the floor of every unit the
+    // config builds, the floor builds them all, and at 1 ps faster every unit that refuses
+    // names the same floor (the units whose own slowest op is faster still build).
+    let floor_of = |e: String| -> u32 {
+        let tail = e
+            .split("the fastest clock the config can meet is ")
+            .nth(1)
+            .unwrap_or_else(|| panic!("no floor named: {e}"));
+        tail.trim_end_matches(" ps").parse().unwrap()
+    };
+    let refusal = |clock: u32, unit: Unit| {
+        build(&with(&format!("clock_ps = {clock}")), unit)
+            .err()
+            .map(|e| e.to_string())
+    };
+    let e = refusal(100, Unit::Phong).expect("clock_ps = 100 refused");
+    assert!(
+        e.contains("cannot be met") && e.contains("slowest op"),
+        "{e}"
+    );
+    let floor = floor_of(e);
+    let mut refusals = 0;
+    for unit in Unit::ALL {
+        let u = build(&with(&format!("clock_ps = {floor}")), unit)
+            .unwrap_or_else(|e| panic!("{unit} at the named floor {floor} ps: {e}"));
+        assert!(u.rtl.latency >= 1, "{unit}");
+        if let Some(e) = refusal(floor - 1, unit) {
+            assert_eq!(floor_of(e), floor, "{unit}");
+            refusals += 1;
+        }
+    }
+    assert!(refusals >= 1, "{} ps builds every unit", floor - 1);
 }
 
 #[test]

@@ -28,9 +28,7 @@ fn liberty_arg(lib: &eda::liberty::Liberty) -> String {
 /// registers do not split, plus clock-to-Q and setup, within the guard band.
 pub fn fastest_clock(cfg: &Resolved, unit: Unit, cal: &delay::Calibration) -> Result<f64> {
     let net = ir::Netlist::build(cfg, unit)?;
-    let slowest = (0..net.nodes.len())
-        .map(|id| delay::op_delay_ps(&net, id, cal))
-        .fold(0.0, f64::max);
+    let slowest = rtlgen::pipeline::slowest_op(&net, cal).map_or(0.0, |(_, d)| d);
     Ok(cal.clock_for(slowest))
 }
 

@@ -21,14 +21,16 @@ use ir::{Netlist, NodeId, Op};
 /// A clock target one op alone does not fit in.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "pipeline.clock_ps = {clock_ps} cannot be met on {library}: the {op} `{node}` in \
-     block `{block}` alone takes {delay_ps:.0} ps by the delay model, plus {clk_to_q_ps:.0} ps \
-     of clock-to-Q, {setup_ps:.0} ps of setup and the {guard_pct:.0}% guard band; registers \
-     are not placed inside one op, so the clock must be at least {need_ps:.0} ps"
+    "pipeline.clock_ps = {clock_ps} cannot be met on {library}: the slowest op of the \
+     config's units is the {op} `{node}` in block `{block}` of the {unit} unit, \
+     {delay_ps:.0} ps by the delay model, plus {clk_to_q_ps:.0} ps of clock-to-Q, \
+     {setup_ps:.0} ps of setup and the {guard_pct:.0}% guard band; registers are not \
+     placed inside one op, so the fastest clock the config can meet is {need_ps} ps"
 )]
 pub struct OpTooSlow {
     pub clock_ps: u32,
     pub library: String,
+    pub unit: hwmodel::Unit,
     pub op: &'static str,
     pub node: String,
     pub block: String,
@@ -36,7 +38,8 @@ pub struct OpTooSlow {
     pub clk_to_q_ps: f64,
     pub setup_ps: f64,
     pub guard_pct: f64,
-    pub need_ps: f64,
+    /// The floor: every op of every unit fits a stage at this clock, so a placement exists.
+    pub need_ps: u32,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -230,16 +233,56 @@ fn latency_of(net: &Netlist, stage: &[u32]) -> u32 {
         .unwrap_or(0)
 }
 
-fn describe(net: &Netlist, id: NodeId, clock_ps: u32, cal: &Calibration) -> PipelineError {
+/// The unit's slowest op that placement can register around (not an input, not computed
+/// from constants alone), with its delay alone (ps): registers are not placed inside one
+/// op, so it sets the fastest clock any placement can meet ([`Calibration::clock_for`]).
+pub fn slowest_op(net: &Netlist, cal: &Calibration) -> Option<(NodeId, f64)> {
+    let free = stage_free(net);
+    (0..net.nodes.len())
+        .filter(|&id| !free[id] && !matches!(net.nodes[id].op, Op::Input(_)))
+        .map(|id| (id, op_delay_ps(net, id, cal)))
+        .fold(None, |best, (id, d)| match best {
+            Some((_, b)) if b >= d => best,
+            _ => Some((id, d)),
+        })
+}
+
+/// The refusal of a clock target: named by the floor, the slowest op of every unit the
+/// config builds, rather than by the first op placement met in this one, so that one
+/// answer ends the search.
+fn describe(
+    cfg: &Resolved,
+    net: &Netlist,
+    failed: NodeId,
+    clock_ps: u32,
+    cal: &Calibration,
+) -> PipelineError {
+    let others: Vec<Netlist> = cfg
+        .units
+        .iter()
+        .filter(|&&u| u != net.unit)
+        .filter_map(|&u| Netlist::build(cfg, u).ok())
+        .collect();
+    let (net, id, delay_ps) = std::iter::once(net)
+        .chain(&others)
+        .filter_map(|n| slowest_op(n, cal).map(|(id, d)| (n, id, d)))
+        .fold(
+            None,
+            |best: Option<(&Netlist, NodeId, f64)>, x| match best {
+                Some(b) if b.2 >= x.2 => Some(b),
+                _ => Some(x),
+            },
+        )
+        .unwrap_or((net, failed, op_delay_ps(net, failed, cal)));
     let n = &net.nodes[id];
     let node = n
         .label
         .clone()
         .unwrap_or_else(|| format!("{} ({})", n.op.name(), n.fmt));
-    let delay_ps = op_delay_ps(net, id, cal);
     PipelineError::OpTooSlow(Box::new(OpTooSlow {
         clock_ps,
         library: cal.library.clone(),
+        unit: net.unit,
         op: n.op.name(),
         node,
         block: net.blocks[n.block].name.clone(),
@@ -247,7 +290,7 @@ fn describe(net: &Netlist, id: NodeId, clock_ps: u32, cal: &Calibration) -> Pipe
         clk_to_q_ps: cal.clk_to_q_ps,
         setup_ps: cal.setup_ps,
         guard_pct: cal.guard * 100.0,
-        need_ps: cal.clock_for(delay_ps),
+        need_ps: cal.clock_for(delay_ps).ceil() as u32,
     }))
 }
 
@@ -264,7 +307,7 @@ pub fn schedule(
     let (stage, at, latency) = match (cfg.pipeline_clock_ps, cfg.pipeline_stages) {
         (Some(clock), stages) => {
             let (stage, at) = place_for_clock(net, cal.budget_ps(clock as f64), cal)
-                .map_err(|id| describe(net, id, clock, cal))?;
+                .map_err(|id| describe(cfg, net, id, clock, cal))?;
             let needed = latency_of(net, &stage);
             let latency = match stages {
                 Some(s) if s < needed => {
@@ -284,9 +327,7 @@ pub fn schedule(
         (None, Some(stages)) => {
             // The fastest clock that needs no more than `stages` stages (bisection on the
             // model), then pad at the outputs if the ops cannot be split that finely.
-            let slowest_op = (0..net.nodes.len())
-                .map(|id| op_delay_ps(net, id, cal))
-                .fold(0.0, f64::max);
+            let slowest_op = slowest_op(net, cal).map_or(0.0, |(_, d)| d);
             let cq = cal.clk_to_q_ps;
             let (mut lo, mut hi) = (slowest_op + cq, unpipelined_ps + cq);
             let fits = |c: f64| {
