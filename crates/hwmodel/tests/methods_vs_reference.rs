@@ -854,30 +854,44 @@ fn unit_bound(c: &Resolved, unit: Unit, ins: &FragmentInputs<f64>) -> Option<Uni
     })
 }
 
+/// `check_unit` over the extremes and `count` random vectors of stream `seed`: per set,
+/// its name, the vectors checked, the vectors in it, and the worst normal and code errors.
+fn check_sets(
+    c: &Resolved,
+    unit: Unit,
+    seed: u64,
+    count: usize,
+) -> Vec<(&'static str, usize, usize, f64, i128)> {
+    let mut model = Model::new(c, unit);
+    let extremes: Vec<Vec<i128>> = vectors::extremes(&model)
+        .into_iter()
+        .map(|e| e.raws)
+        .collect();
+    let random = vectors::random_chunk(&model, seed, 0, count);
+    let mut out = Vec::new();
+    for (set, vs) in [("extremes", &extremes), ("random", &random)] {
+        let (mut n, mut wn, mut wc) = (0, 0.0f64, 0);
+        for raws in vs {
+            if let Some((a, b)) = check_unit(c, unit, raws, &mut model) {
+                n += 1;
+                wn = wn.max(a);
+                wc = wc.max(b);
+            }
+        }
+        out.push((set, n, vs.len(), wn, wc));
+    }
+    out
+}
+
 #[test]
 fn units_agree_with_the_f64_reference_within_derived_bounds() {
     for (name, c) in matrix() {
         for unit in [Unit::Phong, Unit::Proposed] {
-            let mut model = Model::new(&c, unit);
-            let extremes: Vec<Vec<i128>> = vectors::extremes(&model)
-                .into_iter()
-                .map(|e| e.raws)
-                .collect();
-            let random = vectors::random_chunk(&model, 31, 0, 8192);
             let mut line = format!("unit {name} {unit}:");
-            for (set, vs) in [("extremes", &extremes), ("random", &random)] {
-                let (mut n, mut wn, mut wc) = (0, 0.0f64, 0);
-                for raws in vs {
-                    if let Some((a, b)) = check_unit(&c, unit, raws, &mut model) {
-                        n += 1;
-                        wn = wn.max(a);
-                        wc = wc.max(b);
-                    }
-                }
+            for (set, n, len, wn, wc) in check_sets(&c, unit, 31, 8192) {
                 assert!(
-                    n * 10 >= vs.len() * 9,
-                    "{name} {unit}: only {n} of {} {set} vectors checked",
-                    vs.len()
+                    n * 10 >= len * 9,
+                    "{name} {unit}: only {n} of {len} {set} vectors checked"
                 );
                 line += &format!(" {set} {n}, worst normal {wn:.2} LSB, code {wc} LSB;");
             }
@@ -1162,26 +1176,10 @@ fn classic_unit_agrees_with_the_f64_reference_within_derived_bounds() {
         ("texel8", Some(4)),
     ] {
         let c = shipped(name);
-        let mut model = Model::new(&c, Unit::Classic);
-        let extremes: Vec<Vec<i128>> = vectors::extremes(&model)
-            .into_iter()
-            .map(|e| e.raws)
-            .collect();
-        let random = vectors::random_chunk(&model, 37, 0, 8192);
+        let random = vectors::random_chunk(&Model::new(&c, Unit::Classic), 37, 0, 8192);
         let mut line = format!("classic {name}:");
-        for (set, vs) in [("extremes", &extremes), ("random", &random)] {
-            let (mut n, mut wn, mut wc) = (0, 0.0f64, 0);
-            for raws in vs {
-                if let Some((a, b)) = check_unit(&c, Unit::Classic, raws, &mut model) {
-                    n += 1;
-                    wn = wn.max(a);
-                    wc = wc.max(b);
-                }
-            }
-            line += &format!(
-                " {set} {n} of {}, worst normal {wn:.2} LSB, code {wc} LSB;",
-                vs.len()
-            );
+        for (set, n, len, wn, wc) in check_sets(&c, Unit::Classic, 37, 8192) {
+            line += &format!(" {set} {n} of {len}, worst normal {wn:.2} LSB, code {wc} LSB;");
         }
         // The bounds bite: the median vector's widest channel bound, in output LSBs
         // (measured 3, 6 and 3). At minimal (4-bit colour from 6-bit vectors) the
