@@ -9,6 +9,8 @@ bash scripts/ensure-tools.sh
 # bubbles and reset point see new stimulus each time; BUMPMUX_SEED=N replays a run.
 export BUMPMUX_SEED="${BUMPMUX_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
 echo "BUMPMUX_SEED=$BUMPMUX_SEED (replay this run: BUMPMUX_SEED=$BUMPMUX_SEED bash scripts/test.sh)"
+# A clean CI checkout builds everything once: incremental compilation only adds work there.
+if [ "${CI:-}" = true ]; then export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"; fi
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 cargo test --workspace --quiet

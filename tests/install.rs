@@ -1,12 +1,15 @@
-//! `cargo install` gives a `bumpmux` that works from an empty directory once the source
-//! tree is gone: the cell library and the shipped configs are built into the binary.
+//! The `bumpmux` binary works from an empty directory with the source tree out of reach:
+//! the cell library and the shipped configs are built into it.
 //!
-//! The source is copied, installed into a temporary root from the copy, and the copy
-//! deleted before the binary runs `gen`, `verify`, `area` and `fit`. The install builds
-//! with the test profile in the test's own target directory (cargo has released it by the
-//! time tests run), so it reuses every dependency the suite compiled and builds only the
-//! workspace's crates again; the copy's `bumpmux` replaces `target/debug/bumpmux`, which is
-//! the same source built from another path.
+//! Where the test may make a private mount namespace (`unshare -m`, as root), the suite's
+//! own binary is copied out of the checkout and run with an empty tmpfs mounted over the
+//! checkout, so that no path compiled into it (`CARGO_MANIFEST_DIR` and the like) can
+//! reach a source file. Elsewhere the source is copied, `cargo install`ed from the copy
+//! into a temporary root, and the copy deleted before the binary runs. That second way
+//! rebuilds most dependencies (an install resolves features without the dev-dependencies,
+//! so serde and its dependents differ from the suite's), several minutes on 2 cores, which
+//! is why it is the fallback. Either way the binary then runs `gen`, `verify`, `area` and
+//! `fit`.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -50,8 +53,26 @@ fn copy_source(root: &Path, to: &Path) {
     }
 }
 
-fn run(bin: &Path, dir: &Path, cache: &Path, args: &[&str]) -> String {
-    let out = Command::new(bin)
+fn run(bin: &Path, how: &Isolation, dir: &Path, cache: &Path, args: &[&str]) -> String {
+    let mut cmd = match how {
+        Isolation::Installed => Command::new(bin),
+        Isolation::Namespace { hide } => {
+            // The checkout is an empty tmpfs for this one process tree; a read of any
+            // source file through a compiled-in path fails.
+            let mut c = Command::new("unshare");
+            c.args([
+                "-m",
+                "sh",
+                "-c",
+                "mount -t tmpfs none \"$1\" && shift && exec \"$@\"",
+                "sh",
+            ])
+            .arg(hide)
+            .arg(bin);
+            c
+        }
+    };
+    let out = cmd
         .args(args)
         .current_dir(dir)
         .env("BUMPMUX_CACHE_DIR", cache)
@@ -67,19 +88,37 @@ fn run(bin: &Path, dir: &Path, cache: &Path, args: &[&str]) -> String {
     text
 }
 
-#[test]
-fn the_installed_binary_needs_no_source_tree() {
-    if !tools_here() {
-        return;
-    }
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let tmp = tempfile::tempdir().unwrap();
-    let src = tmp.path().join("src");
-    copy_source(&root, &src);
+/// How the binary under test runs with no source tree in reach.
+enum Isolation {
+    /// The suite's binary, copied out, run under `unshare -m` with a tmpfs over `hide`.
+    Namespace { hide: PathBuf },
+    /// A binary installed from a copy of the source that has since been deleted.
+    Installed,
+}
+
+/// Whether this process may make a mount namespace and mount a tmpfs in it.
+fn namespaces_work(over: &Path) -> bool {
+    Command::new("unshare")
+        .args([
+            "-m",
+            "sh",
+            "-c",
+            "mount -t tmpfs none \"$1\" && test -z \"$(ls -A \"$1\")\"",
+            "sh",
+        ])
+        .arg(over)
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// `cargo install` from a copy of the source, into `prefix`; the copy is deleted after.
+fn install_from_copy(root: &Path, tmp: &Path) -> PathBuf {
+    let src = tmp.join("src");
+    copy_source(root, &src);
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| root.join("target"));
-    let prefix = tmp.path().join("root");
+    let prefix = tmp.join("root");
     let out = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
         .args([
             "install",
@@ -103,14 +142,37 @@ fn the_installed_binary_needs_no_source_tree() {
         String::from_utf8_lossy(&out.stderr)
     );
     std::fs::remove_dir_all(&src).unwrap();
-    let bin = prefix.join("bin/bumpmux");
+    prefix.join("bin/bumpmux")
+}
+
+#[test]
+fn the_binary_needs_no_source_tree() {
+    if !tools_here() {
+        return;
+    }
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let tmp = tempfile::tempdir().unwrap();
+    assert!(
+        !tmp.path().starts_with(&root),
+        "the scratch directory {} must lie outside the checkout it hides",
+        tmp.path().display()
+    );
+    let (bin, how) = if namespaces_work(&root) {
+        let bin = tmp.path().join("bin/bumpmux");
+        std::fs::create_dir_all(bin.parent().unwrap()).unwrap();
+        std::fs::copy(env!("CARGO_BIN_EXE_bumpmux"), &bin).unwrap();
+        (bin, Isolation::Namespace { hide: root.clone() })
+    } else {
+        eprintln!("no mount namespace here: installing from a copy of the source instead");
+        (install_from_copy(&root, tmp.path()), Isolation::Installed)
+    };
+    let run = |dir: &Path, cache: &Path, args: &[&str]| run(&bin, &how, dir, cache, args);
     let (empty, cache) = (tmp.path().join("empty"), tmp.path().join("cache"));
     std::fs::create_dir_all(&empty).unwrap();
 
-    run(&bin, &empty, &cache, &["gen", "default", "--out", "rtl"]);
+    run(&empty, &cache, &["gen", "default", "--out", "rtl"]);
     assert!(empty.join("rtl/proposed/files.f").is_file());
     let v = run(
-        &bin,
         &empty,
         &cache,
         &[
@@ -135,12 +197,7 @@ fn the_installed_binary_needs_no_source_tree() {
         "{line}"
     );
     assert!(v.contains("proposed: PASS in "), "{v}");
-    let a = run(
-        &bin,
-        &empty,
-        &cache,
-        &["area", "minimal", "--units", "phong"],
-    );
+    let a = run(&empty, &cache, &["area", "minimal", "--units", "phong"]);
     assert!(a.contains("GE"), "{a}");
     // The built-in library was written where the cache is, not read from a checkout.
     let libs: Vec<_> = std::fs::read_dir(cache.join("liberty")).unwrap().collect();
@@ -149,7 +206,6 @@ fn the_installed_binary_needs_no_source_tree() {
     let scene = small_wall_scene();
     std::fs::write(empty.join("wall.toml"), scene).unwrap();
     let f = run(
-        &bin,
         &empty,
         &cache,
         &[

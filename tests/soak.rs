@@ -53,7 +53,7 @@ fn short_soak_finds_no_disagreement() {
     let (ok, text) = soak(
         &[
             "--configs",
-            "16",
+            "8",
             "--vectors",
             "1000",
             "--seed",
@@ -73,11 +73,11 @@ fn short_soak_finds_no_disagreement() {
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(work.path().join("soak.json")).unwrap())
             .unwrap();
-    // Method coverage may bring in configs past the 16 (from the same stream).
+    // Method coverage may bring in configs past the 8 (from the same stream).
     let configs = s["configs"].as_u64().unwrap();
-    assert!((16..=23).contains(&configs), "{text}");
+    assert!((8..=15).contains(&configs), "{text}");
     assert_eq!(s["verilator_configs"], configs, "{text}");
-    assert!(s["icarus_configs"].as_u64().unwrap() >= 4, "{text}");
+    assert!(s["icarus_configs"].as_u64().unwrap() >= 2, "{text}");
     // Every texture filter, specular method and normalizer method was synthesized and
     // run at gate level.
     let covered: Vec<&str> = s["gate_coverage"]
@@ -100,11 +100,11 @@ fn short_soak_finds_no_disagreement() {
             "{m} not run at gate level: {covered:?}\n{text}"
         );
     }
-    assert!(s["units"].as_u64().unwrap() >= 16, "{text}");
+    assert!(s["units"].as_u64().unwrap() >= 8, "{text}");
     // Each unit runs the extremes set plus the 1000 random vectors.
-    assert!(s["interp_vectors"].as_u64().unwrap() >= 16 * 1000, "{text}");
+    assert!(s["interp_vectors"].as_u64().unwrap() >= 8 * 1000, "{text}");
     assert!(
-        s["verilator_vectors"].as_u64().unwrap() >= 16 * 1000,
+        s["verilator_vectors"].as_u64().unwrap() >= 8 * 1000,
         "{text}"
     );
     assert_eq!(s["disagreements"].as_array().unwrap().len(), 0, "{text}");

@@ -2,13 +2,15 @@
 //! (`tools`; `sim` also spawns ccache and `gates` ABC directly), simulating a unit's RTL (`sim`),
 //! synthesizing its blocks (`synth`, `area`), the cell library (`liberty`), stitched
 //! timing (`timing`, an estimate), sign-off timing by OpenSTA (`sta`), gate-level netlists and equivalence (`gates`), calibration runs of
-//! the delay model (`calibrate`), and a unit end to end (`flow`).
+//! the delay model (`calibrate`), and a unit end to end (`flow`). Identical Verilator builds
+//! and Yosys syntheses are kept by content (`cache`) and copied instead of repeated.
 //!
 //! Modules, bottom up (each imports only from those above it in this list):
-//! `tools`, `workdir`, `liberty`, `sim`, `flow`, `synth`, `calibrate`, `timing`, `sta`,
+//! `tools`, `workdir`, `cache`, `liberty`, `sim`, `flow`, `synth`, `calibrate`, `timing`, `sta`,
 //! `area`, `gates`.
 
 pub mod area;
+mod cache;
 pub mod calibrate;
 pub mod flow;
 pub mod gates;

@@ -3,11 +3,11 @@
 //! [`rtlgen::verilator_main`], whose compiled simulator is cached by content).
 
 use crate::tools::{self, Found, Tool, ToolError};
-use crate::workdir::{cache_dir, write_files, WriteError};
+use crate::workdir::{write_files, WriteError};
 use rtlgen::verilator_main::Harness;
 use rtlgen::verilog::{Rtl, RtlFile};
-use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant, SystemTime};
+use std::path::Path;
+use std::time::Instant;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Simulator {
@@ -538,10 +538,13 @@ fn verilator_binary(
         move |source| SimError::Io { path, source }
     };
     let bin = dir.join(VERILATOR_BIN);
-    let root = verilator_cache();
-    let entry = root.as_ref().map(|r| r.join(&key));
-    if let Some(entry) = &entry {
-        if let Ok(()) = copy_from_cache(entry, &bin) {
+    let store = crate::cache::Store::open("verilator", CACHE_ENTRIES);
+    if let Some(entry) = store.as_ref().and_then(|s| s.get(&key)) {
+        let cached = entry.join("sim");
+        let placed = std::fs::create_dir_all(bin.parent().expect("obj/sim has a parent"))
+            .and_then(|()| crate::cache::copy_into_place(&cached, &bin));
+        // An entry evicted by another run under us: build instead.
+        if placed.is_ok() {
             return Ok(true);
         }
     }
@@ -554,45 +557,16 @@ fn verilator_binary(
     args.push(HARNESS_FILE);
     args.extend(names.iter().map(String::as_str));
     tools::run(v, &args, dir, "verilator.log")?;
-    if let (Some(root), Some(entry)) = (&root, &entry) {
-        // The cache is an optimization: failing to fill it fails nothing.
-        let _ = publish(root, entry, &bin);
+    if let Some(store) = &store {
+        let _ = store.put(&key, |d| std::fs::copy(&bin, d.join("sim")).map(|_| ()));
     }
     Ok(false)
-}
-
-/// The cache's directory for Verilator builds, created; `None` if it cannot be.
-fn verilator_cache() -> Option<PathBuf> {
-    let root = cache_dir().join("verilator");
-    std::fs::create_dir_all(&root).ok()?;
-    Some(root)
-}
-
-/// FNV-1a, 128 bits: a stable hash without a dependency; the cache key is not a security
-/// boundary, and 128 bits make an accidental collision between builds implausible.
-struct Fnv128(u128);
-
-impl Fnv128 {
-    fn new() -> Self {
-        Fnv128(0x6c62272e07bb014262b821756295c58d)
-    }
-    fn bytes(&mut self, b: &[u8]) {
-        for &x in b {
-            self.0 ^= x as u128;
-            self.0 = self.0.wrapping_mul(0x0000000001000000000000000000013b);
-        }
-    }
-    /// A length-prefixed field, so that field boundaries cannot shift.
-    fn field(&mut self, b: &[u8]) {
-        self.bytes(&(b.len() as u64).to_le_bytes());
-        self.bytes(b);
-    }
 }
 
 /// The key of a build: everything that goes into the binary. ccache's presence only
 /// changes how fast the same binary is made, so it is left out.
 fn cache_key(v: &Found, flags: &[String], files: &[RtlFile], main_cpp: &str) -> String {
-    let mut h = Fnv128::new();
+    let mut h = crate::cache::Fnv128::new();
     h.field(b"bumpmux verilator harness 1");
     h.field(v.version.as_bytes());
     h.field(v.path.as_os_str().as_encoded_bytes());
@@ -618,87 +592,7 @@ fn cache_key(v: &Found, flags: &[String], files: &[RtlFile], main_cpp: &str) -> 
         h.field(f.text.as_bytes());
     }
     h.field(main_cpp.as_bytes());
-    format!("{:032x}", h.0)
-}
-
-/// Copy a cached simulator to `bin` and mark the entry used. An entry being evicted by
-/// another run may vanish under us; the caller then builds.
-fn copy_from_cache(entry: &Path, bin: &Path) -> std::io::Result<()> {
-    let cached = entry.join("sim");
-    if !cached.is_file() {
-        return Err(std::io::ErrorKind::NotFound.into());
-    }
-    std::fs::create_dir_all(bin.parent().expect("obj/sim has a parent"))?;
-    // Through a temporary name: a reader of `bin` never sees a partial copy.
-    let tmp = bin.with_file_name(format!(".sim.tmp{}", std::process::id()));
-    std::fs::copy(&cached, &tmp)?;
-    std::fs::rename(&tmp, bin).inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })?;
-    touch(entry);
-    Ok(())
-}
-
-/// Mark a cache entry as just used (eviction drops the least recently used).
-fn touch(entry: &Path) {
-    let _ = std::fs::write(entry.join("last-used"), b"");
-}
-
-fn last_used(entry: &Path) -> SystemTime {
-    std::fs::metadata(entry.join("last-used"))
-        .or_else(|_| std::fs::metadata(entry))
-        .and_then(|m| m.modified())
-        .unwrap_or(SystemTime::UNIX_EPOCH)
-}
-
-/// Put a freshly built simulator into the cache. It is assembled in a temporary directory
-/// and renamed into place, so a parallel run sees either no entry or a whole one; if a
-/// parallel run published the same key first, its entry stays.
-fn publish(root: &Path, entry: &Path, bin: &Path) -> std::io::Result<()> {
-    static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let seq = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let name = entry.file_name().expect("key").to_string_lossy();
-    let tmp = root.join(format!(".tmp-{name}-{}-{seq}", std::process::id()));
-    let result = (|| {
-        std::fs::create_dir_all(&tmp)?;
-        std::fs::copy(bin, tmp.join("sim"))?;
-        touch(&tmp);
-        std::fs::rename(&tmp, entry)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
-    }
-    evict(root, CACHE_ENTRIES);
-    result
-}
-
-/// Keep the `keep` most recently used entries; also drop temporary directories left by
-/// runs that died a day ago or more.
-fn evict(root: &Path, keep: usize) {
-    let Ok(rd) = std::fs::read_dir(root) else {
-        return;
-    };
-    let mut entries = Vec::new();
-    for e in rd.flatten() {
-        let path = e.path();
-        let name = e.file_name().to_string_lossy().into_owned();
-        if name.starts_with(".tmp-") {
-            let age = std::fs::metadata(&path)
-                .and_then(|m| m.modified())
-                .ok()
-                .and_then(|t| t.elapsed().ok())
-                .unwrap_or_default();
-            if age > Duration::from_secs(24 * 3600) {
-                let _ = std::fs::remove_dir_all(&path);
-            }
-        } else if path.is_dir() {
-            entries.push((last_used(&path), path));
-        }
-    }
-    entries.sort_by_key(|e| std::cmp::Reverse(e.0));
-    for (_, path) in entries.into_iter().skip(keep) {
-        let _ = std::fs::remove_dir_all(path);
-    }
+    h.key()
 }
 
 #[cfg(test)]
@@ -724,42 +618,6 @@ mod tests {
             assert!(v > 0 && v < 1 << 31, "{seed:#x} -> {v}");
         }
         assert_eq!(verilator_seed(12345), 12345);
-    }
-
-    #[test]
-    fn eviction_keeps_the_most_recently_used_entries() {
-        let root = tempfile::tempdir().unwrap();
-        for k in 0..5 {
-            let e = root.path().join(format!("{k:032x}"));
-            std::fs::create_dir_all(&e).unwrap();
-            touch(&e);
-            // Distinct, increasing use times.
-            let t = SystemTime::UNIX_EPOCH + Duration::from_secs(1_000_000 + k);
-            std::fs::File::options()
-                .write(true)
-                .open(e.join("last-used"))
-                .unwrap()
-                .set_modified(t)
-                .unwrap();
-        }
-        evict(root.path(), 2);
-        let mut left: Vec<String> = std::fs::read_dir(root.path())
-            .unwrap()
-            .flatten()
-            .map(|e| e.file_name().to_string_lossy().into_owned())
-            .collect();
-        left.sort();
-        assert_eq!(left, vec![format!("{:032x}", 3), format!("{:032x}", 4)]);
-    }
-
-    #[test]
-    fn the_fnv_hash_matches_its_reference_values() {
-        // FNV-1a 128 of "" and "a" (the published test vectors).
-        let mut h = Fnv128::new();
-        h.bytes(b"");
-        assert_eq!(h.0, 0x6c62272e07bb014262b821756295c58d);
-        h.bytes(b"a");
-        assert_eq!(h.0, 0xd228cb696f1a8caf78912b704e4a8964);
     }
 
     /// A seed gives one stimulus every time, nearby seeds unrelated ones, and every field

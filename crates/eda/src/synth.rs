@@ -53,6 +53,9 @@ pub struct ModuleCost {
     /// The mapped netlist (`write_verilog -noattr`), for gate-level simulation.
     #[serde(skip)]
     pub netlist: String,
+    /// Copied from the synthesis cache (an identical synthesis ran before), not run now.
+    #[serde(skip)]
+    pub cached: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -130,12 +133,26 @@ pub fn synthesize(
     let ys = dir.join("synth.ys");
     hwmodel::outfile::write_atomic(&ys, script.as_bytes()).map_err(io(&ys))?;
     let t = std::time::Instant::now();
-    tools::run(
-        &yosys,
-        &["-q", "-l", "yosys.log", "-s", "synth.ys"],
-        dir,
-        "yosys.out",
-    )?;
+    let key = cache_key(&yosys, &script, files, top, liberty);
+    let store = crate::cache::Store::open("synth", CACHE_ENTRIES);
+    // A hit puts Yosys's own output files in `dir`, and the one reading below parses
+    // them: a cached result is read exactly as a fresh one.
+    let cached = store
+        .as_ref()
+        .and_then(|s| s.get(&key))
+        .is_some_and(|entry| {
+            OUTPUTS
+                .iter()
+                .all(|f| crate::cache::copy_into_place(&entry.join(f), &dir.join(f)).is_ok())
+        });
+    if !cached {
+        tools::run(
+            &yosys,
+            &["-q", "-l", "yosys.log", "-s", "synth.ys"],
+            dir,
+            "yosys.out",
+        )?;
+    }
     let seconds = t.elapsed().as_secs_f64();
     let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
     let (area, cmos, ltp, log, netlist) = (
@@ -221,7 +238,60 @@ pub fn synthesize(
         depth,
         seconds,
         netlist,
+        cached,
     })
+    .inspect(|_| {
+        if let (false, Some(store)) = (cached, &store) {
+            let _ = store.put(&key, |entry| {
+                OUTPUTS
+                    .iter()
+                    .try_for_each(|f| std::fs::copy(dir.join(f), entry.join(f)).map(|_| ()))
+            });
+        }
+    })
+}
+
+/// The files a synthesis leaves that [`synthesize`] reads; a cache entry holds them.
+const OUTPUTS: [&str; 5] = ["area.txt", "cmos.txt", "ltp.txt", "yosys.log", "mapped.v"];
+/// Syntheses kept in the cache (a few kB to a few MB each); the least recently used go.
+const CACHE_ENTRIES: usize = 2000;
+
+/// Everything a synthesis's outputs depend on: Yosys itself, the script (less the
+/// library's path, which differs between checkouts of one file), both ABC scripts, the
+/// library's content, and the sources.
+fn cache_key(
+    yosys: &tools::Found,
+    script: &str,
+    files: &[RtlFile],
+    top: &str,
+    liberty: &Liberty,
+) -> String {
+    let mut h = crate::cache::Fnv128::new();
+    h.field(b"bumpmux yosys synthesis 1");
+    h.field(yosys.version.as_bytes());
+    h.field(yosys.path.as_os_str().as_encoded_bytes());
+    let lib = std::fs::canonicalize(&liberty.map_path)
+        .unwrap_or_else(|_| liberty.map_path.clone())
+        .display()
+        .to_string();
+    h.field(script.replace(&lib, "LIB").as_bytes());
+    h.field(abc_script(liberty).as_bytes());
+    h.field(ABC_GENERIC.as_bytes());
+    // The text's hash, and the mapped copy's content-named file (the excluded cells).
+    h.field(liberty.hash.as_bytes());
+    h.field(
+        liberty
+            .map_path
+            .file_name()
+            .unwrap_or_default()
+            .as_encoded_bytes(),
+    );
+    h.field(top.as_bytes());
+    for f in files {
+        h.field(f.module.as_bytes());
+        h.field(f.text.as_bytes());
+    }
+    h.key()
 }
 
 /// The files a module needs: itself and every module it instantiates, transitively.
