@@ -64,7 +64,7 @@ fn run(bin: &Path, how: &Isolation, dir: &Path, cache: &Path, args: &[&str]) -> 
                 "-m",
                 "sh",
                 "-c",
-                "mount -t tmpfs none \"$1\" && shift && exec \"$@\"",
+                &format!("{MOUNT_OVER_1} && shift && exec \"$@\""),
                 "sh",
             ])
             .arg(hide)
@@ -88,6 +88,9 @@ fn run(bin: &Path, how: &Isolation, dir: &Path, cache: &Path, args: &[&str]) -> 
     text
 }
 
+/// The shell step that covers the directory given as `$1` with an empty tmpfs.
+const MOUNT_OVER_1: &str = "mount -t tmpfs none \"$1\"";
+
 /// How the binary under test runs with no source tree in reach.
 enum Isolation {
     /// The suite's binary, copied out, run under `unshare -m` with a tmpfs over `hide`.
@@ -103,7 +106,7 @@ fn namespaces_work(over: &Path) -> bool {
             "-m",
             "sh",
             "-c",
-            "mount -t tmpfs none \"$1\" && test -z \"$(ls -A \"$1\")\"",
+            &format!("{MOUNT_OVER_1} && test -z \"$(ls -A \"$1\")\""),
             "sh",
         ])
         .arg(over)

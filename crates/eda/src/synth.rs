@@ -53,9 +53,6 @@ pub struct ModuleCost {
     /// The mapped netlist (`write_verilog -noattr`), for gate-level simulation.
     #[serde(skip)]
     pub netlist: String,
-    /// Copied from the synthesis cache (an identical synthesis ran before), not run now.
-    #[serde(skip)]
-    pub cached: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -133,7 +130,7 @@ pub fn synthesize(
     let ys = dir.join("synth.ys");
     hwmodel::outfile::write_atomic(&ys, script.as_bytes()).map_err(io(&ys))?;
     let t = std::time::Instant::now();
-    let key = cache_key(&yosys, &script, files, top, liberty);
+    let key = cache_key(&yosys, &script, &lib, files, top, liberty);
     let store = crate::cache::Store::open("synth", CACHE_ENTRIES);
     // A hit puts Yosys's own output files in `dir`, and the one reading below parses
     // them: a cached result is read exactly as a fresh one.
@@ -238,7 +235,6 @@ pub fn synthesize(
         depth,
         seconds,
         netlist,
-        cached,
     })
     .inspect(|_| {
         if let (false, Some(store)) = (cached, &store) {
@@ -257,11 +253,12 @@ const OUTPUTS: [&str; 5] = ["area.txt", "cmos.txt", "ltp.txt", "yosys.log", "map
 const CACHE_ENTRIES: usize = 2000;
 
 /// Everything a synthesis's outputs depend on: Yosys itself, the script (less the
-/// library's path, which differs between checkouts of one file), both ABC scripts, the
+/// library's path `lib` as the script names it, which differs between checkouts of one file), both ABC scripts, the
 /// library's content, and the sources.
 fn cache_key(
     yosys: &tools::Found,
     script: &str,
+    lib: &str,
     files: &[RtlFile],
     top: &str,
     liberty: &Liberty,
@@ -270,11 +267,7 @@ fn cache_key(
     h.field(b"bumpmux yosys synthesis 1");
     h.field(yosys.version.as_bytes());
     h.field(yosys.path.as_os_str().as_encoded_bytes());
-    let lib = std::fs::canonicalize(&liberty.map_path)
-        .unwrap_or_else(|_| liberty.map_path.clone())
-        .display()
-        .to_string();
-    h.field(script.replace(&lib, "LIB").as_bytes());
+    h.field(script.replace(lib, "LIB").as_bytes());
     h.field(abc_script(liberty).as_bytes());
     h.field(ABC_GENERIC.as_bytes());
     // The text's hash, and the mapped copy's content-named file (the excluded cells).
