@@ -56,8 +56,15 @@ fn gate_level(cfg: &Resolved, icarus: u64, verilator: u64) {
         (Simulator::Icarus, icarus),
         (Simulator::Verilator, verilator),
     ];
+    // Verilator's C++ at -O0: the mapped netlists' C++ builds in much less time, and the
+    // run is still seconds at these counts. It changes no simulated value.
+    let flags = eda::sim::SimFlags {
+        fast_build: true,
+        ..Default::default()
+    };
     let checks =
-        gates::verify_gate_level(&lib, cfg, &built, &areas, &sims, 23, work.path()).unwrap();
+        gates::verify_gate_level_with(&lib, cfg, &built, &areas, &sims, 23, work.path(), flags)
+            .unwrap();
     assert_eq!(checks.len(), 6, "three units in two simulators");
     for c in checks {
         assert_eq!(
