@@ -291,6 +291,52 @@ fn total_ge(out: &std::process::Output) -> f64 {
     j["units"][0]["area_ge"].as_f64().unwrap()
 }
 
+/// The same config gives a byte-identical report, printed as markdown or as JSON: no wall
+/// time, work path or cache state reaches stdout (the second run of each reads the
+/// synthesis cache the first one filled, unless `BUMPMUX_NO_CACHE` is set).
+#[test]
+fn the_printed_area_report_is_byte_identical_run_to_run() {
+    if !yosys_here() {
+        return;
+    }
+    for format in ["md", "json"] {
+        let runs: Vec<_> = (0..2)
+            .map(|_| {
+                let work = tempfile::tempdir().unwrap();
+                let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
+                    .current_dir(env!("CARGO_MANIFEST_DIR"))
+                    .args(["area", "minimal", "--units", "phong", "--format", format])
+                    .arg("--work")
+                    .arg(work.path())
+                    .env_remove("BUMPMUX_LIBERTY")
+                    .output()
+                    .unwrap();
+                assert!(
+                    out.status.success(),
+                    "{}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+                String::from_utf8(out.stdout).unwrap()
+            })
+            .collect();
+        assert!(runs[0].contains("phong"), "{format}: {}", runs[0]);
+        if let Some((k, (a, b))) = runs[0]
+            .lines()
+            .zip(runs[1].lines())
+            .enumerate()
+            .find(|(_, (a, b))| a != b)
+        {
+            panic!(
+                "{format} report differs at line {}:
+  {a}
+  {b}",
+                k + 1
+            );
+        }
+        assert_eq!(runs[0], runs[1], "{format}: the reports differ in length");
+    }
+}
+
 /// A user's library in µm² gives the same GE as the built-in one in GE, within ABC's
 /// mapping noise (its cells are renamed, so ABC's tie-breaks differ): areas are divided
 /// by the library's own 2-input NAND. Without that the unit would read 20% smaller.

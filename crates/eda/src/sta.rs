@@ -62,7 +62,6 @@ pub struct SignOff {
     /// The longest register-bounded path: the stage delay the clock must cover.
     pub stage_ps: f64,
     pub version: String,
-    pub seconds: f64,
     /// The top module as mapped for timing (its blocks instantiated by name).
     #[serde(skip)]
     pub top_netlist: String,
@@ -159,7 +158,6 @@ pub fn sign_off(
         .display()
         .to_string();
     write("top.ys", &top_script(&lib, top, &blocks))?;
-    let t = std::time::Instant::now();
     tools::run(
         &yosys,
         &["-q", "-l", "top.log", "-s", "top.ys"],
@@ -220,7 +218,6 @@ pub fn sign_off(
     );
     write("sta.tcl", &tcl)?;
     let out = tools::run(&sta, &["-no_splash", "-exit", "sta.tcl"], dir, "sta.log")?;
-    let seconds = t.elapsed().as_secs_f64();
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     let log = dir.join("sta.log").display().to_string();
     let parse = |what: &str| StaError::Parse {
@@ -276,7 +273,6 @@ pub fn sign_off(
         in_to_out,
         stage_ps,
         version: sta.version.clone(),
-        seconds,
         top_netlist: std::fs::read_to_string(dir.join(format!("{top}_mapped.v")))
             .unwrap_or_default(),
     })

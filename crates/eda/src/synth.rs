@@ -49,7 +49,6 @@ pub struct ModuleCost {
     pub delay_ps: f64,
     /// `ltp -noff` longest path, in cells.
     pub depth: u64,
-    pub seconds: f64,
     /// The mapped netlist (`write_verilog -noattr`), for gate-level simulation.
     #[serde(skip)]
     pub netlist: String,
@@ -129,7 +128,6 @@ pub fn synthesize(
     );
     let ys = dir.join("synth.ys");
     hwmodel::outfile::write_atomic(&ys, script.as_bytes()).map_err(io(&ys))?;
-    let t = std::time::Instant::now();
     let key = cache_key(&yosys, &script, &lib, files, top, liberty);
     let store = crate::cache::Store::open("synth", CACHE_ENTRIES);
     // A hit puts Yosys's own output files in `dir`, and the one reading below parses
@@ -150,7 +148,6 @@ pub fn synthesize(
             "yosys.out",
         )?;
     }
-    let seconds = t.elapsed().as_secs_f64();
     let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
     let (area, cmos, ltp, log, netlist) = (
         read("area.txt"),
@@ -233,7 +230,6 @@ pub fn synthesize(
         flip_flops,
         delay_ps,
         depth,
-        seconds,
         netlist,
     })
     .inspect(|_| {

@@ -186,20 +186,15 @@ fn ratio(r: Option<f64>) -> String {
         .unwrap_or_else(|| "n/a".into())
 }
 
-/// The per-unit tables and the headline. With `timed`, the synthesis time is quoted;
-/// the committed report leaves it out so that it is byte-identical run to run.
-fn markdown(run: &AreaRun, timed: bool) -> String {
+/// The per-unit tables and the headline. The synthesis time is not quoted (it goes to
+/// stderr): the same config gives a byte-identical report, printed or written.
+fn markdown(run: &AreaRun) -> String {
     let (cfg, areas) = (&run.cfg, &run.areas);
     let mut o = String::new();
     let _ = writeln!(o, "# Area of config `{}` (hash {})\n", cfg.name, cfg.hash());
-    let time = if timed {
-        format!(" in {:.0} s", run.seconds)
-    } else {
-        String::new()
-    };
     let _ = writeln!(
         o,
-        "Synthesized per block with {} to `{}` ({}){time}. **From Yosys:** cells, GE, depth (`ltp -noff`, cells on the longest path)\n\
+        "Synthesized per block with {} to `{}` ({}). **From Yosys:** cells, GE, depth (`ltp -noff`, cells on the longest path)\n\
          and delay (ABC `stime`, from the library's scalar delays); transistors from `stat -tech cmos` on\n\
          generic gates (flip-flops not counted). **From the analytic model** (`rtlgen::analytic`, formulas in\n\
          its comments): the `model GE` column, and the pipeline registers at {:.2} GE a bit.\n",
@@ -461,7 +456,6 @@ pub struct AreaReport {
     pub excluded: Vec<eda::liberty::Excluded>,
     pub units: Vec<UnitArea>,
     pub headline: Option<Headline>,
-    pub synthesis_seconds: f64,
     /// Timing closure per unit (placements tried).
     #[serde(default)]
     pub closure: Vec<Closure>,
@@ -491,7 +485,6 @@ impl AreaReport {
             power: Vec::new(),
             power_stream: String::new(),
             power_shares: Vec::new(),
-            synthesis_seconds: run.seconds,
         }
     }
     /// Read a file `area --format json` wrote.
@@ -843,7 +836,7 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
             let mut text = match o.format {
                 "json" => json(&run, power_rows.as_deref(), &power_source)?,
                 "csv" => csv(&run),
-                _ => markdown(&run, true),
+                _ => markdown(&run),
             };
             if let (Some(c), "md") = (&checks, o.format) {
                 text += "\n";
@@ -955,7 +948,7 @@ fn write_report(
         o.config_path.display(),
         path.display()
     );
-    md += &markdown(run, false);
+    md += &markdown(run);
     if let Some(h) = &run.head {
         let holds = h.proposed_minus_phong_shared <= h.normal_mux_ge * 1.0001
             && h.classic_minus_phong_shared > 10.0 * h.proposed_minus_phong_shared;
