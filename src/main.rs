@@ -222,7 +222,7 @@ enum Cmd {
         /// clock target, or at OpenSTA's stage delay when there is none.
         #[arg(long, value_name = "N")]
         power: Option<u64>,
-        /// The fragments for --power: a scene file's, in raster order (cycled when short).
+        /// The fragments for --power: N consecutive fragments of a scene file around the middle of its raster (a scan line through its centre; cycled when the scene has fewer).
         #[arg(long, value_name = "SCENE", requires = "power")]
         scene: Option<PathBuf>,
     },

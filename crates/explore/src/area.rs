@@ -529,6 +529,16 @@ fn kind_energy(run: &AreaRun, unit: Unit, p: &eda::power::Power, kind: &str) -> 
     })
 }
 
+/// The `count` fragments around the middle of a scene's raster: a scan line through its
+/// centre, in order, so that consecutive fragments are neighbours as a rasterizer sends
+/// them (a scene's first rows are often a border or a mortar line). Cycled when the
+/// scene has fewer.
+fn middle_of_raster<T: Clone>(frags: &[T], count: usize) -> Vec<T> {
+    let n = frags.len();
+    let start = (n / 2).saturating_sub(count / 2);
+    (0..count).map(|k| frags[(start + k) % n].clone()).collect()
+}
+
 /// Energy per fragment of every unit of a run: `count` fragments (a scene's, else random
 /// vectors) through its gate-level netlist at its clock target, or at OpenSTA's stage
 /// delay when it has none.
@@ -542,19 +552,13 @@ pub fn power(
     let stimulus = |unit: Unit, count: u64| -> Result<Vec<Vec<i128>>> {
         match scene {
             Some(sc) => {
-                let mut frags = crate::scene_vectors(sc, &run.cfg, unit, setup.limits)?;
+                let frags = crate::scene_vectors(sc, &run.cfg, unit, setup.limits)?;
                 anyhow::ensure!(
                     !frags.is_empty(),
                     "{}: the scene has no fragments",
                     sc.display()
                 );
-                // Cycle the scene's fragments when it has fewer than asked for.
-                let n = frags.len();
-                while (frags.len() as u64) < count {
-                    frags.push(frags[frags.len() % n].clone());
-                }
-                frags.truncate(count as usize);
-                Ok(frags)
+                Ok(middle_of_raster(&frags, count as usize))
             }
             None => Ok(Vec::new()),
         }
@@ -1188,4 +1192,19 @@ fn prove_module(
         seconds: e.seconds,
         line,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::middle_of_raster;
+
+    #[test]
+    fn the_power_stream_is_a_run_around_the_middle_of_the_raster() {
+        let frags: Vec<u32> = (0..100).collect();
+        assert_eq!(middle_of_raster(&frags, 4), vec![48, 49, 50, 51]);
+        assert_eq!(middle_of_raster(&frags, 100), frags);
+        // Fewer fragments than asked for: the whole scene, then again from its first.
+        assert_eq!(middle_of_raster(&frags[..3], 5), vec![0, 1, 2, 0, 1]);
+        assert_eq!(middle_of_raster(&frags[..1], 2), vec![0, 0]);
+    }
 }
