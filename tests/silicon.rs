@@ -270,6 +270,70 @@ fn a_missed_clock_target_fails_and_names_its_path() {
     );
 }
 
+/// Unpipelined, `area` on a foundry library fits nothing, but gives the model's delay
+/// column in the library's ps when a fit is at hand (`--calibration`, or the cache), and
+/// says so; with none, the column is in the built-in library's ps and the page says that.
+#[test]
+fn the_model_delay_column_is_in_the_library_s_ps_when_a_fit_is_at_hand() {
+    if !tools_here() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let lib_path = nldm_library(dir.path());
+    let lib = eda::liberty::read(&lib_path, &[]).unwrap();
+    let cal_file = dir.path().join("lying.json");
+    std::fs::write(
+        &cal_file,
+        serde_json::to_string(&lying_calibration(&lib)).unwrap(),
+    )
+    .unwrap();
+    // An empty cache: no fit of this library is in it.
+    let cache = dir.path().join("cache");
+    let page = |extra: &[&std::ffi::OsStr]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_bumpmux"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(["area", "configs/minimal.toml", "--units", "phong", "--work"])
+            .arg(dir.path().join("w"))
+            .arg("--liberty")
+            .arg(&lib_path)
+            .args(extra)
+            .env("BUMPMUX_CACHE_DIR", &cache)
+            .env_remove("BUMPMUX_LIBERTY")
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        // The model ps of the first block row (the last column).
+        let model_ps: f64 = text
+            .lines()
+            .find(|l| l.starts_with("| interpolator |"))
+            .and_then(|l| l.trim_end_matches('|').rsplit('|').next())
+            .and_then(|c| c.trim().parse().ok())
+            .unwrap_or_else(|| panic!("no interpolator row with a model ps:\n{text}"));
+        (text, model_ps)
+    };
+    let (without, built_in_ps) = page(&[]);
+    assert!(
+        without.contains("in the built-in library's ps, since no fit to this library is cached"),
+        "{without}"
+    );
+    let (with, fitted_ps) = page(&["--calibration".as_ref(), cal_file.as_os_str()]);
+    assert!(with.contains("fitted to this library"), "{with}");
+    // The pinned fit scales every op class by 0.4.
+    assert!(
+        (fitted_ps / built_in_ps - 0.4).abs() < 0.01,
+        "model ps {fitted_ps} with the fit, {built_in_ps} without"
+    );
+    assert!(
+        !cache.join("calibration").exists(),
+        "an unpipelined run fitted and cached a calibration"
+    );
+}
+
 /// The delay model fitted to the NLDM copy: its ops are slower there than in the
 /// scalar library they were measured on, its flip-flop's clock-to-Q longer; the fit
 /// belongs to that library only, and a pinned fit is what places registers.

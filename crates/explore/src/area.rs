@@ -214,6 +214,22 @@ fn markdown(run: &AreaRun) -> String {
         },
         area::DFF_GE
     );
+    let fitted = run.liberty.built_in
+        || run.calibration.library_hash == eda::calibrate::mapping_hash(&run.liberty);
+    let _ = writeln!(
+        o,
+        "{}\n",
+        if fitted {
+            "**From the delay model** (`rtlgen::delay`, fitted to this library): the `model ps` column."
+                .to_string()
+        } else {
+            format!(
+                "**From the delay model** (`rtlgen::delay`): the `model ps` column, in the built-in \
+                 library's ps, since no fit to this library is cached (`bumpmux --liberty {} calibrate` makes one).",
+                run.liberty.label()
+            )
+        }
+    );
     for a in areas {
         let _ = writeln!(
             o,

@@ -101,14 +101,22 @@ impl Setup {
         Ok(self.calibration.get_or_init(|| cal).clone())
     }
     /// The calibration a config's registers are placed by: the library's when the config
-    /// pipelines (a clock target is in the library's ps), else the built-in one, which then
-    /// places nothing and so needs no fit.
+    /// pipelines (a clock target is in the library's ps, fitted on first use). Unpipelined
+    /// it places nothing, so no fit is made for it: the library's is used when one is at
+    /// hand (a `--calibration` file or the cache), so that the model's delay columns are
+    /// in the library's ps, and otherwise the built-in one.
     pub fn calibration_for(&self, cfg: &Resolved) -> Result<rtlgen::delay::Calibration> {
         if cfg.pipeline_clock_ps.is_some() || cfg.pipeline_stages.is_some_and(|s| s > 0) {
-            self.calibration()
-        } else {
-            Ok(rtlgen::delay::Calibration::built_in())
+            return self.calibration();
         }
+        if self.calibration_file.is_some() || self.liberty.built_in {
+            return self.calibration();
+        }
+        let cached = eda::calibrate::cache_path(&self.liberty);
+        Ok(match eda::calibrate::read(&cached, &self.liberty) {
+            Ok(c) => self.calibration.get_or_init(|| c).clone(),
+            Err(_) => rtlgen::delay::Calibration::built_in(),
+        })
     }
     /// Fit the delay model to the library in use now, with a progress bar.
     pub fn fit_calibration(&self) -> Result<eda::calibrate::Fit> {
