@@ -73,26 +73,25 @@ if [[ "$what" == tradeoff ]]; then
   echo reports/tradeoff.md
 fi
 if [[ "$what" == silicon ]]; then
-  # The default config's units on sky130 hd beside the built-in library (about 10 minutes
-  # on 2 cores). The library comes from $BUMPMUX_PDK_DIR (sky130hd_tt.lib or .lib.gz).
+  # The default config's units on sky130 hd beside the built-in library (about 45 minutes
+  # on 2 cores with the energy runs). The library comes from $BUMPMUX_PDK_DIR (sky130hd_tt.lib or .lib.gz).
   bash scripts/ensure-tools.sh
   pdk="${BUMPMUX_PDK_DIR:?set BUMPMUX_PDK_DIR to the folder holding sky130hd_tt.lib.gz}"
   lib="$pdk/sky130hd_tt.lib.gz"; [ -f "$lib" ] || lib="$pdk/sky130hd_tt.lib"
   S=out/silicon; mkdir -p "$S"
   $B area --config configs/default.toml --format json --work "$S/built-in" > "$S/built-in.json"
-  $B area --config configs/default.toml --format json --liberty "$lib" --work "$S/sky130" > "$S/sky130.json"
+  # With energy per fragment on a bump-mapped scene: 200 fragments through each unit's
+  # gate-level netlist in Icarus with a VCD (about 35 minutes on the default config).
+  $B area --config configs/default.toml --format json --liberty "$lib" --work "$S/sky130" \
+    --power 200 --scene configs/scenes/grazing_light.toml > "$S/sky130.json"
   $B silicon-report --built-in "$S/built-in.json" --foundry "$S/sky130.json" \
-    --command "scripts/gen-reports.sh silicon (bumpmux area --config configs/default.toml --format json [--liberty sky130hd_tt.lib.gz])" \
+    --command "scripts/gen-reports.sh silicon (bumpmux area --config configs/default.toml --format json [--liberty sky130hd_tt.lib.gz --power 200 --scene configs/scenes/grazing_light.toml])" \
     --out reports/silicon.md
-  # Energy per fragment on a bump-mapped scene, minimal widths (Icarus with a VCD runs a
-  # default-config netlist at well under a fragment a second, so the default takes an hour).
-  $B area --config configs/minimal.toml --power 100 --scene configs/scenes/grazing_light.toml \
-    --liberty "$lib" --work "$S/power" > "$S/power-minimal-sky130.md"
   # The equal-clock series on sky130 (about 30 minutes; calibrates first if the cache
   # has no fit for the library).
   $B --liberty "$lib" clocks --config configs/default.toml --out reports/clocks-sky130.md \
     --work "$S/clocks"
-  echo reports/silicon.md reports/clocks-sky130.md "$S/power-minimal-sky130.md"
+  echo reports/silicon.md reports/clocks-sky130.md
 fi
 if [[ "$what" == all || "$what" == proofs ]]; then
   # Every distinct block of every shipped config proved equal to its RTL (bumpmux equiv

@@ -811,8 +811,8 @@ fn main() {
             work,
         } => load(config)
             .and_then(|cfg| match (block, all) {
-                (Some(b), _) => area::equiv(&setup, &cfg, *unit, b, *limit, work),
-                (None, _) => area::equiv_all(&setup, &cfg, *limit, *jobs, work),
+                (Some(b), _) => explore::equiv::equiv(&setup, &cfg, *unit, b, *limit, work),
+                (None, _) => explore::equiv::equiv_all(&setup, &cfg, *limit, *jobs, work),
             })
             .map(|line| print_out(&line)),
         Cmd::Soak {

@@ -523,7 +523,7 @@ fn json(
         r.power_stream = stream.to_string();
         for (u, pw) in p {
             for kind in ["normal_mux", "classic_perturb"] {
-                if let Some(e) = kind_energy(run, *u, pw, kind) {
+                if let Some(e) = crate::energy::kind_energy(run, *u, pw, kind) {
                     r.power_shares
                         .push((*u, kind.to_string(), e / pw.energy_fj()));
                 }
@@ -531,151 +531,6 @@ fn json(
         }
     }
     Ok(serde_json::to_string_pretty(&r)? + "\n")
-}
-
-/// The energy per fragment of a unit's blocks of one kind (fJ), when it has any.
-fn kind_energy(run: &AreaRun, unit: Unit, p: &eda::power::Power, kind: &str) -> Option<f64> {
-    let a = run.areas.iter().find(|a| a.unit == unit)?;
-    let blocks: Vec<_> = a.blocks.iter().filter(|b| b.kind == kind).collect();
-    (!blocks.is_empty()).then(|| {
-        blocks
-            .iter()
-            .map(|b| p.by_block.get(&b.instance).copied().unwrap_or(0.0))
-            .sum()
-    })
-}
-
-/// The `count` fragments around the middle of a scene's raster: a scan line through its
-/// centre, in order, so that consecutive fragments are neighbours as a rasterizer sends
-/// them (a scene's first rows are often a border or a mortar line). Cycled when the
-/// scene has fewer.
-fn middle_of_raster<T: Clone>(frags: &[T], count: usize) -> Vec<T> {
-    let n = frags.len();
-    let start = (n / 2).saturating_sub(count / 2);
-    (0..count).map(|k| frags[(start + k) % n].clone()).collect()
-}
-
-/// Energy per fragment of every unit of a run: `count` fragments (a scene's, else random
-/// vectors) through its gate-level netlist at its clock target, or at OpenSTA's stage
-/// delay when it has none.
-pub fn power(
-    run: &AreaRun,
-    count: u64,
-    scene: Option<&Path>,
-    setup: &crate::Setup,
-    work: &Path,
-) -> Result<Vec<(Unit, eda::power::Power)>> {
-    let stimulus = |unit: Unit, count: u64| -> Result<Vec<Vec<i128>>> {
-        match scene {
-            Some(sc) => {
-                let frags = crate::scene_vectors(sc, &run.cfg, unit, setup.limits)?;
-                anyhow::ensure!(
-                    !frags.is_empty(),
-                    "{}: the scene has no fragments",
-                    sc.display()
-                );
-                Ok(middle_of_raster(&frags, count as usize))
-            }
-            None => Ok(Vec::new()),
-        }
-    };
-    power_of(run, count, &stimulus, work)
-}
-
-/// [`power`] with the fragments of each unit given by `stimulus` (none: `count` random
-/// vectors).
-pub fn power_of(
-    run: &AreaRun,
-    count: u64,
-    stimulus: &dyn Fn(Unit, u64) -> Result<Vec<Vec<i128>>>,
-    work: &Path,
-) -> Result<Vec<(Unit, eda::power::Power)>> {
-    let used = gates::cells_used(
-        run.areas
-            .iter()
-            .flat_map(|a| a.blocks.iter().map(|b| b.cost.netlist.as_str())),
-        &run.liberty,
-    );
-    let cells = gates::cell_models(&run.liberty, &used)?;
-    let mut out = Vec::new();
-    for (u, a) in run.built.iter().zip(&run.areas) {
-        let dir = work.join(format!("power_{}", a.unit));
-        let vec_dir = dir.join("vectors");
-        let count = count.max(64 + a.latency as u64);
-        let frags = stimulus(a.unit, count)?;
-        let (vectors, skip) = match frags.is_empty() {
-            false => {
-                let (layout, _) = hwmodel::vectors::write_vectors(
-                    &run.cfg,
-                    a.unit,
-                    hwmodel::vectors::Stream::Given(&frags),
-                    &vec_dir,
-                    &|_| {},
-                )?;
-                (layout.vectors, layout.extremes)
-            }
-            true => {
-                let (layout, _) = hwmodel::vectors::write_vectors(
-                    &run.cfg,
-                    a.unit,
-                    hwmodel::vectors::Stream::Random { count, seed: 7 },
-                    &vec_dir,
-                    &|_| {},
-                )?;
-                (layout.vectors, layout.extremes)
-            }
-        };
-        let rtl = gates::gate_level_rtl(&u.rtl, a, &cells)?;
-        let clock = a.clock_ps.map(f64::from).unwrap_or(a.sign_off.stage_ps);
-        let p = eda::power::measure(
-            &rtl,
-            &u.testbench,
-            &gates::block_netlists(a)?,
-            &run.liberty,
-            &vec_dir,
-            vectors,
-            skip,
-            clock,
-            &dir,
-        )?;
-        out.push((a.unit, p));
-    }
-    Ok(out)
-}
-
-/// The power table: per unit, energy per fragment by kind, power at the clock, and what
-/// the normal mux and the classic perturbation take.
-pub fn power_markdown(run: &AreaRun, rows: &[(Unit, eda::power::Power)], source: &str) -> String {
-    let mut o = format!(
-        "## Energy per fragment\n\n{source} through each unit's gate-level netlist in Icarus, one a\n\
-         clock; every net's edges counted from the VCD (zero-delay: no glitches). Switching is\n\
-         ½·C·V² per edge over the pins each net drives, internal the cells' `internal_power`\n\
-         tables at the net's load and its driver's output slew, leakage the cells' over one clock ({} V).\n\n\
-         | unit | clock ps | fragments | internal fJ | switching fJ | leakage fJ | **energy pJ / fragment** | of it, clock | power µW | normal mux | classic perturb |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
-        run.liberty.voltage
-    );
-    for (u, p) in rows {
-        let kind_share = |kind: &str| match kind_energy(run, *u, p, kind) {
-            Some(e) => format!("{:.2}%", 100.0 * e / p.energy_fj()),
-            None => "–".into(),
-        };
-        let _ = writeln!(
-            o,
-            "| {u} | {:.0} | {} | {:.0} | {:.0} | {:.1} | **{:.2}** | {:.0}% | {:.0} | {} | {} |",
-            p.clock_ps,
-            p.cycles,
-            p.internal_fj,
-            p.switching_fj,
-            p.leakage_fj,
-            p.energy_fj() / 1000.0,
-            100.0 * p.clock_fj / p.energy_fj().max(1e-12),
-            p.microwatts(p.energy_fj()),
-            kind_share("normal_mux"),
-            kind_share("classic_perturb"),
-        );
-    }
-    o
 }
 
 /// Vectors through every unit's gate-level netlist, in each simulator (seed 1).
@@ -833,7 +688,13 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
         None
     };
     let power_rows = match o.power {
-        Some(n) => Some(power(&run, n, o.power_scene, o.setup, o.work)?),
+        Some(n) => Some(crate::energy::power(
+            &run,
+            n,
+            o.power_scene,
+            o.setup,
+            o.work,
+        )?),
         None => None,
     };
     let power_source = match o.power_scene {
@@ -868,7 +729,7 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
             }
             if let (Some(p), "md") = (&power_rows, o.format) {
                 text += "\n";
-                text += &power_markdown(&run, p, &power_source);
+                text += &crate::energy::power_markdown(&run, p, &power_source);
             }
             (o.print)(&text);
         }
@@ -1044,183 +905,4 @@ fn write_report(
         dir.display()
     );
     Ok(())
-}
-
-/// `bumpmux equiv`: prove one block's mapped netlist equal to its RTL.
-/// Returns the verdict; an error (with the same line) unless proved.
-pub fn equiv(
-    setup: &crate::Setup,
-    cfg: &Resolved,
-    unit: Unit,
-    kind: &str,
-    limit: u64,
-    work: &Path,
-) -> Result<String> {
-    let u = eda::flow::build_with(cfg, unit, &setup.calibration_for(cfg)?)?;
-    let instances = u.rtl.instances();
-    let Some((module, _)) = instances.iter().find(|(_, inst)| {
-        inst.trim_end_matches(|c: char| c.is_ascii_digit())
-            .trim_end_matches('_')
-            == kind
-    }) else {
-        let kinds: std::collections::BTreeSet<String> = instances
-            .iter()
-            .map(|(_, i)| {
-                i.trim_end_matches(|c: char| c.is_ascii_digit())
-                    .trim_end_matches('_')
-                    .to_string()
-            })
-            .collect();
-        bail!(
-            "unit `{unit}` of config `{}` has no block `{kind}`; its blocks are: {}",
-            cfg.name,
-            kinds.into_iter().collect::<Vec<_>>().join(", ")
-        );
-    };
-    prove_module(setup, cfg, &u.rtl, module, limit, work).and_then(|p| match p.verdict {
-        gates::Verdict::Proved => Ok(p.line),
-        gates::Verdict::Differs => bail!("{}{module}: the netlist differs from the RTL", p.line),
-        gates::Verdict::Undecided => bail!("{}{module}: undecided within {limit} s", p.line),
-    })
-}
-
-/// `bumpmux equiv --all`: every distinct block module of every unit of `cfg`, proved
-/// `jobs` at a time (each proof is one Yosys and one ABC process); a table of block,
-/// method, seconds and verdict, in the units' order. An error unless all are proved.
-pub fn equiv_all(
-    setup: &crate::Setup,
-    cfg: &Resolved,
-    limit: u64,
-    jobs: usize,
-    work: &Path,
-) -> Result<String> {
-    use rayon::prelude::*;
-    let t = std::time::Instant::now();
-    let cal = setup.calibration_for(cfg)?;
-    let mut seen = std::collections::BTreeSet::new();
-    let mut blocks = Vec::new();
-    for &unit in &cfg.units {
-        let u = std::sync::Arc::new(eda::flow::build_with(cfg, unit, &cal)?.rtl);
-        for (module, _) in u.instances() {
-            if seen.insert(eda::synth::body_key(&u, &module)) {
-                blocks.push((u.clone(), module));
-            }
-        }
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .context("starting the proof threads")?;
-    let proofs: Vec<Result<Proof>> = pool.install(|| {
-        blocks
-            .par_iter()
-            .map(|(rtl, module)| {
-                let p = prove_module(setup, cfg, rtl, module, limit, work)?;
-                eprintln!(
-                    "{module}: {:?} by {} in {:.1} s",
-                    p.verdict, p.method, p.seconds
-                );
-                Ok(p)
-            })
-            .collect()
-    });
-    let mut o = format!(
-        "Every block of config `{}` (hash {}) against its RTL: a miter of the mapped netlist and \
-         Yosys's `synth -flatten -noabc` of the RTL, decided by ABC `iprove` (limit {limit} s each). \
-         A block with register stages is unrolled past the unit's latency and its last frame proved.\n\n\
-         | block | method | cells | AIG nodes | seconds | verdict |\n|---|---|---:|---:|---:|---|\n",
-        cfg.name,
-        cfg.hash()
-    );
-    let mut bad = Vec::new();
-    for ((_, module), p) in blocks.iter().zip(proofs) {
-        let p = p?;
-        let v = p.verdict;
-        let _ = writeln!(
-            o,
-            "| {module} | {} | {} | {} | {:.1} | {v:?} |",
-            p.method, p.cells, p.nodes, p.seconds
-        );
-        if v != gates::Verdict::Proved {
-            bad.push(format!("{module}: {v:?}"));
-        }
-    }
-    let _ = writeln!(
-        o,
-        "\n{} blocks, {} proved, in {:.0} s of wall time with {jobs} job(s) (synthesis included).",
-        blocks.len(),
-        blocks.len() - bad.len(),
-        t.elapsed().as_secs_f64()
-    );
-    if !bad.is_empty() {
-        bail!("{o}\nnot proved: {}", bad.join(", "));
-    }
-    Ok(o)
-}
-
-/// One block's proof.
-struct Proof {
-    verdict: gates::Verdict,
-    method: String,
-    cells: u64,
-    nodes: u64,
-    seconds: f64,
-    line: String,
-}
-
-/// Synthesize one module and prove its netlist equal to its RTL.
-fn prove_module(
-    setup: &crate::Setup,
-    cfg: &Resolved,
-    rtl: &rtlgen::verilog::Rtl,
-    module: &str,
-    limit: u64,
-    work: &Path,
-) -> Result<Proof> {
-    let lib = &setup.liberty;
-    let files = eda::synth::closure(rtl, module);
-    let dir = work.join(&cfg.name).join(module);
-    let cost = eda::synth::synthesize(&files, module, lib, &dir.join("synth"))?;
-    let e = gates::equivalence(
-        &files,
-        module,
-        &cost.netlist,
-        lib,
-        &dir.join("miter"),
-        gates::stages_to_unroll(rtl, module),
-        std::time::Duration::from_secs(limit),
-    )?;
-    let line = format!(
-        "{module} ({} cells, {:.1} GE) against its RTL: {:?} by {} ({} AIG nodes, {:.1} s, limit {limit} s)\n  work directory: {}\n",
-        cost.cells,
-        cost.area_ge,
-        e.verdict,
-        e.method,
-        e.miter_nodes,
-        e.seconds,
-        dir.display()
-    );
-    Ok(Proof {
-        verdict: e.verdict,
-        method: e.method.clone(),
-        cells: cost.cells,
-        nodes: e.miter_nodes,
-        seconds: e.seconds,
-        line,
-    })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::middle_of_raster;
-
-    #[test]
-    fn the_power_stream_is_a_run_around_the_middle_of_the_raster() {
-        let frags: Vec<u32> = (0..100).collect();
-        assert_eq!(middle_of_raster(&frags, 4), vec![48, 49, 50, 51]);
-        assert_eq!(middle_of_raster(&frags, 100), frags);
-        // Fewer fragments than asked for: the whole scene, then again from its first.
-        assert_eq!(middle_of_raster(&frags[..3], 5), vec![0, 1, 2, 0, 1]);
-        assert_eq!(middle_of_raster(&frags[..1], 2), vec![0, 0]);
-    }
 }

@@ -10,6 +10,8 @@ pub mod attribute;
 pub mod bench;
 pub mod clocks;
 pub mod edit;
+pub mod energy;
+pub mod equiv;
 pub mod fit;
 pub mod reliability;
 pub mod silicon;

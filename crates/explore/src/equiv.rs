@@ -1,0 +1,172 @@
+//! `bumpmux equiv`: every block's mapped netlist proved equal to its RTL, one block or all
+//! of a config's (the proof itself is `eda::gates::equivalence`).
+
+use anyhow::{bail, Context, Result};
+use eda::gates;
+use hwmodel::{Resolved, Unit};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// `bumpmux equiv`: prove one block's mapped netlist equal to its RTL.
+/// Returns the verdict; an error (with the same line) unless proved.
+pub fn equiv(
+    setup: &crate::Setup,
+    cfg: &Resolved,
+    unit: Unit,
+    kind: &str,
+    limit: u64,
+    work: &Path,
+) -> Result<String> {
+    let u = eda::flow::build_with(cfg, unit, &setup.calibration_for(cfg)?)?;
+    let instances = u.rtl.instances();
+    let Some((module, _)) = instances.iter().find(|(_, inst)| {
+        inst.trim_end_matches(|c: char| c.is_ascii_digit())
+            .trim_end_matches('_')
+            == kind
+    }) else {
+        let kinds: std::collections::BTreeSet<String> = instances
+            .iter()
+            .map(|(_, i)| {
+                i.trim_end_matches(|c: char| c.is_ascii_digit())
+                    .trim_end_matches('_')
+                    .to_string()
+            })
+            .collect();
+        bail!(
+            "unit `{unit}` of config `{}` has no block `{kind}`; its blocks are: {}",
+            cfg.name,
+            kinds.into_iter().collect::<Vec<_>>().join(", ")
+        );
+    };
+    prove_module(setup, cfg, &u.rtl, module, limit, work).and_then(|p| match p.verdict {
+        gates::Verdict::Proved => Ok(p.line),
+        gates::Verdict::Differs => bail!("{}{module}: the netlist differs from the RTL", p.line),
+        gates::Verdict::Undecided => bail!("{}{module}: undecided within {limit} s", p.line),
+    })
+}
+
+/// `bumpmux equiv --all`: every distinct block module of every unit of `cfg`, proved
+/// `jobs` at a time (each proof is one Yosys and one ABC process); a table of block,
+/// method, seconds and verdict, in the units' order. An error unless all are proved.
+pub fn equiv_all(
+    setup: &crate::Setup,
+    cfg: &Resolved,
+    limit: u64,
+    jobs: usize,
+    work: &Path,
+) -> Result<String> {
+    use rayon::prelude::*;
+    let t = std::time::Instant::now();
+    let cal = setup.calibration_for(cfg)?;
+    let mut seen = std::collections::BTreeSet::new();
+    let mut blocks = Vec::new();
+    for &unit in &cfg.units {
+        let u = std::sync::Arc::new(eda::flow::build_with(cfg, unit, &cal)?.rtl);
+        for (module, _) in u.instances() {
+            if seen.insert(eda::synth::body_key(&u, &module)) {
+                blocks.push((u.clone(), module));
+            }
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .context("starting the proof threads")?;
+    let proofs: Vec<Result<Proof>> = pool.install(|| {
+        blocks
+            .par_iter()
+            .map(|(rtl, module)| {
+                let p = prove_module(setup, cfg, rtl, module, limit, work)?;
+                eprintln!(
+                    "{module}: {:?} by {} in {:.1} s",
+                    p.verdict, p.method, p.seconds
+                );
+                Ok(p)
+            })
+            .collect()
+    });
+    let mut o = format!(
+        "Every block of config `{}` (hash {}) against its RTL: a miter of the mapped netlist and \
+         Yosys's `synth -flatten -noabc` of the RTL, decided by ABC `iprove` (limit {limit} s each). \
+         A block with register stages is unrolled past the unit's latency and its last frame proved.\n\n\
+         | block | method | cells | AIG nodes | seconds | verdict |\n|---|---|---:|---:|---:|---|\n",
+        cfg.name,
+        cfg.hash()
+    );
+    let mut bad = Vec::new();
+    for ((_, module), p) in blocks.iter().zip(proofs) {
+        let p = p?;
+        let v = p.verdict;
+        let _ = writeln!(
+            o,
+            "| {module} | {} | {} | {} | {:.1} | {v:?} |",
+            p.method, p.cells, p.nodes, p.seconds
+        );
+        if v != gates::Verdict::Proved {
+            bad.push(format!("{module}: {v:?}"));
+        }
+    }
+    let _ = writeln!(
+        o,
+        "\n{} blocks, {} proved, in {:.0} s of wall time with {jobs} job(s) (synthesis included).",
+        blocks.len(),
+        blocks.len() - bad.len(),
+        t.elapsed().as_secs_f64()
+    );
+    if !bad.is_empty() {
+        bail!("{o}\nnot proved: {}", bad.join(", "));
+    }
+    Ok(o)
+}
+
+/// One block's proof.
+struct Proof {
+    verdict: gates::Verdict,
+    method: String,
+    cells: u64,
+    nodes: u64,
+    seconds: f64,
+    line: String,
+}
+
+/// Synthesize one module and prove its netlist equal to its RTL.
+fn prove_module(
+    setup: &crate::Setup,
+    cfg: &Resolved,
+    rtl: &rtlgen::verilog::Rtl,
+    module: &str,
+    limit: u64,
+    work: &Path,
+) -> Result<Proof> {
+    let lib = &setup.liberty;
+    let files = eda::synth::closure(rtl, module);
+    let dir = work.join(&cfg.name).join(module);
+    let cost = eda::synth::synthesize(&files, module, lib, &dir.join("synth"))?;
+    let e = gates::equivalence(
+        &files,
+        module,
+        &cost.netlist,
+        lib,
+        &dir.join("miter"),
+        gates::stages_to_unroll(rtl, module),
+        std::time::Duration::from_secs(limit),
+    )?;
+    let line = format!(
+        "{module} ({} cells, {:.1} GE) against its RTL: {:?} by {} ({} AIG nodes, {:.1} s, limit {limit} s)\n  work directory: {}\n",
+        cost.cells,
+        cost.area_ge,
+        e.verdict,
+        e.method,
+        e.miter_nodes,
+        e.seconds,
+        dir.display()
+    );
+    Ok(Proof {
+        verdict: e.verdict,
+        method: e.method.clone(),
+        cells: cost.cells,
+        nodes: e.miter_nodes,
+        seconds: e.seconds,
+        line,
+    })
+}
