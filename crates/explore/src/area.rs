@@ -523,7 +523,7 @@ fn json(
         r.power_stream = stream.to_string();
         for (u, pw) in p {
             for kind in ["normal_mux", "classic_perturb"] {
-                if let Some(e) = crate::energy::kind_energy(run, *u, pw, kind) {
+                if let Some(e) = crate::energy::kind_energy(&run.areas, *u, pw, kind) {
                     r.power_shares
                         .push((*u, kind.to_string(), e / pw.energy_fj()));
                 }

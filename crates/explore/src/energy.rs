@@ -11,12 +11,12 @@ use std::path::Path;
 
 /// The energy per fragment of a unit's blocks of one kind (fJ), when it has any.
 pub(crate) fn kind_energy(
-    run: &AreaRun,
+    areas: &[eda::area::UnitArea],
     unit: Unit,
     p: &eda::power::Power,
     kind: &str,
 ) -> Option<f64> {
-    let a = run.areas.iter().find(|a| a.unit == unit)?;
+    let a = areas.iter().find(|a| a.unit == unit)?;
     let blocks: Vec<_> = a.blocks.iter().filter(|b| b.kind == kind).collect();
     (!blocks.is_empty()).then(|| {
         blocks
@@ -137,7 +137,7 @@ pub fn power_markdown(run: &AreaRun, rows: &[(Unit, eda::power::Power)], source:
         run.liberty.voltage
     );
     for (u, p) in rows {
-        let kind_share = |kind: &str| match kind_energy(run, *u, p, kind) {
+        let kind_share = |kind: &str| match kind_energy(&run.areas, *u, p, kind) {
             Some(e) => format!("{:.2}%", 100.0 * e / p.energy_fj()),
             None => "–".into(),
         };

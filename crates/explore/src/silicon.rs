@@ -89,39 +89,34 @@ pub fn markdown(built_in: &AreaReport, foundry: &AreaReport, command: &str) -> R
     if !foundry.power.is_empty() {
         let _ = writeln!(
             o,
-            "\n## Energy per fragment\n\n{} through each unit's gate-level netlist, one a clock, every\n\
-             net's edges counted in Icarus (zero delay) and priced with the library's pin\n\
-             capacitances, `internal_power` tables and leakage, at OpenSTA's stage delay of the\n\
-             unit (unpipelined: one fragment per path delay). The built-in library has no internal\n\
-             power tables, so its figure is switching only.\n\n\
-             | unit | built-in pJ | foundry pJ | of it internal | switching | leakage | foundry mW at its clock | normal mux share | classic perturb share |\n\
+            "\n## Energy per fragment\n\n{} (a scan line through the middle of its raster) through each\n\
+             unit's gate-level netlist on the foundry library, one a clock, every net's edges\n\
+             counted in Icarus (zero delay) and priced with the library's pin capacitances,\n\
+             `internal_power` tables and leakage, at OpenSTA's stage delay of the unit (unpipelined:\n\
+             one fragment per path delay). The last three columns are the blocks' shares of the\n\
+             unit's energy; with the texture filter shared with colour texturing, as the paper\n\
+             assumes, its share is not the shading unit's.\n\n\
+             | unit | pJ / fragment | internal pJ | switching pJ | leakage pJ | mW at its clock | texture filter | normal mux | classic perturb |\n\
              |---|---:|---:|---:|---:|---:|---:|---:|---:|",
             foundry.power_stream
         );
-        let share = |r: &AreaReport, u: hwmodel::Unit, k: &str| {
-            r.power_shares
-                .iter()
-                .find(|(v, kind, _)| *v == u && kind == k)
-                .map_or("–".into(), |(_, _, x)| format!("{:.2}%", 100.0 * x))
-        };
         for (u, f) in &foundry.power {
-            let b = built_in
-                .power
-                .iter()
-                .find(|(v, _)| v == u)
-                .map_or("–".into(), |(_, p)| {
-                    format!("{:.2}", p.energy_fj() / 1000.0)
-                });
+            let share = |kind: &str| {
+                crate::energy::kind_energy(&foundry.units, *u, f, kind).map_or("–".into(), |e| {
+                    format!("{:.2}%", 100.0 * e / f.energy_fj().max(1e-12))
+                })
+            };
             let _ = writeln!(
                 o,
-                "| {u} | {b} | **{:.2}** | {:.2} | {:.2} | {:.4} | {:.2} | {} | {} |",
+                "| {u} | **{:.2}** | {:.2} | {:.2} | {:.4} | {:.3} | {} | {} | {} |",
                 f.energy_fj() / 1000.0,
                 f.internal_fj / 1000.0,
                 f.switching_fj / 1000.0,
                 f.leakage_fj / 1000.0,
                 f.microwatts(f.energy_fj()) / 1000.0,
-                share(foundry, *u, "normal_mux"),
-                share(foundry, *u, "classic_perturb"),
+                share("texture_filter"),
+                share("normal_mux"),
+                share("classic_perturb"),
             );
         }
     }
