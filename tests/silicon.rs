@@ -655,7 +655,7 @@ fn clock_only_power_agrees_with_opensta() {
             .inputs
             .len();
     let same = |_: hwmodel::Unit, n: u64| Ok(vec![vec![0i128; inputs]; n as usize]);
-    let ours = explore::energy::power_of(&run, 200, &same, &dir.path().join("p")).unwrap();
+    let ours = explore::energy::power_of(&run.mapped(), 200, &same, &dir.path().join("p")).unwrap();
     let p = &ours[0].1;
     let mut files = vec![(run.built[0].rtl.top.clone(), a.sign_off.top_netlist.clone())];
     files.extend(eda::gates::block_netlists(a).unwrap());

@@ -63,6 +63,18 @@ pub struct AreaRun {
     pub seconds: f64,
 }
 
+impl AreaRun {
+    /// What the energy runs read of it.
+    pub fn mapped(&self) -> crate::energy::Mapped<'_> {
+        crate::energy::Mapped {
+            cfg: &self.cfg,
+            built: &self.built,
+            areas: &self.areas,
+            liberty: &self.liberty,
+        }
+    }
+}
+
 /// How a unit's clock target was closed: each placement's guard band and OpenSTA's stage
 /// delay for it, the last one the placement kept.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
@@ -689,7 +701,7 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
     };
     let power_rows = match o.power {
         Some(n) => Some(crate::energy::power(
-            &run,
+            &run.mapped(),
             n,
             o.power_scene,
             o.setup,
@@ -729,7 +741,7 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
             }
             if let (Some(p), "md") = (&power_rows, o.format) {
                 text += "\n";
-                text += &crate::energy::power_markdown(&run, p, &power_source);
+                text += &crate::energy::power_markdown(&run.mapped(), p, &power_source);
             }
             (o.print)(&text);
         }

@@ -2,12 +2,20 @@
 //! line, or random vectors) through each unit's gate-level netlist, priced by
 //! `eda::power`, and the page's table.
 
-use crate::area::AreaRun;
 use anyhow::Result;
 use eda::gates;
 use hwmodel::Unit;
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// What the energy runs read of a synthesized area run (`crate::area::AreaRun::mapped`):
+/// the config, each unit's RTL and mapped blocks, and the library.
+pub struct Mapped<'a> {
+    pub cfg: &'a hwmodel::Resolved,
+    pub built: &'a [eda::flow::UnitRtl],
+    pub areas: &'a [eda::area::UnitArea],
+    pub liberty: &'a eda::liberty::Liberty,
+}
 
 /// The energy per fragment of a unit's blocks of one kind (fJ), when it has any.
 pub(crate) fn kind_energy(
@@ -40,7 +48,7 @@ fn middle_of_raster<T: Clone>(frags: &[T], count: usize) -> Vec<T> {
 /// vectors) through its gate-level netlist at its clock target, or at OpenSTA's stage
 /// delay when it has none.
 pub fn power(
-    run: &AreaRun,
+    run: &Mapped,
     count: u64,
     scene: Option<&Path>,
     setup: &crate::Setup,
@@ -49,7 +57,7 @@ pub fn power(
     let stimulus = |unit: Unit, count: u64| -> Result<Vec<Vec<i128>>> {
         match scene {
             Some(sc) => {
-                let frags = crate::scene_vectors(sc, &run.cfg, unit, setup.limits)?;
+                let frags = crate::scene_vectors(sc, run.cfg, unit, setup.limits)?;
                 anyhow::ensure!(
                     !frags.is_empty(),
                     "{}: the scene has no fragments",
@@ -66,7 +74,7 @@ pub fn power(
 /// [`power`] with the fragments of each unit given by `stimulus` (none: `count` random
 /// vectors).
 pub fn power_of(
-    run: &AreaRun,
+    run: &Mapped,
     count: u64,
     stimulus: &dyn Fn(Unit, u64) -> Result<Vec<Vec<i128>>>,
     work: &Path,
@@ -75,11 +83,11 @@ pub fn power_of(
         run.areas
             .iter()
             .flat_map(|a| a.blocks.iter().map(|b| b.cost.netlist.as_str())),
-        &run.liberty,
+        run.liberty,
     );
-    let cells = gates::cell_models(&run.liberty, &used)?;
+    let cells = gates::cell_models(run.liberty, &used)?;
     let mut out = Vec::new();
-    for (u, a) in run.built.iter().zip(&run.areas) {
+    for (u, a) in run.built.iter().zip(run.areas) {
         let dir = work.join(format!("power_{}", a.unit));
         let vec_dir = dir.join("vectors");
         let count = count.max(64 + a.latency as u64);
@@ -87,7 +95,7 @@ pub fn power_of(
         let (vectors, skip) = match frags.is_empty() {
             false => {
                 let (layout, _) = hwmodel::vectors::write_vectors(
-                    &run.cfg,
+                    run.cfg,
                     a.unit,
                     hwmodel::vectors::Stream::Given(&frags),
                     &vec_dir,
@@ -97,7 +105,7 @@ pub fn power_of(
             }
             true => {
                 let (layout, _) = hwmodel::vectors::write_vectors(
-                    &run.cfg,
+                    run.cfg,
                     a.unit,
                     hwmodel::vectors::Stream::Random { count, seed: 7 },
                     &vec_dir,
@@ -112,7 +120,7 @@ pub fn power_of(
             &rtl,
             &u.testbench,
             &gates::block_netlists(a)?,
-            &run.liberty,
+            run.liberty,
             &vec_dir,
             vectors,
             skip,
@@ -126,7 +134,7 @@ pub fn power_of(
 
 /// The power table: per unit, energy per fragment by kind, power at the clock, and what
 /// the normal mux and the classic perturbation take.
-pub fn power_markdown(run: &AreaRun, rows: &[(Unit, eda::power::Power)], source: &str) -> String {
+pub fn power_markdown(run: &Mapped, rows: &[(Unit, eda::power::Power)], source: &str) -> String {
     let mut o = format!(
         "## Energy per fragment\n\n{source} through each unit's gate-level netlist in Icarus, one a\n\
          clock; every net's edges counted from the VCD (zero-delay: no glitches). Switching is\n\
@@ -137,7 +145,7 @@ pub fn power_markdown(run: &AreaRun, rows: &[(Unit, eda::power::Power)], source:
         run.liberty.voltage
     );
     for (u, p) in rows {
-        let kind_share = |kind: &str| match kind_energy(&run.areas, *u, p, kind) {
+        let kind_share = |kind: &str| match kind_energy(run.areas, *u, p, kind) {
             Some(e) => format!("{:.2}%", 100.0 * e / p.energy_fj()),
             None => "–".into(),
         };
