@@ -77,30 +77,37 @@ impl Setup {
     /// built-in library, the cached fit, or a new one (minutes of synthesis, with a
     /// progress bar). What `clock_ps` is read through.
     pub fn calibration(&self) -> Result<rtlgen::delay::Calibration> {
+        if let Some(c) = self.calibration_at_hand()? {
+            return Ok(c);
+        }
+        let cached = eda::calibrate::cache_path(&self.liberty);
+        eprintln!(
+            "calibrating the delay model to {} (once; cached in {})",
+            self.liberty.label(),
+            cached.display()
+        );
+        let fit = self.fit_calibration()?;
+        eda::calibrate::save(&fit, &cached)?;
+        Ok(self.calibration.get_or_init(|| fit.calibration).clone())
+    }
+    /// The library's fit when one is at hand without fitting: the file given, the shipped
+    /// fit of the built-in library, or the cached fit. `None` when the cache has none.
+    fn calibration_at_hand(&self) -> Result<Option<rtlgen::delay::Calibration>> {
         if let Some(c) = self.calibration.get() {
-            return Ok(c.clone());
+            return Ok(Some(c.clone()));
         }
         let cal = match &self.calibration_file {
             Some(f) => eda::calibrate::read(f, &self.liberty)?,
             None if self.liberty.built_in => rtlgen::delay::Calibration::built_in(),
-            None => {
-                let cached = eda::calibrate::cache_path(&self.liberty);
-                match eda::calibrate::read(&cached, &self.liberty) {
-                    Ok(c) => c,
-                    Err(_) => {
-                        eprintln!(
-                            "calibrating the delay model to {} (once; cached in {})",
-                            self.liberty.label(),
-                            cached.display()
-                        );
-                        let fit = self.fit_calibration()?;
-                        eda::calibrate::save(&fit, &cached)?;
-                        fit.calibration
-                    }
-                }
-            }
+            None => match eda::calibrate::read(
+                &eda::calibrate::cache_path(&self.liberty),
+                &self.liberty,
+            ) {
+                Ok(c) => c,
+                Err(_) => return Ok(None),
+            },
         };
-        Ok(self.calibration.get_or_init(|| cal).clone())
+        Ok(Some(self.calibration.get_or_init(|| cal).clone()))
     }
     /// The calibration a config's registers are placed by: the library's when the config
     /// pipelines (a clock target is in the library's ps, fitted on first use). Unpipelined
@@ -111,14 +118,9 @@ impl Setup {
         if cfg.pipeline_clock_ps.is_some() || cfg.pipeline_stages.is_some_and(|s| s > 0) {
             return self.calibration();
         }
-        if self.calibration_file.is_some() || self.liberty.built_in {
-            return self.calibration();
-        }
-        let cached = eda::calibrate::cache_path(&self.liberty);
-        Ok(match eda::calibrate::read(&cached, &self.liberty) {
-            Ok(c) => self.calibration.get_or_init(|| c).clone(),
-            Err(_) => rtlgen::delay::Calibration::built_in(),
-        })
+        Ok(self
+            .calibration_at_hand()?
+            .unwrap_or_else(rtlgen::delay::Calibration::built_in))
     }
     /// Fit the delay model to the library in use now, with a progress bar.
     pub fn fit_calibration(&self) -> Result<eda::calibrate::Fit> {
