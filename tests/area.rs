@@ -266,12 +266,20 @@ fn user_library(dir: &std::path::Path, drop_flip_flops: bool) -> std::path::Path
 }
 
 fn area_json(args: &[&str], env: Option<(&str, &std::path::Path)>) -> std::process::Output {
+    area_printed("json", args, env)
+}
+
+/// `area minimal --units phong` printed in `format`, in a fresh work directory.
+fn area_printed(
+    format: &str,
+    args: &[&str],
+    env: Option<(&str, &std::path::Path)>,
+) -> std::process::Output {
     let work = tempfile::tempdir().unwrap();
     let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"));
     c.current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
-            "area", "minimal", "--units", "phong", "--format", "json", "--work",
-        ])
+        .args(["area", "minimal", "--units", "phong", "--format", format])
+        .arg("--work")
         .arg(work.path())
         .args(args)
         .env_remove("BUMPMUX_LIBERTY");
@@ -302,15 +310,7 @@ fn the_printed_area_report_is_byte_identical_run_to_run() {
     for format in ["md", "json"] {
         let runs: Vec<_> = (0..2)
             .map(|_| {
-                let work = tempfile::tempdir().unwrap();
-                let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
-                    .current_dir(env!("CARGO_MANIFEST_DIR"))
-                    .args(["area", "minimal", "--units", "phong", "--format", format])
-                    .arg("--work")
-                    .arg(work.path())
-                    .env_remove("BUMPMUX_LIBERTY")
-                    .output()
-                    .unwrap();
+                let out = area_printed(format, &[], None);
                 assert!(
                     out.status.success(),
                     "{}",
