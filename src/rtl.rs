@@ -24,9 +24,23 @@ pub fn cmd_gen(
             Some(c) => format!(" (target {c} ps of {})", cal.library),
             None => String::new(),
         };
+        let placement = if s.latency == 0 {
+            String::new()
+        } else {
+            let mut p = format!(
+                "\n  schedule {}: {} register bits placed, ASAP {} at the same latency",
+                s.kind.name(),
+                s.register_bits(&u.net),
+                s.asap_register_bits
+            );
+            if let Some(why) = &s.fallback {
+                p += &format!(" (min_registers was asked for; ASAP kept: {why})");
+            }
+            p
+        };
         report += &format!(
             "{} {unit}: {} modules, latency {} cycle(s), {} register bits, {} nodes -> {}\n  \
-             delay model: stage {:.0} ps{target}, unpipelined path {:.0} ps\n",
+             delay model: stage {:.0} ps{target}, unpipelined path {:.0} ps{placement}\n",
             cfg.name,
             u.rtl.files.len(),
             u.rtl.latency,

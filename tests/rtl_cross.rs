@@ -165,7 +165,23 @@ fn shipped_configs_are_bit_exact_in_icarus_and_verilator() {
             });
         }
     }
-    assert_eq!(jobs.len(), 24);
+    // The same config placed ASAP (the default is min_registers): both placements of the
+    // registers are held to the model.
+    let text = std::fs::read_to_string(root().join("configs/pipelined.toml"))
+        .unwrap()
+        .replace("[pipeline]\n", "[pipeline]\nschedule = \"asap\"\n");
+    let asap = config::parse(&text, "pipelined_asap", "pipelined_asap").unwrap();
+    assert_eq!(asap.pipeline_schedule, Some(config::PipelineSchedule::Asap));
+    for unit in asap.units.clone() {
+        jobs.push(Job {
+            cfg: asap.clone(),
+            unit,
+            count: 4_000,
+            sims: vec![Simulator::Verilator],
+            text: Some(text.clone()),
+        });
+    }
+    assert_eq!(jobs.len(), 27);
     let failures = run_jobs(jobs, work.path());
     if !failures.is_empty() {
         let _ = work.keep();

@@ -44,6 +44,12 @@ pub struct UnitArea {
     pub register_ge: f64,
     /// Register bits inside the blocks (mapped by Yosys, in the blocks' GE).
     pub block_register_bits: u64,
+    /// How the registers were placed (`min_registers` or `asap`), and the register bits,
+    /// valid chain included, that ASAP places at the same latency and clock.
+    #[serde(default)]
+    pub schedule: String,
+    #[serde(default)]
+    pub asap_register_bits: u64,
     pub area_ge: f64,
     /// Analytic estimate of the whole unit, registers included.
     pub analytic_ge: f64,
@@ -224,6 +230,9 @@ pub fn units_area(
             register_bits: bits,
             register_ge: reg_ge,
             block_register_bits: rtl.register_bits() - bits,
+            schedule: rtl.schedule.kind.name().to_string(),
+            // The schedule counts data bits; the RTL adds the valid chain, one per stage.
+            asap_register_bits: rtl.schedule.asap_register_bits + rtl.latency as u64,
             latency: rtl.latency,
             clock_ps: rtl.schedule.clock_ps,
             model_stage_ps: rtl.schedule.stage_delay_ps,

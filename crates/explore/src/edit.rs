@@ -198,9 +198,14 @@ pub fn width_variant(base_text: &str, w: i64) -> Result<String> {
 /// A config's text with its `[pipeline]` section set to a clock target (or none).
 pub fn with_clock(base: &str, clock_ps: Option<u32>) -> Result<String> {
     let mut doc: toml_edit::DocumentMut = base.parse().context("parsing the base config")?;
+    // The base's choice of schedule survives a clock target; without one nothing is placed.
+    let schedule = doc.get("pipeline").and_then(|p| p.get("schedule")).cloned();
     let mut t = toml_edit::Table::new();
     if let Some(c) = clock_ps {
         t.insert("clock_ps", toml_edit::value(c as i64));
+        if let Some(s) = schedule {
+            t.insert("schedule", s);
+        }
     }
     doc.insert("pipeline", toml_edit::Item::Table(t));
     Ok(doc.to_string())

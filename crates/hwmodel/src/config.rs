@@ -225,6 +225,32 @@ pub struct PipelineCfg {
     /// inside blocks too, so that no stage's path (clock-to-Q included) is longer.
     #[serde(default)]
     pub clock_ps: Option<i64>,
+    /// Where registers go once the stage count is known: `min_registers` (the fewest
+    /// register bits at the same latency and clock, the default) or `asap` (every op as
+    /// early as its operands and the clock allow).
+    #[serde(default)]
+    pub schedule: Option<PipelineSchedule>,
+}
+
+/// `[pipeline] schedule`: how registers are placed.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum PipelineSchedule {
+    /// The fewest register bits (each value's width times the stages it is held) at the
+    /// latency and clock ASAP needs, solved exactly as a linear program.
+    #[default]
+    MinRegisters,
+    /// Every op in the earliest stage its operands and the clock budget allow.
+    Asap,
+}
+
+impl PipelineSchedule {
+    pub fn name(self) -> &'static str {
+        match self {
+            PipelineSchedule::MinRegisters => "min_registers",
+            PipelineSchedule::Asap => "asap",
+        }
+    }
 }
 
 /// The config file as written.
@@ -330,6 +356,10 @@ pub struct Resolved {
     pub pipeline_stages: Option<u32>,
     /// `[pipeline] clock_ps`, when given.
     pub pipeline_clock_ps: Option<u32>,
+    /// `[pipeline] schedule` (its default filled in) when the unit is pipelined at all;
+    /// absent from a combinational config, whose hash it does not change.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pipeline_schedule: Option<PipelineSchedule>,
 }
 
 impl Resolved {
@@ -791,6 +821,23 @@ impl Validator<'_> {
             None => None,
         };
 
+        let pipelined = stages.is_some_and(|s| s > 0) || clock_ps.is_some();
+        let schedule = match (cfg.pipeline.schedule, pipelined) {
+            (Some(s), true) => Some(s),
+            (None, true) => Some(PipelineSchedule::default()),
+            (None, false) => None,
+            (Some(s), false) => {
+                return Err(self.err(
+                    "pipeline.schedule",
+                    format!(
+                        "schedule = \"{}\" places registers, but this config has none: give \
+                         pipeline.clock_ps or pipeline.stages (at least 1) as well",
+                        s.name()
+                    ),
+                ))
+            }
+        };
+
         let resolved = Resolved {
             name: name.to_string(),
             units,
@@ -803,6 +850,7 @@ impl Validator<'_> {
             classic,
             pipeline_stages: stages,
             pipeline_clock_ps: clock_ps,
+            pipeline_schedule: schedule,
         };
         // Build every enabled unit once with the probe: any format the core cannot hold is
         // reported here, before a single vector is evaluated.

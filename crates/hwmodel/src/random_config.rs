@@ -142,11 +142,22 @@ pub fn random_text(rng: &mut ChaCha8Rng) -> String {
             fmt_spec(rng, p, p - 4, true)
         );
     }
-    if rng.gen_bool(0.3) {
+    let pipelined = if rng.gen_bool(0.3) {
         // A clock target from about two multipliers deep down to one wide multiplier.
         let _ = writeln!(t, "[pipeline]\nclock_ps = {}", rng.gen_range(1500..=4000));
+        true
     } else {
-        let _ = writeln!(t, "[pipeline]\nstages = {}", rng.gen_range(0..=4));
+        let stages = rng.gen_range(0..=4);
+        let _ = writeln!(t, "[pipeline]\nstages = {stages}");
+        stages > 0
+    };
+    // Both placements, and the default left unwritten.
+    if pipelined {
+        match rng.gen_range(0..3) {
+            0 => t.push_str("schedule = \"asap\"\n"),
+            1 => t.push_str("schedule = \"min_registers\"\n"),
+            _ => {}
+        }
     }
     t
 }

@@ -8,12 +8,13 @@
 //! `analytic` prices a netlist in GE without synthesis.
 //!
 //! Modules, bottom up (each imports only from those above it in this list):
-//! `naming`, `delay`, `pipeline`, `analytic`, `rtl`, `lower`, `verilog`, `testbench`,
+//! `naming`, `delay`, `min_registers`, `pipeline`, `analytic`, `rtl`, `lower`, `verilog`, `testbench`,
 //! `verilator_main`.
 
 pub mod analytic;
 pub mod delay;
 pub mod lower;
+pub mod min_registers;
 pub mod naming;
 pub mod pipeline;
 pub mod rtl;

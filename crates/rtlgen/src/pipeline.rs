@@ -8,13 +8,18 @@
 //! of registers. Inputs are stage 0 and outputs are read at stage `latency`: a unit with
 //! latency 0 is combinational.
 //!
-//! Placement is as soon as possible: a node joins its latest operand's stage unless its
-//! arrival there would pass the clock budget (the target less the calibration's guard
-//! band and the DFF's setup, [`Calibration::budget_ps`]), in which
-//! case it starts the next stage with all its operands registered. Constants (and nodes computed from constants only)
-//! are stage-free: they are never registered.
+//! Placement starts as soon as possible (ASAP): a node joins its latest operand's stage
+//! unless its arrival there would pass the clock budget (the target less the calibration's
+//! guard band and the DFF's setup, [`Calibration::budget_ps`]), in which case it starts
+//! the next stage with all its operands registered. ASAP fixes the latency; with
+//! `schedule = "min_registers"` (the default) [`crate::min_registers`] then moves nodes
+//! between stages to hold the fewest register bits at that latency and budget, and the
+//! result is timed bit by bit again before it is used. Constants (and nodes computed from
+//! constants only) are stage-free: they are never registered.
 
 use crate::delay::{latest, op_delay_ps, profile, Calibration, Profile};
+use crate::min_registers;
+use hwmodel::config::PipelineSchedule;
 use hwmodel::Resolved;
 use ir::{Netlist, NodeId, Op};
 
@@ -78,6 +83,12 @@ pub struct Schedule {
     pub unpipelined_ps: f64,
     /// The library fit the delays were read through.
     pub calibration: Calibration,
+    /// How the stages were chosen (ASAP for a combinational unit).
+    pub kind: PipelineSchedule,
+    /// The register bits ASAP places at the same latency and budget, for comparison.
+    pub asap_register_bits: u64,
+    /// Why `min_registers` was asked for but ASAP's placement was kept, if it was.
+    pub fallback: Option<String>,
 }
 
 impl Schedule {
@@ -99,6 +110,9 @@ impl Schedule {
             arrival_ps,
             unpipelined_ps,
             calibration: cal.clone(),
+            kind: PipelineSchedule::Asap,
+            asap_register_bits: 0,
+            fallback: None,
         }
     }
 
@@ -119,11 +133,95 @@ impl Schedule {
 
     /// Total pipeline register bits: every node's value held for its chain length.
     pub fn register_bits(&self, net: &Netlist) -> u64 {
-        let users = users(net);
-        (0..net.nodes.len())
-            .map(|id| self.chain_length(net, &users, id) as u64 * net.nodes[id].fmt.width() as u64)
-            .sum()
+        stage_register_bits(net, &self.stage, &self.stage_free, self.latency)
     }
+}
+
+/// Register bits of a placement: every live node's width times the stages it is held.
+fn stage_register_bits(net: &Netlist, stage: &[u32], free: &[bool], latency: u32) -> u64 {
+    let mut last: Vec<u32> = stage.to_vec();
+    for (id, n) in net.nodes.iter().enumerate() {
+        for o in n.op.operands() {
+            last[o] = last[o].max(stage[id]);
+        }
+    }
+    for &(_, o) in &net.outputs {
+        last[o] = last[o].max(latency);
+    }
+    (0..net.nodes.len())
+        .filter(|&id| !free[id])
+        .map(|id| (last[id] - stage[id]) as u64 * net.nodes[id].fmt.width() as u64)
+        .sum()
+}
+
+/// Each node's arrival (ps, latest bit) under a given placement: operands of the same
+/// stage as computed, earlier ones from registers, constants at once. `Err` names the
+/// first node past `budget_ps` and its latest same-stage operand.
+pub(crate) fn timed(
+    net: &Netlist,
+    stage: &[u32],
+    free: &[bool],
+    budget_ps: f64,
+    cal: &Calibration,
+) -> Result<Vec<f64>, (NodeId, Option<NodeId>)> {
+    let mut at: Vec<Profile> = Vec::with_capacity(net.nodes.len());
+    for id in 0..net.nodes.len() {
+        let node = &net.nodes[id];
+        if matches!(node.op, Op::Input(_)) {
+            at.push(vec![cal.clk_to_q_ps; node.fmt.width() as usize]);
+            continue;
+        }
+        let operands = node.op.operands();
+        let here: Vec<Profile> = operands
+            .iter()
+            .map(|&o| {
+                if free[o] || stage[o] == stage[id] {
+                    at[o].clone()
+                } else {
+                    vec![cal.clk_to_q_ps; net.nodes[o].fmt.width() as usize]
+                }
+            })
+            .collect();
+        let refs: Vec<&[f64]> = here.iter().map(|p| p.as_slice()).collect();
+        let p = profile(net, id, &refs, cal);
+        if !free[id] && latest(&p) > budget_ps {
+            let culprit = operands
+                .iter()
+                .copied()
+                .filter(|&o| !free[o] && stage[o] == stage[id])
+                .max_by(|&x, &y| latest(&at[x]).total_cmp(&latest(&at[y])));
+            return Err((id, culprit));
+        }
+        at.push(p);
+    }
+    Ok(at.iter().map(|p| latest(p)).collect())
+}
+
+/// The min-register placement at `latency` and `budget_ps`, timed bit by bit; a node the
+/// timing finds late gets a constraint against its latest same-stage operand and the LP
+/// is solved again (the delay model is max-plus, so this is a guard, not the method).
+fn min_register_placement(
+    net: &Netlist,
+    latency: u32,
+    budget_ps: f64,
+    cal: &Calibration,
+) -> Result<(Vec<u32>, Vec<f64>), String> {
+    let free = stage_free(net);
+    let users = users(net);
+    let mut pairs = min_registers::timing_pairs(net, &free, &users, budget_ps, cal);
+    for _ in 0..8 {
+        let stage = min_registers::solve(net, &free, latency, &pairs).map_err(|e| e.to_string())?;
+        match timed(net, &stage, &free, budget_ps, cal) {
+            Ok(at) => return Ok((stage, at)),
+            Err((late, Some(op))) => pairs.push((op, late)),
+            Err((late, None)) => {
+                return Err(format!(
+                    "node {late} is past the budget with its operands registered"
+                ))
+            }
+        }
+    }
+    Err("the LP's placement still missed the budget after 8 timing rounds".into())
 }
 
 /// The users of every node.
@@ -304,9 +402,10 @@ pub fn schedule(
 ) -> Result<Schedule, PipelineError> {
     let flat = Schedule::combinational(net, cal);
     let unpipelined_ps = flat.unpipelined_ps;
-    let (stage, at, latency) = match (cfg.pipeline_clock_ps, cfg.pipeline_stages) {
+    let (stage, at, latency, budget) = match (cfg.pipeline_clock_ps, cfg.pipeline_stages) {
         (Some(clock), stages) => {
-            let (stage, at) = place_for_clock(net, cal.budget_ps(clock as f64), cal)
+            let budget = cal.budget_ps(clock as f64);
+            let (stage, at) = place_for_clock(net, budget, cal)
                 .map_err(|id| describe(cfg, net, id, clock, cal))?;
             let needed = latency_of(net, &stage);
             let latency = match stages {
@@ -321,7 +420,7 @@ pub fn schedule(
                 Some(s) => s,
                 None => needed,
             };
-            (stage, at, latency)
+            (stage, at, latency, budget)
         }
         (None, None) | (None, Some(0)) => return Ok(flat),
         (None, Some(stages)) => {
@@ -336,6 +435,7 @@ pub fn schedule(
                     .filter(|(st, _)| latency_of(net, st) <= stages)
             };
             let mut best = fits(hi).expect("the unpipelined clock needs no stage");
+            let mut budget = hi;
             for _ in 0..40 {
                 if hi - lo < 0.5 {
                     break;
@@ -344,24 +444,46 @@ pub fn schedule(
                 match fits(mid) {
                     Some(p) => {
                         best = p;
+                        budget = mid;
                         hi = mid;
                     }
                     None => lo = mid,
                 }
             }
-            (best.0, best.1, stages)
+            (best.0, best.1, stages, budget)
         }
+    };
+    let free = stage_free(net);
+    let asap_register_bits = stage_register_bits(net, &stage, &free, latency);
+    let kind = cfg.pipeline_schedule.unwrap_or(PipelineSchedule::Asap);
+    let (stage, at, kind, fallback) = match kind {
+        PipelineSchedule::Asap => (stage, at, kind, None),
+        PipelineSchedule::MinRegisters => match min_register_placement(net, latency, budget, cal) {
+            Ok((st, a)) if stage_register_bits(net, &st, &free, latency) <= asap_register_bits => {
+                (st, a, kind, None)
+            }
+            Ok(_) => (
+                stage,
+                at,
+                PipelineSchedule::Asap,
+                Some("the LP's placement held more register bits than ASAP's".to_string()),
+            ),
+            Err(why) => (stage, at, PipelineSchedule::Asap, Some(why)),
+        },
     };
     let stage_delay_ps = at.iter().copied().fold(0.0, f64::max);
     Ok(Schedule {
         stage,
-        stage_free: stage_free(net),
+        stage_free: free,
         latency,
         clock_ps: cfg.pipeline_clock_ps,
         arrival_ps: at,
         stage_delay_ps,
         unpipelined_ps,
         calibration: cal.clone(),
+        kind,
+        asap_register_bits,
+        fallback,
     })
 }
 
@@ -392,4 +514,100 @@ pub fn block_path_ps(net: &Netlist, sched: &Schedule, b: usize) -> f64 {
         at[id] = Some(p);
     }
     worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{schedule, timed, Schedule};
+    use crate::delay::Calibration;
+    use hwmodel::config::{self, PipelineSchedule};
+    use hwmodel::{Resolved, Unit};
+    use ir::Netlist;
+
+    fn at_clock(clock_ps: u32, kind: &str) -> Resolved {
+        let base = config::built_in("default").unwrap();
+        let text = base.replace(
+            "[pipeline]\n",
+            &format!("[pipeline]\nclock_ps = {clock_ps}\nschedule = \"{kind}\"\n"),
+        );
+        config::parse(&text, "default", "default").unwrap()
+    }
+
+    /// Every operand no later than its user, and the stage's arrivals within the budget.
+    fn legal(net: &Netlist, s: &Schedule, budget: f64) -> Result<(), String> {
+        for (id, n) in net.nodes.iter().enumerate() {
+            for o in n.op.operands() {
+                if !s.stage_free[o] && s.stage[o] > s.stage[id] {
+                    return Err(format!("node {id} is before its operand {o}"));
+                }
+            }
+            if !s.stage_free[id] && s.stage[id] > s.latency {
+                return Err(format!("node {id} is past the latency"));
+            }
+        }
+        timed(net, &s.stage, &s.stage_free, budget, &s.calibration)
+            .map(|_| ())
+            .map_err(|(late, _)| format!("node {late} misses the budget"))
+    }
+
+    /// At 1600 ps on the default config (the clock the issue was measured at), the LP keeps
+    /// ASAP's latency, meets the same budget, and holds fewer register bits on every unit.
+    #[test]
+    fn min_registers_holds_fewer_bits_than_asap_at_the_same_latency() {
+        let cal = Calibration::built_in();
+        let lp = at_clock(1600, "min_registers");
+        let asap = at_clock(1600, "asap");
+        let budget = cal.budget_ps(1600.0);
+        for &unit in &lp.units {
+            let net = Netlist::build(&lp, unit).unwrap();
+            let a = schedule(&asap, &net, &cal).unwrap();
+            let m = schedule(&lp, &net, &cal).unwrap();
+            assert_eq!(
+                m.kind,
+                PipelineSchedule::MinRegisters,
+                "{unit}: {:?}",
+                m.fallback
+            );
+            assert_eq!(a.kind, PipelineSchedule::Asap);
+            assert_eq!(m.latency, a.latency, "{unit}");
+            legal(&net, &a, budget).unwrap();
+            legal(&net, &m, budget).unwrap();
+            let (bm, ba) = (m.register_bits(&net), a.register_bits(&net));
+            assert_eq!(m.asap_register_bits, ba, "{unit}");
+            assert!(bm < ba, "{unit}: min_registers {bm} bits, ASAP {ba}");
+        }
+    }
+
+    /// No single node moved one stage earlier or later gives a legal placement with fewer
+    /// register bits: the LP's answer is at least a local optimum of the integer problem.
+    #[test]
+    fn no_single_move_improves_the_lp_placement() {
+        let cal = Calibration::built_in();
+        let cfg = at_clock(2500, "min_registers");
+        let budget = cal.budget_ps(2500.0);
+        let net = Netlist::build(&cfg, Unit::Phong).unwrap();
+        let m = schedule(&cfg, &net, &cal).unwrap();
+        let best = m.register_bits(&net);
+        for id in 0..net.nodes.len() {
+            if m.stage_free[id] || matches!(net.nodes[id].op, ir::Op::Input(_)) {
+                continue;
+            }
+            for up in [false, true] {
+                let mut s = m.clone();
+                match (up, s.stage[id]) {
+                    (false, 0) => continue,
+                    (false, st) => s.stage[id] = st - 1,
+                    (true, st) if st == s.latency => continue,
+                    (true, st) => s.stage[id] = st + 1,
+                }
+                if legal(&net, &s, budget).is_ok() {
+                    assert!(
+                        s.register_bits(&net) >= best,
+                        "moving node {id} {} saves bits",
+                        if up { "later" } else { "earlier" }
+                    );
+                }
+            }
+        }
+    }
 }

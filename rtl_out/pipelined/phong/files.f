@@ -4,5 +4,6 @@ phong_dot.v
 phong_dot_1.v
 phong_interpolator.v
 phong_normalizer.v
+phong_normalizer_1.v
 phong_rom_rsqrt_seed.v
 phong_specular_power.v

@@ -6,7 +6,6 @@ proposed_interpolator.v
 proposed_interpolator_1.v
 proposed_normal_mux.v
 proposed_normalizer.v
-proposed_normalizer_1.v
 proposed_rom_rsqrt_seed.v
 proposed_specular_power.v
 proposed_texture_filter.v
