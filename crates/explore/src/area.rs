@@ -99,7 +99,8 @@ const BISECTIONS: usize = 6;
 
 /// Synthesize and sign off every unit, closing each clock target: while OpenSTA finds a
 /// unit's target missed (WNS < 0), its registers are placed again for a budget shrunk by
-/// the measured overshoot (a wider guard band) and it is synthesized again, until the
+/// the measured overshoot (a wider guard band; doubled again each time a placement leaves
+/// the stage delay where it was) and it is synthesized again, until the
 /// target is met, no wider band places (an op that one stage cannot hold: the step is
 /// halved towards the last band first), or
 /// [`MAX_PLACEMENTS`] placements are spent. The last placement is kept either way, and a
@@ -127,6 +128,10 @@ pub fn synthesize(
         })
         .collect();
     let mut guard = vec![cal.guard; units.len()];
+    // Placements in a row whose stage delay did not move: the path at fault is one the
+    // delay model underestimates by more than the overshoot, so each such stall doubles
+    // the extra shrink (1%, 2%, 4%, ...).
+    let mut stalls = vec![0i32; units.len()];
     for k in 0..units.len() {
         let so = &areas[k].sign_off;
         closure[k].tries.push((guard[k], so.stage_ps, so.wns_ps));
@@ -144,7 +149,8 @@ pub fn synthesize(
                 // Shrink the budget by the overshoot, and a little more, so that the next
                 // placement aims under the clock by what this one missed it by.
                 let over = areas[k].sign_off.stage_ps / clock;
-                let want = 1.0 - (1.0 - guard[k]) / (over * 1.01);
+                let extra = 0.01 * 2f64.powi(stalls[k]);
+                let want = 1.0 - (1.0 - guard[k]) / (over * (1.0 + extra));
                 // An op no stage of that budget holds: bisect towards the last band for the
                 // tightest budget that still places, and keep the last placement if none does.
                 let (lo, mut g) = (guard[k], want);
@@ -172,6 +178,9 @@ pub fn synthesize(
             let refs: Vec<&UnitRtl> = retry.iter().map(|&k| &built[k]).collect();
             let again = area::units_area(&refs, &lib, &work.join(format!("closure{round}")))?;
             for (&k, a) in retry.iter().zip(again) {
+                if a.sign_off.stage_ps == areas[k].sign_off.stage_ps {
+                    stalls[k] += 1;
+                }
                 closure[k]
                     .tries
                     .push((guard[k], a.sign_off.stage_ps, a.sign_off.wns_ps));
