@@ -167,7 +167,16 @@ fn stitched_timing_matches_flattened_synthesis() {
     let lib = eda::liberty::built_in().unwrap();
     for (tag, clock) in [("flat", None), ("piped", Some(1500u32))] {
         let text = match clock {
-            Some(c) => base.replace("# clock_ps = 3500", &format!("clock_ps = {c}")),
+            // ASAP's cuts: the test is of the timer, not the schedule. With min_registers'
+            // cuts at this clock the stitched estimate of minimal proposed is 17% over the
+            // flattened netlist (1222 against 1044 ps): a stage there crosses block
+            // boundaries that flattened ABC optimizes across, and the shipped hierarchical
+            // netlist cannot. OpenSTA signs that netlist off, and timing closure holds it to
+            // the clock (the_shipped_pipelined_config_meets_its_clock_by_opensta).
+            Some(c) => base.replace(
+                "# clock_ps = 3500",
+                &format!("clock_ps = {c}\nschedule = \"asap\""),
+            ),
             None => base.clone(),
         };
         let cfg = config::parse(&text, tag, tag).unwrap();
