@@ -169,6 +169,62 @@ fn verilator_gate_optimization_breaks_a_mapped_netlist() {
     workaround_is_needed(&cfg, Unit::Proposed, "the gate pass", on);
 }
 
+/// A pipelined bilinear proposed unit that `bumpmux soak --seed 1320056702` drew (config 76):
+/// ABC merged equal bits of its normalizers' reciprocal-square-root ROM word, and Yosys
+/// wrote the word as a vector assigned from itself. Verilator 5.006 took that for a
+/// combinational loop (UNOPTFLAT) and got 4 of 1,029 vectors wrong with every workaround
+/// flag on, while Icarus passed the same netlist. Synthesis now writes one wire per bit
+/// (`splitnets`), so no mapped netlist may show Verilator a loop, and this one passes.
+#[test]
+fn mapped_netlists_show_verilator_no_combinational_loop() {
+    if !tools_here() {
+        return;
+    }
+    let cfg = config::load(&root().join("tests/data/verilator_unoptflat_netlist.toml")).unwrap();
+    let work = tempfile::tempdir().unwrap();
+    let built = vec![build(&cfg, Unit::Proposed).unwrap()];
+    let refs: Vec<_> = built.iter().collect();
+    let lib = eda::liberty::built_in().unwrap();
+    let areas = area::units_area(&refs, &lib, &work.path().join("synth")).unwrap();
+    let checks = gates::verify_gate_level_with(
+        &lib,
+        &cfg,
+        &built,
+        &areas,
+        &[(Simulator::Verilator, 2000)],
+        23,
+        work.path(),
+        eda::sim::SimFlags {
+            fast_build: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(checks[0].failed, 0, "{:?}", checks[0]);
+    // Lint the very files that were simulated: the netlists, the cell models, the top.
+    let dir = work.path().join("gates_proposed_verilator/verilator");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "v"))
+        .collect();
+    files.sort();
+    assert!(files.len() > 2, "no netlists in {}", dir.display());
+    let verilator = tools::find(Tool::Verilator).unwrap();
+    let out = std::process::Command::new(&verilator.path)
+        .args(["--lint-only", "-Wno-fatal", "--top-module", "proposed"])
+        .args(&files)
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    let loops: Vec<&str> = log.lines().filter(|l| l.contains("UNOPTFLAT")).collect();
+    assert!(
+        loops.is_empty(),
+        "Verilator sees a combinational loop in a mapped netlist:\n{}",
+        loops.join("\n")
+    );
+}
+
 /// The unit's netlist passes 2,000 vectors in Verilator with the default flags, and fails
 /// some with `on` (a workaround turned off) on Verilator 5.006; on another version, it
 /// must pass either way, which says the workaround can go.

@@ -109,6 +109,13 @@ pub fn synthesize(
         .iter()
         .map(|p| p.file_name().expect("file").to_string_lossy().into_owned())
         .collect();
+    // `splitnets` before the netlist is written: ABC merges equal bits of a ROM's data
+    // word, and Yosys writes that as a vector assigned from itself
+    // (`assign {d[8], d[2:1]} = {d[10], d[12], d[7]}`). Verilator 5.006 takes the
+    // vector for a combinational loop (UNOPTFLAT) and mis-simulated such a netlist
+    // (tests/data/verilator_unoptflat_netlist.toml: 4 of 1,029 vectors wrong, Icarus
+    // right); one wire per bit has no loop to take. `-simple-lhs` then writes each
+    // alias as its own assignment, since OpenSTA's reader refuses a concatenation there.
     let script = format!(
         "read_liberty -lib {lib}\n\
          read_verilog {files}\n\
@@ -123,7 +130,8 @@ pub fn synthesize(
          opt_clean\n\
          tee -q -o area.txt stat -liberty {lib}\n\
          tee -q -o ltp.txt ltp -noff\n\
-         write_verilog -noattr mapped.v\n",
+         splitnets\n\
+         write_verilog -noattr -simple-lhs mapped.v\n",
         files = names.join(" ")
     );
     let ys = dir.join("synth.ys");
