@@ -134,12 +134,14 @@ fn verilator_bit_op_tree_folding_breaks_mapped_netlists() {
     workaround_is_needed(&load("minimal"), Unit::Classic, "bit-op-tree folding", on);
 }
 
-/// Verilator 5.006's DFG optimizer mis-simulates the mapped netlist of a trilinear proposed
-/// unit that `bumpmux soak --seed 47347357` drew (config 153), while Icarus passes the
-/// same netlist and ABC proves every block of it equal to its RTL; with `-fno-dfg` it
-/// passes. Same rule as above on another Verilator version.
+/// Verilator 5.006's DFG optimizer mis-simulated the mapped netlist of a trilinear proposed
+/// unit that `bumpmux soak --seed 47347357` drew (config 153: 769 of 1,029 vectors wrong),
+/// while Icarus passed it and ABC proved every block of it equal to its RTL; `-fno-dfg`
+/// cured it. The cause was the vector assigned from itself that the next test describes:
+/// with one wire per bit the netlist passes with the DFG optimizer on, and shows Verilator
+/// no loop.
 #[test]
-fn verilator_dfg_optimization_breaks_a_mapped_netlist() {
+fn split_nets_pass_with_verilator_s_dfg_optimizer_on() {
     if !tools_here() {
         return;
     }
@@ -148,16 +150,16 @@ fn verilator_dfg_optimization_breaks_a_mapped_netlist() {
         dfg: true,
         ..Default::default()
     };
-    workaround_is_needed(&cfg, Unit::Proposed, "the DFG optimizer", on);
+    passes_with_no_loop(&cfg, on);
 }
 
-/// Verilator 5.006's gate pass mis-simulates the mapped netlist of a pipelined bilinear
+/// Verilator 5.006's gate pass mis-simulated the mapped netlist of a pipelined bilinear
 /// proposed unit that `bumpmux soak --seed 2670355818` drew (config 194: 622 of 1,029
-/// vectors wrong; its second normalizer's netlist is the trigger), while Icarus passes the
-/// same netlist; with `-fno-gate` it passes. Same rule as above on another Verilator
-/// version.
+/// vectors wrong; its second normalizer's netlist was the trigger), while Icarus passed it;
+/// `-fno-gate` cured it. The same cause as above: with one wire per bit it passes with the
+/// gate pass on.
 #[test]
-fn verilator_gate_optimization_breaks_a_mapped_netlist() {
+fn split_nets_pass_with_verilator_s_gate_pass_on() {
     if !tools_here() {
         return;
     }
@@ -166,7 +168,7 @@ fn verilator_gate_optimization_breaks_a_mapped_netlist() {
         gate: true,
         ..Default::default()
     };
-    workaround_is_needed(&cfg, Unit::Proposed, "the gate pass", on);
+    passes_with_no_loop(&cfg, on);
 }
 
 /// A pipelined bilinear proposed unit that `bumpmux soak --seed 1320056702` drew (config 76):
@@ -181,27 +183,39 @@ fn mapped_netlists_show_verilator_no_combinational_loop() {
         return;
     }
     let cfg = config::load(&root().join("tests/data/verilator_unoptflat_netlist.toml")).unwrap();
+    passes_with_no_loop(&cfg, Default::default());
+}
+
+/// The proposed unit's mapped netlist passes 2,000 vectors in Verilator with `flags`, and
+/// Verilator's lint of the very files it simulated (netlists, cell models, top) finds no
+/// combinational loop (UNOPTFLAT) in them.
+fn passes_with_no_loop(cfg: &Resolved, flags: eda::sim::SimFlags) {
     let work = tempfile::tempdir().unwrap();
-    let built = vec![build(&cfg, Unit::Proposed).unwrap()];
+    let built = vec![build(cfg, Unit::Proposed).unwrap()];
     let refs: Vec<_> = built.iter().collect();
     let lib = eda::liberty::built_in().unwrap();
     let areas = area::units_area(&refs, &lib, &work.path().join("synth")).unwrap();
+    // C++ at -O0: quicker to build, and it changes no simulated value.
+    let flags = eda::sim::SimFlags {
+        fast_build: true,
+        ..flags
+    };
     let checks = gates::verify_gate_level_with(
         &lib,
-        &cfg,
+        cfg,
         &built,
         &areas,
         &[(Simulator::Verilator, 2000)],
         23,
         work.path(),
-        eda::sim::SimFlags {
-            fast_build: true,
-            ..Default::default()
-        },
+        flags,
     )
     .unwrap();
-    assert_eq!(checks[0].failed, 0, "{:?}", checks[0]);
-    // Lint the very files that were simulated: the netlists, the cell models, the top.
+    assert_eq!(
+        checks[0].failed, 0,
+        "{} with {flags:?}: first mismatch {:?}\nreproduce: {}",
+        cfg.name, checks[0].first_mismatch, checks[0].command
+    );
     let dir = work.path().join("gates_proposed_verilator/verilator");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
@@ -220,7 +234,8 @@ fn mapped_netlists_show_verilator_no_combinational_loop() {
     let loops: Vec<&str> = log.lines().filter(|l| l.contains("UNOPTFLAT")).collect();
     assert!(
         loops.is_empty(),
-        "Verilator sees a combinational loop in a mapped netlist:\n{}",
+        "{}: Verilator sees a combinational loop in a mapped netlist:\n{}",
+        cfg.name,
         loops.join("\n")
     );
 }

@@ -496,6 +496,8 @@ fn verilator_flags(top: &str, flags: &SimFlags) -> Vec<String> {
         // trilinear proposed unit's netlist (tests/data/verilator_dfg_netlist.toml, found
         // by the soak) had 769 of 1,029 vectors wrong with it and none without, while
         // Icarus passed the same netlist and ABC proved every block equal to its RTL.
+        // Since synthesis splits nets, that netlist and the gate pass's pass with the pass
+        // on (tests/gate_level.rs); both flags stay until a full run without them.
         args.push("-fno-dfg".into());
     }
     if !flags.gate {
