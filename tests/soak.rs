@@ -115,7 +115,9 @@ fn short_soak_finds_no_disagreement() {
     );
 }
 
-/// Config 3 of seed 1 alone, 200 vectors, with a fault of `kind` planted.
+/// Config 7 of seed 1 alone (one pipelined phong unit, whose netlist Verilator builds in
+/// about half the time of the three-unit config 3), 200 vectors, with a fault of `kind`
+/// planted.
 fn faulted_soak(
     kind: &str,
     icarus_every: &str,
@@ -127,7 +129,7 @@ fn faulted_soak(
             "--configs",
             "1",
             "--first",
-            "3",
+            "7",
             "--vectors",
             "200",
             "--icarus-every",
@@ -149,17 +151,17 @@ fn soak_reports_a_disagreement_with_its_reproduction() {
     let work = tempfile::tempdir().unwrap();
     let (ok, text) = faulted_soak("expected", "0", "0", work.path());
     assert!(!ok, "an injected fault went unnoticed:\n{text}");
-    assert!(text.contains("DISAGREEMENT: config 3"), "{text}");
+    assert!(text.contains("DISAGREEMENT: config 7"), "{text}");
     assert!(
         text.contains("verilator: ") && text.contains(" failed of "),
         "{text}"
     );
     assert!(
-        text.contains("reproduce: bumpmux soak --seed 1 --first 3 --configs 1"),
+        text.contains("reproduce: bumpmux soak --seed 1 --first 7 --configs 1"),
         "{text}"
     );
     // The failing config's directory, with its TOML, is kept for reproduction.
-    assert!(work.path().join("soak/00003/config.toml").exists());
+    assert!(work.path().join("soak/00007/config.toml").exists());
     // An adder of the RTL made an XOR: the simulators see the Verilog disagree, and so
     // does its netlist, in Verilator and then, for the second opinion, in Icarus.
     let work = tempfile::tempdir().unwrap();
