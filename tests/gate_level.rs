@@ -145,12 +145,11 @@ fn split_nets_pass_with_verilator_s_dfg_optimizer_on() {
     if !tools_here() {
         return;
     }
-    let cfg = config::load(&root().join("tests/data/verilator_dfg_netlist.toml")).unwrap();
     let on = eda::sim::SimFlags {
         dfg: true,
         ..Default::default()
     };
-    passes_with_no_loop(&cfg, on);
+    passes_with_no_loop("verilator_dfg_netlist", on);
 }
 
 /// Verilator 5.006's gate pass mis-simulated the mapped netlist of a pipelined bilinear
@@ -163,12 +162,11 @@ fn split_nets_pass_with_verilator_s_gate_pass_on() {
     if !tools_here() {
         return;
     }
-    let cfg = config::load(&root().join("tests/data/verilator_gate_netlist.toml")).unwrap();
     let on = eda::sim::SimFlags {
         gate: true,
         ..Default::default()
     };
-    passes_with_no_loop(&cfg, on);
+    passes_with_no_loop("verilator_gate_netlist", on);
 }
 
 /// A pipelined bilinear proposed unit that `bumpmux soak --seed 1320056702` drew (config 76):
@@ -182,39 +180,21 @@ fn mapped_netlists_show_verilator_no_combinational_loop() {
     if !tools_here() {
         return;
     }
-    let cfg = config::load(&root().join("tests/data/verilator_unoptflat_netlist.toml")).unwrap();
-    passes_with_no_loop(&cfg, Default::default());
+    passes_with_no_loop("verilator_unoptflat_netlist", Default::default());
 }
 
-/// The proposed unit's mapped netlist passes 2,000 vectors in Verilator with `flags`, and
-/// Verilator's lint of the very files it simulated (netlists, cell models, top) finds no
-/// combinational loop (UNOPTFLAT) in them.
-fn passes_with_no_loop(cfg: &Resolved, flags: eda::sim::SimFlags) {
+/// The proposed unit of `tests/data/{data}.toml`: its mapped netlist passes 2,000 vectors
+/// in Verilator with `flags`, and Verilator's lint of the very files it simulated
+/// (netlists, cell models, top) finds no combinational loop (UNOPTFLAT) in them.
+fn passes_with_no_loop(data: &str, flags: eda::sim::SimFlags) {
+    let cfg = config::load(&root().join(format!("tests/data/{data}.toml"))).unwrap();
     let work = tempfile::tempdir().unwrap();
-    let built = vec![build(cfg, Unit::Proposed).unwrap()];
-    let refs: Vec<_> = built.iter().collect();
-    let lib = eda::liberty::built_in().unwrap();
-    let areas = area::units_area(&refs, &lib, &work.path().join("synth")).unwrap();
-    // C++ at -O0: quicker to build, and it changes no simulated value.
-    let flags = eda::sim::SimFlags {
-        fast_build: true,
-        ..flags
-    };
-    let checks = gates::verify_gate_level_with(
-        &lib,
-        cfg,
-        &built,
-        &areas,
-        &[(Simulator::Verilator, 2000)],
-        23,
-        work.path(),
-        flags,
-    )
-    .unwrap();
+    let (lib, built, areas) = synthesized(&cfg, Unit::Proposed, work.path());
+    let check = verilator_gate_run(&lib, &cfg, &built, &areas, flags, work.path());
     assert_eq!(
-        checks[0].failed, 0,
+        check.failed, 0,
         "{} with {flags:?}: first mismatch {:?}\nreproduce: {}",
-        cfg.name, checks[0].first_mismatch, checks[0].command
+        cfg.name, check.first_mismatch, check.command
     );
     let dir = work.path().join("gates_proposed_verilator/verilator");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
@@ -240,45 +220,65 @@ fn passes_with_no_loop(cfg: &Resolved, flags: eda::sim::SimFlags) {
     );
 }
 
+/// `unit` of `cfg` built and synthesized per block to the built-in library, under `work`.
+fn synthesized(
+    cfg: &Resolved,
+    unit: Unit,
+    work: &std::path::Path,
+) -> (
+    eda::liberty::Liberty,
+    Vec<eda::flow::UnitRtl>,
+    Vec<area::UnitArea>,
+) {
+    let built = vec![build(cfg, unit).unwrap()];
+    let refs: Vec<_> = built.iter().collect();
+    let lib = eda::liberty::built_in().unwrap();
+    let areas = area::units_area(&refs, &lib, &work.join("synth")).unwrap();
+    (lib, built, areas)
+}
+
+/// 2,000 vectors (seed 23) through the one unit's mapped netlist in Verilator with `flags`,
+/// its C++ at -O0: quicker to build, and it changes no simulated value.
+fn verilator_gate_run(
+    lib: &eda::liberty::Liberty,
+    cfg: &Resolved,
+    built: &[eda::flow::UnitRtl],
+    areas: &[area::UnitArea],
+    flags: eda::sim::SimFlags,
+    work: &std::path::Path,
+) -> gates::GateCheck {
+    let flags = eda::sim::SimFlags {
+        fast_build: true,
+        ..flags
+    };
+    gates::verify_gate_level_with(
+        lib,
+        cfg,
+        built,
+        areas,
+        &[(Simulator::Verilator, 2000)],
+        23,
+        work,
+        flags,
+    )
+    .unwrap()
+    .remove(0)
+}
+
 /// The unit's netlist passes 2,000 vectors in Verilator with the default flags, and fails
 /// some with `on` (a workaround turned off) on Verilator 5.006; on another version, it
 /// must pass either way, which says the workaround can go.
 fn workaround_is_needed(cfg: &Resolved, unit: Unit, what: &str, on: eda::sim::SimFlags) {
     let work = tempfile::tempdir().unwrap();
-    let built = vec![build(cfg, unit).unwrap()];
-    let refs: Vec<_> = built.iter().collect();
-    let lib = eda::liberty::built_in().unwrap();
-    let areas = area::units_area(&refs, &lib, &work.path().join("synth")).unwrap();
+    let (lib, built, areas) = synthesized(cfg, unit, work.path());
     let run = |flags: eda::sim::SimFlags, dir: &str| {
-        let checks = gates::verify_gate_level_with(
-            &lib,
-            cfg,
-            &built,
-            &areas,
-            &[(Simulator::Verilator, 2000)],
-            23,
-            &work.path().join(dir),
-            flags,
-        )
-        .unwrap();
-        eprintln!(
-            "{what} {dir}: {} of {} wrong",
-            checks[0].failed, checks[0].vectors
-        );
-        checks[0].failed
-    };
-    // C++ at -O0 both times: quicker to build, and it changes no simulated value.
-    let fast = |f: eda::sim::SimFlags| eda::sim::SimFlags {
-        fast_build: true,
-        ..f
+        let check = verilator_gate_run(&lib, cfg, &built, &areas, flags, &work.path().join(dir));
+        eprintln!("{what} {dir}: {} of {} wrong", check.failed, check.vectors);
+        check.failed
     };
     let version = tools::find(Tool::Verilator).unwrap().version;
-    assert_eq!(
-        run(fast(Default::default()), "off"),
-        0,
-        "the workarounds hold"
-    );
-    let wrong = run(fast(on), "on");
+    assert_eq!(run(Default::default(), "off"), 0, "the workarounds hold");
+    let wrong = run(on, "on");
     if version.contains("5.006") {
         assert!(wrong > 0, "{version}: {what} no longer breaks the netlist");
     } else {
