@@ -13,6 +13,13 @@ echo "BUMPMUX_SEED=$BUMPMUX_SEED (replay this run: BUMPMUX_SEED=$BUMPMUX_SEED ba
 if [ "${CI:-}" = true ]; then export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"; fi
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
-cargo test --workspace --quiet
+# cargo-nextest, when installed, runs the tests two at a time across all binaries, the
+# slowest first (.config/nextest.toml); cargo test runs one binary after another.
+if cargo nextest --version > /dev/null 2>&1; then
+  cargo nextest run --workspace --cargo-quiet
+  cargo test --workspace --doc --quiet
+else
+  cargo test --workspace --quiet
+fi
 # Every fuzz target for 60 s, all three at once (libFuzzer on nightly; proptest otherwise).
 bash scripts/fuzz.sh "${BUMPMUX_FUZZ_SECS:-60}"
