@@ -46,9 +46,9 @@ fn load(name: &str) -> Resolved {
 
 /// Synthesize every unit of `cfg`, then run `icarus` and `verilator` vectors through
 /// the gate-level netlists. Returns the first failure, if any.
-fn gate_level(cfg: &Resolved, icarus: u64, verilator: u64) {
+fn gate_level(cfg: &Resolved, units: &[Unit], icarus: u64, verilator: u64) {
     let work = tempfile::tempdir().unwrap();
-    let built: Vec<_> = Unit::ALL.iter().map(|&u| build(cfg, u).unwrap()).collect();
+    let built: Vec<_> = units.iter().map(|&u| build(cfg, u).unwrap()).collect();
     let refs: Vec<_> = built.iter().collect();
     let lib = eda::liberty::built_in().unwrap();
     let areas = area::units_area(&refs, &lib, &work.path().join("synth")).unwrap();
@@ -65,7 +65,11 @@ fn gate_level(cfg: &Resolved, icarus: u64, verilator: u64) {
     let checks =
         gates::verify_gate_level_with(&lib, cfg, &built, &areas, &sims, 23, work.path(), flags)
             .unwrap();
-    assert_eq!(checks.len(), 6, "three units in two simulators");
+    assert_eq!(
+        checks.len(),
+        2 * units.len(),
+        "every unit in two simulators"
+    );
     for c in checks {
         assert_eq!(
             c.failed,
@@ -93,7 +97,7 @@ fn minimal_netlists_pass_the_model_vectors() {
     if !tools_here() {
         return;
     }
-    gate_level(&load("minimal"), 100, 100_000);
+    gate_level(&load("minimal"), &Unit::ALL, 100, 100_000);
 }
 
 /// The minimal config pipelined for a clock target: the mapped netlists hold the
@@ -111,7 +115,32 @@ fn pipelined_minimal_netlists_pass_the_model_vectors() {
     for u in Unit::ALL {
         assert!(build(&cfg, u).unwrap().rtl.latency >= 2, "{u}");
     }
-    gate_level(&cfg, 20, 5_000);
+    gate_level(&cfg, &Unit::ALL, 20, 5_000);
+}
+
+/// The paper's architecture (`texel = "filtered"`: the texture unit filters, the unit
+/// takes the filtered value) at gate level, pipelined: the proposed unit with the normal
+/// mux fed straight from a port, and the classic unit with its filtered gradient.
+#[test]
+fn filtered_texel_netlists_pass_the_model_vectors() {
+    if !tools_here() {
+        return;
+    }
+    let text = std::fs::read_to_string(root().join("configs/minimal.toml"))
+        .unwrap()
+        .replace("# clock_ps = 3500", "clock_ps = 1200")
+        .replacen("[features]\n", "[features]\ntexel = \"filtered\"\n", 1);
+    let cfg = config::parse(&text, "minimal_filtered", "minimal_filtered").unwrap();
+    assert_eq!(cfg.texture.form, config::TexelForm::Filtered);
+    for u in [Unit::Proposed, Unit::Classic] {
+        let b = build(&cfg, u).unwrap();
+        assert!(b.rtl.latency >= 2, "{u}");
+        assert!(
+            b.rtl.module(&format!("{u}_texture_filter")).is_none(),
+            "{u}: a filtered unit has no texture filter"
+        );
+    }
+    gate_level(&cfg, &[Unit::Proposed, Unit::Classic], 20, 5_000);
 }
 
 /// Why every Verilator run passes `-fno-const-bit-op-tree`: Verilator 5.006's bit-op-tree

@@ -189,6 +189,117 @@ fn shipped_configs_are_bit_exact_in_icarus_and_verilator() {
     }
 }
 
+/// The paper's architecture as a config choice (`texel = "filtered"`): the texture unit
+/// filters and the unit takes the filtered value. Unpipelined at the default's widths and
+/// pipelined for the shipped clock target, both units that read texels are bit-exact in
+/// both simulators, and neither holds a texture filter any more.
+#[test]
+fn the_filtered_texel_form_is_bit_exact_in_icarus_and_verilator() {
+    if !simulators() {
+        return;
+    }
+    let work = tempfile::tempdir().unwrap();
+    let mut jobs = Vec::new();
+    for (name, counts) in [
+        (
+            "default",
+            [(20_000, Simulator::Verilator), (4_000, Simulator::Icarus)],
+        ),
+        (
+            "pipelined",
+            [(20_000, Simulator::Verilator), (4_000, Simulator::Icarus)],
+        ),
+    ] {
+        let text = std::fs::read_to_string(root().join(format!("configs/{name}.toml")))
+            .unwrap()
+            .replacen("[features]\n", "[features]\ntexel = \"filtered\"\n", 1);
+        let label = format!("{name}_filtered");
+        let cfg = config::parse(&text, &label, &label).unwrap();
+        for unit in [Unit::Proposed, Unit::Classic] {
+            let u = build(&cfg, unit).unwrap();
+            assert!(
+                u.rtl.module(&format!("{unit}_texture_filter")).is_none(),
+                "{label} {unit} still holds a texture filter"
+            );
+            for (count, sim) in counts {
+                jobs.push(Job {
+                    cfg: cfg.clone(),
+                    unit,
+                    count,
+                    sims: vec![sim],
+                    text: Some(text.clone()),
+                });
+            }
+        }
+    }
+    let failures = run_jobs(jobs, work.path());
+    if !failures.is_empty() {
+        let _ = work.keep();
+        panic!("{}", failures.join("\n\n"));
+    }
+}
+
+/// With the texture filter in the texture unit, the proposed unit costs phong plus the
+/// normal mux and the flip-flops that carry the mux's own inputs (the bump bit and the
+/// filtered normal) to its stage, at every clock: the analytic model's GE, registers
+/// included, as `gen` places them. The raw form, at the same clocks, costs more than that
+/// by the filter and its registers.
+#[test]
+fn filtered_proposed_costs_phong_plus_the_mux_at_every_clock() {
+    use rtlgen::analytic::{block_ge, pipelined_unit_ge, DFF_GE};
+    let base = std::fs::read_to_string(root().join("configs/default.toml")).unwrap();
+    for clock in [None, Some(4000), Some(2500), Some(1600)] {
+        let mut text = base.clone();
+        if let Some(c) = clock {
+            text = text.replacen("[pipeline]\n", &format!("[pipeline]\nclock_ps = {c}\n"), 1);
+        }
+        let fil = text.replacen("[features]\n", "[features]\ntexel = \"filtered\"\n", 1);
+        let mut delta = Vec::new();
+        for t in [&text, &fil] {
+            let cfg = config::parse(t, "default", "default").unwrap();
+            let (p, q) = (
+                build(&cfg, Unit::Phong).unwrap(),
+                build(&cfg, Unit::Proposed).unwrap(),
+            );
+            let ge = |u: &eda::flow::UnitRtl| pipelined_unit_ge(&u.net, &u.rtl.schedule);
+            let mux = block_ge(&q.net)
+                .into_iter()
+                .find(|(n, _)| n == "normal_mux")
+                .map(|b| b.1)
+                .unwrap();
+            // The bump bit and the filtered normal, held from the ports to the mux's stage.
+            let w = cfg.interp.out.fmt.width() as f64;
+            let carried = (1.0 + 3.0 * w) * q.rtl.latency as f64 * DFF_GE;
+            delta.push((ge(&q) - ge(&p), mux, carried, q.rtl.latency, p.rtl.latency));
+        }
+        let (raw, fil) = (delta[0], delta[1]);
+        eprintln!(
+            "clock {clock:?}: raw proposed - phong {:.0} GE, filtered {:.0} GE (mux {:.0} GE, \
+             its inputs' registers at most {:.0} GE; latency {} against phong's {})",
+            raw.0, fil.0, fil.1, fil.2, fil.3, fil.4
+        );
+        assert!(
+            fil.0 <= fil.1 + fil.2 + 1e-6,
+            "clock {clock:?}: filtered proposed - phong = {:.0} GE, more than the mux ({:.0}) \
+             and its inputs' registers ({:.0})",
+            fil.0,
+            fil.1,
+            fil.2
+        );
+        assert!(
+            fil.0 > 0.0 && fil.0 >= fil.1 - 1e-6,
+            "the mux is still there"
+        );
+        assert!(
+            raw.0 > fil.0,
+            "clock {clock:?}: the raw form holds the filter too"
+        );
+        if clock.is_some() {
+            assert_eq!(fil.3, fil.4, "clock {clock:?}: the mux adds no stage");
+        }
+    }
+}
+
 #[test]
 fn testbench_catches_a_one_lsb_error() {
     if !simulators() {

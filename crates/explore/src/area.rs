@@ -324,6 +324,24 @@ fn markdown(run: &AreaRun) -> String {
         }
     }
     if let Some(h) = &run.head {
+        if cfg.texture.form == hwmodel::config::TexelForm::Filtered {
+            // The paper's architecture itself: no filter in any unit, so one column.
+            let _ = writeln!(
+                o,
+                "## Headline\n\nThe texture unit filters the normal map and the gradient map \
+                 (`texel = \"filtered\"`, the paper's architecture): no unit holds a texture \
+                 filter.\n\n| difference | GE |\n|---|---:|\n\
+                 | proposed − phong | {:.1} GE |\n| classic − phong | {:.1} GE |\n\
+                 | (classic − phong) / (proposed − phong) | {} |\n\n\
+                 The normal mux alone: {:.1} GE (3 × {} MUX2).",
+                h.proposed_minus_phong_full,
+                h.classic_minus_phong_full,
+                ratio(h.ratio_full()),
+                h.normal_mux_ge,
+                cfg.interp.out.fmt.width()
+            );
+            return o;
+        }
         let _ = writeln!(o, "## Headline\n\n| difference | texture filter shared (paper) | texture filter in full |\n|---|---:|---:|");
         let _ = writeln!(
             o,

@@ -107,6 +107,35 @@ pub struct FeaturesCfg {
     pub specular: bool,
     /// Texture filter for normal-map (and gradient) texels.
     pub filter: Filter,
+    /// What the texture unit hands the shading unit: `raw` texels and blend fractions,
+    /// filtered inside the unit (the default), or the `filtered` value, as the paper's
+    /// architecture shares the texture unit's filter with colour texturing.
+    #[serde(default)]
+    pub texel: TexelForm,
+}
+
+/// `[features] texel`: where the normal-map (and gradient) filter runs.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum TexelForm {
+    /// Texels and blend fractions are ports; the unit holds the texture filter.
+    #[default]
+    Raw,
+    /// The texture unit filters; the unit's port is the filtered value, in the format
+    /// the unit's own filter would have given it.
+    Filtered,
+}
+
+impl TexelForm {
+    pub fn name(self) -> &'static str {
+        match self {
+            TexelForm::Raw => "raw",
+            TexelForm::Filtered => "filtered",
+        }
+    }
+    pub fn is_raw(&self) -> bool {
+        *self == TexelForm::Raw
+    }
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -287,6 +316,9 @@ pub struct InterpParams {
 #[derive(Debug, Clone, Serialize)]
 pub struct TextureParams {
     pub filter: Filter,
+    /// Raw texels (the default, absent from the hash) or the filtered value as the port.
+    #[serde(skip_serializing_if = "TexelForm::is_raw")]
+    pub form: TexelForm,
     pub texel: Format,
     pub blend: Format,
     pub filtered: Quantizer,
@@ -741,6 +773,7 @@ impl Validator<'_> {
         let bb = self.int("texture.blend_bits", cfg.texture.blend_bits, 1, 24)?;
         let texture = TextureParams {
             filter: cfg.features.filter,
+            form: cfg.features.texel,
             texel: self.format("texture.texel", &cfg.texture.texel, true)?,
             blend: Format::unsigned(bb, bb as i32),
             filtered: self.quantizer(d, "texture.filtered", &cfg.texture.filtered, true)?,

@@ -74,6 +74,16 @@ pub fn prepare(cfg: &Resolved, unit: Unit, raws: &[i128]) -> FloatFragment {
         }
         lod = g.lod.unwrap_or(0.0) as f32;
     }
+    // `texel = "filtered"`: the texture unit's value, read as one nearest texel.
+    let mut filter = cfg.texture.filter;
+    if let Some(n) = f.filtered_normal {
+        texels.push([rgb(n); 4]);
+        filter = Filter::Nearest;
+    }
+    if let Some([u, v]) = f.filtered_gradient {
+        grads.push([Vec2::new(u as f32, v as f32); 4]);
+        filter = Filter::Nearest;
+    }
     FloatFragment {
         w1: f.w1 as f32,
         w2: f.w2 as f32,
@@ -92,7 +102,7 @@ pub fn prepare(cfg: &Resolved, unit: Unit, raws: &[i128]) -> FloatFragment {
         lod,
         pu: f.pu.as_ref().map(v3).unwrap_or([Vec3::ZERO; 3]),
         pv: f.pv.as_ref().map(v3).unwrap_or([Vec3::ZERO; 3]),
-        filter: cfg.texture.filter,
+        filter,
         unit,
         scale: (cfg.combine.out.fmt.frac() as f32).exp2(),
     }

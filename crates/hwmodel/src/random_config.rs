@@ -1,6 +1,6 @@
 //! Random valid width configs, written as TOML text (so they also exercise the parser and
 //! the validator): random widths, quantization and overflow modes, rsqrt and specular
-//! methods, filters, feature sets and pipeline depths.
+//! methods, filters, texel forms, feature sets, pipeline depths and schedules.
 
 use crate::config::{self, Resolved};
 use crate::fixed::{Overflow, Quant};
@@ -158,6 +158,17 @@ pub fn random_text(rng: &mut ChaCha8Rng) -> String {
             1 => t.push_str("schedule = \"min_registers\"\n"),
             _ => {}
         }
+    }
+    // Both texel forms, and the default left unwritten. Chosen by the text drawn so far,
+    // not from the stream, so that every other draw (and each retry of an invalid config)
+    // is what earlier versions drew.
+    let pick = t.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    }) % 3;
+    match pick {
+        0 => t = t.replacen("[features]\n", "[features]\ntexel = \"filtered\"\n", 1),
+        1 => t = t.replacen("[features]\n", "[features]\ntexel = \"raw\"\n", 1),
+        _ => {}
     }
     t
 }

@@ -84,17 +84,24 @@ pub fn shade_inputs(cfg: &Resolved, unit: Unit, ins: &FragmentInputs<f64>) -> Sh
         Unit::Phong => {}
         Unit::Proposed => {
             if ins.bump.unwrap_or(0.0) != 0.0 {
-                let t = filter(
-                    ins.normal_map.as_ref().expect("normal map"),
-                    cfg.texture.filter,
-                );
+                // `texel = "filtered"`: the texture unit filtered it (its error is upstream).
+                let t = match ins.filtered_normal {
+                    Some(t) => t,
+                    None => filter(
+                        ins.normal_map.as_ref().expect("normal map"),
+                        cfg.texture.filter,
+                    ),
+                };
                 n = DVec3::from_array(t);
             }
         }
         Unit::Classic => {
             let pu = interp(ins.pu.as_ref().expect("pu"), w1, w2);
             let pv = interp(ins.pv.as_ref().expect("pv"), w1, w2);
-            let [fu, fv] = filter(ins.gradient.as_ref().expect("gradient"), cfg.texture.filter);
+            let [fu, fv] = match ins.filtered_gradient {
+                Some(g) => g,
+                None => filter(ins.gradient.as_ref().expect("gradient"), cfg.texture.filter),
+            };
             n = n + fu * n.cross(pv) + fv * pu.cross(n);
         }
     }

@@ -5,7 +5,7 @@
 //! [`FragmentInputs::each`] walks the same fields in the same order (a test checks it).
 
 use crate::blocks::{self, Fetch, Level};
-use crate::config::{Filter, Resolved};
+use crate::config::{Filter, Resolved, TexelForm};
 use crate::datapath::{Datapath, InputSource};
 use crate::fixed::Format;
 use serde::{Deserialize, Serialize};
@@ -63,13 +63,17 @@ pub struct FragmentInputs<T> {
     pub ks: Option<[T; 3]>,
     /// Specular exponent: k with n = 2^k (squaring) or n itself (logexp).
     pub exponent: Option<T>,
-    /// `proposed`: the mode bit and the normal-map fetch.
+    /// `proposed`: the mode bit and the normal-map fetch (`texel = "raw"`), or the
+    /// texture unit's filtered normal in its place (`texel = "filtered"`).
     pub bump: Option<T>,
     pub normal_map: Option<Fetch<T, 3>>,
-    /// `classic`: vertex surface derivatives and the gradient (Fu, Fv) fetch.
+    pub filtered_normal: Option<[T; 3]>,
+    /// `classic`: vertex surface derivatives and the gradient (Fu, Fv) fetch, or the
+    /// filtered gradient in its place.
     pub pu: Option<Tri<T>>,
     pub pv: Option<Tri<T>>,
     pub gradient: Option<Fetch<T, 2>>,
+    pub filtered_gradient: Option<[T; 2]>,
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -133,6 +137,19 @@ pub fn read_inputs<S: InputSource>(
     cfg: &Resolved,
     unit: Unit,
 ) -> FragmentInputs<S::Sig> {
+    read_inputs_as(src, cfg, unit, cfg.texture.form)
+}
+
+/// [`read_inputs`] with the texel path in the given form: stimulus is made in the `raw`
+/// form (texels and fractions) whatever the unit's ports, and the texture unit
+/// ([`crate::vectors::Model`]) filters it for a `filtered` unit.
+pub fn read_inputs_as<S: InputSource>(
+    src: &mut S,
+    cfg: &Resolved,
+    unit: Unit,
+    form: TexelForm,
+) -> FragmentInputs<S::Sig> {
+    let filtered = form == TexelForm::Filtered;
     let ip = &cfg.interp;
     let w1 = src.input(format_args!("w1"), ip.weight);
     let w2 = src.input(format_args!("w2"), ip.weight);
@@ -155,36 +172,58 @@ pub fn read_inputs<S: InputSource>(
         .as_ref()
         .map(|s| src.input(format_args!("exponent"), s.exponent));
     let tex = &cfg.texture;
-    let (bump, normal_map) = if unit == Unit::Proposed {
+    let (mut normal_map, mut filtered_normal) = (None, None);
+    let bump = if unit == Unit::Proposed {
         let bump = src.input(format_args!("bump"), Format::bool());
-        (
-            Some(bump),
-            Some(fetch(
+        if filtered {
+            // In the format the unit's own filter gives: the interpolated N's, the mux's.
+            filtered_normal = Some(std::array::from_fn(|c| {
+                src.keyed_input(
+                    format_args!("nt_{}", AXES[c]),
+                    ip.out.fmt,
+                    "interpolator.output",
+                )
+            }));
+        } else {
+            normal_map = Some(fetch(
                 src,
                 "t",
                 AXES,
                 tex.filter,
                 (tex.texel, "texture.texel"),
                 tex.blend,
-            )),
-        )
+            ));
+        }
+        Some(bump)
     } else {
-        (None, None)
+        None
     };
-    let (pu, pv, gradient) = match (unit, &cfg.classic) {
-        (Unit::Classic, Some(c)) => (
-            Some(tri(src, "pu", c.tangent_vertex, "classic.tangent_vertex")),
-            Some(tri(src, "pv", c.tangent_vertex, "classic.tangent_vertex")),
-            Some(fetch(
-                src,
-                "g",
-                ["u", "v"],
-                tex.filter,
-                (c.gradient, "classic.gradient"),
-                tex.blend,
-            )),
-        ),
-        _ => (None, None, None),
+    let (mut gradient, mut filtered_gradient) = (None, None);
+    let (pu, pv) = match (unit, &cfg.classic) {
+        (Unit::Classic, Some(c)) => {
+            let pu = tri(src, "pu", c.tangent_vertex, "classic.tangent_vertex");
+            let pv = tri(src, "pv", c.tangent_vertex, "classic.tangent_vertex");
+            if filtered {
+                filtered_gradient = Some(std::array::from_fn(|c2| {
+                    src.keyed_input(
+                        format_args!("g_{}", ["u", "v"][c2]),
+                        c.gradient_filtered.fmt,
+                        "classic.gradient_filtered",
+                    )
+                }));
+            } else {
+                gradient = Some(fetch(
+                    src,
+                    "g",
+                    ["u", "v"],
+                    tex.filter,
+                    (c.gradient, "classic.gradient"),
+                    tex.blend,
+                ));
+            }
+            (Some(pu), Some(pv))
+        }
+        _ => (None, None),
     };
     FragmentInputs {
         w1,
@@ -198,9 +237,11 @@ pub fn read_inputs<S: InputSource>(
         exponent,
         bump,
         normal_map,
+        filtered_normal,
         pu,
         pv,
         gradient,
+        filtered_gradient,
     }
 }
 
@@ -233,6 +274,7 @@ impl<T> FragmentInputs<T> {
         if let Some(x) = &self.normal_map {
             fetch(x, &mut f);
         }
+        self.filtered_normal.iter().flatten().for_each(&mut f);
         if let Some(t) = &self.pu {
             tri(t, &mut f);
         }
@@ -242,6 +284,7 @@ impl<T> FragmentInputs<T> {
         if let Some(x) = &self.gradient {
             fetch(x, &mut f);
         }
+        self.filtered_gradient.iter().flatten().for_each(&mut f);
     }
 }
 
@@ -271,12 +314,10 @@ pub fn shading_normal<D: Datapath>(
     let n_src = match unit {
         Unit::Phong => n_interp,
         Unit::Proposed => {
-            let fetch = ins
-                .normal_map
-                .as_ref()
-                .expect("proposed reads a normal map");
-            let n_tex =
-                blocks::texture_filter(d, fetch, cfg.texture.filter, cfg.texture.filtered, ip.out);
+            let n_tex = match &ins.filtered_normal {
+                Some(n) => n.clone(),
+                None => normal_map_filter(d, cfg, ins),
+            };
             let bump = ins.bump.as_ref().expect("proposed reads bump");
             blocks::normal_mux(d, bump, &n_tex, &n_interp)
         }
@@ -286,18 +327,51 @@ pub fn shading_normal<D: Datapath>(
                 blocks::interpolator(d, ins.pu.as_ref().expect("pu"), &ins.w1, &ins.w2, c.tangent);
             let pv =
                 blocks::interpolator(d, ins.pv.as_ref().expect("pv"), &ins.w1, &ins.w2, c.tangent);
-            let fetch = ins.gradient.as_ref().expect("classic reads a gradient map");
-            let g = blocks::texture_filter(
-                d,
-                fetch,
-                cfg.texture.filter,
-                c.gradient_filtered,
-                c.gradient_filtered,
-            );
+            let g = match &ins.filtered_gradient {
+                Some(g) => g.clone(),
+                None => gradient_filter(d, cfg, ins),
+            };
             blocks::classic_perturb(d, &n_interp, &pu, &pv, &g[0], &g[1], c)
         }
     };
     blocks::normalizer(d, &n_src, &cfg.normalizer)
+}
+
+/// The proposed unit's texture filter over the normal-map fetch: inside the unit for
+/// `texel = "raw"`, in the texture unit for `texel = "filtered"` (the same datapath).
+pub fn normal_map_filter<D: Datapath>(
+    d: &mut D,
+    cfg: &Resolved,
+    ins: &FragmentInputs<D::Sig>,
+) -> [D::Sig; 3] {
+    let fetch = ins
+        .normal_map
+        .as_ref()
+        .expect("proposed reads a normal map");
+    blocks::texture_filter(
+        d,
+        fetch,
+        cfg.texture.filter,
+        cfg.texture.filtered,
+        cfg.interp.out,
+    )
+}
+
+/// The classic unit's texture filter over the gradient fetch (see [`normal_map_filter`]).
+pub fn gradient_filter<D: Datapath>(
+    d: &mut D,
+    cfg: &Resolved,
+    ins: &FragmentInputs<D::Sig>,
+) -> [D::Sig; 2] {
+    let c = cfg.classic.as_ref().expect("classic config validated");
+    let fetch = ins.gradient.as_ref().expect("classic reads a gradient map");
+    blocks::texture_filter(
+        d,
+        fetch,
+        cfg.texture.filter,
+        c.gradient_filtered,
+        c.gradient_filtered,
+    )
 }
 
 fn shade_inputs<D: Datapath>(

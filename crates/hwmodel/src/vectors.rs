@@ -11,7 +11,7 @@
 //!   offset of each field's LSB; the unit, config name and hash; the extremes' labels.
 //! * `summary.json`: the error against the f64 reference per channel.
 
-use crate::config::{Resolved, SpecularMethod};
+use crate::config::{Resolved, SpecularMethod, TexelForm};
 use crate::datapath::Eval;
 use crate::fixed::{Format, Overflow, Quant};
 use crate::reference;
@@ -32,23 +32,80 @@ pub struct Model<'a> {
     eval: Eval,
     /// Each input port's quantizer, resolved once.
     quantizers: Vec<crate::fixed::RealQuantizer>,
+    /// `texel = "filtered"`: the texture unit in front of the unit's ports.
+    texture: Option<TextureUnit>,
+}
+
+/// The texture unit of a `texel = "filtered"` config: it quantizes the raw-form stimulus
+/// (texels and blend fractions, at their own formats) and runs the unit's own texture
+/// filter on it, so the filtered port carries exactly what the `raw` unit's filter
+/// computes inside, and both forms give the same output codes.
+#[derive(Clone)]
+struct TextureUnit {
+    /// The raw form's input ports' quantizers.
+    quantizers: Vec<crate::fixed::RealQuantizer>,
+}
+
+fn real_quantizers(ports: &[(String, Format)]) -> Vec<crate::fixed::RealQuantizer> {
+    ports
+        .iter()
+        .map(|&(_, f)| crate::fixed::RealQuantizer::new(f, Quant::Rnd, Overflow::Sat))
+        .collect()
 }
 
 impl<'a> Model<'a> {
     pub fn new(cfg: &'a Resolved, unit: Unit) -> Self {
         let ports = Ports::of(cfg, unit);
-        let quantizers = ports
-            .inputs
-            .iter()
-            .map(|&(_, f)| crate::fixed::RealQuantizer::new(f, Quant::Rnd, Overflow::Sat))
-            .collect();
+        let quantizers = real_quantizers(&ports.inputs);
+        let texture = (cfg.texture.form == TexelForm::Filtered).then(|| {
+            let mut p = crate::datapath::Probe::new();
+            crate::units::read_inputs_as(&mut p, cfg, unit, TexelForm::Raw);
+            TextureUnit {
+                quantizers: real_quantizers(&p.inputs),
+            }
+        });
         Model {
             cfg,
             unit,
             ports,
             eval: Eval::new(),
             quantizers,
+            texture,
         }
+    }
+    /// The inputs as the unit's ports take them. Stimulus is made in the raw form
+    /// (texels and fractions); for a `texel = "filtered"` unit the texture unit filters
+    /// them here, bit-true, and the filtered value takes their place (exactly
+    /// representable, so it quantizes to the filter's own code).
+    pub fn port_form<'i>(
+        &self,
+        ins: &'i FragmentInputs<f64>,
+    ) -> std::borrow::Cow<'i, FragmentInputs<f64>> {
+        let Some(tex) = &self.texture else {
+            return std::borrow::Cow::Borrowed(ins);
+        };
+        if ins.normal_map.is_none() && ins.gradient.is_none() {
+            return std::borrow::Cow::Borrowed(ins);
+        }
+        let mut raws = Vec::with_capacity(tex.quantizers.len());
+        ins.each(|x| {
+            raws.push(tex.quantizers[raws.len()].code(*x));
+        });
+        let mut eval = Eval::new();
+        eval.load(&raws);
+        let fx = crate::units::read_inputs_as(&mut eval, self.cfg, self.unit, TexelForm::Raw);
+        let mut out = ins.clone();
+        if fx.normal_map.is_some() {
+            let n = crate::units::normal_map_filter(&mut eval, self.cfg, &fx);
+            out.normal_map = None;
+            out.filtered_normal = Some(n.map(|x| x.to_f64()));
+        }
+        if fx.gradient.is_some() {
+            let g = crate::units::gradient_filter(&mut eval, self.cfg, &fx);
+            out.gradient = None;
+            out.filtered_gradient = Some(g.map(|x| x.to_f64()));
+        }
+        std::borrow::Cow::Owned(out)
     }
     /// The bit-true output codes for one vector of input codes.
     pub fn eval(&mut self, raws: &[i128]) -> [i128; 3] {
@@ -77,6 +134,7 @@ impl<'a> Model<'a> {
     /// [`Model::quantize`], handing each port's code to `put(port, code)` in port order,
     /// so a batch reading can take them straight into its columns.
     pub fn quantize_each(&self, ins: &FragmentInputs<f64>, mut put: impl FnMut(usize, i128)) {
+        let ins = self.port_form(ins);
         let mut i = 0;
         ins.each(|x| {
             put(i, self.quantizers[i].code(*x));
@@ -137,9 +195,11 @@ fn fetch<const C: usize>(
 }
 
 /// The shape of a unit's inputs (which optional parts exist), with zeros.
+/// Always in the raw form: stimulus carries texels and fractions, which the texture unit
+/// of a `texel = "filtered"` config filters ([`Model::port_form`]).
 pub fn zero_fragment(cfg: &Resolved, unit: Unit) -> FragmentInputs<f64> {
     let mut zeros = ZeroSource;
-    crate::units::read_inputs(&mut zeros, cfg, unit)
+    crate::units::read_inputs_as(&mut zeros, cfg, unit, TexelForm::Raw)
 }
 
 struct ZeroSource;

@@ -1009,6 +1009,7 @@ fn inputs_by_name(
     let mut p = ByName(ports);
     let specular = c.specular.is_some();
     let filter = c.texture.filter;
+    let raw = c.texture.form == hwmodel::config::TexelForm::Raw;
     let ins = FragmentInputs {
         w1: p.take("w1".into()),
         w2: p.take("w2".into()),
@@ -1020,10 +1021,14 @@ fn inputs_by_name(
         ks: specular.then(|| p.rgb("ks")),
         exponent: specular.then(|| p.take("exponent".into())),
         bump: (unit == Unit::Proposed).then(|| p.take("bump".into())),
-        normal_map: (unit == Unit::Proposed).then(|| p.fetch("t", ["x", "y", "z"], filter)),
+        normal_map: (unit == Unit::Proposed && raw).then(|| p.fetch("t", ["x", "y", "z"], filter)),
+        filtered_normal: (unit == Unit::Proposed && !raw)
+            .then(|| ["x", "y", "z"].map(|c| p.take(format!("nt_{c}")))),
         pu: (unit == Unit::Classic).then(|| p.tri("pu")),
         pv: (unit == Unit::Classic).then(|| p.tri("pv")),
-        gradient: (unit == Unit::Classic).then(|| p.fetch("g", ["u", "v"], filter)),
+        gradient: (unit == Unit::Classic && raw).then(|| p.fetch("g", ["u", "v"], filter)),
+        filtered_gradient: (unit == Unit::Classic && !raw)
+            .then(|| ["u", "v"].map(|c| p.take(format!("g_{c}")))),
     };
     let mut left: Vec<&String> = p.0.keys().collect();
     left.sort();

@@ -388,6 +388,7 @@ impl<'a> BitTrue<'a> {
             t.at.clear();
             while next < rows.len() && t.at.len() < lanes {
                 if let Some(ins) = &frags[next] {
+                    let ins = t.model.port_form(ins);
                     let lane = t.at.len();
                     let reals = &mut t.reals;
                     let mut p = 0;
