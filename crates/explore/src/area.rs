@@ -150,7 +150,21 @@ pub fn synthesize(
                 // placement aims under the clock by what this one missed it by.
                 let over = areas[k].sign_off.stage_ps / clock;
                 let extra = 0.01 * 2f64.powi(stalls[k]);
-                let want = 1.0 - (1.0 - guard[k]) / (over * (1.0 + extra));
+                let mut want = 1.0 - (1.0 - guard[k]) / (over * (1.0 + extra));
+                // A miss on the last stage: the model's own figure for it is known, so the
+                // budget becomes the clock over the model's error there, the most logic the
+                // model may put in that stage and still meet (the overshoot alone leaves a
+                // path the model underestimates where it was, placement after placement,
+                // since a smaller budget moves logic into the last stage).
+                let so = &areas[k].sign_off;
+                if let Some(p) = so.worst().filter(|(g, _)| *g == "register to output") {
+                    let model =
+                        rtlgen::pipeline::output_arrival_ps(&built[k].net, &built[k].rtl.schedule);
+                    if model > 0.0 && p.1.arrival_ps > model {
+                        let err = p.1.arrival_ps / model;
+                        want = want.max(1.0 - 1.0 / (err * (1.0 + extra)));
+                    }
+                }
                 // An op no stage of that budget holds: bisect towards the last band for the
                 // tightest budget that still places, and keep the last placement if none does.
                 let (lo, mut g) = (guard[k], want);

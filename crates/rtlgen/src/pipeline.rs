@@ -487,6 +487,17 @@ pub fn schedule(
     })
 }
 
+/// The model's arrival at the unit's outputs (ps, clock-to-Q included when the last stage
+/// starts at a register): what it predicted for the paths that OpenSTA's register-to-output
+/// (or, unpipelined, input-to-output) group times, so timing closure can read its error on
+/// that group directly.
+pub fn output_arrival_ps(net: &Netlist, sched: &Schedule) -> f64 {
+    net.outputs
+        .iter()
+        .map(|&(_, id)| sched.arrival_ps[id])
+        .fold(0.0, f64::max)
+}
+
 /// The delay model's longest register-bounded path inside block `b` alone, as ABC's
 /// `stime` times the block's module: its inputs and register outputs at 0 (ps, no
 /// clock-to-Q).
