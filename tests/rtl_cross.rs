@@ -46,8 +46,19 @@ struct Job {
     text: Option<String>,
 }
 
-/// Run jobs two at a time (this machine has two cores); returns failure reports.
-fn run_jobs(jobs: Vec<Job>, work: &Path) -> Vec<String> {
+/// Run jobs two at a time (this machine has two cores) in a fresh work directory; any
+/// failure keeps the directory and fails the test with every failure's report.
+fn run_jobs(jobs: Vec<Job>) {
+    let dir = tempfile::tempdir().unwrap();
+    let failures = run_jobs_in(jobs, dir.path());
+    if !failures.is_empty() {
+        let _ = dir.keep();
+        panic!("{}", failures.join("\n\n"));
+    }
+}
+
+/// The jobs' failure reports.
+fn run_jobs_in(jobs: Vec<Job>, work: &Path) -> Vec<String> {
     let queue = Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>());
     let failures = Mutex::new(Vec::new());
     std::thread::scope(|s| {
@@ -133,7 +144,6 @@ fn shipped_configs_are_bit_exact_in_icarus_and_verilator() {
     if !simulators() {
         return;
     }
-    let work = tempfile::tempdir().unwrap();
     let mut jobs = Vec::new();
     for name in ["default", "minimal", "wide"] {
         let cfg = load(name);
@@ -182,11 +192,7 @@ fn shipped_configs_are_bit_exact_in_icarus_and_verilator() {
         });
     }
     assert_eq!(jobs.len(), 27);
-    let failures = run_jobs(jobs, work.path());
-    if !failures.is_empty() {
-        let _ = work.keep();
-        panic!("{}", failures.join("\n\n"));
-    }
+    run_jobs(jobs);
 }
 
 /// The paper's architecture as a config choice (`texel = "filtered"`): the texture unit
@@ -198,7 +204,6 @@ fn the_filtered_texel_form_is_bit_exact_in_icarus_and_verilator() {
     if !simulators() {
         return;
     }
-    let work = tempfile::tempdir().unwrap();
     let mut jobs = Vec::new();
     for (name, counts) in [
         (
@@ -232,11 +237,7 @@ fn the_filtered_texel_form_is_bit_exact_in_icarus_and_verilator() {
             }
         }
     }
-    let failures = run_jobs(jobs, work.path());
-    if !failures.is_empty() {
-        let _ = work.keep();
-        panic!("{}", failures.join("\n\n"));
-    }
+    run_jobs(jobs);
 }
 
 /// With the texture filter in the texture unit, the proposed unit costs phong plus the
