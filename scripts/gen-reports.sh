@@ -13,7 +13,8 @@
 # reports/silicon.md (the default config on sky130 beside the built-in library; needs
 # BUMPMUX_PDK_DIR).
 # reports/proofs.md (every block of every shipped config proved equal to its RTL).
-# Usage: scripts/gen-reports.sh [area|scenes|analytic|proofs|reliability|tradeoff|clocks|delay|silicon]
+# Every unit of configs/pipelined.toml closed at its clock by OpenSTA (timing).
+# Usage: scripts/gen-reports.sh [area|scenes|analytic|proofs|timing|reliability|tradeoff|clocks|delay|silicon]
 #   (default: area, scenes and analytic)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -113,6 +114,12 @@ if [[ "$what" == all || "$what" == proofs ]]; then
   } > "$P/proofs.md"
   mv "$P/proofs.md" reports/proofs.md
   echo reports/proofs.md
+fi
+if [[ "$what" == all || "$what" == timing ]]; then
+  # Every unit of the shipped pipelined config synthesized, timed by OpenSTA and closed at
+  # its clock target (CI times one unit per run, drawn from its seed; about 13 minutes).
+  bash scripts/ensure-tools.sh
+  BUMPMUX_CLOSURE_UNITS=all cargo test --quiet --test area the_shipped_pipelined_config_meets_its_clock_by_opensta
 fi
 if [[ "$what" == clocks ]]; then
   # The three units at equal clock: unpipelined down to the fastest clock the library

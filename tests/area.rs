@@ -393,20 +393,54 @@ fn a_library_missing_a_needed_cell_is_refused_by_name() {
     );
 }
 
+/// The units the closure test times: `BUMPMUX_CLOSURE_UNITS` (`all`, or a comma list), else
+/// one unit drawn from the run's seed. Each closure of a pipelined unit is two or more
+/// syntheses and OpenSTA runs of the whole unit, about four minutes of one core, so a CI
+/// run times one unit, a different one as the seed changes, and `scripts/gen-reports.sh
+/// timing` times all three.
+fn closure_units() -> Vec<Unit> {
+    match std::env::var("BUMPMUX_CLOSURE_UNITS").ok().as_deref() {
+        None | Some("") => {
+            let seed = eda::sim::env_seed().unwrap_or(1);
+            vec![Unit::ALL[(seed % 3) as usize]]
+        }
+        Some("all") => Unit::ALL.to_vec(),
+        Some(list) => list
+            .split(',')
+            .map(|n| {
+                *Unit::ALL
+                    .iter()
+                    .find(|u| u.to_string() == n.trim())
+                    .unwrap_or_else(|| panic!("BUMPMUX_CLOSURE_UNITS: no unit {n:?}"))
+            })
+            .collect(),
+    }
+}
+
 /// Every unit of the shipped pipelined config meets its clock target by OpenSTA, the timer
 /// that decides "met" (WNS ≥ 0 on the mapped netlist, timing closure included), with the
-/// register stages the target asks for; `area` exits 0 only then.
+/// register stages the target asks for; `area` exits 0 only then. A CI run times one unit
+/// ([`closure_units`]).
 #[test]
 fn the_shipped_pipelined_config_meets_its_clock_by_opensta() {
     if !yosys_here() {
         return;
     }
+    let units = closure_units();
+    let names: Vec<String> = units.iter().map(|u| u.to_string()).collect();
+    eprintln!(
+        "timing {} (BUMPMUX_SEED={}; BUMPMUX_CLOSURE_UNITS=all times every unit)",
+        names.join(","),
+        std::env::var("BUMPMUX_SEED").unwrap_or_default()
+    );
     let work = tempfile::tempdir().unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args([
             "area",
             "configs/pipelined.toml",
+            "--units",
+            &names.join(","),
             "--format",
             "json",
             "--work",
@@ -421,9 +455,10 @@ fn the_shipped_pipelined_config_meets_its_clock_by_opensta() {
         "area on pipelined.toml failed:\n{text}"
     );
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let units = j["units"].as_array().unwrap();
-    assert_eq!(units.len(), 3);
-    for u in units {
+    let timed = j["units"].as_array().unwrap();
+    let got: Vec<&str> = timed.iter().map(|u| u["unit"].as_str().unwrap()).collect();
+    assert_eq!(got, names, "the units asked for, each timed");
+    for u in timed {
         let so = &u["sign_off"];
         let clock = so["clock_ps"].as_f64().expect("a clock target");
         let wns = so["wns_ps"].as_f64().unwrap();

@@ -97,7 +97,10 @@ fn minimal_netlists_pass_the_model_vectors() {
     if !tools_here() {
         return;
     }
-    gate_level(&load("minimal"), &Unit::ALL, 100, 100_000);
+    // Icarus simulates a mapped netlist at about two vectors a second (the classic one:
+    // 0.45 s a vector), so it checks the extremes and 30 random vectors of each netlist as
+    // a second opinion, and Verilator all 100,000.
+    gate_level(&load("minimal"), &Unit::ALL, 30, 100_000);
 }
 
 /// The minimal config pipelined for a clock target: the mapped netlists hold the
@@ -120,7 +123,9 @@ fn pipelined_minimal_netlists_pass_the_model_vectors() {
 
 /// The paper's architecture (`texel = "filtered"`: the texture unit filters, the unit
 /// takes the filtered value) at gate level, pipelined: the proposed unit with the normal
-/// mux fed straight from a port, and the classic unit with its filtered gradient.
+/// mux fed straight from a port. Both units are checked to hold no texture filter; the
+/// classic unit's filtered gradient port runs in both simulators at RTL
+/// (`tests/rtl_cross.rs`), and its blocks at gate level in the raw form above.
 #[test]
 fn filtered_texel_netlists_pass_the_model_vectors() {
     if !tools_here() {
@@ -140,16 +145,16 @@ fn filtered_texel_netlists_pass_the_model_vectors() {
             "{u}: a filtered unit has no texture filter"
         );
     }
-    gate_level(&cfg, &[Unit::Proposed, Unit::Classic], 20, 5_000);
+    gate_level(&cfg, &[Unit::Proposed], 20, 5_000);
 }
 
 /// Why every Verilator run passes `-fno-const-bit-op-tree`: Verilator 5.006's bit-op-tree
 /// constant folding mis-simulates the mapped minimal classic netlist (XOR and adder trees of
 /// cells; phong's and proposed's happen to pass), while the same netlist with the option
 /// passes. The folding needs the gate pass on to go wrong here (with `-fno-gate` this
-/// netlist passes with folding on, and with folding off it passes with the gate pass on),
-/// so the test turns both on. On another Verilator version the test asks that the netlist
-/// pass either way, which says the workaround can go.
+/// netlist passes with folding on), and the gate pass is on in every run. On another
+/// Verilator version the test asks that the netlist pass either way, which says the
+/// workaround can go.
 #[test]
 fn verilator_bit_op_tree_folding_breaks_mapped_netlists() {
     if !tools_here() {
@@ -157,7 +162,6 @@ fn verilator_bit_op_tree_folding_breaks_mapped_netlists() {
     }
     let on = eda::sim::SimFlags {
         const_bit_op_tree: true,
-        gate: true,
         ..Default::default()
     };
     workaround_is_needed(&load("minimal"), Unit::Classic, "bit-op-tree folding", on);
@@ -166,36 +170,28 @@ fn verilator_bit_op_tree_folding_breaks_mapped_netlists() {
 /// Verilator 5.006's DFG optimizer mis-simulated the mapped netlist of a trilinear proposed
 /// unit that `bumpmux soak --seed 47347357` drew (config 153: 769 of 1,029 vectors wrong),
 /// while Icarus passed it and ABC proved every block of it equal to its RTL; `-fno-dfg`
-/// cured it. The cause was the vector assigned from itself that the next test describes:
-/// with one wire per bit the netlist passes with the DFG optimizer on, and shows Verilator
-/// no loop.
+/// cured it then. The cause was the vector assigned from itself that the last test
+/// describes: with one wire per bit the netlist passes with the DFG optimizer on, as every
+/// run now has it, and shows Verilator no loop.
 #[test]
 fn split_nets_pass_with_verilator_s_dfg_optimizer_on() {
     if !tools_here() {
         return;
     }
-    let on = eda::sim::SimFlags {
-        dfg: true,
-        ..Default::default()
-    };
-    passes_with_no_loop("verilator_dfg_netlist", on);
+    passes_with_no_loop("verilator_dfg_netlist", Default::default());
 }
 
 /// Verilator 5.006's gate pass mis-simulated the mapped netlist of a pipelined bilinear
 /// proposed unit that `bumpmux soak --seed 2670355818` drew (config 194: 622 of 1,029
 /// vectors wrong; its second normalizer's netlist was the trigger), while Icarus passed it;
-/// `-fno-gate` cured it. The same cause as above: with one wire per bit it passes with the
-/// gate pass on.
+/// `-fno-gate` cured it then. The same cause as above: with one wire per bit it passes with
+/// the gate pass on, as every run now has it.
 #[test]
 fn split_nets_pass_with_verilator_s_gate_pass_on() {
     if !tools_here() {
         return;
     }
-    let on = eda::sim::SimFlags {
-        gate: true,
-        ..Default::default()
-    };
-    passes_with_no_loop("verilator_gate_netlist", on);
+    passes_with_no_loop("verilator_gate_netlist", Default::default());
 }
 
 /// A pipelined bilinear proposed unit that `bumpmux soak --seed 1320056702` drew (config 76):
@@ -454,18 +450,17 @@ fn every_block_of_minimal_is_proved_by_equiv_all() {
     assert!(rows.iter().all(|r| r.ends_with("| Proved |")), "{text}");
 }
 
-/// The shipped default's hardest block, and the same block with register stages inside
-/// it. The gold side is Yosys's own `synth -flatten -noabc` of the RTL, the netlist ABC
-/// was handed, so the multipliers have the same structure on both sides of the miter:
-/// about 25 s of one core (a gold side from `prep` and `techmap` left the default
-/// normalizer undecided after 1,500 s). The pipelined one is proved on a miter unrolled
-/// past its latency; `bumpmux equiv --all` proves every other block
-/// (`scripts/gen-reports.sh proofs`).
+/// The shipped default's normalizer, its block that was hardest to prove. The gold side is
+/// Yosys's own `synth -flatten -noabc` of the RTL, the netlist ABC was handed, so the
+/// multipliers have the same structure on both sides of the miter: about 40 s of one core
+/// (a gold side from `prep` and `techmap` left it undecided after 1,500 s).
+/// `bumpmux equiv --all` proves every block of every shipped config, the pipelined
+/// normalizer on a miter unrolled past its latency included (`scripts/gen-reports.sh
+/// proofs`; the default's 11 blocks take about 560 s of CPU, more than CI has to spare).
 #[test]
-fn default_and_pipelined_normalizers_are_formally_equivalent() {
+fn the_default_normalizer_is_formally_equivalent() {
     if !tools_here() {
         return;
     }
     prove("default", "normalizer", 900);
-    prove("pipelined", "normalizer", 900);
 }

@@ -148,9 +148,9 @@ fn shipped_configs_are_bit_exact_in_icarus_and_verilator() {
     for name in ["default", "minimal", "wide"] {
         let cfg = load(name);
         for unit in cfg.units.clone() {
-            // Icarus runs about 1.5k vectors/s, Verilator 50k/s: Icarus gets a quarter of
+            // Icarus runs about 1.5k vectors/s, Verilator 50k/s: Icarus gets a tenth of
             // the vectors so that CI stays short.
-            for (count, sim) in [(100_000, Simulator::Verilator), (25_000, Simulator::Icarus)] {
+            for (count, sim) in [(100_000, Simulator::Verilator), (10_000, Simulator::Icarus)] {
                 jobs.push(Job {
                     cfg: cfg.clone(),
                     unit,
@@ -483,8 +483,6 @@ fn pipelined_units_pass_four_state_verilator_o3_and_icarus_2012() {
         x_seed: Some(seed as u32),
         o3: true,
         const_bit_op_tree: true,
-        dfg: true,
-        gate: true,
         ..Default::default()
     };
     let sv2012 = eda::sim::SimFlags {

@@ -244,12 +244,6 @@ pub struct SimFlags {
     pub o3: bool,
     /// Verilator without `-fno-const-bit-op-tree` (the workaround for mapped netlists).
     pub const_bit_op_tree: bool,
-    /// Verilator without `-fno-dfg`: its data-flow-graph optimizer on, which mis-simulates
-    /// some mapped netlists in Verilator 5.006 (the second workaround).
-    pub dfg: bool,
-    /// Verilator without `-fno-gate`: its gate-level inlining pass on, which mis-simulates
-    /// some mapped netlists in Verilator 5.006 (the third workaround).
-    pub gate: bool,
     /// Icarus `-g2012` instead of `-g2005`.
     pub sv2012: bool,
     /// Verilator's C++ at -O0: about 40% quicker to build, slower to run, which pays for
@@ -491,22 +485,10 @@ fn verilator_flags(top: &str, flags: &SimFlags) -> Vec<String> {
         // (docs/verification.md; tests/gate_level.rs shows it).
         args.push("-fno-const-bit-op-tree".into());
     }
-    if !flags.dfg {
-        // Verilator 5.006's DFG optimizer mis-simulates some mapped netlists too: a
-        // trilinear proposed unit's netlist (tests/data/verilator_dfg_netlist.toml, found
-        // by the soak) had 769 of 1,029 vectors wrong with it and none without, while
-        // Icarus passed the same netlist and ABC proved every block equal to its RTL.
-        // Since synthesis splits nets, that netlist and the gate pass's pass with the pass
-        // on (tests/gate_level.rs); both flags stay until a full run without them.
-        args.push("-fno-dfg".into());
-    }
-    if !flags.gate {
-        // And its gate pass (the inlining of logic between variables): two pipelined
-        // proposed netlists of `bumpmux soak --seed 2670355818` (configs 194 and 214;
-        // tests/data/verilator_gate_netlist.toml) had 622 and 775 of 1,029 vectors wrong
-        // with it and none without, while Icarus passed both netlists.
-        args.push("-fno-gate".into());
-    }
+    // No -fno-dfg or -fno-gate: the DFG optimizer and the gate pass once mis-simulated
+    // mapped netlists that held a vector assigned from itself, which Verilator took for a
+    // combinational loop; synthesis splits nets since, and the netlists that showed it pass
+    // with both passes on (tests/gate_level.rs, docs/verification.md).
     if flags.x_seed.is_some() {
         args.extend(["--x-assign", "unique", "--x-initial", "unique"].map(String::from));
     }

@@ -47,8 +47,6 @@ const FAST: sim::SimFlags = sim::SimFlags {
     x_seed: None,
     o3: false,
     const_bit_op_tree: false,
-    dfg: false,
-    gate: false,
     sv2012: false,
     fast_build: true,
 };
