@@ -312,8 +312,9 @@ enum Cmd {
         /// netlist in Verilator (0: never).
         #[arg(long, default_value_t = 100)]
         gate_every: u64,
-        /// Also run at gate level, for each texture filter, specular method and
-        /// normalizer method the gate-level set misses, the smallest config that has it.
+        /// Also run at gate level, for the texture filters, specular methods and
+        /// normalizer methods the gate-level set misses, the configs (of the soak or the
+        /// next 200 of its stream) of least total analytic GE that have them all.
         #[arg(long)]
         gate_cover: bool,
         /// Model against the compiled netlist reading only; no simulator or synthesis.

@@ -27,9 +27,10 @@ pub struct SoakOpts {
     pub icarus_every: u64,
     /// Synthesis plus gate-level Verilator on every k-th config (0: never).
     pub gate_every: u64,
-    /// Also synthesize and run at gate level, for every texture filter, specular method
-    /// and normalizer method that the gate-level set would otherwise miss, the smallest
-    /// config of the soak (or of the next 200 of its stream) that has it.
+    /// Also synthesize and run at gate level, for the texture filters, specular methods
+    /// and normalizer methods that the gate-level set would otherwise miss, the configs of
+    /// the soak (or of the next 200 of its stream) of least total analytic GE that have
+    /// them.
     pub gate_cover: bool,
     /// Skip the simulators: model against the compiled netlist reading only.
     pub no_sim: bool,
@@ -150,48 +151,96 @@ const ALL_METHODS: [&str; 7] = [
     "normalizer linear",
 ];
 
-/// The configs to synthesize: every `gate_every`-th, plus with `gate_cover` the smallest
-/// config (by analytic GE) for each method the others miss. Returns the set and the
-/// methods no config in reach has.
+/// The configs to synthesize: every `gate_every`-th, plus with `gate_cover` the set of
+/// configs of least total analytic GE (the cost of synthesizing and building them) that
+/// brings every method the others miss. Returns the set and the methods no config in reach
+/// has.
 fn gate_plan(o: &SoakOpts) -> (std::collections::BTreeSet<u64>, Vec<String>) {
-    let range = o.first..o.first + o.configs;
-    let mut set: std::collections::BTreeSet<u64> = range
-        .clone()
+    let every: std::collections::BTreeSet<u64> = (o.first..o.first + o.configs)
         .filter(|k| o.gate_every > 0 && k.is_multiple_of(o.gate_every))
         .collect();
     if !o.gate_cover {
-        return (set, Vec::new());
+        return (every, Vec::new());
     }
-    let candidates: Vec<(u64, Vec<String>, f64)> = (o.first..o.first + o.configs + 200)
+    cover_plan(o.seed, o.first, o.configs, every)
+}
+
+/// A config of the cover's pool: its index, its methods and its unit's analytic GE.
+type Candidate = (u64, Vec<String>, f64);
+
+/// Configs `first..first + n` of `seed`'s stream as the cover sees them.
+fn cover_pool(seed: u64, first: u64, n: u64) -> Vec<Candidate> {
+    (first..first + n)
+        .into_par_iter()
         .map(|k| {
-            let (_, cfg) = soak_config(o.seed, k);
+            let (_, cfg) = soak_config(seed, k);
             let u = sim_unit(&cfg, k);
-            let ge = crate::unit_ge(&cfg, u).unwrap_or(f64::INFINITY);
+            // A config whose size the model cannot give is the last resort, not excluded.
+            let ge = crate::unit_ge(&cfg, u).unwrap_or(f64::INFINITY).min(1e12);
             (k, methods(&cfg, u), ge)
         })
-        .collect();
-    let mut covered: std::collections::BTreeSet<String> = candidates
+        .collect()
+}
+
+/// [`gate_plan`]'s cover: `set` plus the cheapest configs of `first..first + configs + 200`
+/// that bring every method `set` misses.
+fn cover_plan(
+    seed: u64,
+    first: u64,
+    configs: u64,
+    set: std::collections::BTreeSet<u64>,
+) -> (std::collections::BTreeSet<u64>, Vec<String>) {
+    cheapest_cover(&cover_pool(seed, first, configs + 200), set)
+}
+
+/// `set` plus the configs of `pool` of least total GE that bring every method in reach.
+fn cheapest_cover(
+    pool: &[Candidate],
+    mut set: std::collections::BTreeSet<u64>,
+) -> (std::collections::BTreeSet<u64>, Vec<String>) {
+    let mask = |m: &[String]| -> usize {
+        ALL_METHODS
+            .iter()
+            .enumerate()
+            .filter(|(_, want)| m.iter().any(|x| x == *want))
+            .fold(0, |acc, (i, _)| acc | 1 << i)
+    };
+    let candidates: Vec<(u64, usize, f64)> =
+        pool.iter().map(|(k, m, ge)| (*k, mask(m), *ge)).collect();
+    let start = candidates
         .iter()
         .filter(|(k, _, _)| set.contains(k))
-        .flat_map(|(_, m, _)| m.iter().cloned())
-        .collect();
-    let mut missing = Vec::new();
-    for want in ALL_METHODS {
-        if covered.contains(want) {
-            continue;
-        }
-        match candidates
-            .iter()
-            .filter(|(_, m, _)| m.iter().any(|x| x == want))
-            .min_by(|a, b| a.2.total_cmp(&b.2))
-        {
-            Some((k, m, _)) => {
-                set.insert(*k);
-                covered.extend(m.iter().cloned());
+        .fold(0, |acc, (_, m, _)| acc | m);
+    let reach = candidates.iter().fold(start, |acc, (_, m, _)| acc | m);
+    // Weighted set cover, exactly: the cheapest configs reaching each subset of the
+    // methods (2^7 subsets). Ties keep the earlier configs, so the plan is deterministic.
+    let mut best: Vec<Option<(f64, Vec<u64>)>> = vec![None; 1 << ALL_METHODS.len()];
+    best[start] = Some((0.0, Vec::new()));
+    for &(k, m, ge) in &candidates {
+        for from in 0..best.len() {
+            let Some((cost, picked)) = best[from].clone() else {
+                continue;
+            };
+            let to = from | m;
+            if to == from {
+                continue;
             }
-            None => missing.push(want.to_string()),
+            if best[to].as_ref().is_none_or(|(c, _)| cost + ge < *c) {
+                let mut picked = picked;
+                picked.push(k);
+                best[to] = Some((cost + ge, picked));
+            }
         }
     }
+    if let Some((_, picked)) = &best[reach] {
+        set.extend(picked.iter().copied());
+    }
+    let missing = ALL_METHODS
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| reach & (1 << i) == 0)
+        .map(|(_, m)| m.to_string())
+        .collect();
     (set, missing)
 }
 
@@ -568,4 +617,62 @@ pub fn summary_text(s: &SoakSummary) -> String {
         );
     }
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cover brings every method in reach, no config of it is spare, and it costs no
+    /// more than taking the smallest config for each missing method in turn (the rule it
+    /// replaced, which took five configs where three do).
+    #[test]
+    fn the_gate_cover_is_complete_minimal_and_no_dearer_than_greedy() {
+        for seed in [20261214] {
+            // Every config in the cover's reach of an 8-config soak.
+            let pool = cover_pool(seed, 0, 208);
+            let (set, missing) = cheapest_cover(&pool, Default::default());
+            assert!(missing.is_empty(), "seed {seed}: {missing:?}");
+            let of = |ks: &[u64]| -> std::collections::BTreeSet<&str> {
+                ks.iter()
+                    .flat_map(|&k| pool[k as usize].1.iter().map(String::as_str))
+                    .collect()
+            };
+            let cost = |ks: &[u64]| ks.iter().map(|&k| pool[k as usize].2).sum::<f64>();
+            let picked: Vec<u64> = set.iter().copied().collect();
+            for want in ALL_METHODS {
+                assert!(
+                    of(&picked).contains(want),
+                    "seed {seed}: {want} not covered"
+                );
+            }
+            for &k in &picked {
+                let rest: Vec<u64> = picked.iter().copied().filter(|&j| j != k).collect();
+                assert!(
+                    ALL_METHODS.iter().any(|m| !of(&rest).contains(*m)),
+                    "seed {seed}: config {k} is spare in {picked:?}"
+                );
+            }
+            let mut greedy: Vec<u64> = Vec::new();
+            for want in ALL_METHODS {
+                if of(&greedy).contains(want) {
+                    continue;
+                }
+                let k = (0..pool.len())
+                    .filter(|&k| pool[k].1.iter().any(|x| x == want))
+                    .min_by(|&a, &b| pool[a].2.total_cmp(&pool[b].2))
+                    .unwrap();
+                greedy.push(k as u64);
+            }
+            eprintln!(
+                "seed {seed}: cover {picked:?} ({:.0} GE), greedy {greedy:?} ({:.0} GE)",
+                cost(&picked),
+                cost(&greedy)
+            );
+            assert!(
+                cost(&picked) <= cost(&greedy) + 1e-6,
+                "seed {seed}: cover {picked:?} dearer than greedy {greedy:?}"
+            );
+        }
+    }
 }
