@@ -198,8 +198,9 @@ enum Cmd {
         work: PathBuf,
         /// Also re-verify the gate-level netlists: run the extremes plus N random model
         /// vectors through every unit with its blocks replaced by their mapped netlists,
-        /// in Verilator, and N/200 in Icarus Verilog (with cell models from the Liberty
-        /// functions; it simulates a default-config netlist at a few vectors a second).
+        /// in Verilator, and the extremes plus N/2000 in Icarus Verilog, a second opinion
+        /// on a sample (with cell models from the Liberty functions, it takes seconds a
+        /// vector on a default-config netlist).
         /// Exits non-zero on any mismatch.
         #[arg(long, value_name = "N")]
         gate_level: Option<u64>,
@@ -789,7 +790,7 @@ fn main() {
             let opts = area::AreaOpts {
                 format,
                 work: &work.join(&cfg.name),
-                gate_level: gates.map(|n| (n / 200, n)),
+                gate_level: gates.map(|n| ((n / 2000).clamp(1, n.max(1)), n)),
                 report: report.clone(),
                 series: series.clone(),
                 config_path: &c,
