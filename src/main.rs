@@ -790,7 +790,7 @@ fn main() {
             let opts = area::AreaOpts {
                 format,
                 work: &work.join(&cfg.name),
-                gate_level: gates.map(|n| ((n / 2000).clamp(1, n.max(1)), n)),
+                gate_level: gates.map(|n| ((n / 2000).max(1), n)),
                 report: report.clone(),
                 series: series.clone(),
                 config_path: &c,

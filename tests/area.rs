@@ -408,10 +408,9 @@ fn closure_units() -> Vec<Unit> {
         Some(list) => list
             .split(',')
             .map(|n| {
-                *Unit::ALL
-                    .iter()
-                    .find(|u| u.to_string() == n.trim())
-                    .unwrap_or_else(|| panic!("BUMPMUX_CLOSURE_UNITS: no unit {n:?}"))
+                n.trim()
+                    .parse()
+                    .unwrap_or_else(|e| panic!("BUMPMUX_CLOSURE_UNITS: {e}"))
             })
             .collect(),
     }

@@ -178,7 +178,7 @@ fn split_nets_pass_with_verilator_s_dfg_optimizer_on() {
     if !tools_here() {
         return;
     }
-    passes_with_no_loop("verilator_dfg_netlist", Default::default());
+    passes_with_no_loop("verilator_dfg_netlist");
 }
 
 /// Verilator 5.006's gate pass mis-simulated the mapped netlist of a pipelined bilinear
@@ -191,7 +191,7 @@ fn split_nets_pass_with_verilator_s_gate_pass_on() {
     if !tools_here() {
         return;
     }
-    passes_with_no_loop("verilator_gate_netlist", Default::default());
+    passes_with_no_loop("verilator_gate_netlist");
 }
 
 /// A pipelined bilinear proposed unit that `bumpmux soak --seed 1320056702` drew (config 76):
@@ -205,16 +205,18 @@ fn mapped_netlists_show_verilator_no_combinational_loop() {
     if !tools_here() {
         return;
     }
-    passes_with_no_loop("verilator_unoptflat_netlist", Default::default());
+    passes_with_no_loop("verilator_unoptflat_netlist");
 }
 
 /// The proposed unit of `tests/data/{data}.toml`: its mapped netlist passes 2,000 vectors
-/// in Verilator with `flags`, and Verilator's lint of the very files it simulated
-/// (netlists, cell models, top) finds no combinational loop (UNOPTFLAT) in them.
-fn passes_with_no_loop(data: &str, flags: eda::sim::SimFlags) {
+/// in Verilator with the default flags (every pass on but bit-op-tree folding), and
+/// Verilator's lint of the very files it simulated (netlists, cell models, top) finds no
+/// combinational loop (UNOPTFLAT) in them.
+fn passes_with_no_loop(data: &str) {
     let cfg = config::load(&root().join(format!("tests/data/{data}.toml"))).unwrap();
     let work = tempfile::tempdir().unwrap();
     let (lib, built, areas) = synthesized(&cfg, Unit::Proposed, work.path());
+    let flags = eda::sim::SimFlags::default();
     let check = verilator_gate_run(&lib, &cfg, &built, &areas, flags, work.path());
     assert_eq!(
         check.failed, 0,

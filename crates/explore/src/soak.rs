@@ -162,7 +162,7 @@ fn gate_plan(o: &SoakOpts) -> (std::collections::BTreeSet<u64>, Vec<String>) {
     if !o.gate_cover {
         return (every, Vec::new());
     }
-    cover_plan(o.seed, o.first, o.configs, every)
+    cheapest_cover(&cover_pool(o.seed, o.first, o.configs + 200), every)
 }
 
 /// A config of the cover's pool: its index, its methods and its unit's analytic GE.
@@ -180,17 +180,6 @@ fn cover_pool(seed: u64, first: u64, n: u64) -> Vec<Candidate> {
             (k, methods(&cfg, u), ge)
         })
         .collect()
-}
-
-/// [`gate_plan`]'s cover: `set` plus the cheapest configs of `first..first + configs + 200`
-/// that bring every method `set` misses.
-fn cover_plan(
-    seed: u64,
-    first: u64,
-    configs: u64,
-    set: std::collections::BTreeSet<u64>,
-) -> (std::collections::BTreeSet<u64>, Vec<String>) {
-    cheapest_cover(&cover_pool(seed, first, configs + 200), set)
 }
 
 /// `set` plus the configs of `pool` of least total GE that bring every method in reach.
@@ -218,18 +207,16 @@ fn cheapest_cover(
     best[start] = Some((0.0, Vec::new()));
     for &(k, m, ge) in &candidates {
         for from in 0..best.len() {
-            let Some((cost, picked)) = best[from].clone() else {
+            let Some((cost, picked)) = &best[from] else {
                 continue;
             };
-            let to = from | m;
-            if to == from {
+            let (to, cost) = (from | m, cost + ge);
+            if to == from || best[to].as_ref().is_some_and(|(c, _)| cost >= *c) {
                 continue;
             }
-            if best[to].as_ref().is_none_or(|(c, _)| cost + ge < *c) {
-                let mut picked = picked;
-                picked.push(k);
-                best[to] = Some((cost + ge, picked));
-            }
+            let mut picked = picked.clone();
+            picked.push(k);
+            best[to] = Some((cost, picked));
         }
     }
     if let Some((_, picked)) = &best[reach] {
@@ -628,51 +615,50 @@ mod tests {
     /// replaced, which took five configs where three do).
     #[test]
     fn the_gate_cover_is_complete_minimal_and_no_dearer_than_greedy() {
-        for seed in [20261214] {
-            // Every config in the cover's reach of an 8-config soak.
-            let pool = cover_pool(seed, 0, 208);
-            let (set, missing) = cheapest_cover(&pool, Default::default());
-            assert!(missing.is_empty(), "seed {seed}: {missing:?}");
-            let of = |ks: &[u64]| -> std::collections::BTreeSet<&str> {
-                ks.iter()
-                    .flat_map(|&k| pool[k as usize].1.iter().map(String::as_str))
-                    .collect()
-            };
-            let cost = |ks: &[u64]| ks.iter().map(|&k| pool[k as usize].2).sum::<f64>();
-            let picked: Vec<u64> = set.iter().copied().collect();
-            for want in ALL_METHODS {
-                assert!(
-                    of(&picked).contains(want),
-                    "seed {seed}: {want} not covered"
-                );
-            }
-            for &k in &picked {
-                let rest: Vec<u64> = picked.iter().copied().filter(|&j| j != k).collect();
-                assert!(
-                    ALL_METHODS.iter().any(|m| !of(&rest).contains(*m)),
-                    "seed {seed}: config {k} is spare in {picked:?}"
-                );
-            }
-            let mut greedy: Vec<u64> = Vec::new();
-            for want in ALL_METHODS {
-                if of(&greedy).contains(want) {
-                    continue;
-                }
-                let k = (0..pool.len())
-                    .filter(|&k| pool[k].1.iter().any(|x| x == want))
-                    .min_by(|&a, &b| pool[a].2.total_cmp(&pool[b].2))
-                    .unwrap();
-                greedy.push(k as u64);
-            }
-            eprintln!(
-                "seed {seed}: cover {picked:?} ({:.0} GE), greedy {greedy:?} ({:.0} GE)",
-                cost(&picked),
-                cost(&greedy)
-            );
+        let seed = 20261214;
+        // Every config in the cover's reach of an 8-config soak.
+        let pool = cover_pool(seed, 0, 208);
+        let (set, missing) = cheapest_cover(&pool, Default::default());
+        assert!(missing.is_empty(), "seed {seed}: {missing:?}");
+        let of = |ks: &[u64]| -> std::collections::BTreeSet<&str> {
+            ks.iter()
+                .flat_map(|&k| pool[k as usize].1.iter().map(String::as_str))
+                .collect()
+        };
+        let cost = |ks: &[u64]| ks.iter().map(|&k| pool[k as usize].2).sum::<f64>();
+        let picked: Vec<u64> = set.iter().copied().collect();
+        for want in ALL_METHODS {
             assert!(
-                cost(&picked) <= cost(&greedy) + 1e-6,
-                "seed {seed}: cover {picked:?} dearer than greedy {greedy:?}"
+                of(&picked).contains(want),
+                "seed {seed}: {want} not covered"
             );
         }
+        for &k in &picked {
+            let rest: Vec<u64> = picked.iter().copied().filter(|&j| j != k).collect();
+            assert!(
+                ALL_METHODS.iter().any(|m| !of(&rest).contains(*m)),
+                "seed {seed}: config {k} is spare in {picked:?}"
+            );
+        }
+        let mut greedy: Vec<u64> = Vec::new();
+        for want in ALL_METHODS {
+            if of(&greedy).contains(want) {
+                continue;
+            }
+            let k = (0..pool.len())
+                .filter(|&k| pool[k].1.iter().any(|x| x == want))
+                .min_by(|&a, &b| pool[a].2.total_cmp(&pool[b].2))
+                .unwrap();
+            greedy.push(k as u64);
+        }
+        eprintln!(
+            "seed {seed}: cover {picked:?} ({:.0} GE), greedy {greedy:?} ({:.0} GE)",
+            cost(&picked),
+            cost(&greedy)
+        );
+        assert!(
+            cost(&picked) <= cost(&greedy) + 1e-6,
+            "seed {seed}: cover {picked:?} dearer than greedy {greedy:?}"
+        );
     }
 }
