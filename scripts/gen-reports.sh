@@ -13,8 +13,9 @@
 # reports/silicon.md (the default config on sky130 beside the built-in library; needs
 # BUMPMUX_PDK_DIR).
 # reports/proofs.md (every block of every shipped config proved equal to its RTL).
-# Every unit of configs/pipelined.toml closed at its clock by OpenSTA (timing).
-# Usage: scripts/gen-reports.sh [area|scenes|analytic|proofs|timing|reliability|tradeoff|clocks|delay|silicon]
+# Every unit of configs/pipelined.toml closed at its clock by OpenSTA (timing), and every
+# pinned netlist that Verilator once mis-simulated run again (netlists); CI draws one of each.
+# Usage: scripts/gen-reports.sh [area|scenes|analytic|proofs|timing|netlists|reliability|tradeoff|clocks|delay|silicon]
 #   (default: area, scenes and analytic)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -99,6 +100,9 @@ if [[ "$what" == all || "$what" == proofs ]]; then
   # --all, two proofs at a time).
   bash scripts/ensure-tools.sh
   P=out/proofs; mkdir -p "$P"
+  # An undecided block is a row of the report, never a proof: the table is kept whole,
+  # and the script fails after writing it.
+  proofs_status=0
   {
     echo "# Formal equivalence: every block's mapped netlist against its RTL"
     echo
@@ -109,17 +113,24 @@ if [[ "$what" == all || "$what" == proofs ]]; then
       echo
       echo "## $c"
       echo
-      $B equiv --config "$c" --all --work "$P/work"
+      $B equiv --config "$c" --all --work "$P/work" || proofs_status=1
     done
   } > "$P/proofs.md"
   mv "$P/proofs.md" reports/proofs.md
   echo reports/proofs.md
+  [ "$proofs_status" -eq 0 ] || { echo "reports/proofs.md: a block is not proved" >&2; exit 1; }
 fi
 if [[ "$what" == all || "$what" == timing ]]; then
   # Every unit of the shipped pipelined config synthesized, timed by OpenSTA and closed at
   # its clock target (CI times one unit per run, drawn from its seed; about 13 minutes).
   bash scripts/ensure-tools.sh
   BUMPMUX_CLOSURE_UNITS=all cargo test --quiet --test area the_shipped_pipelined_config_meets_its_clock_by_opensta
+fi
+if [[ "$what" == all || "$what" == netlists ]]; then
+  # Every pinned netlist of tests/data/verilator_*_netlist.toml synthesized and simulated in
+  # Verilator with every pass on (CI checks one per run, drawn from its seed).
+  bash scripts/ensure-tools.sh
+  BUMPMUX_SPLIT_NETS=all cargo test --quiet --test gate_level pinned_split_net_netlists_pass_with_every_verilator_pass_on
 fi
 if [[ "$what" == clocks ]]; then
   # The three units at equal clock: unpipelined down to the fastest clock the library

@@ -811,12 +811,21 @@ fn main() {
             limit,
             jobs,
             work,
-        } => load(config)
-            .and_then(|cfg| match (block, all) {
-                (Some(b), _) => explore::equiv::equiv(&setup, &cfg, *unit, b, *limit, work),
-                (None, _) => explore::equiv::equiv_all(&setup, &cfg, *limit, *jobs, work),
-            })
-            .map(|line| print_out(&line)),
+        } => load(config).and_then(|cfg| match (block, all) {
+            (Some(b), _) => explore::equiv::equiv(&setup, &cfg, *unit, b, *limit, work)
+                .map(|line| print_out(&line)),
+            (None, _) => {
+                // The table goes to stdout whatever the verdicts, so a report keeps an
+                // undecided row; then a block not proved makes the command fail.
+                let t = explore::equiv::equiv_all(&setup, &cfg, *limit, *jobs, work)?;
+                print_out(&t.text);
+                if t.not_proved.is_empty() {
+                    Ok(())
+                } else {
+                    Err(anyhow::anyhow!("not proved: {}", t.not_proved.join(", ")))
+                }
+            }
+        }),
         Cmd::Soak {
             configs,
             first,

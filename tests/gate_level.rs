@@ -167,45 +167,64 @@ fn verilator_bit_op_tree_folding_breaks_mapped_netlists() {
     workaround_is_needed(&load("minimal"), Unit::Classic, "bit-op-tree folding", on);
 }
 
-/// Verilator 5.006's DFG optimizer mis-simulated the mapped netlist of a trilinear proposed
-/// unit that `bumpmux soak --seed 47347357` drew (config 153: 769 of 1,029 vectors wrong),
-/// while Icarus passed it and ABC proved every block of it equal to its RTL; `-fno-dfg`
-/// cured it then. The cause was the vector assigned from itself that the last test
-/// describes: with one wire per bit the netlist passes with the DFG optimizer on, as every
-/// run now has it, and shows Verilator no loop.
-#[test]
-fn split_nets_pass_with_verilator_s_dfg_optimizer_on() {
-    if !tools_here() {
-        return;
+/// Three mapped netlists that Verilator 5.006 once mis-simulated while Icarus passed
+/// them, all for one cause: Yosys wrote a vector assigned from itself, which Verilator took
+/// for a combinational loop. Synthesis now writes one wire per bit (`splitnets`), so each
+/// passes with every Verilator pass on and shows Verilator no loop.
+const SPLIT_NET_NETLISTS: [&str; 3] = [
+    // A trilinear proposed unit that `bumpmux soak --seed 47347357` drew (config 153):
+    // the DFG optimizer got 769 of 1,029 vectors wrong, and ABC proved every block of it
+    // equal to its RTL; `-fno-dfg` cured it then.
+    "verilator_dfg_netlist",
+    // A pipelined bilinear proposed unit that `bumpmux soak --seed 2670355818` drew
+    // (config 194): the gate pass got 622 of 1,029 vectors wrong (its second normalizer's
+    // netlist was the trigger); `-fno-gate` cured it then.
+    "verilator_gate_netlist",
+    // A pipelined bilinear proposed unit that `bumpmux soak --seed 1320056702` drew
+    // (config 76): ABC merged equal bits of its normalizers' reciprocal-square-root ROM
+    // word, Verilator saw a loop (UNOPTFLAT) and got 4 of 1,029 vectors wrong with every
+    // workaround flag on.
+    "verilator_unoptflat_netlist",
+];
+
+/// The pinned netlists a run checks: `BUMPMUX_SPLIT_NETS` (`all`, or a comma list of
+/// names), else one drawn from the run's seed. Each is a synthesis and a Verilator build
+/// of a whole pipelined unit (30 s to 100 s), so a CI run checks one, another as the seed
+/// changes (drawn apart from the closure test's unit), and `scripts/gen-reports.sh timing`
+/// checks all three.
+fn split_net_netlists() -> Vec<&'static str> {
+    match std::env::var("BUMPMUX_SPLIT_NETS").ok().as_deref() {
+        None | Some("") => {
+            let seed = eda::sim::env_seed().unwrap_or(0);
+            vec![SPLIT_NET_NETLISTS[((seed / 3) % 3) as usize]]
+        }
+        Some("all") => SPLIT_NET_NETLISTS.to_vec(),
+        Some(list) => list
+            .split(',')
+            .map(|n| {
+                *SPLIT_NET_NETLISTS
+                    .iter()
+                    .find(|k| **k == n.trim())
+                    .unwrap_or_else(|| {
+                        panic!("BUMPMUX_SPLIT_NETS: no pinned netlist `{n}`; there are {SPLIT_NET_NETLISTS:?}")
+                    })
+            })
+            .collect(),
     }
-    passes_with_no_loop("verilator_dfg_netlist");
 }
 
-/// Verilator 5.006's gate pass mis-simulated the mapped netlist of a pipelined bilinear
-/// proposed unit that `bumpmux soak --seed 2670355818` drew (config 194: 622 of 1,029
-/// vectors wrong; its second normalizer's netlist was the trigger), while Icarus passed it;
-/// `-fno-gate` cured it then. The same cause as above: with one wire per bit it passes with
-/// the gate pass on, as every run now has it.
 #[test]
-fn split_nets_pass_with_verilator_s_gate_pass_on() {
+fn pinned_split_net_netlists_pass_with_every_verilator_pass_on() {
     if !tools_here() {
         return;
     }
-    passes_with_no_loop("verilator_gate_netlist");
-}
-
-/// A pipelined bilinear proposed unit that `bumpmux soak --seed 1320056702` drew (config 76):
-/// ABC merged equal bits of its normalizers' reciprocal-square-root ROM word, and Yosys
-/// wrote the word as a vector assigned from itself. Verilator 5.006 took that for a
-/// combinational loop (UNOPTFLAT) and got 4 of 1,029 vectors wrong with every workaround
-/// flag on, while Icarus passed the same netlist. Synthesis now writes one wire per bit
-/// (`splitnets`), so no mapped netlist may show Verilator a loop, and this one passes.
-#[test]
-fn mapped_netlists_show_verilator_no_combinational_loop() {
-    if !tools_here() {
-        return;
+    for data in split_net_netlists() {
+        eprintln!(
+            "{data} (BUMPMUX_SEED={}; BUMPMUX_SPLIT_NETS=all checks every one)",
+            std::env::var("BUMPMUX_SEED").unwrap_or_default()
+        );
+        passes_with_no_loop(data);
     }
-    passes_with_no_loop("verilator_unoptflat_netlist");
 }
 
 /// The proposed unit of `tests/data/{data}.toml`: its mapped netlist passes 2,000 vectors
@@ -411,17 +430,13 @@ fn normal_mux_is_formally_equivalent_at_every_shipped_config() {
     }
 }
 
-/// `bumpmux equiv --all` on the minimal config: every distinct block of its three units
-/// proved, and the table says so block by block.
-#[test]
-fn every_block_of_minimal_is_proved_by_equiv_all() {
-    if !tools_here() {
-        return;
-    }
+/// `bumpmux equiv --all` on `cfg`: every distinct block of its three units proved, and
+/// the table says so block by block, each kind of block named.
+fn every_block_is_proved_by_equiv_all(cfg: &str, kinds: &[&str]) {
     let work = tempfile::tempdir().unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
         .args([
-            "equiv", "--config", "minimal", "--all", "--limit", "300", "--work",
+            "equiv", "--config", cfg, "--all", "--limit", "300", "--work",
         ])
         .arg(work.path())
         .output()
@@ -429,20 +444,14 @@ fn every_block_of_minimal_is_proved_by_equiv_all() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
-        "{text}{}",
+        "{text}{}\nreproduce: bumpmux equiv --config {cfg} --all",
         String::from_utf8_lossy(&out.stderr)
     );
     let rows: Vec<&str> = text
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| block"))
         .collect();
-    for kind in [
-        "normalizer",
-        "dot",
-        "normal_mux",
-        "classic_perturb",
-        "texture_filter",
-    ] {
+    for kind in kinds {
         assert!(
             rows.iter()
                 .any(|r| r.contains(&format!("_{kind} |")) && r.ends_with("| Proved |")),
@@ -452,17 +461,46 @@ fn every_block_of_minimal_is_proved_by_equiv_all() {
     assert!(rows.iter().all(|r| r.ends_with("| Proved |")), "{text}");
 }
 
-/// The shipped default's normalizer, its block that was hardest to prove. The gold side is
-/// Yosys's own `synth -flatten -noabc` of the RTL, the netlist ABC was handed, so the
-/// multipliers have the same structure on both sides of the miter: about 40 s of one core
-/// (a gold side from `prep` and `techmap` left it undecided after 1,500 s).
-/// `bumpmux equiv --all` proves every block of every shipped config, the pipelined
-/// normalizer on a miter unrolled past its latency included (`scripts/gen-reports.sh
-/// proofs`; the default's 11 blocks take about 560 s of CPU, more than CI has to spare).
+const BLOCK_KINDS: [&str; 8] = [
+    "interpolator",
+    "normalizer",
+    "dot",
+    "specular_power",
+    "combine",
+    "normal_mux",
+    "classic_perturb",
+    "texture_filter",
+];
+
 #[test]
-fn the_default_normalizer_is_formally_equivalent() {
+fn every_block_of_minimal_is_proved_by_equiv_all() {
     if !tools_here() {
         return;
     }
-    prove("default", "normalizer", 900);
+    every_block_is_proved_by_equiv_all("minimal", &BLOCK_KINDS);
+}
+
+/// The shipped default, the config a user copies: its 11 distinct blocks, about 190 s of
+/// wall time on 2 cores from a cold cache (the classic perturbation, the largest, about
+/// 80 s). The gold side is Yosys's own `synth -flatten -noabc` of the RTL, the netlist ABC
+/// was handed, so the multipliers have the same structure on both sides of the miter (a
+/// gold side from `prep` and `techmap` left the normalizer undecided after 1,500 s). The
+/// pipelined, wide and texel8 configs are proved by `scripts/gen-reports.sh proofs`.
+#[test]
+fn every_block_of_default_is_proved_by_equiv_all() {
+    if !tools_here() {
+        return;
+    }
+    every_block_is_proved_by_equiv_all("default", &BLOCK_KINDS);
+}
+
+/// The method can fail where it matters: the default's dot product, a block of
+/// multipliers and adders, is proved equal to its RTL, and the same netlist with one gate
+/// changed is told apart.
+#[test]
+fn a_changed_gate_in_the_default_dot_is_told_apart() {
+    if !tools_here() {
+        return;
+    }
+    prove("default", "dot", 300);
 }

@@ -45,16 +45,26 @@ pub fn equiv(
     })
 }
 
+/// The table `bumpmux equiv --all` prints, and the blocks it did not prove.
+pub struct ProofTable {
+    /// Markdown: a heading line, then block, method, cells, AIG nodes, seconds and verdict.
+    pub text: String,
+    /// `module: Verdict` of every block not proved (undecided or differing).
+    pub not_proved: Vec<String>,
+}
+
 /// `bumpmux equiv --all`: every distinct block module of every unit of `cfg`, proved
 /// `jobs` at a time (each proof is one Yosys and one ABC process); a table of block,
-/// method, seconds and verdict, in the units' order. An error unless all are proved.
+/// method, seconds and verdict, in the units' order. The table is whole even when a block
+/// is not proved (an undecided block says so), so a report can keep it; an error only
+/// when a proof could not be run.
 pub fn equiv_all(
     setup: &crate::Setup,
     cfg: &Resolved,
     limit: u64,
     jobs: usize,
     work: &Path,
-) -> Result<String> {
+) -> Result<ProofTable> {
     use rayon::prelude::*;
     let t = std::time::Instant::now();
     let cal = setup.calibration_for(cfg)?;
@@ -113,10 +123,10 @@ pub fn equiv_all(
         blocks.len() - bad.len(),
         t.elapsed().as_secs_f64()
     );
-    if !bad.is_empty() {
-        bail!("{o}\nnot proved: {}", bad.join(", "));
-    }
-    Ok(o)
+    Ok(ProofTable {
+        text: o,
+        not_proved: bad,
+    })
 }
 
 /// One block's proof.
