@@ -254,6 +254,11 @@ enum Cmd {
         /// Blocks proved at once with --all (each proof is one Yosys and one ABC process).
         #[arg(long, short, default_value_t = 2)]
         jobs: usize,
+        /// With --all, prove only shard i of n (`i/n`, 0 ≤ i < n, as in `sweep`): the
+        /// distinct blocks in table order, every nth from the ith. The n shards together
+        /// prove every block, so n machines (or n runs) can split a config's proofs.
+        #[arg(long, conflicts_with = "block")]
+        shard: Option<explore::equiv::Shard>,
         #[arg(long, default_value = "out/equiv")]
         work: PathBuf,
     },
@@ -810,6 +815,7 @@ fn main() {
             all,
             limit,
             jobs,
+            shard,
             work,
         } => load(config).and_then(|cfg| match (block, all) {
             (Some(b), _) => explore::equiv::equiv(&setup, &cfg, *unit, b, *limit, work)
@@ -817,7 +823,7 @@ fn main() {
             (None, _) => {
                 // The table goes to stdout whatever the verdicts, so a report keeps an
                 // undecided row; then a block not proved makes the command fail.
-                let t = explore::equiv::equiv_all(&setup, &cfg, *limit, *jobs, work)?;
+                let t = explore::equiv::equiv_all(&setup, &cfg, *limit, *jobs, *shard, work)?;
                 print_out(&t.text);
                 if t.not_proved.is_empty() {
                     Ok(())

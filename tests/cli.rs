@@ -271,3 +271,22 @@ fn vectors_from_a_scene_are_its_fragments() {
         .count();
     assert_eq!(lines as u64, layout["vectors"].as_u64().unwrap());
 }
+
+/// `equiv --shard` takes i/n with 0 <= i < n (as `sweep` does), only with --all, and says so.
+#[test]
+fn a_bad_equiv_shard_is_refused_with_its_form() {
+    for (args, want) in [
+        (&["--all", "--shard", "3/3"][..], "needs 0 <= i < n"),
+        (&["--all", "--shard", "two"][..], "expected i/n"),
+        (&["-b", "dot", "--shard", "1/3"][..], "cannot be used with"),
+    ] {
+        let out = bumpmux()
+            .args(["equiv", "--config", "minimal"])
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+}

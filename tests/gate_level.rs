@@ -480,18 +480,60 @@ fn every_block_of_minimal_is_proved_by_equiv_all() {
     every_block_is_proved_by_equiv_all("minimal", &BLOCK_KINDS);
 }
 
-/// The shipped default, the config a user copies: its 11 distinct blocks, about 190 s of
-/// wall time on 2 cores from a cold cache (the classic perturbation, the largest, about
-/// 80 s). The gold side is Yosys's own `synth -flatten -noabc` of the RTL, the netlist ABC
-/// was handed, so the multipliers have the same structure on both sides of the miter (a
-/// gold side from `prep` and `techmap` left the normalizer undecided after 1,500 s). The
-/// pipelined, wide and texel8 configs are proved by `scripts/gen-reports.sh proofs`.
+/// The shipped default, the config a user copies: a third of its 11 distinct blocks per
+/// run (`equiv --all --shard i/3`, i drawn from the run's seed apart from the other
+/// seed-drawn tests; `BUMPMUX_EQUIV_SHARD=i/n` picks one, `0/1` proves all), so every block
+/// is proved over runs. All 11 take about 190 s of wall time on 2 cores from a cold cache,
+/// more than a CI run has to spare beside the rest of the suite, and `scripts/gen-reports.sh
+/// proofs` proves all of them. The gold side is Yosys's own `synth -flatten -noabc` of the
+/// RTL, the netlist ABC was handed, so the multipliers have the same structure on both
+/// sides of the miter (a gold side from `prep` and `techmap` left the normalizer undecided
+/// after 1,500 s).
 #[test]
-fn every_block_of_default_is_proved_by_equiv_all() {
+fn a_shard_of_the_default_s_blocks_is_proved_by_equiv_all() {
     if !tools_here() {
         return;
     }
-    every_block_is_proved_by_equiv_all("default", &BLOCK_KINDS);
+    let shard = std::env::var("BUMPMUX_EQUIV_SHARD")
+        .ok()
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| {
+            let seed = eda::sim::env_seed().unwrap_or(0);
+            format!("{}/3", (seed / 9) % 3)
+        });
+    eprintln!(
+        "default shard {shard} (BUMPMUX_SEED={}; BUMPMUX_EQUIV_SHARD=0/1 proves every block)",
+        std::env::var("BUMPMUX_SEED").unwrap_or_default()
+    );
+    let work = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
+        .args(["equiv", "--config", "default", "--all", "--shard", &shard])
+        .args(["--limit", "300", "--work"])
+        .arg(work.path())
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}\nreproduce: bumpmux equiv --config default --all --shard {shard}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| block"))
+        .collect();
+    let (i, n): (usize, usize) = {
+        let (i, n) = shard.split_once('/').unwrap();
+        (i.parse().unwrap(), n.parse().unwrap())
+    };
+    // The shard holds every nth of the default's 11 distinct blocks from the ith.
+    let want = (11 + n - 1 - i) / n;
+    assert_eq!(rows.len(), want, "shard {shard}:\n{text}");
+    assert!(
+        text.contains(&format!("({want} of the 11 distinct blocks)")) || n == 1,
+        "{text}"
+    );
+    assert!(rows.iter().all(|r| r.ends_with("| Proved |")), "{text}");
 }
 
 /// The method can fail where it matters: the default's dot product, a block of

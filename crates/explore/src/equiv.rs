@@ -45,6 +45,36 @@ pub fn equiv(
     })
 }
 
+/// One of N equal slices of a config's distinct blocks (`--shard i/n`, 0-based as in
+/// `bumpmux sweep`): the blocks in table order, every nth from the ith.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub i: usize,
+    pub n: usize,
+}
+
+impl Shard {
+    /// Whether the block at `index` (from 0, in table order) is in this shard.
+    pub fn holds(&self, index: usize) -> bool {
+        index % self.n == self.i
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Shard, String> {
+        crate::sweep::parse_shard(s)
+            .map(|(i, n)| Shard { i, n })
+            .map_err(|e| format!("{e:#}"))
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.i, self.n)
+    }
+}
+
 /// The table `bumpmux equiv --all` prints, and the blocks it did not prove.
 pub struct ProofTable {
     /// Markdown: a heading line, then block, method, cells, AIG nodes, seconds and verdict.
@@ -63,6 +93,7 @@ pub fn equiv_all(
     cfg: &Resolved,
     limit: u64,
     jobs: usize,
+    shard: Option<Shard>,
     work: &Path,
 ) -> Result<ProofTable> {
     use rayon::prelude::*;
@@ -77,6 +108,15 @@ pub fn equiv_all(
                 blocks.push((u.clone(), module));
             }
         }
+    }
+    let all_blocks = blocks.len();
+    if let Some(sh) = shard {
+        blocks = blocks
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| sh.holds(*i))
+            .map(|(_, b)| b)
+            .collect();
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
@@ -95,8 +135,15 @@ pub fn equiv_all(
             })
             .collect()
     });
+    let which = match shard {
+        Some(sh) => format!(
+            "Shard {sh} ({} of the {all_blocks} distinct blocks) of config",
+            blocks.len()
+        ),
+        None => "Every block of config".to_string(),
+    };
     let mut o = format!(
-        "Every block of config `{}` (hash {}) against its RTL: a miter of the mapped netlist and \
+        "{which} `{}` (hash {}) against its RTL: a miter of the mapped netlist and \
          Yosys's `synth -flatten -noabc` of the RTL, decided by ABC `iprove` (limit {limit} s each). \
          A block with register stages is unrolled past the unit's latency and its last frame proved.\n\n\
          | block | method | cells | AIG nodes | seconds | verdict |\n|---|---|---:|---:|---:|---|\n",
@@ -179,4 +226,23 @@ fn prove_module(
         seconds: e.seconds,
         line,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Shard;
+
+    #[test]
+    fn shards_split_the_blocks_into_disjoint_slices_that_cover_them_all() {
+        let shards: Vec<Shard> = (0..3).map(|i| format!("{i}/3").parse().unwrap()).collect();
+        for b in 0..11 {
+            assert_eq!(shards.iter().filter(|s| s.holds(b)).count(), 1, "block {b}");
+        }
+        assert_eq!((0..11).filter(|&b| shards[2].holds(b)).count(), 3);
+        assert_eq!("0/1".parse::<Shard>().unwrap().to_string(), "0/1");
+        for bad in ["3/3", "1/0", "3", "a/b", ""] {
+            let e = bad.parse::<Shard>().unwrap_err();
+            assert!(e.contains("--shard"), "{bad}: {e}");
+        }
+    }
 }
