@@ -430,27 +430,36 @@ fn normal_mux_is_formally_equivalent_at_every_shipped_config() {
     }
 }
 
-/// `bumpmux equiv --all` on `cfg`: every distinct block of its three units proved, and
-/// the table says so block by block, each kind of block named.
-fn every_block_is_proved_by_equiv_all(cfg: &str, kinds: &[&str]) {
+/// `bumpmux equiv --config cfg --all` with `extra` arguments, which must succeed: its
+/// output and the table's rows (block, method, ..., verdict).
+fn equiv_all_table(cfg: &str, extra: &[&str]) -> (String, Vec<String>) {
     let work = tempfile::tempdir().unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
-        .args([
-            "equiv", "--config", cfg, "--all", "--limit", "300", "--work",
-        ])
+        .args(["equiv", "--config", cfg, "--all"])
+        .args(extra)
+        .args(["--limit", "300", "--work"])
         .arg(work.path())
         .output()
         .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
         out.status.success(),
-        "{text}{}\nreproduce: bumpmux equiv --config {cfg} --all",
-        String::from_utf8_lossy(&out.stderr)
+        "{text}{}\nreproduce: bumpmux equiv --config {cfg} --all {}",
+        String::from_utf8_lossy(&out.stderr),
+        extra.join(" ")
     );
-    let rows: Vec<&str> = text
+    let rows = text
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| block"))
+        .map(str::to_string)
         .collect();
+    (text, rows)
+}
+
+/// `bumpmux equiv --all` on `cfg`: every distinct block of its three units proved, and
+/// the table says so block by block, each kind of block named.
+fn every_block_is_proved_by_equiv_all(cfg: &str, kinds: &[&str]) {
+    let (text, rows) = equiv_all_table(cfg, &[]);
     for kind in kinds {
         assert!(
             rows.iter()
@@ -505,27 +514,8 @@ fn a_shard_of_the_default_s_blocks_is_proved_by_equiv_all() {
         "default shard {shard} (BUMPMUX_SEED={}; BUMPMUX_EQUIV_SHARD=0/1 proves every block)",
         std::env::var("BUMPMUX_SEED").unwrap_or_default()
     );
-    let work = tempfile::tempdir().unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
-        .args(["equiv", "--config", "default", "--all", "--shard", &shard])
-        .args(["--limit", "300", "--work"])
-        .arg(work.path())
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{text}{}\nreproduce: bumpmux equiv --config default --all --shard {shard}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rows: Vec<&str> = text
-        .lines()
-        .filter(|l| l.starts_with("| ") && !l.starts_with("| block"))
-        .collect();
-    let (i, n): (usize, usize) = {
-        let (i, n) = shard.split_once('/').unwrap();
-        (i.parse().unwrap(), n.parse().unwrap())
-    };
+    let (text, rows) = equiv_all_table("default", &["--shard", &shard]);
+    let explore::equiv::Shard { i, n } = shard.parse().unwrap();
     // The shard holds every nth of the default's 11 distinct blocks from the ith.
     let want = (11 + n - 1 - i) / n;
     assert_eq!(rows.len(), want, "shard {shard}:\n{text}");
