@@ -418,6 +418,54 @@ fn prove(cfg: &str, kind: &str, limit_s: u64) {
         Verdict::Differs,
         "{cfg} {module}: a netlist with one gate changed was not told apart"
     );
+    // A port that does not pair up with the RTL's is a failed check that names it, not a
+    // verdict on the block.
+    let header = &cost.netlist[cost.netlist.find(&format!("module {module}(")).unwrap()..];
+    let first = header[header.find('(').unwrap() + 1..]
+        .split([',', ')'])
+        .next()
+        .unwrap()
+        .trim()
+        .to_string();
+    let renamed = rename_word(&cost.netlist, &first, "renamed_port");
+    let err = gates::equivalence(
+        &files,
+        &module,
+        &renamed,
+        &lib,
+        &work.path().join("renamed"),
+        gates::stages_to_unroll(&u.rtl, &module),
+        limit,
+    );
+    if gates::stages_to_unroll(&u.rtl, &module) == 0 {
+        let msg = err
+            .expect_err("a netlist with a renamed port gave a verdict")
+            .to_string();
+        assert!(
+            msg.contains("no verdict") && msg.contains(&first),
+            "{cfg} {module}: the error does not name the unpaired port `{first}`: {msg}"
+        );
+    }
+}
+
+/// `text` with every whole-identifier occurrence of `word` replaced.
+fn rename_word(text: &str, word: &str, to: &str) -> String {
+    let ident = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '$';
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(k) = rest.find(word) {
+        let before = rest[..k].chars().last().or(out.chars().last());
+        let after = rest[k + word.len()..].chars().next();
+        out.push_str(&rest[..k]);
+        if before.is_some_and(ident) || after.is_some_and(ident) {
+            out.push_str(word);
+        } else {
+            out.push_str(to);
+        }
+        rest = &rest[k + word.len()..];
+    }
+    out.push_str(rest);
+    out
 }
 
 #[test]
@@ -489,31 +537,22 @@ fn every_block_of_minimal_is_proved_by_equiv_all() {
     every_block_is_proved_by_equiv_all("minimal", &BLOCK_KINDS);
 }
 
-/// The shipped default, the config a user copies: a third of its 11 distinct blocks per
-/// run (`equiv --all --shard i/3`, i drawn from the run's seed apart from the other
-/// seed-drawn tests; `BUMPMUX_EQUIV_SHARD=i/n` picks one, `0/1` proves all), so every block
-/// is proved over runs. All 11 take about 190 s of wall time on 2 cores from a cold cache,
-/// more than a CI run has to spare beside the rest of the suite, and `scripts/gen-reports.sh
-/// proofs` proves all of them. The gold side is Yosys's own `synth -flatten -noabc` of the
-/// RTL, the netlist ABC was handed, so the multipliers have the same structure on both
-/// sides of the miter (a gold side from `prep` and `techmap` left the normalizer undecided
-/// after 1,500 s).
+/// The shipped default, the config a user copies: all 11 of its distinct blocks in every
+/// run (about 150 s of wall time on 2 cores from a cold cache). `BUMPMUX_EQUIV_SHARD=i/n`
+/// proves one shard (`equiv --all --shard i/n`) where a run has less time to spare. The
+/// gold side is Yosys's own `synth -flatten -noabc` of the RTL, the netlist ABC was
+/// handed, so the multipliers have the same structure on both sides (a gold side from
+/// `prep` and `techmap` left the normalizer undecided after 1,500 s).
 #[test]
-fn a_shard_of_the_default_s_blocks_is_proved_by_equiv_all() {
+fn every_block_of_default_is_proved_by_equiv_all() {
     if !tools_here() {
         return;
     }
     let shard = std::env::var("BUMPMUX_EQUIV_SHARD")
         .ok()
         .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| {
-            let seed = eda::sim::env_seed().unwrap_or(0);
-            format!("{}/3", (seed / 9) % 3)
-        });
-    eprintln!(
-        "default shard {shard} (BUMPMUX_SEED={}; BUMPMUX_EQUIV_SHARD=0/1 proves every block)",
-        std::env::var("BUMPMUX_SEED").unwrap_or_default()
-    );
+        .unwrap_or_else(|| "0/1".to_string());
+    eprintln!("default shard {shard} (BUMPMUX_EQUIV_SHARD=i/n proves one shard)");
     let (text, rows) = equiv_all_table("default", &["--shard", &shard]);
     let explore::equiv::Shard { i, n } = shard.parse().unwrap();
     // The shard holds every nth of the default's 11 distinct blocks from the ith.

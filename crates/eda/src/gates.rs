@@ -404,10 +404,17 @@ pub fn stages_to_unroll(rtl: &Rtl, module: &str) -> u32 {
 /// The number after `key` (`and =`, `lat =`) on the last line of ABC's `print_stats`
 /// output that has it.
 fn last_stat(text: &str, key: &str) -> Option<u64> {
-    text.lines().rev().find_map(|l| {
-        let i = l.find(key)?;
-        l[i + key.len()..].split_whitespace().next()?.parse().ok()
-    })
+    stats(text, key).last().copied()
+}
+
+/// The number after `key` on every line of ABC's output that has it, in order.
+fn stats(text: &str, key: &str) -> Vec<u64> {
+    text.lines()
+        .filter_map(|l| {
+            let i = l.find(key)?;
+            l[i + key.len()..].split_whitespace().next()?.parse().ok()
+        })
+        .collect()
 }
 
 /// What a formal equivalence check of one block proved.
@@ -415,29 +422,37 @@ fn last_stat(text: &str, key: &str) -> Option<u64> {
 pub struct Equivalence {
     pub module: String,
     pub verdict: Verdict,
-    /// How it was decided: `combinational miter` or `miter unrolled N frames`.
+    /// How it was decided: `cec of two AIGs` or `miter unrolled N frames`.
     pub method: String,
-    /// And-inverter graph nodes of the miter.
+    /// And-inverter graph nodes proved: both sides' for `cec`, the unrolled miter cone's
+    /// otherwise.
     pub miter_nodes: u64,
     pub seconds: f64,
 }
 
-/// Prove a block's mapped netlist equal to its RTL. Yosys builds a miter of the two
-/// (`miter -equiv -flatten`, cells read from the Liberty functions) and writes it as an
-/// AIG; ABC's `iprove` (SAT sweeping with fraiging) decides whether its output can ever
-/// be 1. The gold side is the RTL through `synth -flatten -noabc`, the same generic netlist
-/// the area flow hands ABC, so both sides' multipliers share their structure and sweeping
-/// finds the internal equivalences: the default normalizer proves in about 45 s, against
-/// undecided after 1,500 s with a gold side from `prep` and `techmap`. What stays unproved
-/// is Yosys's own lowering of the RTL to that generic netlist.
+/// Prove a block's mapped netlist equal to its RTL.
+///
+/// The gold side is the RTL through `synth -flatten -noabc`, the same generic netlist the
+/// area flow hands ABC, so both sides' multipliers share their structure and SAT sweeping
+/// finds the internal equivalences. What stays unproved is Yosys's own lowering of the RTL
+/// to that generic netlist.
+///
+/// A combinational block (`latency` 0) is proved by ABC's `cec` on two AIGs, one per side:
+/// Yosys writes the gold netlist and the mapped netlist (cells read from the Liberty
+/// functions) each as an AIG with its port names, and `cec` matches inputs and outputs by
+/// name and decides them by fraiging. This closes where a Yosys miter decided by `iprove`
+/// does not: the wide config's classic normalizer (144,307 AIG nodes as one miter) stayed
+/// undecided after 600 s that way and proves in about 5 minutes this way, and building
+/// the two AIGs costs less than building the miter.
 ///
 /// A block with register stages (`latency` > 0) is checked as an unrolled miter. Its data
 /// registers have no reset, and synthesis may store a register inverted or fold one whose
-/// input is constant, so the two sides have no common initial state to compare from. A
-/// block's registers only feed forward, though: `latency` cycles after any state, its
-/// outputs are a function of the inputs of those cycles alone. ABC unrolls the miter
+/// input is constant, so the two sides have no common initial state to compare from (nor
+/// registers that `cec` could pair by name). A block's registers only feed forward,
+/// though: `latency` cycles after any state, its outputs are a function of the inputs of
+/// those cycles alone. Yosys builds the miter (`miter -equiv -flatten`); ABC unrolls it
 /// `latency + 2` frames and proves the last frame's output cone, which reaches no initial
-/// state, combinationally: equal in every cycle once the pipeline has filled.
+/// state, combinationally with `iprove`: equal in every cycle once the pipeline has filled.
 pub fn equivalence(
     rtl_files: &[RtlFile],
     module: &str,
@@ -474,45 +489,89 @@ pub fn equivalence(
         .iter()
         .map(|f| format!("{}.v", f.module))
         .collect();
-    let script = format!(
+    let files = names.join(" ");
+    let gold_script = format!(
         "read_verilog {files}\n\
          synth -flatten -noabc -top {module}\n\
-         opt_clean\n\
-         rename {module} gold\n\
-         design -stash gold\n\
-         read_liberty -ignore_miss_func {lib}\n\
+         opt_clean\n"
+    );
+    let gate_script = format!(
+        "read_liberty -ignore_miss_func {lib}\n\
          read_verilog gate.v\n\
          hierarchy -top gate\n\
-         flatten\n\
-         design -stash gate\n\
-         design -copy-from gold -as gold gold\n\
-         design -copy-from gate -as gate gate\n\
-         miter -equiv -flatten gold gate miter\n\
-         hierarchy -top miter\n\
-         flatten\n\
-         techmap\n\
-         opt -fast\n\
-         dffunmap\n\
-         aigmap\n\
-         write_aiger -zinit miter.aig\n",
-        files = names.join(" ")
+         flatten\n"
     );
-    let ys = dir.join("miter.ys");
-    hwmodel::outfile::write_atomic(&ys, script.as_bytes()).map_err(io(&ys))?;
     let t = std::time::Instant::now();
-    tools::run(
-        &yosys,
-        &["-q", "-l", "miter.log", "-s", "miter.ys"],
-        dir,
-        "miter.out",
-    )
-    .map_err(SynthError::from)?;
-    let log = dir.join("iprove.log");
+    let write = |name: &str, text: &str| -> Result<(), SynthError> {
+        let p = dir.join(name);
+        hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(io(&p))
+    };
+    if latency == 0 {
+        // Each side to an AIG with its port names, the two Yosys runs side by side.
+        write(
+            "gold.ys",
+            &format!("{gold_script}opt_clean\naigmap\nwrite_aiger -symbols gold.aig\n"),
+        )?;
+        write(
+            "gate.ys",
+            &format!("{gate_script}opt_clean\naigmap\nwrite_aiger -symbols gate.aig\n"),
+        )?;
+        let run = |side: &str| {
+            tools::run(
+                &yosys,
+                &[
+                    "-q",
+                    "-l",
+                    &format!("{side}.log"),
+                    "-s",
+                    &format!("{side}.ys"),
+                ],
+                dir,
+                &format!("{side}.out"),
+            )
+        };
+        let (gold, gate) = std::thread::scope(|s| {
+            let gold = s.spawn(|| run("gold"));
+            let gate = run("gate");
+            (gold.join().expect("the gold-side Yosys run"), gate)
+        });
+        gold.map_err(SynthError::from)?;
+        gate.map_err(SynthError::from)?;
+    } else {
+        write(
+            "miter.ys",
+            &format!(
+                "{gold_script}rename {module} gold\n\
+                 design -stash gold\n\
+                 {gate_script}design -stash gate\n\
+                 design -copy-from gold -as gold gold\n\
+                 design -copy-from gate -as gate gate\n\
+                 miter -equiv -flatten gold gate miter\n\
+                 hierarchy -top miter\n\
+                 flatten\n\
+                 techmap\n\
+                 opt -fast\n\
+                 dffunmap\n\
+                 aigmap\n\
+                 write_aiger -zinit miter.aig\n"
+            ),
+        )?;
+        tools::run(
+            &yosys,
+            &["-q", "-l", "miter.log", "-s", "miter.ys"],
+            dir,
+            "miter.out",
+        )
+        .map_err(SynthError::from)?;
+    }
+    let log = dir.join("abc.log");
     let out_file = std::fs::File::create(&log).map_err(io(&log))?;
     let (method, abc_script) = if latency == 0 {
         (
-            "combinational miter".to_string(),
-            "read_aiger miter.aig; strash; print_stats; iprove".to_string(),
+            "cec of two AIGs".to_string(),
+            "read_aiger gold.aig; strash; print_stats; read_aiger gate.aig; strash; print_stats; \
+             cec gold.aig gate.aig"
+                .to_string(),
         )
     } else {
         let frames = latency + 2;
@@ -550,8 +609,25 @@ pub fn equivalence(
     };
     let seconds = t.elapsed().as_secs_f64();
     let text = std::fs::read_to_string(&log).unwrap_or_default();
+    let lower = text.to_lowercase();
     let verdict = if !finished {
         Verdict::Undecided
+    } else if latency == 0 {
+        // `cec`'s own verdict line; anything else (ports that do not pair up by name, an
+        // unreadable AIG) is a failure of the check, not a verdict on the block.
+        if lower.contains("networks are equivalent") {
+            Verdict::Proved
+        } else if lower.contains("networks are not equivalent") {
+            Verdict::Differs
+        } else if lower.contains("networks are undecided") {
+            Verdict::Undecided
+        } else {
+            return Err(GateError::Proof(format!(
+                "{}: ABC `cec` gave no verdict on {module}:\n{}",
+                log.display(),
+                tools::tail(&text, 12)
+            )));
+        }
     } else if text.contains("UNSATISFIABLE") {
         Verdict::Proved
     } else if text.contains("SATISFIABLE") {
@@ -559,8 +635,13 @@ pub fn equivalence(
     } else {
         Verdict::Undecided
     };
-    // The last statistics line: the miter as proved (the unrolled cone, when unrolled).
-    let miter_nodes = last_stat(&text, "and =").unwrap_or(0);
+    // The AIG as proved: both sides' nodes for `cec`, the unrolled cone of the miter
+    // otherwise (the last statistics line).
+    let miter_nodes = if latency == 0 {
+        stats(&text, "and =").iter().rev().take(2).sum()
+    } else {
+        last_stat(&text, "and =").unwrap_or(0)
+    };
     // An unrolled cone must hold no latch: one would mean it reached an initial state.
     if latency > 0 && verdict == Verdict::Proved {
         let cone_latches = last_stat(&text, "lat =");
@@ -592,5 +673,6 @@ mod tests {
         assert_eq!(super::last_stat(log, "and ="), Some(41292));
         assert_eq!(super::last_stat(log, "lat ="), Some(0));
         assert_eq!(super::last_stat("Error: no network", "and ="), None);
+        assert_eq!(super::stats(log, "and ="), vec![41722, 41292]);
     }
 }

@@ -145,7 +145,8 @@ pub fn describe(cmd: &Command) -> String {
     format!("{dir}{}", parts.join(" "))
 }
 
-fn tail(text: &str, n: usize) -> String {
+/// The last `n` lines of a tool's output, for an error message.
+pub fn tail(text: &str, n: usize) -> String {
     let lines: Vec<&str> = text.lines().collect();
     lines[lines.len().saturating_sub(n)..]
         .iter()

@@ -143,9 +143,10 @@ pub fn equiv_all(
         None => "Every block of config".to_string(),
     };
     let mut o = format!(
-        "{which} `{}` (hash {}) against its RTL: a miter of the mapped netlist and \
-         Yosys's `synth -flatten -noabc` of the RTL, decided by ABC `iprove` (limit {limit} s each). \
-         A block with register stages is unrolled past the unit's latency and its last frame proved.\n\n\
+        "{which} `{}` (hash {}) against its RTL: the mapped netlist and Yosys's \
+         `synth -flatten -noabc` of the RTL, each written as an AIG and decided by ABC `cec` \
+         (limit {limit} s each). A block with register stages is a Yosys miter of the two, \
+         unrolled past the unit's latency, its last frame proved by ABC `iprove`.\n\n\
          | block | method | cells | AIG nodes | seconds | verdict |\n|---|---|---:|---:|---:|---|\n",
         cfg.name,
         cfg.hash()
