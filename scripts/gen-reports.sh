@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Regenerate the committed reports: reports/area-default.md with its charts (Yosys synthesis,
-# gate-level re-verification and the width series; about 15 minutes on 2 cores), and for
+# gate-level re-verification and the width series; about an hour on 2 cores, most of it
+# the Verilator builds of the gate-level netlists, less with a warm ccache), and for
 # every shipped scene its contact sheet and metrics under reports/scenes/<scene>/, and
 # reports/reliability.md (the malformed-input corpus, every fuzz target for
-# BUMPMUX_FUZZ_SECS = 600 s each, and a 1000-config soak; about 2 hours), and
+# BUMPMUX_FUZZ_SECS = 120 s, and a soak of BUMPMUX_SOAK_CONFIGS = 100 configs with a fresh
+# seed, printed; about 20 minutes; 1000 configs take about 2 hours), and
 # reports/tradeoff.md (a Yosys width sweep of the proposed and classic units, `fit` on every
 # shipped scene, classic fitted to the same bound, and the speed-versus-fidelity table;
 # about 25 minutes).
@@ -44,8 +46,12 @@ if [[ "$what" == reliability ]]; then
   mkdir -p out/reliability
   BUMPMUX_CORPUS_REPORT="$PWD/out/reliability/corpus.md" \
     cargo test --release --quiet --test bad_inputs every_bad_input
-  bash scripts/fuzz.sh "${BUMPMUX_FUZZ_SECS:-600}"
-  $B soak --configs "${BUMPMUX_SOAK_CONFIGS:-1000}" --vectors 2000 --seed 1 \
+  bash scripts/fuzz.sh "${BUMPMUX_FUZZ_SECS:-120}"
+  # A fresh seed each time (BUMPMUX_SEED replays one): a fixed seed finds only what it
+  # has already found.
+  seed="${BUMPMUX_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
+  echo "soak seed $seed (replay: BUMPMUX_SEED=$seed scripts/gen-reports.sh reliability)"
+  $B soak --configs "${BUMPMUX_SOAK_CONFIGS:-100}" --vectors 2000 --seed "$seed" \
     --json out/reliability/soak.json --work out/reliability/soak
   $B reliability-report --corpus out/reliability/corpus.md --fuzz out/fuzz/summary.json \
     --soak out/reliability/soak.json --out reports/reliability.md

@@ -80,9 +80,10 @@ pub fn write(corpus: &Path, fuzz: &Path, soak: &Path, out: &Path) -> Result<()> 
     let scenes = table.lines().filter(|l| l.contains("| scene/")).count();
     let mut o = String::from(
         "# bumpmux reliability report\n\n\
-         Regenerate with `scripts/gen-reports.sh reliability` (about 2 hours on 2 cores; the\n\
-         soak dominates). It runs the malformed-input corpus, every fuzz target, and a long\n\
-         differential soak, then this command assembles the page.\n\n",
+         Regenerate with `scripts/gen-reports.sh reliability` (about 20 minutes on 2 cores;\n\
+         the soak dominates; `BUMPMUX_FUZZ_SECS` and `BUMPMUX_SOAK_CONFIGS` size it, and each\n\
+         run soaks with a fresh seed, printed below). It runs the malformed-input corpus, every\n\
+         fuzz target, and a differential soak, then this command assembles the page.\n\n",
     );
     writeln!(o, "## Summary\n")?;
     writeln!(
