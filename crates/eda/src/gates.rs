@@ -569,9 +569,14 @@ pub fn equivalence(
     let (method, abc_script) = if latency == 0 {
         (
             "cec of two AIGs".to_string(),
-            "read_aiger gold.aig; strash; print_stats; read_aiger gate.aig; strash; print_stats; \
-             cec gold.aig gate.aig"
-                .to_string(),
+            // `cec` takes a runtime limit of its own (`-T`, 20 s unless told) for its
+            // fraiging; rather than depend on how ABC applies it, it gets the whole limit,
+            // which the loop below enforces as well.
+            format!(
+                "read_aiger gold.aig; strash; print_stats; read_aiger gate.aig; strash; \
+                 print_stats; cec -T {} gold.aig gate.aig",
+                limit.as_secs().max(1)
+            ),
         )
     } else {
         let frames = latency + 2;
