@@ -232,9 +232,10 @@ enum Cmd {
     /// Synthesizes the block to the cell library, writes the netlist and Yosys's
     /// `synth -flatten -noabc` of the RTL each as an AIG, and lets ABC's `cec` decide
     /// them. A block with register stages is a Yosys miter of the two, unrolled past the
-    /// unit's latency, its last frame proved by ABC's `iprove`. Prints Proved, Differs or Undecided (the time limit ran out). `--all`
-    /// proves every distinct block of every unit and prints a table; every block of the
-    /// shipped default proves in seconds to about a minute each.
+    /// unit's latency, its last frame proved by ABC's `iprove`. Prints Proved, Differs or
+    /// Undecided (the time limit ran out). `--all` proves every distinct block of every
+    /// unit and prints a table; every block of the shipped default proves in seconds to
+    /// about a minute each.
     Equiv {
         /// Width config: a TOML file, or a built-in (default, wide, minimal, pipelined,
         /// texel8).

@@ -427,20 +427,20 @@ fn prove(cfg: &str, kind: &str, limit_s: u64) {
         .unwrap()
         .trim()
         .to_string();
-    let renamed = rename_word(&cost.netlist, &first, "renamed_port");
-    let err = gates::equivalence(
-        &files,
-        &module,
-        &renamed,
-        &lib,
-        &work.path().join("renamed"),
-        gates::stages_to_unroll(&u.rtl, &module),
-        limit,
-    );
+    // (A block with register stages is a Yosys miter, which pairs ports itself.)
     if gates::stages_to_unroll(&u.rtl, &module) == 0 {
-        let msg = err
-            .expect_err("a netlist with a renamed port gave a verdict")
-            .to_string();
+        let renamed = rename_word(&cost.netlist, &first, "renamed_port");
+        let msg = gates::equivalence(
+            &files,
+            &module,
+            &renamed,
+            &lib,
+            &work.path().join("renamed"),
+            0,
+            limit,
+        )
+        .expect_err("a netlist with a renamed port gave a verdict")
+        .to_string();
         assert!(
             msg.contains("no verdict") && msg.contains(&first),
             "{cfg} {module}: the error does not name the unpaired port `{first}`: {msg}"

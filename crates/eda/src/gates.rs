@@ -510,7 +510,7 @@ pub fn equivalence(
         // Each side to an AIG with its port names, the two Yosys runs side by side.
         write(
             "gold.ys",
-            &format!("{gold_script}opt_clean\naigmap\nwrite_aiger -symbols gold.aig\n"),
+            &format!("{gold_script}aigmap\nwrite_aiger -symbols gold.aig\n"),
         )?;
         write(
             "gate.ys",
