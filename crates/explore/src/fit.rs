@@ -1147,7 +1147,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     hwmodel::outfile::write_atomic(o.out, text.as_bytes())
         .with_context(|| format!("writing {}", o.out.display()))?;
     let net = ir::Netlist::build(&cfg, unit)?;
-    let sched = rtlgen::pipeline::schedule(&cfg, &net, &o.setup.calibration_for(&cfg)?)?;
+    let (_, sched) = rtlgen::pipeline::schedule(&cfg, &net, &o.setup.calibration_for(&cfg)?)?;
     Ok(FitResult {
         clock_ps: o.clock_ps,
         latency: sched.latency,

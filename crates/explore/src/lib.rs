@@ -185,7 +185,7 @@ pub fn unit_ge(cfg: &Resolved, unit: Unit) -> Result<f64> {
 /// [`unit_ge`] with registers placed by the calibration `cal`.
 pub fn unit_ge_with(cfg: &Resolved, unit: Unit, cal: &rtlgen::delay::Calibration) -> Result<f64> {
     let net = ir::Netlist::build(cfg, unit)?;
-    let sched = rtlgen::pipeline::schedule(cfg, &net, cal)?;
+    let (net, sched) = rtlgen::pipeline::schedule(cfg, &net, cal)?;
     Ok(rtlgen::analytic::pipelined_unit_ge(&net, &sched))
 }
 
@@ -213,10 +213,18 @@ pub fn load(path: &Path, setup: &Setup) -> Result<Resolved> {
     let limits = setup.limits;
     let cfg = config::load_with(path, limits)?;
     let cal = setup.calibration_for(&cfg)?;
-    check_pipeline(&cfg, path, &cal)?;
+    // Both checks place registers ASAP: whether a placement exists does not depend on
+    // the schedule, and ASAP holds at least the min-register schedule's bits, so the
+    // size bound errs on the safe side without an LP solve per unit (seconds, for a
+    // clock that splits many ops).
+    let quick = Resolved {
+        pipeline_schedule: Some(config::PipelineSchedule::Asap),
+        ..cfg.clone()
+    };
+    check_pipeline(&quick, path, &cal)?;
     if !limits.allow_large {
         for &unit in &cfg.units {
-            let ge = unit_ge_with(&cfg, unit, &cal)?;
+            let ge = unit_ge_with(&quick, unit, &cal)?;
             if ge > MAX_UNIT_GE {
                 anyhow::bail!(
                     "{}: the {unit} unit would be about {:.1}M GE (the analytic estimate; \

@@ -386,6 +386,10 @@ fn scalar(net_nodes: &[crate::Node], tables: &[Vec<i128>], id: NodeId, v: &[i128
         Op::Shl(..) => fixed::shl(v[0], v[1], node.fmt),
         Op::Shr(..) => fixed::shr(v[0], v[1]),
         Op::Slice(_, hi, lo) => (v[0] >> lo) & ((1i128 << (hi - lo + 1)) - 1),
+        Op::Concat(_, y) => {
+            let w = fa(y).width();
+            fixed::wrap((v[0] << w) | (v[1] & ((1i128 << w) - 1)), node.fmt)
+        }
         Op::Cmp(op, x, y) => op.holds(fixed::compare(v[0], fa(x), v[1], fa(y))) as i128,
         Op::Select(..) => {
             if v[0] != 0 {
@@ -427,6 +431,8 @@ fn narrow_node(net: &Netlist, id: NodeId) -> bool {
             .values
             .iter()
             .all(|v| v.unsigned_abs() < 1 << 62),
+        // Rare (split operators only): the scalar definition in wide lanes.
+        Op::Concat(..) => false,
         _ => true,
     }
 }
@@ -1258,5 +1264,6 @@ fn narrow_ins(net: &Netlist, id: NodeId, ops: &[NodeId], a: impl Fn(usize) -> u3
         Op::Input(_) | Op::Const(_) | Op::Scale(_) => {
             unreachable!("inputs, constants and aliases are placed, not computed")
         }
+        Op::Concat(..) => unreachable!("a concatenation runs in wide lanes"),
     }
 }

@@ -31,6 +31,10 @@ pub enum Op {
     Shl(NodeId, NodeId),
     Shr(NodeId, NodeId),
     Slice(NodeId, u32, u32),
+    /// The bits of the first operand above those of the second, read in the node's
+    /// format (whose width is the sum of theirs). Only the split of a wide operator
+    /// across register stages makes one ([`Netlist`] passes, never the datapath).
+    Concat(NodeId, NodeId),
     Cmp(CmpOp, NodeId, NodeId),
     Select(NodeId, NodeId, NodeId),
     /// ROM lookup in `Netlist::tables[table]`.
@@ -50,6 +54,7 @@ impl Op {
             Op::Add(a, b)
             | Op::Sub(a, b)
             | Op::Mul(a, b)
+            | Op::Concat(a, b)
             | Op::Shl(a, b)
             | Op::Shr(a, b)
             | Op::Cmp(_, a, b) => {
@@ -72,6 +77,7 @@ impl Op {
             Op::Shl(..) => "shl",
             Op::Shr(..) => "shr",
             Op::Slice(..) => "slice",
+            Op::Concat(..) => "concat",
             Op::Cmp(..) => "cmp",
             Op::Select(..) => "select",
             Op::Lut(..) => "lut",

@@ -73,7 +73,7 @@ pub fn node_ge(net: &Netlist, id: NodeId) -> f64 {
     let w = n.fmt.width() as f64;
     let width = |x: NodeId| net.nodes[x].fmt.width() as f64;
     match &n.op {
-        Op::Input(_) | Op::Const(_) | Op::Scale(_) | Op::Slice(..) => 0.0,
+        Op::Input(_) | Op::Const(_) | Op::Scale(_) | Op::Slice(..) | Op::Concat(..) => 0.0,
         Op::Add(a, b) | Op::Sub(a, b) => {
             let sub = matches!(n.op, Op::Sub(..));
             if is_const(net, *a).is_some() || is_const(net, *b).is_some() {

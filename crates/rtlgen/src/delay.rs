@@ -84,7 +84,9 @@ impl Scales {
             Op::Lzc(_) => "lzc",
             Op::Shl(..) | Op::Shr(..) => "shift",
             Op::Lut(..) => "lut",
-            Op::Input(_) | Op::Const(_) | Op::Scale(_) | Op::Slice(..) => return None,
+            Op::Input(_) | Op::Const(_) | Op::Scale(_) | Op::Slice(..) | Op::Concat(..) => {
+                return None
+            }
         })
     }
     pub fn get(&self, class: &str) -> f64 {
@@ -291,6 +293,7 @@ fn model_profile(net: &Netlist, id: NodeId, ops: &[&[f64]], cal: &Calibration) -
         Op::Input(_) | Op::Const(_) => all(0.0),
         Op::Scale(_) => ops[0].to_vec(),
         Op::Slice(_, hi, lo) => ops[0][lo as usize..=hi as usize].to_vec(),
+        Op::Concat(..) => ops[1].iter().chain(ops[0]).copied().collect(),
         Op::Add(a, b) | Op::Sub(a, b) => {
             let (pa, pb) = (aligned(ops[0], fmt(a), f), aligned(ops[1], fmt(b), f));
             let sub = matches!(n.op, Op::Sub(..));

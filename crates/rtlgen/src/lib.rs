@@ -1,14 +1,15 @@
 //! rtlgen: from the netlist IR to Verilog text, with no tool in sight.
 //!
-//! Flow: `ir::Netlist` (traced from the model) -> `pipeline::schedule` (the stage of every
-//! node, from `delay`'s per-op model) -> `lower::Lowering::plan` (one plan per block:
+//! Flow: `ir::Netlist` (traced from the model) -> `pipeline::schedule` (adders and
+//! multipliers too slow for a stage split by `split`, then the stage of every node, from
+//! `delay`'s per-op model) -> `lower::Lowering::plan` (one plan per block:
 //! ports, taps, register chains, children) -> `verilog::emit_scheduled` (the printer) ->
 //! `rtl::Rtl` (file texts beside the modules as data). `testbench` and `verilator_main`
 //! print the Icarus testbench and the Verilator C++ harness for a unit's port layout.
 //! `analytic` prices a netlist in GE without synthesis.
 //!
 //! Modules, bottom up (each imports only from those above it in this list):
-//! `naming`, `delay`, `min_registers`, `pipeline`, `analytic`, `rtl`, `lower`, `verilog`, `testbench`,
+//! `naming`, `delay`, `split`, `min_registers`, `pipeline`, `analytic`, `rtl`, `lower`, `verilog`, `testbench`,
 //! `verilator_main`.
 
 pub mod analytic;
@@ -18,6 +19,7 @@ pub mod min_registers;
 pub mod naming;
 pub mod pipeline;
 pub mod rtl;
+pub mod split;
 pub mod testbench;
 pub mod verilator_main;
 pub mod verilog;

@@ -19,9 +19,11 @@
 
 use crate::delay::{latest, op_delay_ps, profile, Calibration, Profile};
 use crate::min_registers;
+use crate::split::{self, Splits};
 use hwmodel::config::PipelineSchedule;
 use hwmodel::Resolved;
 use ir::{Netlist, NodeId, Op};
+use std::borrow::Cow;
 
 /// A clock target one op alone does not fit in.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -29,8 +31,11 @@ use ir::{Netlist, NodeId, Op};
     "pipeline.clock_ps = {clock_ps} cannot be met on {library}: the slowest op of the \
      config's units is the {op} `{node}` in block `{block}` of the {unit} unit, \
      {delay_ps:.0} ps by the delay model, plus {clk_to_q_ps:.0} ps of clock-to-Q, \
-     {setup_ps:.0} ps of setup and the {guard_pct:.0}% guard band; registers are not \
-     placed inside one op, so the fastest clock the config can meet is {need_ps} ps"
+     {setup_ps:.0} ps of setup and the {guard_pct:.0}% guard band; adders and \
+     multipliers are split across stages down to {min_add}-bit and {min_mul}-bit pieces, \
+     no other op is, so the fastest clock the config can meet is {need_ps} ps",
+    min_add = split::MIN_ADD_BITS,
+    min_mul = split::MIN_MUL_BITS
 )]
 pub struct OpTooSlow {
     pub clock_ps: u32,
@@ -89,6 +94,8 @@ pub struct Schedule {
     pub asap_register_bits: u64,
     /// Why `min_registers` was asked for but ASAP's placement was kept, if it was.
     pub fallback: Option<String>,
+    /// The adders and multipliers split across stages to meet the clock target.
+    pub splits: Splits,
 }
 
 impl Schedule {
@@ -113,6 +120,7 @@ impl Schedule {
             kind: PipelineSchedule::Asap,
             asap_register_bits: 0,
             fallback: None,
+            splits: Splits::default(),
         }
     }
 
@@ -345,6 +353,21 @@ pub fn slowest_op(net: &Netlist, cal: &Calibration) -> Option<(NodeId, f64)> {
         })
 }
 
+/// The slowest op alone that [`crate::split`] does not split (ps, its operands at 0).
+fn unsplittable_ps(net: &Netlist, cal: &Calibration) -> f64 {
+    let free = stage_free(net);
+    (0..net.nodes.len())
+        .filter(|&id| !free[id])
+        .filter(|&id| {
+            !matches!(
+                net.nodes[id].op,
+                Op::Input(_) | Op::Add(..) | Op::Sub(..) | Op::Mul(..)
+            )
+        })
+        .map(|id| op_delay_ps(net, id, cal))
+        .fold(0.0, f64::max)
+}
+
 /// The refusal of a clock target: named by the floor, the slowest op of every unit the
 /// config builds, rather than by the first op placement met in this one, so that one
 /// answer ends the search.
@@ -355,14 +378,24 @@ fn describe(
     clock_ps: u32,
     cal: &Calibration,
 ) -> PipelineError {
-    let others: Vec<Netlist> = cfg
+    // Every unit split for the budget, or for the slowest op that no split helps where
+    // that is slower (splitting further would not lower the floor, only take longer):
+    // the slowest op left is the floor.
+    let built: Vec<Netlist> = cfg
         .units
         .iter()
-        .filter(|&&u| u != net.unit)
         .filter_map(|&u| Netlist::build(cfg, u).ok())
         .collect();
-    let (net, id, delay_ps) = std::iter::once(net)
-        .chain(&others)
+    let budget = built
+        .iter()
+        .map(|n| unsplittable_ps(n, cal) + cal.clk_to_q_ps)
+        .fold(cal.budget_ps(clock_ps as f64), f64::max);
+    let split: Vec<Netlist> = built
+        .iter()
+        .map(|n| split::split(n, budget, cal).0)
+        .collect();
+    let (net, id, delay_ps) = split
+        .iter()
         .filter_map(|n| slowest_op(n, cal).map(|(id, d)| (n, id, d)))
         .fold(
             None,
@@ -395,7 +428,35 @@ fn describe(
 /// The unit's schedule for the config's `[pipeline]` section: a clock target, a stage
 /// count, both (the stage count may pad the clock's placement, never shorten it), or
 /// neither (combinational). Delays are read through `cal`, the fit to the library in use.
-pub fn schedule(
+///
+/// Under a clock target, adders and multipliers too slow for one stage are split first
+/// ([`crate::split`]); the schedule is then of the split netlist, which is returned with
+/// it (`net` itself where nothing was split). Print, time and price the unit from the
+/// returned netlist.
+pub fn schedule<'n>(
+    cfg: &Resolved,
+    net: &'n Netlist,
+    cal: &Calibration,
+) -> Result<(Cow<'n, Netlist>, Schedule), PipelineError> {
+    if let Some(clock) = cfg.pipeline_clock_ps {
+        let budget = cal.budget_ps(clock as f64);
+        // Past an op no split helps, placement refuses whatever is split.
+        let (cut, splits) = if cal.clock_for(unsplittable_ps(net, cal)) > clock as f64 {
+            (net.clone(), Splits::default())
+        } else {
+            split::split(net, budget, cal)
+        };
+        if splits.any() {
+            let mut sched = schedule_net(cfg, &cut, cal)?;
+            sched.splits = splits;
+            return Ok((Cow::Owned(cut), sched));
+        }
+    }
+    Ok((Cow::Borrowed(net), schedule_net(cfg, net, cal)?))
+}
+
+/// [`schedule`] of `net` as it is, no op split.
+fn schedule_net(
     cfg: &Resolved,
     net: &Netlist,
     cal: &Calibration,
@@ -484,6 +545,7 @@ pub fn schedule(
         kind,
         asap_register_bits,
         fallback,
+        splits: Splits::default(),
     })
 }
 
@@ -571,8 +633,8 @@ mod tests {
         let budget = cal.budget_ps(1600.0);
         for &unit in &lp.units {
             let net = Netlist::build(&lp, unit).unwrap();
-            let a = schedule(&asap, &net, &cal).unwrap();
-            let m = schedule(&lp, &net, &cal).unwrap();
+            let a = schedule(&asap, &net, &cal).unwrap().1;
+            let m = schedule(&lp, &net, &cal).unwrap().1;
             assert_eq!(
                 m.kind,
                 PipelineSchedule::MinRegisters,
@@ -597,7 +659,7 @@ mod tests {
         let cfg = at_clock(2500, "min_registers");
         let budget = cal.budget_ps(2500.0);
         let net = Netlist::build(&cfg, Unit::Phong).unwrap();
-        let m = schedule(&cfg, &net, &cal).unwrap();
+        let m = schedule(&cfg, &net, &cal).unwrap().1;
         let best = m.register_bits(&net);
         for id in 0..net.nodes.len() {
             if m.stage_free[id] || matches!(net.nodes[id].op, ir::Op::Input(_)) {

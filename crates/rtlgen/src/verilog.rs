@@ -374,7 +374,7 @@ impl Printer<'_> {
             if matches!(n.op, Op::Input(_)) {
                 continue;
             }
-            has_logic |= !matches!(n.op, Op::Scale(_) | Op::Slice(..));
+            has_logic |= !matches!(n.op, Op::Scale(_) | Op::Slice(..) | Op::Concat(..));
             let l = lv(&level, &own_stage(id));
             let st = stage[id];
             let operands: BTreeMap<NodeId, String> =
@@ -511,6 +511,7 @@ impl Printer<'_> {
                 }
             }
             Op::Slice(a, hi, lo) => format!("{}[{hi}:{lo}]", nm(a)),
+            Op::Concat(a, b) => format!("{{{}, {}}}", nm(a), nm(b)),
             Op::Cmp(op, a, b) => {
                 let c = Format::common(fa(a), fa(b)).expect("checked by the probe");
                 let ax = ext(&nm(a), fa(a), c.width(), (c.frac() - fa(a).frac()) as u32);
@@ -683,16 +684,18 @@ fn requant(
     }
 }
 
-/// Emit the RTL of one unit: place its registers by the config's `[pipeline]` section,
-/// then lower and print every module. `cal` is the delay model's fit to the cell library
-/// the clock target is in.
+/// Emit the RTL of one unit: place its registers by the config's `[pipeline]` section
+/// (splitting the ops too slow for a stage), then lower and print every module. `cal` is
+/// the delay model's fit to the cell library the clock target is in. Returns the netlist
+/// the RTL was printed from (`net`, or `net` with ops split) beside it.
 pub fn emit(
     cfg: &Resolved,
     net: &Netlist,
     cal: &crate::delay::Calibration,
-) -> Result<Rtl, PipelineError> {
-    let sched = crate::pipeline::schedule(cfg, net, cal)?;
-    Ok(emit_scheduled(cfg, net, sched))
+) -> Result<(Netlist, Rtl), PipelineError> {
+    let (net, sched) = crate::pipeline::schedule(cfg, net, cal)?;
+    let rtl = emit_scheduled(cfg, &net, sched);
+    Ok((net.into_owned(), rtl))
 }
 
 /// Emit the RTL of one unit with a given register schedule.
