@@ -328,3 +328,134 @@ impl Builder<'_> {
         (hi, lo)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{split, MIN_ADD_BITS};
+    use crate::delay::Calibration;
+    use ir::compiled::Compiled;
+    use ir::{Netlist, Op};
+
+    fn config(name: &str) -> hwmodel::Resolved {
+        let text = hwmodel::config::built_in(name).expect("a built-in config");
+        hwmodel::config::parse(text, name, name).expect("it parses")
+    }
+
+    /// Every port at its extremes, then random codes (splitmix64: the test needs no
+    /// crate, and a seed from the clock makes each run draw other codes).
+    fn rows(net: &Netlist, n: usize, seed: u64) -> Vec<Vec<i128>> {
+        let mut s = seed;
+        let mut next = move || {
+            s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = s;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        };
+        let mut out: Vec<Vec<i128>> = [true, false]
+            .iter()
+            .map(|&hi| {
+                net.inputs
+                    .iter()
+                    .map(|(_, f)| if hi { f.max_raw() } else { f.min_raw() })
+                    .collect()
+            })
+            .collect();
+        for _ in 0..n {
+            out.push(
+                net.inputs
+                    .iter()
+                    .map(|(_, f)| {
+                        let span = (f.max_raw() - f.min_raw() + 1) as u128;
+                        let r = ((next() as u128) << 64 | next() as u128) % span;
+                        f.min_raw() + r as i128
+                    })
+                    .collect(),
+            );
+        }
+        out
+    }
+
+    fn seed() -> u64 {
+        std::env::var("BUMPMUX_SEED")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| {
+                std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|d| d.as_nanos() as u64)
+                    .unwrap_or(1)
+            })
+    }
+
+    /// The split netlist's reading equals the traced one's on every output, bit for bit,
+    /// at budgets from the narrowest pieces up, on every shipped config and unit.
+    #[test]
+    fn splitting_changes_no_value() {
+        let cal = Calibration::built_in();
+        let seed = seed();
+        for name in ["minimal", "default", "texel8", "wide"] {
+            let cfg = config(name);
+            for &unit in &cfg.units {
+                let net = Netlist::build(&cfg, unit).unwrap();
+                let inputs = rows(&net, 3000, seed);
+                let want = Compiled::new(&net).eval(&inputs);
+                // The narrowest pieces everywhere (budget 0) only on the smallest config:
+                // the default's units grow to 0.1M-0.3M nodes there.
+                let budgets: &[f64] = if name == "minimal" {
+                    &[0.0, 300.0, 600.0, 1000.0]
+                } else {
+                    &[300.0, 600.0, 1000.0]
+                };
+                for &budget in budgets {
+                    let (cut, splits) = split(&net, budget, &cal);
+                    if budget <= 300.0 {
+                        assert!(splits.any(), "{name} {unit} at {budget} ps: nothing split");
+                        assert!(cut.nodes.iter().any(|n| matches!(n.op, Op::Concat(..))));
+                    }
+                    assert_eq!(cut.inputs, net.inputs);
+                    let names = |n: &Netlist| -> Vec<String> {
+                        n.outputs.iter().map(|(s, _)| s.clone()).collect()
+                    };
+                    assert_eq!(names(&cut), names(&net));
+                    let got = Compiled::new(&cut).eval(&inputs);
+                    if let Some(k) = (0..want.len()).find(|&k| want[k] != got[k]) {
+                        panic!(
+                            "{name} {unit} split at {budget} ps: row {k} (inputs {:?}) gives \
+                             {:?}, the traced netlist {:?}; replay with BUMPMUX_SEED={seed}",
+                            inputs[k], got[k], want[k]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// At a budget every piece can meet, every adder and multiplier left fits it alone;
+    /// where all of them already fit, the pass returns the netlist unchanged.
+    #[test]
+    fn pieces_fit_the_budget_and_fitting_ops_are_left_alone() {
+        let cal = Calibration::built_in();
+        let cfg = config("default");
+        for &unit in &cfg.units {
+            let net = Netlist::build(&cfg, unit).unwrap();
+            for budget in [500.0, 700.0] {
+                let (cut, _) = split(&net, budget, &cal);
+                for (id, n) in cut.nodes.iter().enumerate() {
+                    if let Op::Add(..) | Op::Sub(..) | Op::Mul(..) = n.op {
+                        let d = crate::delay::op_delay_ps(&cut, id, &cal) + cal.clk_to_q_ps;
+                        assert!(
+                            d <= budget || n.fmt.width() <= MIN_ADD_BITS + 2,
+                            "{unit} at {budget} ps: {} ({}) takes {d:.0} ps",
+                            n.op.name(),
+                            n.fmt
+                        );
+                    }
+                }
+            }
+            let (same, splits) = split(&net, 1.0e6, &cal);
+            assert!(!splits.any());
+            assert_eq!(same.nodes, net.nodes, "{unit}");
+        }
+    }
+}
