@@ -1029,7 +1029,7 @@ fn main() {
                 &work.join(&cfg.name),
             )?;
             let yosys = eda::tools::find(eda::tools::Tool::Yosys)?.version;
-            let md = clocks::markdown(&cfg.name, &cfg.hash(), &yosys, &setup, &pts)?;
+            let md = clocks::markdown(&cfg, &yosys, &setup, &pts)?;
             match out {
                 Some(p) => hwmodel::outfile::write_atomic(p, md.as_bytes())
                     .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display())),

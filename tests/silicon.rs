@@ -242,11 +242,8 @@ fn a_missed_clock_target_fails_and_names_its_path() {
     let cal_file = dir.path().join("lying.json");
     std::fs::write(&cal_file, serde_json::to_string(&cal).unwrap()).unwrap();
     let base = hwmodel::config::load(Path::new("configs/minimal.toml")).unwrap();
-    let clock = 1.1
-        * hwmodel::Unit::ALL
-            .iter()
-            .map(|&u| explore::clocks::fastest_clock(&base, u, &cal).unwrap())
-            .fold(0.0, f64::max);
+    // Just above the slowest op with none split: few stages, a short synthesis.
+    let clock = 1.1 * explore::clocks::floors(&base, &cal).unwrap()[0].0;
     let text = std::fs::read_to_string("configs/minimal.toml")
         .unwrap()
         .replace(

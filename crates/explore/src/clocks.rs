@@ -24,12 +24,48 @@ fn liberty_arg(lib: &eda::liberty::Liberty) -> String {
     format!(" --liberty {file}")
 }
 
-/// The fastest clock the delay model allows for a unit: its slowest single op, which
-/// registers do not split, plus clock-to-Q and setup, within the guard band.
+/// The fastest clock the delay model allows for a unit: its slowest op once adders and
+/// multipliers are split across stages, plus clock-to-Q and setup, within the guard band.
 pub fn fastest_clock(cfg: &Resolved, unit: Unit, cal: &delay::Calibration) -> Result<f64> {
     let net = ir::Netlist::build(cfg, unit)?;
-    let slowest = rtlgen::pipeline::slowest_op(&net, cal).map_or(0.0, |(_, d)| d);
+    let slowest = rtlgen::pipeline::floor(&net, 0.0, cal).map_or(0.0, |f| f.delay_ps);
     Ok(cal.clock_for(slowest))
+}
+
+/// The config's fastest clock with no op split and with adders and multipliers split,
+/// each with the op that sets it (`the mul `…` in block `dot` of the phong unit`).
+pub fn floors(cfg: &Resolved, cal: &delay::Calibration) -> Result<[(f64, String); 2]> {
+    let describe = |net: &ir::Netlist, id: ir::NodeId, d: f64| {
+        let n = &net.nodes[id];
+        let label = n
+            .label
+            .clone()
+            .unwrap_or_else(|| format!("{} ({})", n.op.name(), n.fmt));
+        (
+            cal.clock_for(d),
+            format!(
+                "the {} `{label}` in block `{}` of the {} unit, {d:.0} ps",
+                n.op.name(),
+                net.blocks[n.block].name,
+                net.unit
+            ),
+        )
+    };
+    let mut out = [(0.0, String::new()), (0.0, String::new())];
+    for &u in &cfg.units {
+        let net = ir::Netlist::build(cfg, u)?;
+        if let Some((id, d)) = rtlgen::pipeline::slowest_op(&net, cal) {
+            if cal.clock_for(d) > out[0].0 {
+                out[0] = describe(&net, id, d);
+            }
+        }
+        if let Some(f) = rtlgen::pipeline::floor(&net, 0.0, cal) {
+            if cal.clock_for(f.delay_ps) > out[1].0 {
+                out[1] = describe(&f.net, f.node, f.delay_ps);
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// One clock target's synthesis of every unit.
@@ -163,13 +199,14 @@ fn clock_label(c: Option<u32>) -> String {
 /// The equal-clock report: per clock target and unit, stages, register bits, GE with the
 /// registers, achieved stage delay and throughput; the headline ratio at each clock.
 pub fn markdown(
-    cfg_name: &str,
-    hash: &str,
+    cfg: &Resolved,
     yosys: &str,
     setup: &crate::Setup,
     pts: &[ClockPoint],
 ) -> Result<String> {
+    let (cfg_name, hash) = (cfg.name.as_str(), cfg.hash());
     let cal = setup.calibration()?;
+    let [(unsplit_ps, unsplit_op), (split_ps, split_op)] = floors(cfg, &cal)?;
     let lib = &setup.liberty;
     let mut o = String::new();
     let _ = writeln!(
@@ -187,9 +224,14 @@ pub fn markdown(
          clock-to-Q and {setup:.0} ps setup; **met** is WNS ≥ 0. Throughput is one fragment a\n\
          clock at the achieved clock. Registers are first placed for {guard:.0}% less than the\n\
          target (the calibration's guard band); where OpenSTA finds a target missed, timing\n\
-         closure places them again for a budget shrunk by the overshoot (**placements**). The\n\
-         fastest target is the slowest single op plus clock-to-Q and setup within the band:\n\
-         registers are not placed inside an op.\n",
+         closure places them again for a budget shrunk by the overshoot (**placements**).\n\n\
+         An adder or multiplier too slow for one stage is split across stages (a low part and\n\
+         a high part that takes its carry; two partial products and their sum), down to\n\
+         {min_add}-bit adders and {min_mul}-bit multiplier operands; no other op is split. With no\n\
+         op split the fastest clock would be {unsplit_ps:.0} ps, set by {unsplit_op}; split, it is\n\
+         {split_ps:.0} ps, set by {split_op}. The series' fastest target is that floor.\n",
+        min_add = rtlgen::split::MIN_ADD_BITS,
+        min_mul = rtlgen::split::MIN_MUL_BITS,
         lib_arg = liberty_arg(lib),
         out = if lib.built_in {
             "reports/clocks.md"

@@ -341,7 +341,8 @@ fn latency_of(net: &Netlist, stage: &[u32]) -> u32 {
 
 /// The unit's slowest op that placement can register around (not an input, not computed
 /// from constants alone), with its delay alone (ps): registers are not placed inside one
-/// op, so it sets the fastest clock any placement can meet ([`Calibration::clock_for`]).
+/// op, so on `net` as it is it sets the fastest clock a placement can meet
+/// ([`Calibration::clock_for`]); [`floor`] splits first.
 pub fn slowest_op(net: &Netlist, cal: &Calibration) -> Option<(NodeId, f64)> {
     let free = stage_free(net);
     (0..net.nodes.len())
@@ -351,6 +352,29 @@ pub fn slowest_op(net: &Netlist, cal: &Calibration) -> Option<(NodeId, f64)> {
             Some((_, b)) if b >= d => best,
             _ => Some((id, d)),
         })
+}
+
+/// The slowest op of a unit once its adders and multipliers are split as far as helps:
+/// what sets the fastest clock a placement can meet.
+pub struct Floor {
+    /// The unit split for the floor (the op's node is in it).
+    pub net: Netlist,
+    pub node: NodeId,
+    /// The op's delay alone (ps, its operands at 0).
+    pub delay_ps: f64,
+}
+
+/// [`Floor`] of `net`, split for `budget_ps` or for the slowest op no split helps, where
+/// that is slower (splitting further would not lower the floor, only take longer).
+pub fn floor(net: &Netlist, budget_ps: f64, cal: &Calibration) -> Option<Floor> {
+    let budget = budget_ps.max(unsplittable_ps(net, cal) + cal.clk_to_q_ps);
+    let (net, _) = split::split(net, budget, cal);
+    let (node, delay_ps) = slowest_op(&net, cal)?;
+    Some(Floor {
+        net,
+        node,
+        delay_ps,
+    })
 }
 
 /// The slowest op alone that [`crate::split`] does not split (ps, its operands at 0).
@@ -378,25 +402,18 @@ fn describe(
     clock_ps: u32,
     cal: &Calibration,
 ) -> PipelineError {
-    // Every unit split for the budget, or for the slowest op that no split helps where
-    // that is slower (splitting further would not lower the floor, only take longer):
-    // the slowest op left is the floor.
     let built: Vec<Netlist> = cfg
         .units
         .iter()
         .filter_map(|&u| Netlist::build(cfg, u).ok())
         .collect();
-    let budget = built
+    let floors: Vec<Floor> = built
         .iter()
-        .map(|n| unsplittable_ps(n, cal) + cal.clk_to_q_ps)
-        .fold(cal.budget_ps(clock_ps as f64), f64::max);
-    let split: Vec<Netlist> = built
-        .iter()
-        .map(|n| split::split(n, budget, cal).0)
+        .filter_map(|n| floor(n, cal.budget_ps(clock_ps as f64), cal))
         .collect();
-    let (net, id, delay_ps) = split
+    let (net, id, delay_ps) = floors
         .iter()
-        .filter_map(|n| slowest_op(n, cal).map(|(id, d)| (n, id, d)))
+        .map(|f| (&f.net, f.node, f.delay_ps))
         .fold(
             None,
             |best: Option<(&Netlist, NodeId, f64)>, x| match best {
