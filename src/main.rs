@@ -525,7 +525,7 @@ enum Cmd {
     /// (classic − phong) / (proposed − phong) at each clock.
     ///
     /// The default series runs from unpipelined down to the fastest clock the delay model
-    /// allows in the cell library (the slowest single op, which registers do not split).
+    /// allows in the cell library (its slowest op once adders and multipliers too slow for a stage are split across stages).
     /// Where OpenSTA finds that target missed after timing closure, targets 10% slower
     /// follow (up to 3) until every unit closes. Each point synthesizes every unit: about a
     /// minute a point at the default config on the built-in library, several on sky130.
