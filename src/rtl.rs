@@ -36,6 +36,12 @@ pub fn cmd_gen(
             if let Some(why) = &s.fallback {
                 p += &format!(" (min_registers was asked for; ASAP kept: {why})");
             }
+            if s.splits.any() {
+                p += &format!(
+                    "\n  split across stages for the clock: {} adder(s) and {} multiplier(s)",
+                    s.splits.adders, s.splits.multipliers
+                );
+            }
             p
         };
         report += &format!(

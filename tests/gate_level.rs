@@ -121,6 +121,24 @@ fn pipelined_minimal_netlists_pass_the_model_vectors() {
     gate_level(&cfg, &Unit::ALL, 20, 5_000);
 }
 
+/// Adders and multipliers split across stages (minimal at 550 ps, faster than its
+/// multipliers allow unsplit): the mapped netlist of the low parts, carries and partial
+/// products, registered between stages, holds the model's vectors.
+#[test]
+fn split_operator_netlists_pass_the_model_vectors() {
+    if !tools_here() {
+        return;
+    }
+    let text = std::fs::read_to_string(root().join("configs/minimal.toml"))
+        .unwrap()
+        .replace("# clock_ps = 3500", "clock_ps = 550");
+    let cfg = config::parse(&text, "minimal_split", "minimal_split").unwrap();
+    let u = build(&cfg, Unit::Phong).unwrap();
+    let s = &u.rtl.schedule.splits;
+    assert!(s.adders > 0 && s.multipliers > 0, "{s:?}");
+    gate_level(&cfg, &[Unit::Phong], 10, 3_000);
+}
+
 /// The paper's architecture (`texel = "filtered"`: the texture unit filters, the unit
 /// takes the filtered value) at gate level, pipelined: the proposed unit with the normal
 /// mux fed straight from a port. Both units are checked to hold no texture filter; the

@@ -195,6 +195,51 @@ fn shipped_configs_are_bit_exact_in_icarus_and_verilator() {
     run_jobs(jobs);
 }
 
+/// The default config at 900 ps, faster than its widest adder and multiplier allow
+/// unsplit (1,318 ps): those ops are split across stages, and every unit is bit-exact in
+/// both simulators, with the testbench's bubbles, idle data and mid-stream reset.
+#[test]
+fn split_operators_are_bit_exact_in_icarus_and_verilator() {
+    if !simulators() {
+        return;
+    }
+    let text = std::fs::read_to_string(root().join("configs/default.toml"))
+        .unwrap()
+        .replace("# clock_ps = 3500", "clock_ps = 900");
+    let cfg = config::parse(&text, "default_split", "default_split").unwrap();
+    let mut jobs = Vec::new();
+    for unit in cfg.units.clone() {
+        let u = build(&cfg, unit).unwrap();
+        let s = &u.rtl.schedule.splits;
+        assert!(
+            s.adders + s.multipliers > 0,
+            "{unit}: nothing split at 900 ps"
+        );
+        assert!(
+            u.net
+                .nodes
+                .iter()
+                .any(|n| matches!(n.op, ir::Op::Concat(..))),
+            "{unit}: the RTL's netlist holds no split op"
+        );
+        jobs.push(Job {
+            cfg: cfg.clone(),
+            unit,
+            count: 3_000,
+            sims: vec![Simulator::Verilator],
+            text: Some(text.clone()),
+        });
+    }
+    jobs.push(Job {
+        cfg: cfg.clone(),
+        unit: Unit::Classic,
+        count: 600,
+        sims: vec![Simulator::Icarus],
+        text: Some(text.clone()),
+    });
+    run_jobs(jobs);
+}
+
 /// The paper's architecture as a config choice (`texel = "filtered"`): the texture unit
 /// filters and the unit takes the filtered value. Unpipelined at the default's widths and
 /// pipelined for the shipped clock target, both units that read texels are bit-exact in
@@ -655,10 +700,15 @@ fn stage_counts_and_impossible_targets() {
             .unwrap_or_else(|| panic!("no floor named: {e}"));
         tail.trim_end_matches(" ps").parse().unwrap()
     };
+    // ASAP: whether a placement exists does not depend on the schedule, and at the floor
+    // (every adder and multiplier split to its narrowest pieces) the LP takes seconds.
     let refusal = |clock: u32, unit: Unit| {
-        build(&with(&format!("clock_ps = {clock}")), unit)
-            .err()
-            .map(|e| e.to_string())
+        build(
+            &with(&format!("clock_ps = {clock}\nschedule = \"asap\"")),
+            unit,
+        )
+        .err()
+        .map(|e| e.to_string())
     };
     let e = refusal(100, Unit::Phong).expect("clock_ps = 100 refused");
     assert!(
@@ -668,8 +718,11 @@ fn stage_counts_and_impossible_targets() {
     let floor = floor_of(e);
     let mut refusals = 0;
     for unit in Unit::ALL {
-        let u = build(&with(&format!("clock_ps = {floor}")), unit)
-            .unwrap_or_else(|e| panic!("{unit} at the named floor {floor} ps: {e}"));
+        let u = build(
+            &with(&format!("clock_ps = {floor}\nschedule = \"asap\"")),
+            unit,
+        )
+        .unwrap_or_else(|e| panic!("{unit} at the named floor {floor} ps: {e}"));
         assert!(u.rtl.latency >= 1, "{unit}");
         if let Some(e) = refusal(floor - 1, unit) {
             assert_eq!(floor_of(e), floor, "{unit}");
