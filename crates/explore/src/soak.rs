@@ -76,6 +76,8 @@ struct ConfigResult {
     gate_vectors: u64,
     gate_methods: Vec<String>,
     failures: Vec<String>,
+    /// Units whose clock target split adders or multipliers across stages.
+    split_units: u64,
 }
 
 /// The soak's totals; `bumpmux soak --json` writes this for the reliability report.
@@ -98,6 +100,9 @@ pub struct SoakSummary {
     pub gate_coverage: Vec<String>,
     pub gate_uncovered: Vec<String>,
     pub disagreements: Vec<String>,
+    /// Units whose clock target split adders or multipliers across stages.
+    #[serde(default)]
+    pub split_units: u64,
     pub tools: Vec<String>,
     pub seconds: f64,
 }
@@ -339,6 +344,7 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
         for &unit in &cfg.units {
             res.units.push(unit.name().to_string());
             let u = flow::build(&cfg, unit)?;
+            res.split_units += u.rtl.schedule.splits.any() as u64;
             let vec_dir = dir.join(unit.name()).join("vectors");
             let (layout, _) = vectors::write_set(&cfg, unit, o.vectors, o.seed, &vec_dir, &|_| {})?;
             if let Some(f) = interp_check(&u, &vec_dir, &layout)? {
@@ -555,6 +561,7 @@ pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
             }
         }
         s.disagreements.extend(r.failures.iter().cloned());
+        s.split_units += r.split_units;
     }
     s.seconds = start.elapsed().as_secs_f64();
     if let Some(p) = &o.json {
@@ -581,9 +588,10 @@ pub fn summary_text(s: &SoakSummary) -> String {
         t += &format!("  {tool}\n");
     }
     t += &format!(
-        "  model vs compiled netlist reading: {} vectors over {} units\n  verilator: {} vectors over {} configs\n  icarus: {} vectors over {} configs\n  gate-level netlist (verilator): {} vectors over {} configs\n  disagreements: {}\n",
+        "  model vs compiled netlist reading: {} vectors over {} units ({} with adders or multipliers split across stages)\n  verilator: {} vectors over {} configs\n  icarus: {} vectors over {} configs\n  gate-level netlist (verilator): {} vectors over {} configs\n  disagreements: {}\n",
         s.interp_vectors,
         s.units,
+        s.split_units,
         s.verilator_vectors,
         s.verilator_configs,
         s.icarus_vectors,

@@ -143,8 +143,17 @@ pub fn random_text(rng: &mut ChaCha8Rng) -> String {
         );
     }
     let pipelined = if rng.gen_bool(0.3) {
-        // A clock target from about two multipliers deep down to one wide multiplier.
-        let _ = writeln!(t, "[pipeline]\nclock_ps = {}", rng.gen_range(1500..=4000));
+        // A clock target from about two multipliers deep down to one wide multiplier, and
+        // for a quarter of them half that, where adders and multipliers split across
+        // stages. Halved by the text drawn so far, not from the stream, so that every
+        // other draw is what earlier versions drew.
+        let clock: u32 = rng.gen_range(1500..=4000);
+        let halve = text_hash(&t) % 4 == 0;
+        let _ = writeln!(
+            t,
+            "[pipeline]\nclock_ps = {}",
+            if halve { clock / 2 } else { clock }
+        );
         true
     } else {
         let stages = rng.gen_range(0..=4);
@@ -162,9 +171,7 @@ pub fn random_text(rng: &mut ChaCha8Rng) -> String {
     // Both texel forms, and the default left unwritten. Chosen by the text drawn so far,
     // not from the stream, so that every other draw (and each retry of an invalid config)
     // is what earlier versions drew.
-    let pick = t.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-    }) % 3;
+    let pick = text_hash(&t) % 3;
     match pick {
         0 => t = t.replacen("[features]\n", "[features]\ntexel = \"filtered\"\n", 1),
         1 => t = t.replacen("[features]\n", "[features]\ntexel = \"raw\"\n", 1),
@@ -181,4 +188,12 @@ pub fn random_valid(rng: &mut ChaCha8Rng, name: &str) -> (String, Resolved) {
             return (text, cfg);
         }
     }
+}
+
+/// FNV-1a of a config's text: a choice made from the text drawn so far takes nothing
+/// from the random stream.
+fn text_hash(t: &str) -> u64 {
+    t.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
