@@ -148,7 +148,7 @@ pub fn random_text(rng: &mut ChaCha8Rng) -> String {
         // stages. Halved by the text drawn so far, not from the stream, so that every
         // other draw is what earlier versions drew.
         let clock: u32 = rng.gen_range(1500..=4000);
-        let halve = text_hash(&t) % 4 == 0;
+        let halve = text_hash(&t).is_multiple_of(4);
         let _ = writeln!(
             t,
             "[pipeline]\nclock_ps = {}",
