@@ -524,8 +524,9 @@ enum Cmd {
     /// with the registers, the achieved stage delay and the throughput, with the headline
     /// (classic − phong) / (proposed − phong) at each clock.
     ///
-    /// The default series runs from unpipelined down to the fastest clock the delay model
-    /// allows in the cell library (its slowest op once adders and multipliers too slow for a stage are split across stages).
+    /// The default series runs from unpipelined down to 20% above the fastest clock the
+    /// delay model allows in the cell library (its slowest op once adders and multipliers
+    /// too slow for a stage are split across stages).
     /// Where OpenSTA finds that target missed after timing closure, targets 10% slower
     /// follow (up to 3) until every unit closes. Each point synthesizes every unit: about a
     /// minute a point at the default config on the built-in library, several on sky130.

@@ -109,9 +109,15 @@ impl ClockPoint {
     }
 }
 
+/// How far above the floor the default series' fastest target sits: at the floor the
+/// slowest op that no split helps fills a stage alone, and any error of the delay model on
+/// it misses the clock (the default config at its floor of 567 ps misses by 6 to 60 ps
+/// through timing closure).
+pub const FLOOR_MARGIN: f64 = 1.2;
+
 /// The default series: unpipelined, then clock targets spaced evenly on a log scale from
 /// a third of the slowest unit's unpipelined delay down to the fastest the library
-/// allows, rounded to 50 ps.
+/// allows, rounded to 50 ps; the last of them is [`FLOOR_MARGIN`] above that floor.
 pub fn default_series(cfg: &Resolved, cal: &delay::Calibration) -> Result<Vec<Option<u32>>> {
     let mut fastest: f64 = 0.0;
     let mut slowest: f64 = 0.0;
@@ -128,6 +134,11 @@ pub fn default_series(cfg: &Resolved, cal: &delay::Calibration) -> Result<Vec<Op
     for i in 0..n {
         let f = i as f64 / (n - 1) as f64;
         let c = top * (fastest / top).powf(f);
+        let c = if i == n - 1 {
+            (c * FLOOR_MARGIN).min(top)
+        } else {
+            c
+        };
         // Round up, so the fastest point stays feasible.
         let c = ((c / step).ceil() * step) as u32;
         if !v.contains(&Some(c)) {
@@ -229,7 +240,9 @@ pub fn markdown(
          a high part that takes its carry; two partial products and their sum), down to\n\
          {min_add}-bit adders and {min_mul}-bit multiplier operands; no other op is split. With no\n\
          op split the fastest clock would be {unsplit_ps:.0} ps, set by {unsplit_op}; split, it is\n\
-         {split_ps:.0} ps, set by {split_op}. The series' fastest target is that floor.\n",
+         {split_ps:.0} ps, set by {split_op}. The series' fastest target is {margin:.0}% above\n\
+         that floor, where the op that sets it no longer fills a stage alone.\n",
+        margin = (FLOOR_MARGIN - 1.0) * 100.0,
         min_add = rtlgen::split::MIN_ADD_BITS,
         min_mul = rtlgen::split::MIN_MUL_BITS,
         lib_arg = liberty_arg(lib),
