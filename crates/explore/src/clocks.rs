@@ -42,7 +42,8 @@ pub fn floors(cfg: &Resolved, cal: &delay::Calibration) -> Result<[(f64, String)
             .clone()
             .unwrap_or_else(|| format!("{} ({})", n.op.name(), n.fmt));
         (
-            cal.clock_for(d),
+            // Rounded up, as the refusal rounds the floor it names.
+            cal.clock_for(d).ceil(),
             format!(
                 "the {} `{label}` in block `{}` of the {} unit, {d:.0} ps",
                 n.op.name(),
