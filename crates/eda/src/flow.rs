@@ -78,7 +78,7 @@ pub fn build_with(
     // The netlist the RTL is printed from: the traced one, or it with ops split across
     // stages for the clock target; the compiled reading checks it against the model.
     let (net, rtl) =
-        verilog::emit(cfg, &net, cal).map_err(|source| FlowError::Pipeline { unit, source })?;
+        verilog::emit(cfg, net, cal).map_err(|source| FlowError::Pipeline { unit, source })?;
     let layout = Layout::new(&Model::new(cfg, unit), 0, 0, Vec::new());
     let testbench = testbench::emit(&layout, rtl.latency, &rtl.top);
     Ok(UnitRtl {

@@ -37,10 +37,7 @@ pub fn fastest_clock(cfg: &Resolved, unit: Unit, cal: &delay::Calibration) -> Re
 pub fn floors(cfg: &Resolved, cal: &delay::Calibration) -> Result<[(f64, String); 2]> {
     let describe = |net: &ir::Netlist, id: ir::NodeId, d: f64| {
         let n = &net.nodes[id];
-        let label = n
-            .label
-            .clone()
-            .unwrap_or_else(|| format!("{} ({})", n.op.name(), n.fmt));
+        let label = net.node_name(id);
         (
             // Rounded up, as the refusal rounds the floor it names.
             cal.clock_for(d).ceil(),

@@ -20,7 +20,7 @@ pub fn config_parse(data: &[u8]) {
     for &unit in &cfg.units {
         let net = ir::Netlist::build(&cfg, unit)
             .unwrap_or_else(|e| panic!("a validated config fails to trace {unit}: {e}"));
-        let _ = rtlgen::verilog::emit(&cfg, &net, &rtlgen::delay::Calibration::built_in());
+        let _ = rtlgen::verilog::emit(&cfg, net, &rtlgen::delay::Calibration::built_in());
     }
 }
 

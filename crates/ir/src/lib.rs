@@ -132,6 +132,13 @@ impl Netlist {
         }
         Ok(t.net)
     }
+    /// How a message names node `id`: its label, else its op and format (`mul (s34.30)`).
+    pub fn node_name(&self, id: NodeId) -> String {
+        let n = &self.nodes[id];
+        n.label
+            .clone()
+            .unwrap_or_else(|| format!("{} ({})", n.op.name(), n.fmt))
+    }
     /// The node marked with `Datapath::observe` under `name`.
     pub fn observed(&self, name: &str) -> Option<NodeId> {
         self.observed

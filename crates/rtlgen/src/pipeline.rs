@@ -423,10 +423,7 @@ fn describe(
         )
         .unwrap_or((net, failed, op_delay_ps(net, failed, cal)));
     let n = &net.nodes[id];
-    let node = n
-        .label
-        .clone()
-        .unwrap_or_else(|| format!("{} ({})", n.op.name(), n.fmt));
+    let node = net.node_name(id);
     PipelineError::OpTooSlow(Box::new(OpTooSlow {
         clock_ps,
         library: cal.library.clone(),
@@ -455,14 +452,12 @@ pub fn schedule<'n>(
     net: &'n Netlist,
     cal: &Calibration,
 ) -> Result<(Cow<'n, Netlist>, Schedule), PipelineError> {
-    if let Some(clock) = cfg.pipeline_clock_ps {
-        let budget = cal.budget_ps(clock as f64);
-        // Past an op no split helps, placement refuses whatever is split.
-        let (cut, splits) = if cal.clock_for(unsplittable_ps(net, cal)) > clock as f64 {
-            (net.clone(), Splits::default())
-        } else {
-            split::split(net, budget, cal)
-        };
+    // Past an op no split helps, placement refuses whatever is split.
+    if let Some(clock) = cfg
+        .pipeline_clock_ps
+        .filter(|&c| cal.clock_for(unsplittable_ps(net, cal)) <= c as f64)
+    {
+        let (cut, splits) = split::split(net, cal.budget_ps(clock as f64), cal);
         if splits.any() {
             let mut sched = schedule_net(cfg, &cut, cal)?;
             sched.splits = splits;

@@ -341,51 +341,31 @@ mod tests {
         hwmodel::config::parse(text, name, name).expect("it parses")
     }
 
-    /// Every port at its extremes, then random codes (splitmix64: the test needs no
-    /// crate, and a seed from the clock makes each run draw other codes).
+    /// Every port at its extremes, then random codes.
     fn rows(net: &Netlist, n: usize, seed: u64) -> Vec<Vec<i128>> {
-        let mut s = seed;
-        let mut next = move || {
-            s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = s;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            z ^ (z >> 31)
-        };
-        let mut out: Vec<Vec<i128>> = [true, false]
-            .iter()
-            .map(|&hi| {
-                net.inputs
-                    .iter()
-                    .map(|(_, f)| if hi { f.max_raw() } else { f.min_raw() })
-                    .collect()
-            })
-            .collect();
-        for _ in 0..n {
-            out.push(
-                net.inputs
-                    .iter()
-                    .map(|(_, f)| {
-                        let span = (f.max_raw() - f.min_raw() + 1) as u128;
-                        let r = ((next() as u128) << 64 | next() as u128) % span;
-                        f.min_raw() + r as i128
-                    })
-                    .collect(),
-            );
-        }
-        out
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let extremes = [true, false].map(|hi| {
+            net.inputs
+                .iter()
+                .map(|(_, f)| if hi { f.max_raw() } else { f.min_raw() })
+                .collect::<Vec<i128>>()
+        });
+        let random = (0..n).map(|_| {
+            net.inputs
+                .iter()
+                .map(|(_, f)| rng.gen_range(f.min_raw()..=f.max_raw()))
+                .collect()
+        });
+        extremes.into_iter().chain(random).collect()
     }
 
+    /// `BUMPMUX_SEED` replays a run; otherwise each run draws other codes.
     fn seed() -> u64 {
         std::env::var("BUMPMUX_SEED")
             .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or_else(|| {
-                std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .map(|d| d.as_nanos() as u64)
-                    .unwrap_or(1)
-            })
+            .and_then(|s| s.trim().parse().ok())
+            .unwrap_or_else(rand::random)
     }
 
     /// The split netlist's reading equals the traced one's on every output, bit for bit,

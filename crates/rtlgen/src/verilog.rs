@@ -690,12 +690,17 @@ fn requant(
 /// the RTL was printed from (`net`, or `net` with ops split) beside it.
 pub fn emit(
     cfg: &Resolved,
-    net: &Netlist,
+    net: Netlist,
     cal: &crate::delay::Calibration,
 ) -> Result<(Netlist, Rtl), PipelineError> {
-    let (net, sched) = crate::pipeline::schedule(cfg, net, cal)?;
+    let (cut, sched) = crate::pipeline::schedule(cfg, &net, cal)?;
+    // The traced netlist itself where nothing was split: no copy.
+    let net = match cut {
+        std::borrow::Cow::Owned(cut) => cut,
+        std::borrow::Cow::Borrowed(_) => net,
+    };
     let rtl = emit_scheduled(cfg, &net, sched);
-    Ok((net.into_owned(), rtl))
+    Ok((net, rtl))
 }
 
 /// Emit the RTL of one unit with a given register schedule.
