@@ -524,6 +524,11 @@ enum Cmd {
     /// with the registers, the achieved stage delay and the throughput, with the headline
     /// (classic − phong) / (proposed − phong) at each clock.
     ///
+    /// A config with the texture filter in the unit (`texel = "raw"`, the default) has
+    /// proposed and classic synthesized again in the paper's architecture (`texel =
+    /// "filtered"`) at each clock, and the report gives the headline in both forms: in the
+    /// filtered one, proposed − phong held to the normal mux and its own flip-flops.
+    ///
     /// The default series runs from unpipelined down to 20% above the fastest clock the
     /// delay model allows in the cell library (its slowest op once adders and multipliers
     /// too slow for a stage are split across stages).

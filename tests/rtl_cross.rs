@@ -294,7 +294,14 @@ fn the_filtered_texel_form_is_bit_exact_in_icarus_and_verilator() {
 fn filtered_proposed_costs_phong_plus_the_mux_at_every_clock() {
     use rtlgen::analytic::{block_ge, pipelined_unit_ge, DFF_GE};
     let base = std::fs::read_to_string(root().join("configs/default.toml")).unwrap();
-    for clock in [None, Some(4000), Some(2500), Some(1600)] {
+    for clock in [
+        None,
+        Some(4000),
+        Some(2500),
+        Some(1600),
+        Some(900),
+        Some(700),
+    ] {
         let mut text = base.clone();
         if let Some(c) = clock {
             text = text.replacen("[pipeline]\n", &format!("[pipeline]\nclock_ps = {c}\n"), 1);
@@ -313,9 +320,16 @@ fn filtered_proposed_costs_phong_plus_the_mux_at_every_clock() {
                 .find(|(n, _)| n == "normal_mux")
                 .map(|b| b.1)
                 .unwrap();
-            // The bump bit and the filtered normal, held from the ports to the mux's stage.
-            let w = cfg.interp.out.fmt.width() as f64;
-            let carried = (1.0 + 3.0 * w) * q.rtl.latency as f64 * DFF_GE;
+            // The bump bit and the filtered normal, held from the ports to the mux's stage:
+            // never more than all four for every stage.
+            let w = cfg.interp.out.fmt.width() as u64;
+            let bits = q.rtl.schedule.input_register_bits_for(&q.net, "normal_mux");
+            assert!(
+                bits <= (1 + 3 * w) * q.rtl.latency as u64,
+                "clock {clock:?}: {bits} bits carry the mux's inputs over {} stages",
+                q.rtl.latency
+            );
+            let carried = bits as f64 * DFF_GE;
             delta.push((ge(&q) - ge(&p), mux, carried, q.rtl.latency, p.rtl.latency));
         }
         let (raw, fil) = (delta[0], delta[1]);

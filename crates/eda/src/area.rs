@@ -50,6 +50,10 @@ pub struct UnitArea {
     pub schedule: String,
     #[serde(default)]
     pub asap_register_bits: u64,
+    /// Top-module register bits that carry the normal mux's own input ports (`nt_*`,
+    /// `bump`) to its stage: with the mux block's GE, what the proposed unit adds to phong.
+    #[serde(default)]
+    pub mux_input_register_bits: u64,
     pub area_ge: f64,
     /// Analytic estimate of the whole unit, registers included.
     pub analytic_ge: f64,
@@ -233,6 +237,7 @@ pub fn units_area(
             schedule: rtl.schedule.kind.name().to_string(),
             // The schedule counts data bits; the RTL adds the valid chain, one per stage.
             asap_register_bits: rtl.schedule.asap_register_bits + rtl.latency as u64,
+            mux_input_register_bits: rtl.schedule.input_register_bits_for(&u.net, "normal_mux"),
             latency: rtl.latency,
             clock_ps: rtl.schedule.clock_ps,
             model_stage_ps: rtl.schedule.stage_delay_ps,

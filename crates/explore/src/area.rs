@@ -53,6 +53,9 @@ pub struct AreaRun {
     pub built: Vec<UnitRtl>,
     pub areas: Vec<UnitArea>,
     pub head: Option<Headline>,
+    /// The headline in the paper's architecture (`texel = "filtered"`), for a `raw`
+    /// config: phong's row beside proposed and classic synthesized again in that form.
+    pub filtered_head: Option<Headline>,
     pub yosys: String,
     /// The cell library it was mapped to.
     pub liberty: eda::liberty::Liberty,
@@ -206,6 +209,7 @@ pub fn synthesize(
     Ok(AreaRun {
         cfg: cfg.clone(),
         head: headline(&areas),
+        filtered_head: None,
         built,
         areas,
         yosys,
@@ -379,6 +383,19 @@ fn markdown(run: &AreaRun) -> String {
             h.normal_mux_ge,
             cfg.interp.out.fmt.width()
         );
+        if let Some(f) = &run.filtered_head {
+            let _ = writeln!(
+                o,
+                "\nIn the paper's architecture (the same widths with `texel = \"filtered\"`: the \
+                 texture unit filters, and the units take the filtered value), proposed − phong is \
+                 {:.1} GE, classic − phong {:.1} GE, a ratio of {}. The normal mux block there is \
+                 {:.1} GE.",
+                f.proposed_minus_phong_full,
+                f.classic_minus_phong_full,
+                ratio(f.ratio_full()),
+                f.normal_mux_ge
+            );
+        }
     }
     o
 }
@@ -525,6 +542,8 @@ pub struct AreaReport {
     pub excluded: Vec<eda::liberty::Excluded>,
     pub units: Vec<UnitArea>,
     pub headline: Option<Headline>,
+    #[serde(default)]
+    pub filtered_headline: Option<Headline>,
     /// Timing closure per unit (placements tried).
     #[serde(default)]
     pub closure: Vec<Closure>,
@@ -550,6 +569,7 @@ impl AreaReport {
             excluded: run.liberty.excluded.clone(),
             units: run.areas.clone(),
             headline: run.head.clone(),
+            filtered_headline: run.filtered_head.clone(),
             closure: run.closure.clone(),
             power: Vec::new(),
             power_stream: String::new(),
@@ -715,8 +735,40 @@ fn flat_markdown(checks: &[FlatCheck]) -> String {
     o
 }
 
+/// The headline of `run`'s raw-form config in the paper's architecture: proposed and
+/// classic synthesized again with `texel = "filtered"` (phong has no texel path, so its
+/// row serves both forms). `None` for a filtered config or one without all three units.
+pub fn filtered_headline(
+    setup: &crate::Setup,
+    run: &AreaRun,
+    work: &Path,
+) -> Result<Option<Headline>> {
+    let cfg = &run.cfg;
+    let all = [Unit::Phong, Unit::Proposed, Unit::Classic];
+    if !cfg.texture.form.is_raw() || !all.iter().all(|&u| run.areas.iter().any(|a| a.unit == u)) {
+        return Ok(None);
+    }
+    let mut f = cfg.clone();
+    f.texture.form = config::TexelForm::Filtered;
+    let again = synthesize(
+        setup,
+        &f,
+        &[Unit::Proposed, Unit::Classic],
+        &work.join("filtered"),
+    )?;
+    let mut areas: Vec<UnitArea> = run
+        .areas
+        .iter()
+        .filter(|a| a.unit == Unit::Phong)
+        .cloned()
+        .collect();
+    areas.extend(again.areas);
+    Ok(headline(&areas))
+}
+
 pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
-    let run = synthesize(o.setup, cfg, units, o.work)?;
+    let mut run = synthesize(o.setup, cfg, units, o.work)?;
+    run.filtered_head = filtered_headline(o.setup, &run, o.work)?;
     eprintln!(
         "synthesized {} unit(s) in {:.1} s",
         units.len(),

@@ -6,6 +6,7 @@
 pub use crate::edit::with_clock;
 use anyhow::Result;
 use eda::area::{self, UnitArea};
+use hwmodel::config::TexelForm;
 use hwmodel::{Resolved, Unit};
 use rtlgen::delay;
 use std::fmt::Write as _;
@@ -74,12 +75,23 @@ pub struct ClockPoint {
     pub closure: Vec<crate::area::Closure>,
     /// Added after the series because a faster target missed (see [`run`]'s `floor`).
     pub floor_search: bool,
+    /// The units with a texel path (proposed, classic) again in the paper's architecture,
+    /// `texel = "filtered"`, when the config's own form is `raw` (phong has no texel path,
+    /// so its row serves both forms).
+    pub filtered: Vec<UnitArea>,
+    pub filtered_closure: Vec<crate::area::Closure>,
 }
 
 impl ClockPoint {
-    /// Whether every unit meets the target (the unpipelined point has none to meet).
+    /// Whether every unit, in both texel forms, meets the target (the unpipelined point
+    /// has none to meet).
     pub fn all_met(&self) -> bool {
-        self.clock_ps.is_none() || self.areas.iter().all(|a| a.sign_off.met())
+        self.clock_ps.is_none()
+            || self
+                .areas
+                .iter()
+                .chain(&self.filtered)
+                .all(|a| a.sign_off.met())
     }
 }
 
@@ -172,11 +184,38 @@ pub fn run(
             clock_label(c),
             run.seconds
         );
+        // The paper's architecture beside it: the same widths, the filter in the texture
+        // unit. Phong has no texel path, so only the units that do are built again.
+        let texel_units: Vec<Unit> = units
+            .iter()
+            .copied()
+            .filter(|&u| u != Unit::Phong)
+            .collect();
+        let (filtered, filtered_closure) = if cfg.texture.form.is_raw() && !texel_units.is_empty() {
+            let text = crate::edit::with_texel(&text, TexelForm::Filtered)?;
+            let fcfg = setup.parse(&text, name, name)?;
+            let run = crate::area::synthesize(
+                setup,
+                &fcfg,
+                &texel_units,
+                &work.join(format!("clock_{tag}_filtered")),
+            )?;
+            eprintln!(
+                "{}, texel = \"filtered\": synthesized and timed in {:.0} s",
+                clock_label(c),
+                run.seconds
+            );
+            (run.areas, run.closure)
+        } else {
+            (Vec::new(), Vec::new())
+        };
         Ok(ClockPoint {
             clock_ps: c,
             areas: run.areas,
             closure: run.closure,
             floor_search,
+            filtered,
+            filtered_closure,
         })
     };
     for &c in clocks {
@@ -266,21 +305,25 @@ pub fn markdown(
         unit = if lib.built_in { "library area" } else { "µm²" }
     );
     for p in pts {
-        for a in &p.areas {
+        let rows = p.areas.iter().map(|a| (a, &p.closure, "")).chain(
+            p.filtered
+                .iter()
+                .map(|a| (a, &p.filtered_closure, ", filtered")),
+        );
+        for (a, closure, form) in rows {
             let met = match p.clock_ps {
                 None => "–".to_string(),
                 Some(_) if a.sign_off.met() => "yes".into(),
                 Some(_) => format!("**no** (WNS {:.0} ps)", a.sign_off.wns_ps),
             };
-            let placements = p
-                .closure
+            let placements = closure
                 .iter()
                 .find(|c| c.unit == Some(a.unit))
                 .map(|c| c.tries.len())
                 .unwrap_or(1);
             let _ = writeln!(
                 o,
-                "| {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {met} | {placements} | {:.1} |",
+                "| {} | {}{form} | {} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {met} | {placements} | {:.1} |",
                 clock_label(p.clock_ps),
                 a.unit,
                 a.latency,
@@ -298,6 +341,15 @@ pub fn markdown(
                 a.fragments_per_second() / 1e6
             );
         }
+    }
+    if pts.iter().any(|p| !p.filtered.is_empty()) {
+        let _ = writeln!(
+            o,
+            "\nRows marked **filtered** are the same widths in the paper's architecture,\n\
+             `[features] texel = \"filtered\"`: the texture unit filters the normal map (and the\n\
+             gradient map), so those units take the filtered value and hold no texture filter.\n\
+             Phong has no texel path, and its row serves both forms."
+        );
     }
     if let Some(k) = pts.iter().position(|p| p.floor_search) {
         let missed = &pts[k - 1];
@@ -326,7 +378,7 @@ pub fn markdown(
     }
     let _ = writeln!(
         o,
-        "\n## The paper's claim at equal clock\n\n\
+        "\n## The paper's claim at equal clock, texture filter in the unit (`texel = \"raw\"`)\n\n\
          The headline is (classic − phong) / (proposed − phong), registers counted, with the\n\
          texture filter shared with colour texturing (the paper's assumption) and counted in\n\
          full. The proposed unit's extra registers are those that delay its texel path and\n\
@@ -397,7 +449,96 @@ pub fn markdown(
             worst_cs / worst_ps.abs().max(1.0)
         );
     }
+    filtered_headline(&mut o, pts);
     Ok(o)
+}
+
+/// The headline in the paper's architecture (`texel = "filtered"`): proposed − phong held
+/// to the normal mux block (its registers included) plus the top-module flip-flops that
+/// carry the mux's own inputs to its stage, at every clock.
+fn filtered_headline(o: &mut String, pts: &[ClockPoint]) {
+    let rows: Vec<_> = pts
+        .iter()
+        .filter_map(|p| {
+            let ph = p.unit(Unit::Phong)?;
+            let pr = p.filtered.iter().find(|a| a.unit == Unit::Proposed)?;
+            let cl = p.filtered.iter().find(|a| a.unit == Unit::Classic);
+            Some((p.clock_ps, ph, pr, cl))
+        })
+        .collect();
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        o,
+        "\n## The paper's architecture at equal clock (`texel = \"filtered\"`)\n\n\
+         The texture unit's filter is shared with colour texturing, so the filtered normal\n\
+         reaches the shading unit as a port, beside the interpolated N, and the normal mux picks\n\
+         one. The bound is the normal mux block (its own registers included: where a cut falls\n\
+         after it, the selected N is held in it as phong holds the interpolated N) plus the\n\
+         flip-flops that carry its own inputs (`nt_x`, `nt_y`, `nt_z` and `bump`) to its stage.\n\n\
+         | clock target | proposed − phong | normal mux block | its input flip-flops | bound | within | classic − phong | ratio |\n\
+         |---|---:|---:|---:|---:|---|---:|---:|"
+    );
+    let mut within_all = true;
+    let mut worst: Option<(Option<u32>, f64)> = None;
+    for &(c, ph, pr, cl) in &rows {
+        let d = pr.area_ge - ph.area_ge;
+        let mux = pr.kind_ge("normal_mux");
+        let ff = pr.mux_input_register_bits as f64 * area::DFF_GE;
+        let bound = mux + ff;
+        // GE are sums of cell areas to a 1e-3 GE print; a difference at that level is equal.
+        let within = d <= bound + 1e-6;
+        within_all &= within;
+        if worst.is_none_or(|(_, w)| d - bound > w) {
+            worst = Some((c, d - bound));
+        }
+        let (cd, r) = match cl {
+            Some(cl) => {
+                let cd = cl.area_ge - ph.area_ge;
+                let r = if d.abs() > 0.0 {
+                    format!("{:.1}x", cd / d)
+                } else {
+                    "n/a".into()
+                };
+                (format!("{cd:.0} GE"), r)
+            }
+            None => ("–".into(), "–".into()),
+        };
+        let _ = writeln!(
+            o,
+            "| {} | {d:.0} GE | {mux:.0} GE | {} bits, {ff:.0} GE | {bound:.0} GE | {} | {cd} | {r} |",
+            clock_label(c),
+            pr.mux_input_register_bits,
+            if within { "yes" } else { "**no**" },
+        );
+    }
+    let (wc, margin) = worst.expect("a row");
+    let _ = writeln!(
+        o,
+        "\n**{}** {}",
+        if within_all {
+            "In the paper's architecture, proposed − phong is the normal mux and its own \
+             flip-flops at every clock."
+        } else {
+            "In the paper's architecture, proposed − phong exceeds the normal mux and its own \
+             flip-flops at some clock."
+        },
+        if margin <= 0.0 {
+            format!(
+                "It comes closest to the bound at {} ({:.0} GE under it): the rest of the \
+                 unit is phong's, cut where phong is cut.",
+                clock_label(wc),
+                -margin
+            )
+        } else {
+            format!(
+                "The worst is {} ({margin:.0} GE over): the mux's delay moves a later \
+                 block's cut, and that block's synthesized GE with it.",
+                clock_label(wc)
+            )
+        }
+    );
 }
 
 /// The delay-model calibration page for one library: the fit, each op alone and the

@@ -143,6 +143,27 @@ impl Schedule {
     pub fn register_bits(&self, net: &Netlist) -> u64 {
         stage_register_bits(net, &self.stage, &self.stage_free, self.latency)
     }
+
+    /// Register bits that carry input ports read by blocks of `kind` alone (inside or
+    /// below them) to the stage that reads them: the normal mux's own inputs, `nt_*` and
+    /// `bump`, which phong has no use for. Those registers sit in the top module.
+    pub fn input_register_bits_for(&self, net: &Netlist, kind: &str) -> u64 {
+        let within = |mut b: usize| loop {
+            if net.blocks[b].kind == kind {
+                return true;
+            }
+            match net.blocks[b].parent {
+                Some(p) => b = p,
+                None => return false,
+            }
+        };
+        let users = users(net);
+        (0..net.nodes.len())
+            .filter(|&id| matches!(net.nodes[id].op, Op::Input(_)) && !users[id].is_empty())
+            .filter(|&id| users[id].iter().all(|&u| within(net.nodes[u].block)))
+            .map(|id| self.chain_length(net, &users, id) as u64 * net.nodes[id].fmt.width() as u64)
+            .sum()
+    }
 }
 
 /// Register bits of a placement: every live node's width times the stages it is held.
