@@ -242,7 +242,12 @@ pub fn verify_gate_level(
         sims,
         seed,
         work,
-        crate::sim::SimFlags::default(),
+        // A mapped netlist's C++ builds far quicker unoptimized, and its vectors still run
+        // in seconds ([`crate::sim::SimFlags::fast_build`]).
+        crate::sim::SimFlags {
+            fast_build: true,
+            ..Default::default()
+        },
     )
 }
 

@@ -246,8 +246,11 @@ pub struct SimFlags {
     pub const_bit_op_tree: bool,
     /// Icarus `-g2012` instead of `-g2005`.
     pub sv2012: bool,
-    /// Verilator's C++ at -O0: about 40% quicker to build, slower to run, which pays for
-    /// runs of a few thousand vectors (`bumpmux soak`). It changes no simulated value.
+    /// Verilator's C++ at -O0 (fast, slow and global classes alike): g++ spends most of a
+    /// mapped netlist's build optimizing its huge evaluation functions, about 7 times
+    /// longer at Verilator's -Os than at -O0 on the default config's, while 20,000
+    /// vectors run in seconds either way. So gate-level runs (`verify_gate_level`) and
+    /// `bumpmux soak` build this way. It changes no simulated value.
     pub fast_build: bool,
 }
 
@@ -498,7 +501,9 @@ fn verilator_flags(top: &str, flags: &SimFlags) -> Vec<String> {
         args.extend(["-MAKEFLAGS".into(), "OBJCACHE=ccache".into()]);
     }
     if flags.fast_build {
-        args.extend(["-MAKEFLAGS".into(), "OPT_FAST=-O0".into()]);
+        for opt in ["OPT_FAST=-O0", "OPT_SLOW=-O0", "OPT_GLOBAL=-O0"] {
+            args.extend(["-MAKEFLAGS".into(), opt.into()]);
+        }
     }
     args
 }

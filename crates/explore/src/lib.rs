@@ -6,6 +6,7 @@
 //! parses arguments, prints and draws. So each piece is testable without the binary.
 
 pub mod area;
+mod area_report;
 pub mod attribute;
 pub mod bench;
 pub mod clocks;
