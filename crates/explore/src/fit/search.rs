@@ -1,0 +1,284 @@
+//! The search: a trial scores a config on every scene, and narrowing, widening and
+//! stepping back move through the knobs while the bound holds.
+
+use super::*;
+
+/// How one config does on the scenes: worst max LSB, worst PSNR.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Score {
+    pub(super) max_lsb: u64,
+    pub(super) psnr: f64,
+}
+
+pub(super) fn score(cfg: &Resolved, unit: Unit, scenes: &[scene::Scene]) -> Result<Score> {
+    let mut s = Score {
+        max_lsb: 0,
+        psnr: f64::INFINITY,
+    };
+    for sc in scenes {
+        let prep =
+            scene::render::prepare(sc, cfg).with_context(|| format!("preparing {}", sc.path))?;
+        let m = scene::render::scene_metrics(&prep, unit);
+        s.max_lsb = s.max_lsb.max(m.max_abs_lsb);
+        s.psnr = s.psnr.min(m.psnr_db);
+    }
+    Ok(s)
+}
+
+/// The first scene a trial's config misses the bound on, with its figures.
+pub(super) struct Miss {
+    pub(super) scene: String,
+    pub(super) score: Score,
+}
+
+/// The trials of a fit, counted. A trial renders the scenes one at a time and stops at the
+/// first that misses the bound, which the next trial then renders first: near the end of a
+/// search most trials miss, mostly on the same scene (the one the tightest knob serves), so
+/// a refused step costs about one scene's render rather than all of them. The order
+/// depends only on the trials before, so a fit stays deterministic.
+pub(super) struct Trials<'a> {
+    pub(super) o: &'a FitOpts<'a>,
+    pub(super) scenes: &'a [scene::Scene],
+    pub(super) unit: Unit,
+    pub(super) order: Vec<usize>,
+    pub(super) count: usize,
+    pub(super) pb: indicatif::ProgressBar,
+}
+
+impl Trials<'_> {
+    pub(super) fn parse(&self, text: &str) -> Result<Resolved> {
+        self.o.setup.parse(text, "fit", "fitted")
+    }
+
+    pub(super) fn ok(&self, s: &Score) -> bool {
+        s.max_lsb <= self.o.max_lsb && self.o.min_psnr.is_none_or(|p| s.psnr >= p)
+    }
+
+    pub(super) fn ge(&self, cfg: &Resolved) -> Result<f64> {
+        crate::unit_ge_with(cfg, self.unit, &self.o.setup.calibration_for(cfg)?)
+    }
+
+    /// The worst score over the scenes if every one meets the bound, else the first miss.
+    pub(super) fn run(&mut self, cfg: &Resolved, what: &str) -> Result<Result<Score, Miss>> {
+        self.count += 1;
+        self.pb.set_message(format!("trial {}: {what}", self.count));
+        self.pb.tick();
+        let mut worst = Score {
+            max_lsb: 0,
+            psnr: f64::INFINITY,
+        };
+        for i in 0..self.order.len() {
+            let sc = &self.scenes[self.order[i]];
+            let s = score(cfg, self.unit, std::slice::from_ref(sc))?;
+            if !self.ok(&s) {
+                let first = self.order.remove(i);
+                self.order.insert(0, first);
+                return Ok(Err(Miss {
+                    scene: self.scenes[first].name.clone(),
+                    score: s,
+                }));
+            }
+            worst.max_lsb = worst.max_lsb.max(s.max_lsb);
+            worst.psnr = worst.psnr.min(s.psnr);
+        }
+        Ok(Ok(worst))
+    }
+}
+
+/// A config that meets the bound: its text, score and GE, and why each knob stopped where
+/// it is.
+#[derive(Clone)]
+pub(super) struct Point {
+    pub(super) text: String,
+    pub(super) score: Score,
+    pub(super) ge: f64,
+    pub(super) stopped: std::collections::BTreeMap<String, String>,
+}
+
+/// Narrow `p` one knob one step at a time while the bound holds: each pass tries the knobs
+/// in order of the GE a step saves, largest first, each as far as it goes, and passes
+/// repeat until none narrows. The knobs `hold` names (a format key holds its `#int` too)
+/// stay as they are.
+pub(super) fn narrow(
+    t: &mut Trials,
+    mut p: Point,
+    ranges: &[KeyRange],
+    hold: &[String],
+) -> Result<Point> {
+    let held = |k: &str| hold.iter().any(|h| h == k.trim_end_matches(INT_SUFFIX));
+    loop {
+        let doc: toml_edit::DocumentMut = p.text.parse()?;
+        // (key, GE one step saves)
+        let mut order: Vec<(String, f64)> = Vec::new();
+        for k in knob_keys(&doc, t.unit, ranges) {
+            if held(&k) {
+                continue;
+            }
+            match narrower(&doc, &k, ranges) {
+                Some(set) => {
+                    let text = crate::sweep::point_text(&p.text, &set)?;
+                    if let Ok(c) = t.parse(&text) {
+                        order.push((k, p.ge - t.ge(&c)?));
+                    } else {
+                        p.stopped
+                            .insert(k, "one step narrower is refused by validation".into());
+                    }
+                }
+                None => {
+                    let why = if k.ends_with(INT_SUFFIX) {
+                        "the measured range needs every one left"
+                    } else {
+                        "at its floor"
+                    };
+                    p.stopped.insert(k, why.into());
+                }
+            }
+        }
+        order.sort_by(|a, b| b.1.partial_cmp(&a.1).expect("finite"));
+        let mut changed = false;
+        for (key, _) in order {
+            loop {
+                let doc: toml_edit::DocumentMut = p.text.parse()?;
+                let Some(set) = narrower(&doc, &key, ranges) else {
+                    let why = if key.ends_with(INT_SUFFIX) {
+                        "the measured range needs every one left"
+                    } else {
+                        "at its floor"
+                    };
+                    p.stopped.insert(key.clone(), why.into());
+                    break;
+                };
+                let text = crate::sweep::point_text(&p.text, &set)?;
+                let Ok(c) = t.parse(&text) else {
+                    p.stopped.insert(
+                        key.clone(),
+                        "one step narrower is refused by validation".into(),
+                    );
+                    break;
+                };
+                // The analytic model can price a narrower table above a wider one (a few
+                // GE); such a step is not taken, so narrowing never grows the GE and the
+                // search below cannot cycle between a knob's two values.
+                let ge = t.ge(&c)?;
+                if ge > p.ge {
+                    p.stopped.insert(
+                        key.clone(),
+                        format!("one step narrower is {:.0} GE larger", ge - p.ge),
+                    );
+                    break;
+                }
+                match t.run(&c, &format!("{key} -> {set:?}"))? {
+                    Err(m) => {
+                        p.stopped.insert(
+                            key.clone(),
+                            format!(
+                                "one step narrower gives max {} LSB, {:.2} dB on {}",
+                                m.score.max_lsb, m.score.psnr, m.scene
+                            ),
+                        );
+                        break;
+                    }
+                    Ok(s) => {
+                        p.ge = ge;
+                        p.text = text;
+                        p.score = s;
+                        changed = true;
+                    }
+                }
+            }
+        }
+        if !changed {
+            return Ok(p);
+        }
+    }
+}
+
+/// A step of one knob back towards `cap` (the start the search narrowed from): the inverse
+/// of [`narrower`], or None where the knob is already at the start's value.
+pub(super) fn wider(
+    doc: &toml_edit::DocumentMut,
+    key: &str,
+    cap: &toml_edit::DocumentMut,
+) -> Option<Vec<(String, String)>> {
+    let get = |doc: &toml_edit::DocumentMut, k: &str| {
+        let mut item = doc.as_item();
+        for p in k.split('.') {
+            item = item.as_table_like()?.get(p)?;
+        }
+        Some(item.clone())
+    };
+    let wf = |i: &toml_edit::Item| {
+        let t = i.as_table_like()?;
+        Some((t.get("width")?.as_integer()?, t.get("frac")?.as_integer()?))
+    };
+    if let Some(base) = key.strip_suffix(INT_SUFFIX) {
+        let (w, f) = wf(&get(doc, base)?)?;
+        let (cw, cf) = wf(&get(cap, base)?)?;
+        return (w - f < cw - cf).then(|| vec![(format!("{base}.width"), (w + 1).to_string())]);
+    }
+    let (item, cap_item) = (get(doc, key)?, get(cap, key)?);
+    if let Some((w, f)) = wf(&item) {
+        let (_, cf) = wf(&cap_item)?;
+        return (f < cf).then(|| {
+            vec![
+                (format!("{key}.width"), (w + 1).to_string()),
+                (format!("{key}.frac"), (f + 1).to_string()),
+            ]
+        });
+    }
+    let (n, c) = (item.as_integer()?, cap_item.as_integer()?);
+    (n < c).then(|| vec![(key.to_string(), (n + 1).to_string())])
+}
+
+/// Greedy narrowing stops where the knobs it narrowed first have spent the error budget
+/// that later ones needed more. So from a converged point each narrowed knob in turn goes
+/// back one step and the others narrow again with it held; a point that ends smaller is
+/// kept (and narrowed once more with nothing held), and the rounds repeat until no knob's
+/// step back pays. Steps back are tried cheapest first.
+pub(super) fn step_back(
+    t: &mut Trials,
+    mut p: Point,
+    ranges: &[KeyRange],
+    cap: &toml_edit::DocumentMut,
+) -> Result<Point> {
+    loop {
+        // (key, the wider text, the GE the step back costs)
+        let mut moves: Vec<(String, String, f64)> = Vec::new();
+        for k in knob_keys(&p.text.parse()?, t.unit, ranges) {
+            let Some(set) = wider(&p.text.parse()?, &k, cap) else {
+                continue;
+            };
+            let text = crate::sweep::point_text(&p.text, &set)?;
+            if let Ok(c) = t.parse(&text) {
+                let ge = t.ge(&c)?;
+                moves.push((k, text, ge - p.ge));
+            }
+        }
+        moves.sort_by(|a, b| a.2.partial_cmp(&b.2).expect("finite"));
+        let mut better = None;
+        for (key, text, cost) in moves {
+            let q = Point {
+                text: text.clone(),
+                ge: p.ge + cost,
+                ..p.clone()
+            };
+            let held = [key.trim_end_matches(INT_SUFFIX).to_string()];
+            let q = narrow(t, q, ranges, &held)?;
+            if q.ge >= p.ge {
+                continue;
+            }
+            // Kept only once a trial passes it: a narrowing that did, or the wider point
+            // itself where the analytic model prices it below `p`.
+            let passed =
+                q.text != text || t.run(&t.parse(&q.text)?, &format!("{key} back"))?.is_ok();
+            if passed {
+                better = Some(q);
+                break;
+            }
+        }
+        match better {
+            Some(q) => p = narrow(t, q, ranges, &[])?,
+            None => return Ok(p),
+        }
+    }
+}
