@@ -1,239 +1,17 @@
 //! `bumpmux area`: cells, GE, transistors and depth per unit and per block, from Yosys,
 //! beside the analytic model; the headline proposed − phong against classic − phong;
-//! optionally gate-level re-verification, and the committed report with its charts.
-
-pub use crate::edit::width_variant;
-use anyhow::{bail, Result};
-use eda::area::{self, UnitArea};
-use eda::flow::UnitRtl;
-use eda::gates::{self, GateCheck};
-use eda::sim::Simulator;
-use hwmodel::{config, Resolved, Unit};
-use std::path::{Path, PathBuf};
+//! optionally gate-level re-verification, and the committed report with its charts. The
+//! runs are made in [`crate::synthesis`] and written by [`crate::area_report`].
 
 pub use crate::area_report::AreaReport;
-use crate::area_report::{csv, flat_markdown, gate_markdown, json, markdown, write_report};
-
-#[derive(serde::Serialize, serde::Deserialize, Clone, Debug)]
-pub struct Headline {
-    /// proposed − phong with the texture filter shared with colour texturing (the paper's
-    /// assumption), and counted in full.
-    pub proposed_minus_phong_shared: f64,
-    pub proposed_minus_phong_full: f64,
-    pub classic_minus_phong_shared: f64,
-    pub classic_minus_phong_full: f64,
-    pub normal_mux_ge: f64,
-}
-
-impl Headline {
-    pub fn ratio_shared(&self) -> Option<f64> {
-        (self.proposed_minus_phong_shared.abs() > 0.0)
-            .then(|| self.classic_minus_phong_shared / self.proposed_minus_phong_shared)
-    }
-    pub fn ratio_full(&self) -> Option<f64> {
-        (self.proposed_minus_phong_full.abs() > 0.0)
-            .then(|| self.classic_minus_phong_full / self.proposed_minus_phong_full)
-    }
-}
-
-fn headline(units: &[UnitArea]) -> Option<Headline> {
-    let get = |u: Unit| units.iter().find(|a| a.unit == u);
-    let (ph, pr, cl) = (get(Unit::Phong)?, get(Unit::Proposed)?, get(Unit::Classic)?);
-    let tf = |a: &UnitArea| a.kind_ge("texture_filter");
-    Some(Headline {
-        proposed_minus_phong_full: pr.area_ge - ph.area_ge,
-        proposed_minus_phong_shared: pr.area_ge - tf(pr) - ph.area_ge,
-        classic_minus_phong_full: cl.area_ge - ph.area_ge,
-        classic_minus_phong_shared: cl.area_ge - tf(cl) - ph.area_ge,
-        normal_mux_ge: pr.kind_ge("normal_mux"),
-    })
-}
-
-/// One config's synthesis: the built units and their areas.
-pub struct AreaRun {
-    pub cfg: Resolved,
-    pub built: Vec<UnitRtl>,
-    pub areas: Vec<UnitArea>,
-    pub head: Option<Headline>,
-    /// The headline in the paper's architecture (`texel = "filtered"`), for a `raw`
-    /// config: phong's row beside proposed and classic synthesized again in that form.
-    pub filtered_head: Option<Headline>,
-    pub yosys: String,
-    /// The cell library it was mapped to.
-    pub liberty: eda::liberty::Liberty,
-    /// The delay model's fit registers were first placed by.
-    pub calibration: rtlgen::delay::Calibration,
-    /// Timing closure, per unit in `built` order.
-    pub closure: Vec<Closure>,
-    pub seconds: f64,
-}
-
-impl AreaRun {
-    /// What the energy runs read of it.
-    pub fn mapped(&self) -> crate::energy::Mapped<'_> {
-        crate::energy::Mapped {
-            cfg: &self.cfg,
-            built: &self.built,
-            areas: &self.areas,
-            liberty: &self.liberty,
-        }
-    }
-}
-
-/// How a unit's clock target was closed: each placement's guard band and OpenSTA's stage
-/// delay for it, the last one the placement kept.
-#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
-pub struct Closure {
-    pub unit: Option<Unit>,
-    /// (guard band, OpenSTA stage delay ps, WNS ps) per placement tried.
-    pub tries: Vec<(f64, f64, f64)>,
-}
-
-impl Closure {
-    /// Placements after the first.
-    pub fn iterations(&self) -> usize {
-        self.tries.len().saturating_sub(1)
-    }
-}
-
-/// Placements timing closure tries before it gives up on a target.
-pub const MAX_PLACEMENTS: usize = 5;
-
-/// Halvings of the band's step timing closure tries when a placement fails.
-const BISECTIONS: usize = 6;
-
-/// Synthesize and sign off every unit, closing each clock target: while OpenSTA finds a
-/// unit's target missed (WNS < 0), its registers are placed again for a budget shrunk by
-/// the measured overshoot (a wider guard band; doubled again each time a placement leaves
-/// the stage delay where it was) and it is synthesized again, until the
-/// target is met, no wider band places (an op that one stage cannot hold: the step is
-/// halved towards the last band first), or
-/// [`MAX_PLACEMENTS`] placements are spent. The last placement is kept either way, and a
-/// miss is reported by the caller.
-pub fn synthesize(
-    setup: &crate::Setup,
-    cfg: &Resolved,
-    units: &[Unit],
-    work: &Path,
-) -> Result<AreaRun> {
-    let t = std::time::Instant::now();
-    let cal = setup.calibration_for(cfg)?;
-    let lib = setup.liberty.clone();
-    let mut built = units
-        .iter()
-        .map(|&u| eda::flow::build_with(cfg, u, &cal))
-        .collect::<Result<Vec<_>, _>>()?;
-    let refs: Vec<&UnitRtl> = built.iter().collect();
-    let mut areas = area::units_area(&refs, &lib, work)?;
-    let mut closure: Vec<Closure> = units
-        .iter()
-        .map(|&u| Closure {
-            unit: Some(u),
-            tries: Vec::new(),
-        })
-        .collect();
-    let mut guard = vec![cal.guard; units.len()];
-    // Placements in a row whose stage delay did not move: the path at fault is one the
-    // delay model underestimates by more than the overshoot, so each such stall doubles
-    // the extra shrink (1%, 2%, 4%, ...).
-    let mut stalls = vec![0i32; units.len()];
-    for k in 0..units.len() {
-        let so = &areas[k].sign_off;
-        closure[k].tries.push((guard[k], so.stage_ps, so.wns_ps));
-    }
-    if let Some(clock) = cfg.pipeline_clock_ps.map(f64::from) {
-        for round in 1..MAX_PLACEMENTS {
-            let missed: Vec<usize> = (0..units.len())
-                .filter(|&k| !areas[k].sign_off.met())
-                .collect();
-            if missed.is_empty() {
-                break;
-            }
-            let mut retry = Vec::new();
-            for &k in &missed {
-                // Shrink the budget by the overshoot, and a little more, so that the next
-                // placement aims under the clock by what this one missed it by.
-                let over = areas[k].sign_off.stage_ps / clock;
-                let extra = 0.01 * 2f64.powi(stalls[k]);
-                let mut want = 1.0 - (1.0 - guard[k]) / (over * (1.0 + extra));
-                // A miss on the last stage: the model's own figure for it is known, so the
-                // budget becomes the clock over the model's error there, the most logic the
-                // model may put in that stage and still meet (the overshoot alone leaves a
-                // path the model underestimates where it was, placement after placement,
-                // since a smaller budget moves logic into the last stage).
-                let so = &areas[k].sign_off;
-                if let Some(p) = so.worst().filter(|(g, _)| *g == "register to output") {
-                    let model =
-                        rtlgen::pipeline::output_arrival_ps(&built[k].net, &built[k].rtl.schedule);
-                    if model > 0.0 && p.1.arrival_ps > model {
-                        let err = p.1.arrival_ps / model;
-                        want = want.max(1.0 - 1.0 / (err * (1.0 + extra)));
-                    }
-                }
-                // An op no stage of that budget holds: bisect towards the last band for the
-                // tightest budget that still places, and keep the last placement if none does.
-                let (lo, mut g) = (guard[k], want);
-                for _ in 0..BISECTIONS {
-                    match eda::flow::build_with(cfg, units[k], &cal.with_guard(g)) {
-                        Ok(u) => {
-                            guard[k] = g;
-                            built[k] = u;
-                            retry.push(k);
-                            break;
-                        }
-                        Err(_) => {
-                            let mid = (lo + g) / 2.0;
-                            if mid - lo < 0.002 {
-                                break;
-                            }
-                            g = mid;
-                        }
-                    }
-                }
-            }
-            if retry.is_empty() {
-                break;
-            }
-            let refs: Vec<&UnitRtl> = retry.iter().map(|&k| &built[k]).collect();
-            let again = area::units_area(&refs, &lib, &work.join(format!("closure{round}")))?;
-            for (&k, a) in retry.iter().zip(again) {
-                if a.sign_off.stage_ps == areas[k].sign_off.stage_ps {
-                    stalls[k] += 1;
-                }
-                closure[k]
-                    .tries
-                    .push((guard[k], a.sign_off.stage_ps, a.sign_off.wns_ps));
-                areas[k] = a;
-            }
-        }
-    }
-    let yosys = eda::tools::find(eda::tools::Tool::Yosys)?.version;
-    Ok(AreaRun {
-        cfg: cfg.clone(),
-        head: headline(&areas),
-        filtered_head: None,
-        built,
-        areas,
-        yosys,
-        liberty: lib,
-        calibration: cal,
-        closure,
-        seconds: t.elapsed().as_secs_f64(),
-    })
-}
-
-/// Vectors through every unit's gate-level netlist, in each simulator (seed 1).
-pub fn gate_level(run: &AreaRun, sims: &[(Simulator, u64)], work: &Path) -> Result<Vec<GateCheck>> {
-    Ok(gates::verify_gate_level(
-        &run.liberty,
-        &run.cfg,
-        &run.built,
-        &run.areas,
-        sims,
-        1,
-        work,
-    )?)
-}
+use crate::area_report::{csv, flat_markdown, gate_markdown, json, markdown, ratio};
+pub use crate::synthesis::*;
+use anyhow::{bail, Context, Result};
+use eda::gates::GateCheck;
+use eda::sim::Simulator;
+use hwmodel::{config, Resolved, Unit};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
 pub struct AreaOpts<'a> {
     pub format: &'a str,
@@ -257,90 +35,6 @@ pub struct AreaOpts<'a> {
     /// Where the table goes when there is no `report` file (the CLI's stdout).
     pub print: &'a dyn Fn(&str),
 }
-
-/// How far the stitched per-block timing may lie from flattened synthesis.
-pub const FLAT_AGREEMENT: f64 = 0.10;
-
-/// One unit's stitched critical path against the flattened unit's ABC `stime`.
-#[derive(serde::Serialize, Clone, Debug)]
-pub struct FlatCheck {
-    pub unit: Unit,
-    pub stitched_ps: f64,
-    pub stitched_cells: u64,
-    pub flat_ps: f64,
-    pub flat_ge: f64,
-}
-
-impl FlatCheck {
-    pub fn ratio(&self) -> f64 {
-        self.stitched_ps / self.flat_ps.max(1e-9)
-    }
-    pub fn agrees(&self) -> bool {
-        (self.ratio() - 1.0).abs() <= FLAT_AGREEMENT
-    }
-}
-
-/// Synthesize every unit of a run whole and flattened, two at a time.
-pub fn flat_checks(run: &AreaRun, work: &Path) -> Result<Vec<FlatCheck>> {
-    let lib = &run.liberty;
-    let results: Vec<Result<FlatCheck>> = std::thread::scope(|s| {
-        let handles: Vec<_> = run
-            .built
-            .iter()
-            .zip(&run.areas)
-            .map(|(u, a)| {
-                let lib = &lib;
-                s.spawn(move || -> Result<FlatCheck> {
-                    let c = area::flat_synthesis(u, lib, &work.join(format!("flat_{}", a.unit)))?;
-                    Ok(FlatCheck {
-                        unit: a.unit,
-                        stitched_ps: a.timing.critical.delay_ps,
-                        stitched_cells: a.timing.critical.cells,
-                        flat_ps: c.delay_ps,
-                        flat_ge: c.area_ge,
-                    })
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().expect("flat synthesis thread"))
-            .collect()
-    });
-    results.into_iter().collect()
-}
-
-/// The headline of `run`'s raw-form config in the paper's architecture: proposed and
-/// classic synthesized again with `texel = "filtered"` (phong has no texel path, so its
-/// row serves both forms). `None` for a filtered config or one without all three units.
-pub fn filtered_headline(
-    setup: &crate::Setup,
-    run: &AreaRun,
-    work: &Path,
-) -> Result<Option<Headline>> {
-    let cfg = &run.cfg;
-    let all = [Unit::Phong, Unit::Proposed, Unit::Classic];
-    if !cfg.texture.form.is_raw() || !all.iter().all(|&u| run.areas.iter().any(|a| a.unit == u)) {
-        return Ok(None);
-    }
-    let mut f = cfg.clone();
-    f.texture.form = config::TexelForm::Filtered;
-    let again = synthesize(
-        setup,
-        &f,
-        &[Unit::Proposed, Unit::Classic],
-        &work.join("filtered"),
-    )?;
-    let mut areas: Vec<UnitArea> = run
-        .areas
-        .iter()
-        .filter(|a| a.unit == Unit::Phong)
-        .cloned()
-        .collect();
-    areas.extend(again.areas);
-    Ok(headline(&areas))
-}
-
 pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
     let mut run = synthesize(o.setup, cfg, units, o.work)?;
     run.filtered_head = filtered_headline(o.setup, &run, o.work)?;
@@ -451,5 +145,138 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
     if let Some(b) = bad {
         bail!(b);
     }
+    Ok(())
+}
+
+fn write_report(
+    run: &AreaRun,
+    checks: Option<&[GateCheck]>,
+    path: &Path,
+    o: &AreaOpts,
+) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "area".into());
+    let blocks_svg = format!("{stem}-blocks.svg");
+    let series_svg = format!("{stem}-width.svg");
+    let write_svg = |name: &str, svg: Option<String>| -> Result<()> {
+        if let Some(svg) = svg {
+            let p = dir.join(name);
+            hwmodel::outfile::write_atomic(&p, svg.as_bytes())
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
+        Ok(())
+    };
+    write_svg(&blocks_svg, o.charts.area_blocks(run)?)?;
+    let base_text = config::read_source(o.config_path)?.text;
+    let mut series = Vec::new();
+    for &w in &o.series {
+        let text = width_variant(&base_text, w)?;
+        let name = format!("{}-w{w}", run.cfg.name);
+        let cfg = config::parse(
+            &text,
+            &format!("{} (vector width {w})", o.config_path.display()),
+            &name,
+        )
+        .with_context(|| format!("the width-{w} variant of {}", o.config_path.display()))?;
+        let units: Vec<Unit> = run.areas.iter().map(|a| a.unit).collect();
+        let r = synthesize(o.setup, &cfg, &units, &o.work.join(format!("w{w}")))?;
+        eprintln!("width {w}: synthesized in {:.1} s", r.seconds);
+        series.push((w, r));
+    }
+    if !series.is_empty() {
+        write_svg(&series_svg, o.charts.area_series(&series)?)?;
+    }
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "<!-- Generated by {} from config `{}` (hash {}). Regenerate with:\n     bumpmux area --config {} --report {} -->\n",
+        rtlgen::naming::GENERATOR,
+        run.cfg.name,
+        run.cfg.hash(),
+        o.config_path.display(),
+        path.display()
+    );
+    md += &markdown(run);
+    if let Some(h) = &run.head {
+        let holds = h.proposed_minus_phong_shared <= h.normal_mux_ge * 1.0001
+            && h.classic_minus_phong_shared > 10.0 * h.proposed_minus_phong_shared;
+        let _ = writeln!(
+            md,
+            "\n**The paper's claim** (bump mapping costs one multiplexer on top of Phong): {}. With the texture\n\
+             filter shared with colour texturing, proposed − phong is {:.1} GE, exactly the normal mux, against\n\
+             {:.1} GE for classic − phong ({} the cost). Counting the normal-map filter in full, the proposed\n\
+             unit still costs {} less than the classic one over Phong.",
+            if holds { "holds at these widths" } else { "does not hold at these widths" },
+            h.proposed_minus_phong_shared,
+            h.classic_minus_phong_shared,
+            ratio(h.ratio_shared()),
+            ratio(h.ratio_full()),
+        );
+    }
+    let _ = writeln!(md, "\n![GE per block]({blocks_svg})\n");
+    if !series.is_empty() {
+        let _ = writeln!(
+            md,
+            "## Width series\n\nVector width W sets the interpolated and normalized vector formats (sW.W-2), the filtered texel\n\
+             (sW-2.W-4), the rsqrt (uW+2.W), the dot products (W+1 bits, W fraction) and the classic unit's cross\n\
+             products and perturbed normal; everything else is as in `{}`. W = 14 is configs/texel8.toml's proportions.\n\n\
+             | W | phong GE | proposed GE | classic GE | proposed − phong (shared) | classic − phong (shared) | ratio |\n\
+             |---:|---:|---:|---:|---:|---:|---:|",
+            o.config_path.display()
+        );
+        for (w, r) in &series {
+            let g = |u: Unit| {
+                r.areas
+                    .iter()
+                    .find(|a| a.unit == u)
+                    .map(|a| format!("{:.0}", a.area_ge))
+                    .unwrap_or_else(|| "-".into())
+            };
+            let (p, c, q) = r
+                .head
+                .as_ref()
+                .map(|h| {
+                    (
+                        format!("{:.1}", h.proposed_minus_phong_shared),
+                        format!("{:.0}", h.classic_minus_phong_shared),
+                        ratio(h.ratio_shared()),
+                    )
+                })
+                .unwrap_or_default();
+            let _ = writeln!(
+                md,
+                "| {w} | {} | {} | {} | {p} | {c} | {q} |",
+                g(Unit::Phong),
+                g(Unit::Proposed),
+                g(Unit::Classic)
+            );
+        }
+        let _ = writeln!(md, "\n![Unit area against vector width]({series_svg})\n");
+    }
+    if let Some(c) = checks {
+        md += &gate_markdown(c);
+    }
+    let _ = writeln!(
+        md,
+        "\n## Notes\n\n- Depth is per block: the unit's figure is its deepest block, not the path summed across\n  \
+         the combinational blocks of an unpipelined unit.\n\
+         - The analytic model ignores logic optimization; `tests/area.rs` holds it within a factor of {} of\n  \
+         Yosys for every block at this config.",
+        rtlgen::analytic::AGREEMENT_FACTOR
+    );
+    hwmodel::outfile::write_atomic(path, md.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    eprintln!(
+        "wrote {}, {blocks_svg} and {series_svg} in {}",
+        path.display(),
+        dir.display()
+    );
     Ok(())
 }

@@ -18,6 +18,7 @@ pub mod reliability;
 pub mod silicon;
 pub mod soak;
 pub mod sweep;
+pub mod synthesis;
 pub mod tradeoff;
 
 use anyhow::Result;
