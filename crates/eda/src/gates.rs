@@ -270,17 +270,28 @@ pub fn verify_gate_level_with(
         liberty,
     );
     let cells = cell_models(liberty, &used)?;
-    let mut out = Vec::new();
-    for (u, a) in built.iter().zip(areas) {
-        let rtl = gate_level_rtl(&u.rtl, a, &cells)?;
-        for &(s, count) in sims {
+    let rtls = built
+        .iter()
+        .zip(areas)
+        .map(|(u, a)| gate_level_rtl(&u.rtl, a, &cells))
+        .collect::<Result<Vec<_>, _>>()?;
+    // Every (unit, simulator) run is independent: two at a time, since an Icarus run is
+    // one process of minutes and a Verilator build is mostly one long g++ job. Results
+    // come back in the order asked for, and the first error in that order is the one
+    // returned.
+    let jobs: Vec<(usize, crate::sim::Simulator, u64)> = (0..built.len())
+        .flat_map(|k| sims.iter().map(move |&(s, n)| (k, s, n)))
+        .collect();
+    let run =
+        |&(k, s, count): &(usize, crate::sim::Simulator, u64)| -> Result<GateCheck, GateError> {
+            let (u, a) = (&built[k], &areas[k]);
             let dir = work.join(format!("gates_{}_{}", a.unit, s.name()));
             let vec_dir = dir.join("vectors");
             let (layout, _) =
                 hwmodel::vectors::write_set(cfg, a.unit, count, seed, &vec_dir, &|_| {})?;
-            out.push(gate_run(
+            gate_run(
                 &cfg.name,
-                &rtl,
+                &rtls[k],
                 u,
                 a.unit,
                 s,
@@ -288,11 +299,33 @@ pub fn verify_gate_level_with(
                 layout.vectors,
                 &dir,
                 flags,
-            )?);
+            )
+        };
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: Vec<std::sync::Mutex<Option<Result<GateCheck, GateError>>>> =
+        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|sc| {
+        for _ in 0..GATE_JOBS.min(jobs.len()) {
+            sc.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(job) = jobs.get(i) else { break };
+                let r = run(job);
+                *slots[i].lock().expect("a gate-level slot") = Some(r);
+            });
         }
-    }
-    Ok(out)
+    });
+    slots
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .expect("a gate-level slot")
+                .expect("every job ran")
+        })
+        .collect()
 }
+
+/// Gate-level runs at a time in [`verify_gate_level_with`].
+const GATE_JOBS: usize = 2;
 
 /// A second run of one unit's netlist in `sim`, on the first `keep` vectors of the set in
 /// `vec_dir` (one written by [`verify_gate_level_with`]). Icarus takes seconds a vector on
