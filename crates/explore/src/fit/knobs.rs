@@ -7,37 +7,103 @@ use super::*;
 /// A config edit: keys and their values, for `edit::point_text`.
 pub(super) type Settings = Vec<(String, String)>;
 
-/// The integer-bit knob of a format key: one integer bit fewer, same fraction bits.
-pub(super) const INT_SUFFIX: &str = "#int";
+/// A knob fit turns: one entry of [`config::KNOBS`] (a format's width and fraction
+/// together, a table's address bits, a count), or a format's integer bits alone.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub(super) struct Knob {
+    /// Index into [`config::KNOBS`].
+    id: usize,
+    /// The integer bits of a format: one fewer keeps the fraction bits.
+    pub(super) int_bits: bool,
+}
 
-/// A narrowing step of one knob, as settings for `sweep::point_text`, or None at its floor.
-/// `KEY#int` drops an integer bit, allowed only while the measured range still fits.
-pub(super) fn narrower(
-    doc: &toml_edit::DocumentMut,
-    key: &str,
-    ranges: &[KeyRange],
-) -> Option<Vec<(String, String)>> {
-    if let Some(base) = key.strip_suffix(INT_SUFFIX) {
-        let r = ranges.iter().find(|r| r.key == base)?;
-        let mut item = doc.as_item();
-        for p in base.split('.') {
-            item = item.as_table_like()?.get(p)?;
-        }
-        let t = item.as_table_like()?;
-        let w = t.get("width")?.as_integer()?;
-        let f = t.get("frac")?.as_integer()?;
-        let signed = r.format.starts_with('s');
-        return covers(signed, w - 1, f, r.lo, r.hi)
-            .then(|| vec![(format!("{base}.width"), (w - 1).to_string())]);
+impl Knob {
+    /// The knob of a key of [`config::KNOBS`] (its whole format, for a format key).
+    #[cfg(test)]
+    pub(super) fn of(key: &str) -> Option<Knob> {
+        config::KNOBS
+            .iter()
+            .position(|k| k.key == key)
+            .map(|id| Knob {
+                id,
+                int_bits: false,
+            })
     }
-    let parts: Vec<&str> = key.split('.').collect();
+    pub(super) fn entry(self) -> &'static config::Knob {
+        &config::KNOBS[self.id]
+    }
+    /// Its config key (the format's, for integer bits).
+    pub(super) fn key(self) -> &'static str {
+        self.entry().key
+    }
+    /// The whole format's knob (width and fraction together).
+    pub(super) fn whole(self) -> Knob {
+        Knob {
+            int_bits: false,
+            ..self
+        }
+    }
+    /// The integer-bit knob of the same format.
+    pub(super) fn int(self) -> Knob {
+        Knob {
+            int_bits: true,
+            ..self
+        }
+    }
+    /// Why it stopped when no step narrower exists.
+    pub(super) fn floor_reason(self) -> &'static str {
+        if self.int_bits {
+            "the measured range needs every one left"
+        } else {
+            "at its floor"
+        }
+    }
+}
+
+/// As the report and `--json` name it: the key, and `KEY#int` for integer bits.
+impl std::fmt::Display for Knob {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.int_bits {
+            write!(f, "{}#int", self.key())
+        } else {
+            f.write_str(self.key())
+        }
+    }
+}
+
+/// The item at a dotted key of a config document.
+pub(super) fn item_at<'a>(
+    doc: &'a toml_edit::DocumentMut,
+    key: &str,
+) -> Option<&'a toml_edit::Item> {
     let mut item = doc.as_item();
-    for p in &parts {
+    for p in key.split('.') {
         item = item.as_table_like()?.get(p)?;
     }
-    if let Some(t) = item.as_table_like() {
-        let w = t.get("width")?.as_integer()?;
-        let f = t.get("frac")?.as_integer()?;
+    Some(item)
+}
+
+/// The width and fraction bits of the `{ width, frac }` format at `key`.
+pub(super) fn width_frac(doc: &toml_edit::DocumentMut, key: &str) -> Option<(i64, i64)> {
+    let t = item_at(doc, key)?.as_table_like()?;
+    Some((t.get("width")?.as_integer()?, t.get("frac")?.as_integer()?))
+}
+
+/// A narrowing step of one knob, as settings for `sweep::point_text`, or None at its floor.
+/// Integer bits drop only while the measured range still fits.
+pub(super) fn narrower(
+    doc: &toml_edit::DocumentMut,
+    knob: Knob,
+    ranges: &[KeyRange],
+) -> Option<Settings> {
+    let key = knob.key();
+    if knob.int_bits {
+        let r = ranges.iter().find(|r| r.key == key)?;
+        let (w, f) = width_frac(doc, key)?;
+        return covers(r.signed, w - 1, f, r.lo, r.hi)
+            .then(|| vec![(format!("{key}.width"), (w - 1).to_string())]);
+    }
+    if let Some((w, f)) = width_frac(doc, key) {
         if w <= 3 || f <= 1 {
             return None;
         }
@@ -46,50 +112,51 @@ pub(super) fn narrower(
             (format!("{key}.frac"), (f - 1).to_string()),
         ]);
     }
-    let n = item.as_integer()?;
-    let floor = match config::knob_of(key)?.kind {
+    let n = item_at(doc, key)?.as_integer()?;
+    let floor = match knob.entry().kind {
         config::KnobKind::Count { floor, .. } => floor,
         _ => return None,
     };
     (n > floor).then(|| vec![(key.to_string(), (n - 1).to_string())])
 }
 
-/// The keys fit may narrow, for `unit`: every knob of [`config::KNOBS`] the config has
+/// The knobs fit may narrow, for `unit`: every knob of [`config::KNOBS`] the config has
 /// (a format's width and fraction together, a count by one), plus the integer bits of
-/// each format with measured headroom (`KEY#int`).
+/// each format with measured headroom.
 pub(super) fn knob_keys(
     doc: &toml_edit::DocumentMut,
     unit: Unit,
     ranges: &[KeyRange],
-) -> Vec<String> {
+) -> Vec<Knob> {
     let mut out = Vec::new();
-    for k in config::KNOBS.iter().filter(|k| k.applies(unit)) {
-        if value_text(doc, k.key) == "?" {
+    for (id, k) in config::KNOBS.iter().enumerate() {
+        if !k.applies(unit) || item_at(doc, k.key).is_none() {
             continue;
         }
+        let knob = Knob {
+            id,
+            int_bits: false,
+        };
         if k.is_format()
             && ranges
                 .iter()
                 .any(|r| r.key == k.key && r.spare_int_bits > 0)
         {
-            out.push(format!("{}{INT_SUFFIX}", k.key));
+            out.push(knob.int());
         }
-        out.push(k.key.to_string());
+        out.push(knob);
     }
     out
 }
 
 pub(super) fn value_text(doc: &toml_edit::DocumentMut, key: &str) -> String {
-    let mut item = doc.as_item();
-    for p in key.split('.') {
-        match item.as_table_like().and_then(|t| t.get(p)) {
-            Some(i) => item = i,
-            None => return "?".into(),
-        }
+    match item_at(doc, key) {
+        None => "?".into(),
+        Some(item) => item
+            .as_value()
+            .map(|v| v.to_string().trim().to_string())
+            .unwrap_or_default(),
     }
-    item.as_value()
-        .map(|v| v.to_string().trim().to_string())
-        .unwrap_or_default()
 }
 
 /// Attach `# comment` after the value at `key`.
@@ -118,13 +185,7 @@ pub(super) fn annotate(doc: &mut toml_edit::DocumentMut, key: &str, comment: &st
 /// log/exp tables for squarings; each method gets a fit of its own instead.
 pub(super) fn alternatives(text: &str) -> Result<Vec<(String, String)>> {
     let doc: toml_edit::DocumentMut = text.parse()?;
-    let get = |k: &str| -> Option<&toml_edit::Item> {
-        let mut item = doc.as_item();
-        for p in k.split('.') {
-            item = item.as_table_like()?.get(p)?;
-        }
-        Some(item)
-    };
+    let get = |k: &str| item_at(&doc, k);
     let int = |k: &str| get(k).and_then(|i| i.as_integer());
     let name = |k: &str| get(k).and_then(|i| i.as_str()).map(str::to_string);
     let set = |pairs: &[(&str, String)]| -> Vec<(String, String)> {

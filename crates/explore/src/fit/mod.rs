@@ -195,7 +195,9 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     }
     if let Some(c) = o.clock_ps {
         start.push(("pipeline.clock_ps".into(), c.to_string()));
-        if base_text.contains("\nstages") {
+        // A clock target replaces a stage count the base may give.
+        let base_doc: toml_edit::DocumentMut = base_text.parse()?;
+        if item_at(&base_doc, "pipeline.stages").is_some() {
             start.push(("pipeline.stages".into(), "none".into()));
         }
     }
@@ -331,30 +333,22 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     let stopped = p.stopped;
     let start_doc: toml_edit::DocumentMut = start_text.parse()?;
     // The knobs narrowed, with their values at the winning start: a format's fraction bits
-    // as the knob, its integer bits as `KEY#int`.
-    let mut narrowed: Vec<(String, String)> = Vec::new();
+    // as the knob, its integer bits as the knob's integer-bit one.
+    let mut narrowed: Vec<(Knob, String)> = Vec::new();
     {
         let doc: toml_edit::DocumentMut = text.parse()?;
-        let wf = |d: &toml_edit::DocumentMut, k: &str| -> Option<(i64, i64)> {
-            let mut item = d.as_item();
-            for p in k.split('.') {
-                item = item.as_table_like()?.get(p)?;
-            }
-            let t = item.as_table_like()?;
-            Some((t.get("width")?.as_integer()?, t.get("frac")?.as_integer()?))
-        };
         for k in knob_keys(&doc, unit, &[]) {
-            let from = value_text(&start_doc, &k);
-            match (wf(&doc, &k), wf(&start_doc, &k)) {
+            let from = value_text(&start_doc, k.key());
+            match (width_frac(&doc, k.key()), width_frac(&start_doc, k.key())) {
                 (Some((w, f)), Some((sw, sf))) => {
                     if f < sf {
-                        narrowed.push((k.clone(), from.clone()));
+                        narrowed.push((k, from.clone()));
                     }
                     if w - f < sw - sf {
-                        narrowed.push((format!("{k}{INT_SUFFIX}"), from));
+                        narrowed.push((k.int(), from));
                     }
                 }
-                _ if value_text(&doc, &k) != from => narrowed.push((k, from)),
+                _ if value_text(&doc, k.key()) != from => narrowed.push((k, from)),
                 _ => {}
             }
         }
@@ -478,10 +472,9 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     // The fitted config's own ranges, for the comments and the report.
     let (ranges, labelled) = measure_ranges(&cfg, unit, &scenes)?;
     let mut commented: Vec<&str> = Vec::new();
-    for (key, _) in &narrowed {
-        let base = key.trim_end_matches(INT_SUFFIX);
-        if !commented.contains(&base) {
-            commented.push(base);
+    for (knob, _) in &narrowed {
+        if !commented.contains(&knob.key()) {
+            commented.push(knob.key());
         }
     }
     for r in &ranges {
@@ -491,15 +484,13 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     }
     for base in commented {
         let mut parts = Vec::new();
-        if let Some((_, from)) = narrowed
-            .iter()
-            .find(|(k, _)| k.trim_end_matches(INT_SUFFIX) == base)
-        {
+        if let Some((knob, from)) = narrowed.iter().find(|(k, _)| k.key() == base) {
             parts.push(format!("narrowed from {from}"));
-            if let Some(why) = stopped.get(base) {
+            let whole = knob.whole();
+            if let Some(why) = stopped.get(&whole) {
                 parts.push(format!("bits: {why}"));
             }
-            if let Some(why) = stopped.get(&format!("{base}{INT_SUFFIX}")) {
+            if let Some(why) = stopped.get(&whole.int()) {
                 parts.push(format!("integer bits: {why}"));
             }
         }
@@ -578,7 +569,10 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         rtl_vectors,
         ranges,
         labelled,
-        narrowed,
+        narrowed: narrowed
+            .iter()
+            .map(|(k, from)| (k.to_string(), from.clone()))
+            .collect(),
         starts: searched,
         starts_skipped: fits_skipped,
     })
@@ -660,7 +654,7 @@ mod tests {
         let doc: toml_edit::DocumentMut = same.parse().unwrap();
         let keys = knob_keys(&doc, Unit::Classic, &kt);
         for r in &kt {
-            let int_knob = format!("{}{INT_SUFFIX}", r.key);
+            let int_knob = Knob::of(&r.key).unwrap().int();
             assert_eq!(keys.contains(&int_knob), r.spare_int_bits > 0, "{}", r.key);
         }
     }
@@ -688,15 +682,21 @@ mod tests {
                 .parse()
                 .unwrap();
         assert_eq!(
-            wider(&doc, "dot.format", &cap),
+            wider(&doc, Knob::of("dot.format").unwrap(), &cap),
             Some(vec![
                 ("dot.format.width".into(), "17".into()),
                 ("dot.format.frac".into(), "16".into())
             ])
         );
         // At the start's value, and the integer bit never went.
-        assert_eq!(wider(&doc, "normalizer.lut_bits", &cap), None);
-        assert_eq!(wider(&doc, &format!("dot.format{INT_SUFFIX}"), &cap), None);
+        assert_eq!(
+            wider(&doc, Knob::of("normalizer.lut_bits").unwrap(), &cap),
+            None
+        );
+        assert_eq!(
+            wider(&doc, Knob::of("dot.format").unwrap().int(), &cap),
+            None
+        );
     }
 
     /// From configs/wide.toml (Newton, log/exp) the search also starts from the linear
@@ -740,6 +740,7 @@ mod tests {
         let range = |lo, hi| KeyRange {
             key: "combine.coef".into(),
             format: "u17.16".into(),
+            signed: false,
             nodes: 1,
             lo,
             hi,
@@ -748,14 +749,14 @@ mod tests {
         let doc: toml_edit::DocumentMut = "[combine]\ncoef = { width = 17, frac = 16 }\n"
             .parse()
             .unwrap();
-        let key = format!("combine.coef{INT_SUFFIX}");
+        let key = Knob::of("combine.coef").unwrap().int();
         assert_eq!(
-            narrower(&doc, &key, &[range(0.04, 0.75)]),
+            narrower(&doc, key, &[range(0.04, 0.75)]),
             Some(vec![("combine.coef.width".into(), "16".into())])
         );
         // A coefficient of 1.0 needs the integer bit.
-        assert_eq!(narrower(&doc, &key, &[range(0.04, 1.0)]), None);
+        assert_eq!(narrower(&doc, key, &[range(0.04, 1.0)]), None);
         // No measurement, no pruning.
-        assert_eq!(narrower(&doc, &key, &[]), None);
+        assert_eq!(narrower(&doc, key, &[]), None);
     }
 }

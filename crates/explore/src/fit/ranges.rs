@@ -10,6 +10,9 @@ use super::*;
 pub struct KeyRange {
     pub key: String,
     pub format: String,
+    /// Whether the format is signed (the narrower candidate keeps it).
+    #[serde(default)]
+    pub signed: bool,
     pub nodes: usize,
     pub lo: f64,
     pub hi: f64,
@@ -92,6 +95,7 @@ pub(super) fn measure_ranges(
         keys.push(KeyRange {
             key: fk.key.to_string(),
             format: fk.fmt.to_string(),
+            signed: fk.fmt.signed,
             nodes: n,
             lo,
             hi,

@@ -92,7 +92,7 @@ pub(super) struct Point {
     pub(super) text: String,
     pub(super) score: Score,
     pub(super) ge: f64,
-    pub(super) stopped: std::collections::BTreeMap<String, String>,
+    pub(super) stopped: std::collections::BTreeMap<Knob, String>,
 }
 
 /// Narrow `p` one knob one step at a time while the bound holds: each pass tries the knobs
@@ -103,18 +103,19 @@ pub(super) fn narrow(
     t: &mut Trials,
     mut p: Point,
     ranges: &[KeyRange],
-    hold: &[String],
+    hold: &[Knob],
 ) -> Result<Point> {
-    let held = |k: &str| hold.iter().any(|h| h == k.trim_end_matches(INT_SUFFIX));
+    // A held format holds its integer bits too.
+    let held = |k: Knob| hold.iter().any(|h| h.key() == k.key());
     loop {
         let doc: toml_edit::DocumentMut = p.text.parse()?;
-        // (key, GE one step saves)
-        let mut order: Vec<(String, f64)> = Vec::new();
+        // (knob, GE one step saves)
+        let mut order: Vec<(Knob, f64)> = Vec::new();
         for k in knob_keys(&doc, t.unit, ranges) {
-            if held(&k) {
+            if held(k) {
                 continue;
             }
-            match narrower(&doc, &k, ranges) {
+            match narrower(&doc, k, ranges) {
                 Some(set) => {
                     let text = crate::sweep::point_text(&p.text, &set)?;
                     if let Ok(c) = t.parse(&text) {
@@ -125,12 +126,7 @@ pub(super) fn narrow(
                     }
                 }
                 None => {
-                    let why = if k.ends_with(INT_SUFFIX) {
-                        "the measured range needs every one left"
-                    } else {
-                        "at its floor"
-                    };
-                    p.stopped.insert(k, why.into());
+                    p.stopped.insert(k, k.floor_reason().into());
                 }
             }
         }
@@ -139,21 +135,14 @@ pub(super) fn narrow(
         for (key, _) in order {
             loop {
                 let doc: toml_edit::DocumentMut = p.text.parse()?;
-                let Some(set) = narrower(&doc, &key, ranges) else {
-                    let why = if key.ends_with(INT_SUFFIX) {
-                        "the measured range needs every one left"
-                    } else {
-                        "at its floor"
-                    };
-                    p.stopped.insert(key.clone(), why.into());
+                let Some(set) = narrower(&doc, key, ranges) else {
+                    p.stopped.insert(key, key.floor_reason().into());
                     break;
                 };
                 let text = crate::sweep::point_text(&p.text, &set)?;
                 let Ok(c) = t.parse(&text) else {
-                    p.stopped.insert(
-                        key.clone(),
-                        "one step narrower is refused by validation".into(),
-                    );
+                    p.stopped
+                        .insert(key, "one step narrower is refused by validation".into());
                     break;
                 };
                 // The analytic model can price a narrower table above a wider one (a few
@@ -162,7 +151,7 @@ pub(super) fn narrow(
                 let ge = t.ge(&c)?;
                 if ge > p.ge {
                     p.stopped.insert(
-                        key.clone(),
+                        key,
                         format!("one step narrower is {:.0} GE larger", ge - p.ge),
                     );
                     break;
@@ -170,7 +159,7 @@ pub(super) fn narrow(
                 match t.run(&c, &format!("{key} -> {set:?}"))? {
                     Err(m) => {
                         p.stopped.insert(
-                            key.clone(),
+                            key,
                             format!(
                                 "one step narrower gives max {} LSB, {:.2} dB on {}",
                                 m.score.max_lsb, m.score.psnr, m.scene
@@ -197,28 +186,17 @@ pub(super) fn narrow(
 /// of [`narrower`], or None where the knob is already at the start's value.
 pub(super) fn wider(
     doc: &toml_edit::DocumentMut,
-    key: &str,
+    knob: Knob,
     cap: &toml_edit::DocumentMut,
-) -> Option<Vec<(String, String)>> {
-    let get = |doc: &toml_edit::DocumentMut, k: &str| {
-        let mut item = doc.as_item();
-        for p in k.split('.') {
-            item = item.as_table_like()?.get(p)?;
-        }
-        Some(item.clone())
-    };
-    let wf = |i: &toml_edit::Item| {
-        let t = i.as_table_like()?;
-        Some((t.get("width")?.as_integer()?, t.get("frac")?.as_integer()?))
-    };
-    if let Some(base) = key.strip_suffix(INT_SUFFIX) {
-        let (w, f) = wf(&get(doc, base)?)?;
-        let (cw, cf) = wf(&get(cap, base)?)?;
-        return (w - f < cw - cf).then(|| vec![(format!("{base}.width"), (w + 1).to_string())]);
+) -> Option<Settings> {
+    let key = knob.key();
+    if knob.int_bits {
+        let (w, f) = width_frac(doc, key)?;
+        let (cw, cf) = width_frac(cap, key)?;
+        return (w - f < cw - cf).then(|| vec![(format!("{key}.width"), (w + 1).to_string())]);
     }
-    let (item, cap_item) = (get(doc, key)?, get(cap, key)?);
-    if let Some((w, f)) = wf(&item) {
-        let (_, cf) = wf(&cap_item)?;
+    if let Some((w, f)) = width_frac(doc, key) {
+        let (_, cf) = width_frac(cap, key)?;
         return (f < cf).then(|| {
             vec![
                 (format!("{key}.width"), (w + 1).to_string()),
@@ -226,7 +204,10 @@ pub(super) fn wider(
             ]
         });
     }
-    let (n, c) = (item.as_integer()?, cap_item.as_integer()?);
+    let (n, c) = (
+        item_at(doc, key)?.as_integer()?,
+        item_at(cap, key)?.as_integer()?,
+    );
     (n < c).then(|| vec![(key.to_string(), (n + 1).to_string())])
 }
 
@@ -243,9 +224,9 @@ pub(super) fn step_back(
 ) -> Result<Point> {
     loop {
         // (key, the wider text, the GE the step back costs)
-        let mut moves: Vec<(String, String, f64)> = Vec::new();
+        let mut moves: Vec<(Knob, String, f64)> = Vec::new();
         for k in knob_keys(&p.text.parse()?, t.unit, ranges) {
-            let Some(set) = wider(&p.text.parse()?, &k, cap) else {
+            let Some(set) = wider(&p.text.parse()?, k, cap) else {
                 continue;
             };
             let text = crate::sweep::point_text(&p.text, &set)?;
@@ -262,7 +243,7 @@ pub(super) fn step_back(
                 ge: p.ge + cost,
                 ..p.clone()
             };
-            let held = [key.trim_end_matches(INT_SUFFIX).to_string()];
+            let held = [key];
             let q = narrow(t, q, ranges, &held)?;
             if q.ge >= p.ge {
                 continue;
