@@ -3,9 +3,9 @@
 //! carry that config's hash today, so a change to `configs/NAME.toml` without its reports
 //! fails here, as `rtl_out_is_current` does for the RTL.
 //!
-//! The report listed in [`STALE`] is known to predate the current default and takes long
-//! to regenerate (`scripts/gen-reports.sh tradeoff`). The test holds it
-//! to being stale or unhashed, so that once it is regenerated it must leave the list.
+//! A report listed in [`STALE`] is known to predate the current default and takes long
+//! to regenerate. The test holds it to being stale or unhashed, so that once it is
+//! regenerated it must leave the list. None is listed today.
 
 use std::path::{Path, PathBuf};
 
@@ -15,7 +15,7 @@ fn root() -> PathBuf {
 
 /// Reports regenerated less often than their config changes, each with the command that
 /// brings it up to date.
-const STALE: [(&str, &str); 1] = [("tradeoff.md", "scripts/gen-reports.sh tradeoff")];
+const STALE: [(&str, &str); 0] = [];
 
 /// The (config, hash) pairs a report's text names.
 fn named_configs(text: &str) -> Vec<(String, String)> {

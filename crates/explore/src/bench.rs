@@ -319,11 +319,12 @@ pub fn fidelity(
 pub fn fidelity_markdown(cfg: &Resolved, unit: Unit, scene: &str, rows: &[Fidelity]) -> String {
     let base = rows[0].per_sec;
     let mut s = format!(
-        "Speed and fidelity of every reading of the {unit} unit on `{scene}` (config `{}`), one thread.\n\
+        "Speed and fidelity of every reading of the {unit} unit on `{scene}` (config `{}`, hash {}), one thread.\n\
          Error is against the bit-true model's output codes on the same input codes.\n\n\
          | reading | fragments/s | ratio to f32 | fragments checked | differ | max LSB | note |\n\
          |---|---:|---:|---:|---:|---:|---|\n",
-        cfg.name
+        cfg.name,
+        cfg.hash()
     );
     for r in rows {
         s += &format!(

@@ -506,7 +506,7 @@ impl ParetoChart {
     }
 }
 
-/// Write the joined results: points.json, points.csv, and pareto-ge and pareto-depth as
+/// Write the joined results: points.json, points.csv, and pareto-ge and pareto-delay as
 /// SVG and PNG.
 pub fn write_results(pts: &[Point], out: &Path, draw: &dyn crate::Charts) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
