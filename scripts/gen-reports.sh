@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # Regenerate the committed reports: reports/area-default.md with its charts (Yosys synthesis,
-# gate-level re-verification and the width series; about an hour on 2 cores, most of it
-# the Verilator builds of the gate-level netlists, less with a warm ccache), and for
+# gate-level re-verification and the width series; 24 minutes on 2 cores with syntheses
+# cached and another report beside it, most of it the Icarus sample of the gate-level
+# netlists, which runs beside the Verilator builds), and for
 # every shipped scene its contact sheet and metrics under reports/scenes/<scene>/, and
 # reports/reliability.md (the malformed-input corpus, every fuzz target for
 # BUMPMUX_FUZZ_SECS = 120 s, and a soak of BUMPMUX_SOAK_CONFIGS = 100 configs with a fresh
 # seed, printed; about 20 minutes; 1000 configs take about 2 hours), and
 # reports/tradeoff.md (a Yosys width sweep of the proposed and classic units, `fit` on every
 # shipped scene, classic fitted to the same bound, and the speed-versus-fidelity table;
-# about 25 minutes).
-# reports/clocks.md (phong, proposed and classic at a series of clock targets), and
+# about 25 minutes alone, 55 beside a test run and another report).
+# reports/clocks.md (phong, proposed and classic at a series of clock targets, with
+# proposed and classic in both texel forms; 25 minutes with the raw forms cached), and
 # docs/delay-model.md (the delay model's calibration against ABC).
 # reports/analytic-normals.md (the normal maps against exact normals, about 15 s).
 # reports/silicon.md (the default config on sky130 beside the built-in library; needs
@@ -140,8 +142,8 @@ if [[ "$what" == all || "$what" == netlists ]]; then
 fi
 if [[ "$what" == clocks ]]; then
   # The three units at equal clock: unpipelined down to the fastest clock the library
-  # allows, each point synthesized, timed by OpenSTA and closed (36 minutes on 2 cores
-  # measured beside other syntheses).
+  # allows, each point synthesized, timed by OpenSTA and closed, proposed and classic in
+  # both texel forms (25 minutes on 2 cores with the raw forms' syntheses cached).
   bash scripts/ensure-tools.sh
   $B clocks --config configs/default.toml --out reports/clocks.md --work out/clocks
   echo reports/clocks.md
