@@ -11,7 +11,6 @@ use crate::timing::{self, TimingError, UnitTiming};
 use hwmodel::Unit;
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::Mutex;
 
 pub use rtlgen::analytic::DFF_GE;
 
@@ -122,27 +121,13 @@ pub fn units_area(
                 .or_insert_with(|| (module.clone(), rtl.closure(&module)));
         }
     }
-    let queue = Mutex::new(
-        jobs.iter()
-            .map(|(k, (m, f))| (k.clone(), m.clone(), f.clone()))
-            .collect::<Vec<_>>(),
-    );
-    let done: Mutex<BTreeMap<String, Result<ModuleCost, SynthError>>> = Mutex::new(BTreeMap::new());
-    std::thread::scope(|s| {
-        for _ in 0..2 {
-            s.spawn(|| loop {
-                let Some((key, module, files)) = queue.lock().expect("queue").pop() else {
-                    break;
-                };
-                let r = synth::synthesize(&files, &module, liberty, &work.join(&module));
-                done.lock().expect("results").insert(key, r);
-            });
-        }
+    let jobs: Vec<(&String, &(String, Vec<rtlgen::verilog::RtlFile>))> = jobs.iter().collect();
+    let results = crate::parallel::each(&jobs, |_, (_, (module, files))| {
+        synth::synthesize(files, module, liberty, &work.join(module))
     });
-    let mut done = done.into_inner().expect("results");
     let mut costs: BTreeMap<String, ModuleCost> = BTreeMap::new();
-    for (k, r) in std::mem::take(&mut done) {
-        costs.insert(k, r?);
+    for ((k, _), r) in jobs.iter().zip(results) {
+        costs.insert((*k).clone(), r?);
     }
     // Combinational blocks timed alone by OpenSTA, one session for all.
     let comb: Vec<(&String, &ModuleCost)> =

@@ -176,44 +176,33 @@ fn synthesize_cases(
     )
     .expect("the built-in config parses");
     let cal = Calibration::built_in();
-    let queue = std::sync::Mutex::new((0..cases.len()).rev().collect::<Vec<_>>());
-    let out = std::sync::Mutex::new(Vec::new());
     let done = std::sync::atomic::AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..2 {
-            s.spawn(|| loop {
-                let Some(k) = queue.lock().expect("queue").pop() else {
-                    break;
-                };
-                let c = &cases[k];
-                let sched = rtlgen::pipeline::Schedule::combinational(&c.net, &cal);
-                let rtl = rtlgen::verilog::emit_scheduled(&cfg, &c.net, sched);
-                let r = crate::synth::synthesize(
-                    &rtl.files,
-                    &rtl.top,
-                    liberty,
-                    &work.join(format!("case{k:03}")),
-                )
-                .map(|cost| {
-                    let name = format!("calibration_case{k:03}");
-                    let text = cost.netlist.replacen(
-                        &format!("module {}(", rtl.top),
-                        &format!("module {name}("),
-                        1,
-                    );
-                    (name, text)
-                });
-                out.lock().expect("results").push((k, r));
-                progress(
-                    done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1,
-                    cases.len(),
-                );
-            });
-        }
-    });
-    let mut v = out.into_inner().expect("results");
-    v.sort_by_key(|(k, _)| *k);
-    v.into_iter().map(|(_, r)| r).collect()
+    crate::parallel::each(cases, |k, c| {
+        let sched = rtlgen::pipeline::Schedule::combinational(&c.net, &cal);
+        let rtl = rtlgen::verilog::emit_scheduled(&cfg, &c.net, sched);
+        let r = crate::synth::synthesize(
+            &rtl.files,
+            &rtl.top,
+            liberty,
+            &work.join(format!("case{k:03}")),
+        )
+        .map(|cost| {
+            let name = format!("calibration_case{k:03}");
+            let text = cost.netlist.replacen(
+                &format!("module {}(", rtl.top),
+                &format!("module {name}("),
+                1,
+            );
+            (name, text)
+        });
+        progress(
+            done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1,
+            cases.len(),
+        );
+        r
+    })
+    .into_iter()
+    .collect()
 }
 
 /// Time each case with OpenSTA beside the model's delay for it under `cal`.

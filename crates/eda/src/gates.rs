@@ -275,57 +275,31 @@ pub fn verify_gate_level_with(
         .zip(areas)
         .map(|(u, a)| gate_level_rtl(&u.rtl, a, &cells))
         .collect::<Result<Vec<_>, _>>()?;
-    // Every (unit, simulator) run is independent: two at a time, since an Icarus run is
-    // one process of minutes and a Verilator build is mostly one long g++ job. Results
-    // come back in the order asked for, and the first error in that order is the one
-    // returned.
+    // Every (unit, simulator) run is independent, and an Icarus run is one process of
+    // minutes: two at a time, results and the first error in the order asked for.
     let jobs: Vec<(usize, crate::sim::Simulator, u64)> = (0..built.len())
         .flat_map(|k| sims.iter().map(move |&(s, n)| (k, s, n)))
         .collect();
-    let run =
-        |&(k, s, count): &(usize, crate::sim::Simulator, u64)| -> Result<GateCheck, GateError> {
-            let (u, a) = (&built[k], &areas[k]);
-            let dir = work.join(format!("gates_{}_{}", a.unit, s.name()));
-            let vec_dir = dir.join("vectors");
-            let (layout, _) =
-                hwmodel::vectors::write_set(cfg, a.unit, count, seed, &vec_dir, &|_| {})?;
-            gate_run(
-                &cfg.name,
-                &rtls[k],
-                u,
-                a.unit,
-                s,
-                &vec_dir,
-                layout.vectors,
-                &dir,
-                flags,
-            )
-        };
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let slots: Vec<std::sync::Mutex<Option<Result<GateCheck, GateError>>>> =
-        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
-    std::thread::scope(|sc| {
-        for _ in 0..GATE_JOBS.min(jobs.len()) {
-            sc.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(job) = jobs.get(i) else { break };
-                let r = run(job);
-                *slots[i].lock().expect("a gate-level slot") = Some(r);
-            });
-        }
-    });
-    slots
-        .into_iter()
-        .map(|m| {
-            m.into_inner()
-                .expect("a gate-level slot")
-                .expect("every job ran")
-        })
-        .collect()
+    crate::parallel::each(&jobs, |_, &(k, s, count)| {
+        let (u, a) = (&built[k], &areas[k]);
+        let dir = work.join(format!("gates_{}_{}", a.unit, s.name()));
+        let vec_dir = dir.join("vectors");
+        let (layout, _) = hwmodel::vectors::write_set(cfg, a.unit, count, seed, &vec_dir, &|_| {})?;
+        gate_run(
+            &cfg.name,
+            &rtls[k],
+            u,
+            a.unit,
+            s,
+            &vec_dir,
+            layout.vectors,
+            &dir,
+            flags,
+        )
+    })
+    .into_iter()
+    .collect()
 }
-
-/// Gate-level runs at a time in [`verify_gate_level_with`].
-const GATE_JOBS: usize = 2;
 
 /// A second run of one unit's netlist in `sim`, on the first `keep` vectors of the set in
 /// `vec_dir` (one written by [`verify_gate_level_with`]). Icarus takes seconds a vector on

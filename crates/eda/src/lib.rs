@@ -6,7 +6,7 @@
 //! and Yosys syntheses are kept by content (`cache`) and copied instead of repeated.
 //!
 //! Modules, bottom up (each imports only from those above it in this list):
-//! `tools`, `workdir`, `cache`, `liberty`, `sim`, `flow`, `synth`, `calibrate`, `timing`, `sta`,
+//! `parallel`, `tools`, `workdir`, `cache`, `liberty`, `sim`, `flow`, `synth`, `calibrate`, `timing`, `sta`,
 //! `area`, `gates`.
 
 pub mod area;
@@ -15,6 +15,7 @@ pub mod calibrate;
 pub mod flow;
 pub mod gates;
 pub mod liberty;
+pub mod parallel;
 pub mod power;
 pub mod sim;
 pub mod sta;
