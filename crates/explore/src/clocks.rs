@@ -6,7 +6,6 @@
 pub use crate::edit::with_clock;
 use anyhow::Result;
 use eda::area::{self, UnitArea};
-use hwmodel::config::TexelForm;
 use hwmodel::{Resolved, Unit};
 use rtlgen::delay;
 use std::fmt::Write as _;
@@ -184,30 +183,22 @@ pub fn run(
             clock_label(c),
             run.seconds
         );
-        // The paper's architecture beside it: the same widths, the filter in the texture
-        // unit. Phong has no texel path, so only the units that do are built again.
-        let texel_units: Vec<Unit> = units
-            .iter()
-            .copied()
-            .filter(|&u| u != Unit::Phong)
-            .collect();
-        let (filtered, filtered_closure) = if cfg.texture.form.is_raw() && !texel_units.is_empty() {
-            let text = crate::edit::with_texel(&text, TexelForm::Filtered)?;
-            let fcfg = setup.parse(&text, name, name)?;
-            let run = crate::area::synthesize(
-                setup,
-                &fcfg,
-                &texel_units,
-                &work.join(format!("clock_{tag}_filtered")),
-            )?;
-            eprintln!(
-                "{}, texel = \"filtered\": synthesized and timed in {:.0} s",
-                clock_label(c),
-                run.seconds
-            );
-            (run.areas, run.closure)
-        } else {
-            (Vec::new(), Vec::new())
+        // The paper's architecture beside it.
+        let (filtered, filtered_closure) = match crate::synthesis::synthesize_filtered(
+            setup,
+            &cfg,
+            units,
+            &work.join(format!("clock_{tag}_filtered")),
+        )? {
+            Some(run) => {
+                eprintln!(
+                    "{}, texel = \"filtered\": synthesized and timed in {:.0} s",
+                    clock_label(c),
+                    run.seconds
+                );
+                (run.areas, run.closure)
+            }
+            None => (Vec::new(), Vec::new()),
         };
         Ok(ClockPoint {
             clock_ps: c,

@@ -211,20 +211,6 @@ pub fn with_clock(base: &str, clock_ps: Option<u32>) -> Result<String> {
     Ok(doc.to_string())
 }
 
-/// `base` with `[features] texel` set to `form` (`"raw"` or `"filtered"`), every other
-/// key as it was.
-pub fn with_texel(base: &str, form: hwmodel::config::TexelForm) -> Result<String> {
-    let mut doc: toml_edit::DocumentMut = base.parse().context("parsing the base config")?;
-    let features = doc
-        .entry("features")
-        .or_insert(toml_edit::Item::Table(toml_edit::Table::new()));
-    let Some(t) = features.as_table_like_mut() else {
-        anyhow::bail!("[features] in the base config is not a table");
-    };
-    t.insert("texel", toml_edit::value(form.name()));
-    Ok(doc.to_string())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -284,27 +284,44 @@ pub fn flat_checks(run: &AreaRun, work: &Path) -> Result<Vec<FlatCheck>> {
     results.into_iter().collect()
 }
 
-/// The headline of `run`'s raw-form config in the paper's architecture: proposed and
-/// classic synthesized again with `texel = "filtered"` (phong has no texel path, so its
-/// row serves both forms). `None` for a filtered config or one without all three units.
+/// The units of `units` with a texel path (proposed, classic) synthesized again in the
+/// paper's architecture, `texel = "filtered"`: the same widths, the filter in the texture
+/// unit. `None` for a config already filtered, or when no unit asked for has a texel path
+/// (phong has none, so its synthesis serves both forms).
+pub fn synthesize_filtered(
+    setup: &crate::Setup,
+    cfg: &Resolved,
+    units: &[Unit],
+    work: &Path,
+) -> Result<Option<AreaRun>> {
+    let texel_units: Vec<Unit> = units
+        .iter()
+        .copied()
+        .filter(|&u| u != Unit::Phong)
+        .collect();
+    if !cfg.texture.form.is_raw() || texel_units.is_empty() {
+        return Ok(None);
+    }
+    let mut f = cfg.clone();
+    f.texture.form = config::TexelForm::Filtered;
+    synthesize(setup, &f, &texel_units, work).map(Some)
+}
+
+/// The headline of `run`'s raw-form config in the paper's architecture: phong's row
+/// beside proposed and classic from [`synthesize_filtered`]. `None` for a filtered config
+/// or one without all three units.
 pub fn filtered_headline(
     setup: &crate::Setup,
     run: &AreaRun,
     work: &Path,
 ) -> Result<Option<Headline>> {
-    let cfg = &run.cfg;
     let all = [Unit::Phong, Unit::Proposed, Unit::Classic];
-    if !cfg.texture.form.is_raw() || !all.iter().all(|&u| run.areas.iter().any(|a| a.unit == u)) {
+    if !all.iter().all(|&u| run.areas.iter().any(|a| a.unit == u)) {
         return Ok(None);
     }
-    let mut f = cfg.clone();
-    f.texture.form = config::TexelForm::Filtered;
-    let again = synthesize(
-        setup,
-        &f,
-        &[Unit::Proposed, Unit::Classic],
-        &work.join("filtered"),
-    )?;
+    let Some(again) = synthesize_filtered(setup, &run.cfg, &all, &work.join("filtered"))? else {
+        return Ok(None);
+    };
     let mut areas: Vec<UnitArea> = run
         .areas
         .iter()
