@@ -148,15 +148,10 @@ impl Schedule {
     /// below them) to the stage that reads them: the normal mux's own inputs, `nt_*` and
     /// `bump`, which phong has no use for. Those registers sit in the top module.
     pub fn input_register_bits_for(&self, net: &Netlist, kind: &str) -> u64 {
-        let within = |mut b: usize| loop {
-            if net.blocks[b].kind == kind {
-                return true;
-            }
-            match net.blocks[b].parent {
-                Some(p) => b = p,
-                None => return false,
-            }
-        };
+        let of_kind: Vec<usize> = (0..net.blocks.len())
+            .filter(|&a| net.blocks[a].kind == kind)
+            .collect();
+        let within = |b: usize| of_kind.iter().any(|&a| net.within(b, a));
         let users = users(net);
         (0..net.nodes.len())
             .filter(|&id| matches!(net.nodes[id].op, Op::Input(_)) && !users[id].is_empty())
