@@ -193,6 +193,19 @@ pub struct Eval {
     inputs: Vec<i128>,
     next_input: usize,
     outputs: Vec<i128>,
+    /// The result format of each sum and difference, in the order the datapath forms
+    /// them: that order is the same on every vector (the datapath has no value-dependent
+    /// control flow), so each exact format is derived once, not once per vector. An entry
+    /// keeps its op and operand formats and is derived again where they differ (another
+    /// unit or reading on the same `Eval`).
+    formats: Vec<(DerivedOp, Format, Format, Format)>,
+    next_format: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum DerivedOp {
+    Sum,
+    Difference,
 }
 
 impl Eval {
@@ -204,10 +217,39 @@ impl Eval {
         self.inputs.clear();
         self.inputs.extend_from_slice(inputs);
         self.next_input = 0;
+        self.next_format = 0;
         self.outputs.clear();
     }
     pub fn outputs(&self) -> &[i128] {
         &self.outputs
+    }
+    /// The format [`Format::of_sum`] or [`Format::of_difference`] gives for `a` and `b`,
+    /// from the entry of this op's place in the sequence when it matches.
+    #[inline(always)]
+    fn derived(&mut self, op: DerivedOp, a: Format, b: Format) -> Format {
+        let k = self.next_format;
+        self.next_format += 1;
+        if let Some(&(o, x, y, f)) = self.formats.get(k) {
+            if o == op && x == a && y == b {
+                return f;
+            }
+        }
+        self.derive(k, op, a, b)
+    }
+    /// The first time at this place, or another sequence: derive the format and keep it.
+    #[cold]
+    fn derive(&mut self, k: usize, op: DerivedOp, a: Format, b: Format) -> Format {
+        let f = match op {
+            DerivedOp::Sum => Format::of_sum(a, b),
+            DerivedOp::Difference => Format::of_difference(a, b),
+        }
+        .expect("format checked by the probe");
+        let e = (op, a, b, f);
+        match self.formats.get_mut(k) {
+            Some(slot) => *slot = e,
+            None => self.formats.push(e),
+        }
+        f
     }
 }
 
@@ -234,11 +276,13 @@ impl Datapath for Eval {
     }
     #[inline]
     fn add(&mut self, a: &Fx, b: &Fx) -> Fx {
-        *a + *b
+        let f = self.derived(DerivedOp::Sum, a.fmt, b.fmt);
+        a.add_in(*b, f)
     }
     #[inline]
     fn sub(&mut self, a: &Fx, b: &Fx) -> Fx {
-        *a - *b
+        let f = self.derived(DerivedOp::Difference, a.fmt, b.fmt);
+        a.sub_in(*b, f)
     }
     #[inline]
     fn mul(&mut self, a: &Fx, b: &Fx) -> Fx {

@@ -228,6 +228,11 @@ impl fmt::Debug for Format {
 fn bits_below(x: i128, s: u32, y: i128) -> u32 {
     debug_assert!(x >= 0 && y >= -1);
     let len = |v: i128| 128 - v.leading_zeros();
+    // Every format the width limit allows: x·2^s + y is below 2^127 and is formed.
+    if s < 64 && x < 1 << 62 && y < 1 << 125 {
+        let v = (x << s) + y;
+        return if v > 0 { len(v) } else { 0 };
+    }
     // x·2^s + y = h·2^s + r with 0 ≤ r < 2^s: h's bits sit above s, unless h is 0.
     let (h, r_len) = if s < 127 {
         (x + (y >> s), len(y & ((1i128 << s) - 1)))
@@ -554,12 +559,29 @@ impl Fx {
     }
 }
 
+impl Fx {
+    /// The exact sum in `f`, which must be [`Format::of_sum`] of the operands' formats (a
+    /// reading that derived it once passes it in).
+    #[inline]
+    pub fn add_in(self, b: Fx, f: Format) -> Fx {
+        debug_assert_eq!(Format::of_sum(self.fmt, b.fmt).ok(), Some(f));
+        Fx::new(align(self, f) + align(b, f), f)
+    }
+    /// The exact difference in `f`, which must be [`Format::of_difference`] of the
+    /// operands' formats.
+    #[inline]
+    pub fn sub_in(self, b: Fx, f: Format) -> Fx {
+        debug_assert_eq!(Format::of_difference(self.fmt, b.fmt).ok(), Some(f));
+        Fx::new(align(self, f) - align(b, f), f)
+    }
+}
+
 impl std::ops::Add for Fx {
     type Output = Fx;
     /// Exact sum in [`Format::of_sum`].
     fn add(self, b: Fx) -> Fx {
         let f = Format::of_sum(self.fmt, b.fmt).expect("format checked by the probe");
-        Fx::new(align(self, f) + align(b, f), f)
+        self.add_in(b, f)
     }
 }
 
@@ -568,7 +590,7 @@ impl std::ops::Sub for Fx {
     /// Exact difference in [`Format::of_difference`].
     fn sub(self, b: Fx) -> Fx {
         let f = Format::of_difference(self.fmt, b.fmt).expect("format checked by the probe");
-        Fx::new(align(self, f) - align(b, f), f)
+        self.sub_in(b, f)
     }
 }
 
