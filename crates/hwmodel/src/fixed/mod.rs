@@ -447,6 +447,23 @@ pub fn overflow(raw: i128, fmt: Format, o: Overflow) -> i128 {
 /// Two's-complement reinterpretation of the low `fmt.width` bits.
 pub fn wrap(raw: i128, fmt: Format) -> i128 {
     let w = fmt.width();
+    if w <= 64 {
+        // The low w bits survive the cast to 64; shifting them to the top and back extends
+        // them by the sign (signed) or by zeros. Every input code goes through here.
+        let sh = 64 - w;
+        let top = (raw as u64) << sh;
+        return if fmt.signed {
+            ((top as i64) >> sh) as i128
+        } else {
+            (top >> sh) as i128
+        };
+    }
+    wrap_wide(raw, fmt)
+}
+
+/// [`wrap`] in i128 arithmetic, for any width.
+fn wrap_wide(raw: i128, fmt: Format) -> i128 {
+    let w = fmt.width();
     let mask = (1i128 << w) - 1;
     let low = raw & mask;
     if fmt.signed && (low >> (w - 1)) & 1 == 1 {
@@ -479,9 +496,25 @@ pub fn requantize(raw: i128, from: Format, to: Format, q: Quant, o: Overflow) ->
             return if raw == 0 { 0 } else { overflow(big, to, o) };
         }
         overflow(raw << d, to, o)
+    } else if from.width() <= 63 && d > -63 {
+        overflow(
+            shift_round_narrow(raw as i64, (-d) as u32, q) as i128,
+            to,
+            o,
+        )
     } else {
         overflow(shift_round(raw, (-d) as u32, q), to, o)
     }
+}
+
+/// [`shift_round`] for a code that fits an i64 and a shift `1 ≤ s < 63`: the same steps
+/// in narrower arithmetic, which is most of the requantizations a model run does.
+#[inline]
+fn shift_round_narrow(raw: i64, s: u32, q: Quant) -> i64 {
+    let floor = raw >> s;
+    let rem = raw - (floor << s);
+    let half = 1i64 << (s - 1);
+    floor + rounds_up(q, raw < 0, floor & 1 == 1, rem.cmp(&half), rem != 0) as i64
 }
 
 /// Leading zeros of an unsigned `width`-bit code (`width` for zero).

@@ -142,3 +142,70 @@ fn quantize_f64_by_hand() {
     assert_eq!(quantize_f64(f64::INFINITY, f, rnd, sat), 127);
     assert_eq!(quantize_f64(f64::NEG_INFINITY, f, rnd, sat), -128);
 }
+
+/// The i64 rounding shift that `requantize` takes for codes of up to 63 bits is the i128
+/// one, at every shift it is used for and at the codes where the two could part: the ends
+/// of the i64 range, ties and their neighbours, and random codes of every magnitude.
+#[test]
+fn narrow_rounding_shift_is_the_wide_one() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(20261222);
+    let mut checked = 0u64;
+    for s in 1u32..63 {
+        let tie = 1i64 << (s - 1);
+        let mut codes = vec![
+            i64::MIN,
+            i64::MIN + 1,
+            i64::MAX,
+            i64::MAX - 1,
+            0,
+            1,
+            -1,
+            tie,
+            -tie,
+            tie + 1,
+            tie - 1,
+            -tie - 1,
+            3 * tie,
+            -3 * tie,
+        ];
+        for _ in 0..200 {
+            let bits = rng.gen_range(0..64);
+            codes.push(rng.gen::<i64>() >> bits);
+        }
+        for raw in codes {
+            for q in Quant::ALL {
+                assert_eq!(
+                    shift_round_narrow(raw, s, q) as i128,
+                    shift_round(raw as i128, s, q),
+                    "{raw} >> {s} by {q:?}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 60 * 200 * 8);
+}
+
+/// `wrap`'s 64-bit path is the i128 one at every width it takes, on codes far outside the
+/// format as well as inside it.
+#[test]
+fn narrow_wrap_is_the_wide_one() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(20261223);
+    for signed in [false, true] {
+        for w in 1u32..=64 {
+            let f = Format::new(signed, w as i64, 0, "t").unwrap();
+            let mut codes = vec![0i128, 1, -1, i128::MAX >> 1, i128::MIN >> 1];
+            codes.extend([f.min_raw(), f.max_raw(), f.min_raw() - 1, f.max_raw() + 1]);
+            for _ in 0..300 {
+                let bits = rng.gen_range(0..127);
+                codes.push(rng.gen::<i128>() >> bits);
+            }
+            for raw in codes {
+                assert_eq!(wrap(raw, f), wrap_wide(raw, f), "{raw} into {f}");
+                assert!(f.contains_raw(wrap(raw, f)));
+            }
+        }
+    }
+}
