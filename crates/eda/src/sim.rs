@@ -153,8 +153,9 @@ pub struct Stimulus {
     pub seed: u32,
     /// A bubble before a vector with probability `bubble` / 256.
     pub bubble: u32,
-    /// The first mid-stream reset after this many thousandths of the vectors are out
-    /// (500: halfway; 1000 or more: no mid-stream reset, only the one at the start).
+    /// The first mid-stream reset after this many thousandths of the vectors are out, as a
+    /// vector enters (500: halfway; 1000 or more: no mid-stream reset, only the one at the
+    /// start).
     pub reset_permille: u32,
     /// Mid-stream resets in all, and the thousandths of the vectors between two of them.
     pub resets: u32,

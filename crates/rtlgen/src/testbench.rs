@@ -80,7 +80,8 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
             $finish;
         end
         // +BUBBLE=k: a bubble before a vector with probability k/256 (default 32);
-        // +RESET_AT=v: the first mid-stream reset after v vectors are out (default N/2;
+        // +RESET_AT=v: the first mid-stream reset once v vectors are out, as a vector
+        // enters (default N/2;
         // -1: never); +RESETS=r resets in all (default 1), +RESET_GAP=g vectors apart
         // (default N/8).
         if (!$value$plusargs("BUBBLE=%d", bubble)) bubble = 32;
@@ -139,8 +140,10 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
                     $finish;
                 end
             end
-            if (resets < reset_count && reset_at >= 0 && seen >= reset_at + resets * reset_gap && LAT > 0) begin
-                // A reset in mid-stream: vectors in flight are dropped and sent again.
+            if (resets < reset_count && reset_at >= 0 && seen >= reset_at + resets * reset_gap && LAT > 0 && sent > seen && (in_valid || sent == N)) begin
+                // A reset in mid-stream, as a vector enters (so one is in flight past the
+                // two reset cycles; with none in flight it would test nothing): the
+                // vectors in flight are dropped and sent again.
                 rphase = 1;
                 rst <= 1'b1;
                 in_valid <= 1'b0;

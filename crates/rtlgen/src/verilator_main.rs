@@ -563,7 +563,8 @@ int main(int argc, char** argv) {
     const char* exp_file = nullptr;
     int64_t n = -1;
     // +BUBBLE=k: a bubble before a vector with probability k/256 (default 32);
-    // +RESET_AT=v: the first mid-stream reset after v vectors are out (default N/2;
+    // +RESET_AT=v: the first mid-stream reset once v vectors are out, as a vector
+    // enters (default N/2;
     // -1: never); +RESETS=r resets in all (default 1), +RESET_GAP=g vectors apart
     // (default N/8).
     int32_t bubble = 32;
@@ -658,8 +659,10 @@ int main(int argc, char** argv) {
                     break;
                 }
             }
-            if (resets < reset_count && reset_at >= 0 && seen >= reset_at + resets * reset_gap && LAT > 0) {
-                // A reset in mid-stream: vectors in flight are dropped and sent again.
+            if (resets < reset_count && reset_at >= 0 && seen >= reset_at + resets * reset_gap && LAT > 0 && sent > seen && (in_valid || sent == n)) {
+                // A reset in mid-stream, as a vector enters (so one is in flight past the
+                // two reset cycles; with none in flight it would test nothing): the
+                // vectors in flight are dropped and sent again.
                 rphase = 1;
                 next_rst = true;
                 next_valid = false;
