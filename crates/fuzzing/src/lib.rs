@@ -80,8 +80,7 @@ pub fn scene_parse(data: &[u8]) {
                 }
             }
         }
-        Err(scene::render::RenderError::Scene(scene::SceneError::Invalid { key, .. }))
-            if key == "light.position" => {}
+        Err(scene::SceneError::Invalid { key, .. }) if key == "light.position" => {}
         Err(e) => panic!("a small valid scene failed to prepare: {e}\n{text}"),
     }
 }

@@ -4,6 +4,8 @@
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// Every error of the scene crate: reading and checking a scene, matching it to a config,
+/// and writing its pictures.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     #[error("cannot read scene `{path}`")]
@@ -31,6 +33,23 @@ pub enum SceneError {
         #[source]
         source: std::io::Error,
     },
+    #[error("the scene's specular exponent {n} is not a power of two, which the config's squaring specular power needs (use specular.method = \"logexp\", or a power-of-two exponent)")]
+    NotPowerOfTwo { n: f64 },
+    #[error(
+        "the scene's specular exponent {n} exceeds the config's specular.max_exponent = {max}"
+    )]
+    ExponentTooLarge { n: f64, max: u32 },
+    #[error("scene `{scene}` needs at least {need:?} texture filtering; config `{config}` has {has:?} (its [features] filter)")]
+    Filter {
+        scene: String,
+        config: String,
+        need: FilterNeed,
+        has: hwmodel::config::Filter,
+    },
+    #[error("config `{0}` enables none of phong, proposed and classic")]
+    NoUnits(String),
+    #[error("cannot encode `{path}`: {reason}")]
+    Encode { path: String, reason: String },
 }
 
 #[derive(Debug, Clone, Deserialize)]

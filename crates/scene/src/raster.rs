@@ -1,7 +1,7 @@
 //! Camera, projection and rasterization: barycentric weights with a top-left fill rule and
 //! a depth test, then, per covered pixel, the exact inputs each unit's datapath reads.
 
-use crate::format::{LightKind, Projection, Scene, Space};
+use crate::format::{LightKind, Projection, Scene, SceneError, Space};
 use crate::maps::{self, Maps};
 use crate::surface::Mesh;
 use glam::{DMat3, DMat4, DVec3, DVec4};
@@ -261,23 +261,13 @@ pub fn vertex_data(s: &Scene, mesh: &Mesh, frame: u32) -> VertexData {
     VertexData { l, h }
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum InputError {
-    #[error("the scene's specular exponent {n} is not a power of two, which the config's squaring specular power needs (use specular.method = \"logexp\", or a power-of-two exponent)")]
-    NotPowerOfTwo { n: f64 },
-    #[error(
-        "the scene's specular exponent {n} exceeds the config's specular.max_exponent = {max}"
-    )]
-    ExponentTooLarge { n: f64, max: u32 },
-}
-
 /// The exponent input the config's specular block reads for exponent n.
-pub fn exponent_input(cfg: &Resolved, n: f64) -> Result<Option<f64>, InputError> {
+pub fn exponent_input(cfg: &Resolved, n: f64) -> Result<Option<f64>, SceneError> {
     let Some(sp) = &cfg.specular else {
         return Ok(None);
     };
     if n > sp.max_exponent as f64 {
-        return Err(InputError::ExponentTooLarge {
+        return Err(SceneError::ExponentTooLarge {
             n,
             max: sp.max_exponent,
         });
@@ -286,7 +276,7 @@ pub fn exponent_input(cfg: &Resolved, n: f64) -> Result<Option<f64>, InputError>
         SpecularMethod::Squaring => {
             let k = n.log2();
             if (k - k.round()).abs() > 1e-9 {
-                return Err(InputError::NotPowerOfTwo { n });
+                return Err(SceneError::NotPowerOfTwo { n });
             }
             k.round()
         }

@@ -17,25 +17,6 @@ use std::path::{Path, PathBuf};
 /// Rows per rayon task.
 const TILE_ROWS: usize = 8;
 
-#[derive(Debug, thiserror::Error)]
-pub enum RenderError {
-    #[error(transparent)]
-    Scene(#[from] SceneError),
-    #[error(transparent)]
-    Input(#[from] raster::InputError),
-    #[error("scene `{scene}` needs at least {need:?} texture filtering; config `{config}` has {has:?} (its [features] filter)")]
-    Filter {
-        scene: String,
-        config: String,
-        need: FilterNeed,
-        has: Filter,
-    },
-    #[error("config `{0}` enables none of phong, proposed and classic")]
-    NoUnits(String),
-    #[error("cannot encode `{path}`: {reason}")]
-    Encode { path: String, reason: String },
-}
-
 /// A prepared scene: geometry, maps and raster, shared by every unit and frame.
 pub struct Prepared<'a> {
     pub scene: &'a Scene,
@@ -55,7 +36,7 @@ fn filter_rank(f: Filter) -> FilterNeed {
     }
 }
 
-pub fn prepare<'a>(scene: &'a Scene, cfg: &'a Resolved) -> Result<Prepared<'a>, RenderError> {
+pub fn prepare<'a>(scene: &'a Scene, cfg: &'a Resolved) -> Result<Prepared<'a>, SceneError> {
     prepare_inner(scene, cfg, None)
 }
 
@@ -66,7 +47,7 @@ pub fn prepare_with_height<'a>(
     scene: &'a Scene,
     cfg: &'a Resolved,
     height: HeightField,
-) -> Result<Prepared<'a>, RenderError> {
+) -> Result<Prepared<'a>, SceneError> {
     prepare_inner(scene, cfg, Some(height))
 }
 
@@ -74,7 +55,7 @@ fn prepare_inner<'a>(
     scene: &'a Scene,
     cfg: &'a Resolved,
     given: Option<HeightField>,
-) -> Result<Prepared<'a>, RenderError> {
+) -> Result<Prepared<'a>, SceneError> {
     // The scene's own faults first (geometry, light, height map), then its fit to the config.
     let g = Geometry::new(&scene.surface);
     let mesh = surface::tessellate(&g);
@@ -86,7 +67,7 @@ fn prepare_inner<'a>(
     };
     if let Some(b) = &scene.bump {
         if filter_rank(cfg.texture.filter) < b.filter {
-            return Err(RenderError::Filter {
+            return Err(SceneError::Filter {
                 scene: scene.name.clone(),
                 config: cfg.name.clone(),
                 need: b.filter,
@@ -124,7 +105,7 @@ fn prepare_inner<'a>(
 }
 
 /// A point light on the surface has no direction there (L = 0): refuse the scene.
-fn check_light(scene: &Scene, mesh: &surface::Mesh) -> Result<(), RenderError> {
+fn check_light(scene: &Scene, mesh: &surface::Mesh) -> Result<(), SceneError> {
     if scene.light.kind != crate::format::LightKind::Point {
         return Ok(());
     }
@@ -147,8 +128,7 @@ fn check_light(scene: &Scene, mesh: &surface::Mesh) -> Result<(), RenderError> {
                              {d:.1e} from it), where the light direction is undefined; move it off the surface",
                             l.x, l.y, l.z
                         ),
-                    )
-                    .into());
+                    ));
             }
         }
     }
@@ -604,19 +584,16 @@ pub fn contact_sheet(rows: &[Vec<(String, Option<&Rgb>)>], w: u32, h: u32) -> Rg
     sheet
 }
 
-pub fn write_png(img: &Rgb, path: &Path) -> Result<(), RenderError> {
+pub fn write_png(img: &Rgb, path: &Path) -> Result<(), SceneError> {
     let mut bytes = Vec::new();
     img.write_with_encoder(image::codecs::png::PngEncoder::new(&mut bytes))
-        .map_err(|e| RenderError::Encode {
+        .map_err(|e| SceneError::Encode {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
-    hwmodel::outfile::write_atomic(path, &bytes).map_err(|source| {
-        SceneError::Write {
-            path: path.display().to_string(),
-            source,
-        }
-        .into()
+    hwmodel::outfile::write_atomic(path, &bytes).map_err(|source| SceneError::Write {
+        path: path.display().to_string(),
+        source,
     })
 }
 
