@@ -6,18 +6,18 @@
 use hwmodel::datapath::Eval;
 use hwmodel::{config, units, vectors, Unit};
 
-fn fresh_output(cfg: &hwmodel::Resolved, unit: Unit, raws: &[i128]) -> Vec<i128> {
-    let mut e = Eval::new();
+/// The shaded output codes of `raws`, read on `e`.
+fn output(e: &mut Eval, cfg: &hwmodel::Resolved, unit: Unit, raws: &[i128]) -> Vec<i128> {
     e.load(raws);
-    units::shade(&mut e, cfg, unit);
+    units::shade(e, cfg, unit);
     e.outputs().to_vec()
 }
 
-fn fresh_normal(cfg: &hwmodel::Resolved, unit: Unit, raws: &[i128]) -> Vec<i128> {
-    let mut e = Eval::new();
+/// The shading normal's codes of `raws`, read on `e` (another op sequence than `output`).
+fn normal(e: &mut Eval, cfg: &hwmodel::Resolved, unit: Unit, raws: &[i128]) -> Vec<i128> {
     e.load(raws);
-    let ins = units::read_inputs(&mut e, cfg, unit);
-    units::shading_normal(&mut e, cfg, unit, &ins)
+    let ins = units::read_inputs(e, cfg, unit);
+    units::shading_normal(e, cfg, unit, &ins)
         .iter()
         .map(|x| x.raw)
         .collect()
@@ -42,30 +42,16 @@ fn one_eval_across_configs_units_and_readings_matches_fresh_ones() {
     for k in 0..40 {
         for (cfg, unit, raws) in &streams {
             let raws = &raws[k];
-            let normal = k % 3 == 1;
-            let got: Vec<i128> = if normal {
-                shared.load(raws);
-                let ins = units::read_inputs(&mut shared, cfg, *unit);
-                units::shading_normal(&mut shared, cfg, *unit, &ins)
-                    .iter()
-                    .map(|x| x.raw)
-                    .collect()
-            } else {
-                shared.load(raws);
-                units::shade(&mut shared, cfg, *unit);
-                shared.outputs().to_vec()
-            };
-            let want = if normal {
-                fresh_normal(cfg, *unit, raws)
-            } else {
-                fresh_output(cfg, *unit, raws)
-            };
+            let of_normal = k % 3 == 1;
+            let read = if of_normal { normal } else { output };
+            let got = read(&mut shared, cfg, *unit, raws);
+            let want = read(&mut Eval::new(), cfg, *unit, raws);
             assert_eq!(
                 got,
                 want,
                 "{} {unit}, vector {k} ({}): inputs {raws:?}",
                 cfg.name,
-                if normal { "normal" } else { "output" }
+                if of_normal { "normal" } else { "output" }
             );
             checked += 1;
         }

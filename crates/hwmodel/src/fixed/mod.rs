@@ -590,9 +590,6 @@ impl Fx {
     pub fn cmp_value(self, b: Fx) -> Ordering {
         compare(self.raw, self.fmt, b.raw, b.fmt)
     }
-}
-
-impl Fx {
     /// The exact sum in `f`, which must be [`Format::of_sum`] of the operands' formats (a
     /// reading that derived it once passes it in).
     #[inline]
