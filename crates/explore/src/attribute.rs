@@ -76,8 +76,14 @@ pub struct Row {
 }
 
 /// Image error of one config on a scene: (MSE in LSB², PSNR, max LSB), all frames.
-fn scene_error(cfg: &hwmodel::Resolved, sc: &scene::Scene, unit: Unit) -> Result<(f64, f64, u64)> {
-    let prep = scene::render::prepare(sc, cfg).with_context(|| format!("preparing {}", sc.path))?;
+fn scene_error(
+    cfg: &hwmodel::Resolved,
+    sc: &scene::render::Staged,
+    unit: Unit,
+) -> Result<(f64, f64, u64)> {
+    let prep = sc
+        .prepare(cfg)
+        .with_context(|| format!("preparing {}", sc.scene().path))?;
     let peak = cfg.combine.out.fmt.max_raw() as f64;
     let m = scene::render::scene_metrics(&prep, unit);
     // metrics() reports 999 dB for an exact image.
@@ -101,6 +107,8 @@ pub fn run(
     let base = setup.parse(&src.text, &src.shown, "base")?;
     let text = src.text;
     let sc = setup.scene(scene_path)?;
+    // The surface, height field and raster, built once for every widened config.
+    let sc = scene::render::Staged::new(&sc).with_context(|| format!("preparing {}", sc.path))?;
     let units: Vec<Unit> = if units.is_empty() {
         base.units.clone()
     } else {

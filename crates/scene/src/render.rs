@@ -13,18 +13,22 @@ use hwmodel::vectors::Model;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Rows per rayon task.
 const TILE_ROWS: usize = 8;
 
 /// A prepared scene: geometry, maps and raster, shared by every unit and frame.
+///
+/// The heavy parts are shared (`Arc`) with the [`Staged`] scene they came from, so a search
+/// that renders one scene under many configs (`fit`) builds them once.
 pub struct Prepared<'a> {
     pub scene: &'a Scene,
     pub cfg: &'a Resolved,
-    pub mesh: Mesh,
-    pub maps: Option<Maps>,
-    pub height: Option<HeightField>,
-    pub raster: Raster,
+    pub mesh: Arc<Mesh>,
+    pub maps: Option<Arc<Maps>>,
+    pub height: Option<Arc<HeightField>>,
+    pub raster: Arc<Raster>,
     pub exponent: Option<f64>,
 }
 
@@ -37,7 +41,7 @@ fn filter_rank(f: Filter) -> FilterNeed {
 }
 
 pub fn prepare<'a>(scene: &'a Scene, cfg: &'a Resolved) -> Result<Prepared<'a>, SceneError> {
-    prepare_inner(scene, cfg, None)
+    Staged::new(scene)?.prepare(cfg)
 }
 
 /// [`prepare`] with `height` in place of the field the scene's `[bump]` names: for the
@@ -48,60 +52,105 @@ pub fn prepare_with_height<'a>(
     cfg: &'a Resolved,
     height: HeightField,
 ) -> Result<Prepared<'a>, SceneError> {
-    prepare_inner(scene, cfg, Some(height))
+    Staged::with_height(scene, Some(height))?.prepare(cfg)
 }
 
-fn prepare_inner<'a>(
+/// The part of a prepared scene that no config changes: the tessellated surface, its
+/// height field and the raster, with the scene's own faults (geometry, light, height map)
+/// checked. The maps depend on the config only through the classic gradient's range, and
+/// are kept for each range asked for.
+pub struct Staged<'a> {
     scene: &'a Scene,
-    cfg: &'a Resolved,
-    given: Option<HeightField>,
-) -> Result<Prepared<'a>, SceneError> {
-    // The scene's own faults first (geometry, light, height map), then its fit to the config.
-    let g = Geometry::new(&scene.surface);
-    let mesh = surface::tessellate(&g);
-    check_light(scene, &mesh)?;
-    let height = match (&scene.bump, given) {
-        (Some(_), Some(h)) => Some(h),
-        (Some(b), None) => Some(HeightField::from_bump(b, &scene.dir)?),
-        (None, _) => None,
-    };
-    if let Some(b) = &scene.bump {
-        if filter_rank(cfg.texture.filter) < b.filter {
-            return Err(SceneError::Filter {
-                scene: scene.name.clone(),
-                config: cfg.name.clone(),
-                need: b.filter,
-                has: cfg.texture.filter,
-            });
-        }
+    geometry: Geometry<'a>,
+    mesh: Arc<Mesh>,
+    height: Option<Arc<HeightField>>,
+    raster: Arc<Raster>,
+    /// Maps built so far, by the bits of the gradient range they were built for.
+    maps: std::sync::Mutex<Vec<(u64, Arc<Maps>)>>,
+}
+
+impl<'a> Staged<'a> {
+    pub fn new(scene: &'a Scene) -> Result<Staged<'a>, SceneError> {
+        Self::with_height(scene, None)
     }
-    let exponent = raster::exponent_input(cfg, scene.material.exponent)?;
-    let maps = match (&scene.bump, &height) {
-        (Some(b), Some(h)) => {
-            let gmax = cfg
-                .classic
-                .as_ref()
-                .map(|c| c.gradient.max_value())
-                .unwrap_or(1.0);
-            Some(maps::build(&g, h, b, gmax))
+
+    fn with_height(scene: &'a Scene, given: Option<HeightField>) -> Result<Staged<'a>, SceneError> {
+        let geometry = Geometry::new(&scene.surface);
+        let mesh = surface::tessellate(&geometry);
+        check_light(scene, &mesh)?;
+        let height = match (&scene.bump, given) {
+            (Some(_), Some(h)) => Some(h),
+            (Some(b), None) => Some(HeightField::from_bump(b, &scene.dir)?),
+            (None, _) => None,
+        };
+        let map_size = scene
+            .bump
+            .as_ref()
+            .map(|b| b.map_size as f64)
+            .unwrap_or(1.0);
+        let raster = raster::rasterize(scene, &mesh, map_size);
+        Ok(Staged {
+            scene,
+            geometry,
+            mesh: Arc::new(mesh),
+            height: height.map(Arc::new),
+            raster: Arc::new(raster),
+            maps: Default::default(),
+        })
+    }
+
+    pub fn scene(&self) -> &'a Scene {
+        self.scene
+    }
+
+    /// The scene prepared for `cfg`: its fit to the config checked, its maps built for the
+    /// config's gradient range (or reused), its exponent read in the config's format.
+    pub fn prepare<'c>(&self, cfg: &'c Resolved) -> Result<Prepared<'c>, SceneError>
+    where
+        'a: 'c,
+    {
+        let scene = self.scene;
+        if let Some(b) = &scene.bump {
+            if filter_rank(cfg.texture.filter) < b.filter {
+                return Err(SceneError::Filter {
+                    scene: scene.name.clone(),
+                    config: cfg.name.clone(),
+                    need: b.filter,
+                    has: cfg.texture.filter,
+                });
+            }
         }
-        _ => None,
-    };
-    let map_size = scene
-        .bump
-        .as_ref()
-        .map(|b| b.map_size as f64)
-        .unwrap_or(1.0);
-    let raster = raster::rasterize(scene, &mesh, map_size);
-    Ok(Prepared {
-        scene,
-        cfg,
-        mesh,
-        maps,
-        height,
-        raster,
-        exponent,
-    })
+        let exponent = raster::exponent_input(cfg, scene.material.exponent)?;
+        let maps = match (&scene.bump, &self.height) {
+            (Some(b), Some(h)) => {
+                let gmax = cfg
+                    .classic
+                    .as_ref()
+                    .map(|c| c.gradient.max_value())
+                    .unwrap_or(1.0);
+                let mut built = self.maps.lock().unwrap_or_else(|e| e.into_inner());
+                let m = match built.iter().find(|(k, _)| *k == gmax.to_bits()) {
+                    Some((_, m)) => m.clone(),
+                    None => {
+                        let m = Arc::new(maps::build(&self.geometry, h, b, gmax));
+                        built.push((gmax.to_bits(), m.clone()));
+                        m
+                    }
+                };
+                Some(m)
+            }
+            _ => None,
+        };
+        Ok(Prepared {
+            scene,
+            cfg,
+            mesh: self.mesh.clone(),
+            maps,
+            height: self.height.clone(),
+            raster: self.raster.clone(),
+            exponent,
+        })
+    }
 }
 
 /// A point light on the surface has no direction there (L = 0): refuse the scene.
@@ -142,7 +191,7 @@ impl Prepared<'_> {
             scene: self.scene,
             cfg: self.cfg,
             mesh: &self.mesh,
-            maps: self.maps.as_ref(),
+            maps: self.maps.as_deref(),
             exponent: self.exponent,
         }
     }

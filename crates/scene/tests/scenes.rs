@@ -290,3 +290,34 @@ fn object_space_equals_tangent_space_on_an_axis_aligned_plane() {
         "{differing} pixels differ between the two spaces"
     );
 }
+
+/// A staged scene (what `fit` builds once and renders under every trial's config) shades
+/// exactly as a scene prepared afresh, under configs whose gradient ranges differ, in
+/// either order: the maps kept for one range are never handed to another.
+#[test]
+fn a_staged_scene_renders_as_a_fresh_one_under_each_config() {
+    let sc = format::load(&root().join("configs/scenes/brick_wall.toml")).unwrap();
+    let (a, b) = (cfg("default"), cfg("wide"));
+    let range = |c: &Resolved| c.classic.as_ref().unwrap().gradient.max_value();
+    assert_ne!(
+        range(&a),
+        range(&b),
+        "the two configs must build different maps"
+    );
+    let frame = |p: &render::Prepared, unit| {
+        let s = render::shade(p, unit, 0, &|_| {}).0;
+        (s.codes, s.reference)
+    };
+    let staged = render::Staged::new(&sc).unwrap();
+    for c in [&a, &b, &a, &b] {
+        for unit in [Unit::Classic, Unit::Proposed] {
+            let fresh = render::prepare(&sc, c).unwrap();
+            let reused = staged.prepare(c).unwrap();
+            assert!(
+                frame(&fresh, unit) == frame(&reused, unit),
+                "{unit} under {}: the staged scene renders differently",
+                c.name
+            );
+        }
+    }
+}

@@ -110,6 +110,12 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         .iter()
         .map(|p| o.setup.scene(p))
         .collect::<Result<_, _>>()?;
+    // What no config changes (surface, height field, raster) is built once per scene and
+    // shared by every trial.
+    let staged: Vec<scene::render::Staged> = scenes
+        .iter()
+        .map(|s| scene::render::Staged::new(s).with_context(|| format!("preparing {}", s.path)))
+        .collect::<Result<_>>()?;
     let base_src = config::read_source(o.base)?;
     let base_cfg = o.setup.parse(&base_src.text, &base_src.shown, "base")?;
     let base_text = base_src.text;
@@ -154,9 +160,10 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     };
     // The LOD range the rasterizer measures (with the base config).
     let (mut lod_lo, mut lod_hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for s in &scenes {
-        let prep = scene::render::prepare(s, &base_cfg)
-            .with_context(|| format!("preparing {} with the base config", s.path))?;
+    for s in &staged {
+        let prep = s
+            .prepare(&base_cfg)
+            .with_context(|| format!("preparing {} with the base config", s.scene().path))?;
         for smp in prep.raster.samples.iter().flatten() {
             lod_lo = lod_lo.min(smp.lod);
             lod_hi = lod_hi.max(smp.lod);
@@ -205,7 +212,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     let parse = |t: &str| o.setup.parse(t, "fit", "fitted");
     let cfg0 = parse(&text).context("the base config with the scenes' features")?;
     let ok = |s: &Score| s.max_lsb <= o.max_lsb && o.min_psnr.is_none_or(|p| s.psnr >= p);
-    let s0 = score(&cfg0, unit, &scenes)?;
+    let s0 = score(&cfg0, unit, &staged)?;
     if !ok(&s0) {
         bail!(
             "the base config {} misses the bound on these scenes: max {} LSB, PSNR {:.2} dB \
@@ -222,7 +229,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     }
 
     // What each format holds over the base: the integer bits it never uses may go.
-    let (ranges0, _) = measure_ranges(&cfg0, unit, &scenes)?;
+    let (ranges0, _) = measure_ranges(&cfg0, unit, &staged)?;
     // Starts that could not be fitted, and why.
     let mut fits_skipped: Vec<String> = Vec::new();
 
@@ -234,9 +241,9 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     }
     let mut t = Trials {
         o,
-        scenes: &scenes,
+        scenes: &staged,
         unit,
-        order: (0..scenes.len()).collect(),
+        order: (0..staged.len()).collect(),
         count: 0,
         pb,
     };
@@ -271,7 +278,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         let ranges = if what.is_empty() {
             ranges0.clone()
         } else {
-            measure_ranges(&c, unit, &scenes)?.0
+            measure_ranges(&c, unit, &staged)?.0
         };
         let p = Point {
             text: start.clone(),
@@ -359,8 +366,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     let mut rtl_vectors = 0;
     if o.rtl_vectors > 0 {
         let mut frags = Vec::new();
-        for s in &scenes {
-            let prep = scene::render::prepare(s, &cfg)?;
+        for s in &staged {
+            let prep = s.prepare(&cfg)?;
             frags.extend(prep.vectors(unit));
         }
         frags.truncate(o.rtl_vectors as usize);
@@ -398,7 +405,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     let (default_ge, default_score) = match config::parse(default_text, "default", "default") {
         Ok(d) if d.has(unit) => (
             crate::unit_ge_with(&d, unit, &o.setup.calibration_for(&d)?)?,
-            score(&d, unit, &scenes).map_err(|e| format!("{e:#}")),
+            score(&d, unit, &staged).map_err(|e| format!("{e:#}")),
         ),
         _ => (
             f64::NAN,
@@ -470,7 +477,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         }
     }
     // The fitted config's own ranges, for the comments and the report.
-    let (ranges, labelled) = measure_ranges(&cfg, unit, &scenes)?;
+    let (ranges, labelled) = measure_ranges(&cfg, unit, &staged)?;
     let mut commented: Vec<&str> = Vec::new();
     for (knob, _) in &narrowed {
         if !commented.contains(&knob.key()) {
@@ -641,7 +648,8 @@ mod tests {
             apart.format_of("interpolator.output")
         );
         let sc = scene::format::load(&root.join("configs/scenes/brick_wall.toml")).unwrap();
-        let scenes = std::slice::from_ref(&sc);
+        let scenes = [scene::render::Staged::new(&sc).unwrap()];
+        let scenes = &scenes[..];
         let (ka, _) = measure_ranges(&apart, Unit::Classic, scenes).unwrap();
         let (kt, _) = measure_ranges(&together, Unit::Classic, scenes).unwrap();
         let get = |v: &[KeyRange], k: &str| v.iter().find(|r| r.key == k).unwrap().clone();

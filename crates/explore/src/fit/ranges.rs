@@ -63,13 +63,13 @@ pub(super) fn key_nodes(net: &ir::Netlist, key: &str) -> Vec<(usize, i32)> {
 pub(super) fn measure_ranges(
     cfg: &Resolved,
     unit: Unit,
-    scenes: &[scene::Scene],
+    scenes: &[scene::render::Staged],
 ) -> Result<(Vec<KeyRange>, Vec<NodeRange>)> {
     let net = ir::Netlist::build(cfg, unit)?;
     let mut interp = ir::compiled::Compiled::for_ranges(&net);
     let mut ranges = ir::compiled::Ranges::new(&net);
     for sc in scenes {
-        let prep = scene::render::prepare(sc, cfg)?;
+        let prep = sc.prepare(cfg)?;
         for chunk in prep.vectors(unit).chunks(8192) {
             interp.eval_ranges(chunk, &mut ranges);
         }

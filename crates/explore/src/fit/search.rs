@@ -10,14 +10,15 @@ pub(super) struct Score {
     pub(super) psnr: f64,
 }
 
-pub(super) fn score(cfg: &Resolved, unit: Unit, scenes: &[scene::Scene]) -> Result<Score> {
+pub(super) fn score(cfg: &Resolved, unit: Unit, scenes: &[scene::render::Staged]) -> Result<Score> {
     let mut s = Score {
         max_lsb: 0,
         psnr: f64::INFINITY,
     };
     for sc in scenes {
-        let prep =
-            scene::render::prepare(sc, cfg).with_context(|| format!("preparing {}", sc.path))?;
+        let prep = sc
+            .prepare(cfg)
+            .with_context(|| format!("preparing {}", sc.scene().path))?;
         let m = scene::render::scene_metrics(&prep, unit);
         s.max_lsb = s.max_lsb.max(m.max_abs_lsb);
         s.psnr = s.psnr.min(m.psnr_db);
@@ -38,7 +39,7 @@ pub(super) struct Miss {
 /// depends only on the trials before, so a fit stays deterministic.
 pub(super) struct Trials<'a> {
     pub(super) o: &'a FitOpts<'a>,
-    pub(super) scenes: &'a [scene::Scene],
+    pub(super) scenes: &'a [scene::render::Staged<'a>],
     pub(super) unit: Unit,
     pub(super) order: Vec<usize>,
     pub(super) count: usize,
@@ -74,7 +75,7 @@ impl Trials<'_> {
                 let first = self.order.remove(i);
                 self.order.insert(0, first);
                 return Ok(Err(Miss {
-                    scene: self.scenes[first].name.clone(),
+                    scene: self.scenes[first].scene().name.clone(),
                     score: s,
                 }));
             }
