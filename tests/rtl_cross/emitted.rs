@@ -48,7 +48,7 @@ fn rtl_out_is_current() {
                 .rtl
                 .files
                 .iter()
-                .chain([&u.testbench])
+                .chain([&u.testbench.file])
                 .map(|f| (format!("{}.v", f.module), f.text.clone()))
                 .collect();
             want.push((

@@ -112,26 +112,34 @@ pub fn units_area(
     liberty: &crate::liberty::Liberty,
     work: &Path,
 ) -> Result<Vec<UnitArea>, AreaError> {
-    // Distinct bodies across all units, each synthesized once.
-    let mut jobs: BTreeMap<String, (String, Vec<rtlgen::verilog::RtlFile>)> = BTreeMap::new();
+    // Distinct bodies across all units (by structural key), each synthesized once, in the
+    // order first met.
+    type Key = std::sync::Arc<rtlgen::rtl::BodyKey>;
+    let mut jobs: Vec<(Key, String, Vec<rtlgen::verilog::RtlFile>)> = Vec::new();
+    let mut seen: std::collections::HashSet<Key> = Default::default();
     for rtl in units.iter().map(|u| &u.rtl) {
         for (module, _) in rtl.instances() {
             let key = synth::body_key(rtl, &module);
-            jobs.entry(key)
-                .or_insert_with(|| (module.clone(), rtl.closure(&module)));
+            if seen.insert(key.clone()) {
+                jobs.push((key, module.clone(), rtl.closure(&module)));
+            }
         }
     }
-    let jobs: Vec<(&String, &(String, Vec<rtlgen::verilog::RtlFile>))> = jobs.iter().collect();
-    let results = crate::parallel::each(&jobs, |_, (_, (module, files))| {
+    let results = crate::parallel::each(&jobs, |_, (_, module, files)| {
         synth::synthesize(files, module, liberty, &work.join(module))
     });
-    let mut costs: BTreeMap<String, ModuleCost> = BTreeMap::new();
-    for ((k, _), r) in jobs.iter().zip(results) {
-        costs.insert((*k).clone(), r?);
+    let mut costs: Vec<(Key, ModuleCost)> = Vec::new();
+    for ((k, _, _), r) in jobs.iter().zip(results) {
+        costs.push((k.clone(), r?));
     }
+    let cost_of: std::collections::HashMap<&Key, &ModuleCost> =
+        costs.iter().map(|(k, c)| (k, c)).collect();
     // Combinational blocks timed alone by OpenSTA, one session for all.
-    let comb: Vec<(&String, &ModuleCost)> =
-        costs.iter().filter(|(_, c)| c.flip_flops == 0).collect();
+    let comb: Vec<(&Key, &ModuleCost)> = costs
+        .iter()
+        .filter(|(_, c)| c.flip_flops == 0)
+        .map(|(k, c)| (k, c))
+        .collect();
     let renamed: Vec<(String, String)> = comb
         .iter()
         .enumerate()
@@ -145,11 +153,11 @@ pub fn units_area(
             (name, text)
         })
         .collect();
-    let sta_delays: BTreeMap<String, f64> = if renamed.is_empty() {
-        BTreeMap::new()
+    let sta_delays: std::collections::HashMap<&Key, f64> = if renamed.is_empty() {
+        Default::default()
     } else {
         comb.iter()
-            .map(|(k, _)| (*k).clone())
+            .map(|(k, _)| *k)
             .zip(crate::sta::combinational_delays(
                 &renamed,
                 liberty,
@@ -183,7 +191,7 @@ pub fn units_area(
         let mut netlists = BTreeMap::new();
         for (module, instance) in rtl.instances() {
             let key = synth::body_key(rtl, &module);
-            let cost = costs[&key].clone();
+            let cost = cost_of[&key].clone();
             let b = block_of[&instance];
             let kind = u.net.blocks[b].kind.to_string();
             let analytic_ge = analytic.get(&instance).copied().unwrap_or(0.0);

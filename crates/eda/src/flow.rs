@@ -52,7 +52,7 @@ fn io(p: &Path) -> impl FnOnce(std::io::Error) -> FlowError {
 pub struct UnitRtl {
     pub net: Netlist,
     pub rtl: verilog::Rtl,
-    pub testbench: verilog::RtlFile,
+    pub testbench: testbench::Testbench,
 }
 
 /// Trace a unit and emit its RTL, placing registers with the built-in library's delay
@@ -91,7 +91,7 @@ pub fn build_with(
 /// Write a unit's RTL, testbench and file list into `dir`; returns the files written.
 pub fn write_unit(u: &UnitRtl, dir: &Path) -> Result<Vec<PathBuf>, FlowError> {
     let mut files = u.rtl.files.clone();
-    files.push(u.testbench.clone());
+    files.push(u.testbench.file.clone());
     let mut paths = crate::workdir::write_files(&files, dir).map_err(sim::SimError::from)?;
     let list: String = u
         .rtl

@@ -20,7 +20,8 @@
 
 use crate::liberty::{internal_energy, Cell, Liberty};
 use crate::tools::{self, Tool, ToolError};
-use rtlgen::verilog::{Rtl, RtlFile};
+use rtlgen::testbench::Testbench;
+use rtlgen::verilog::Rtl;
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
@@ -124,7 +125,7 @@ fn instances(netlist: &str, liberty: &Liberty) -> HashMap<String, String> {
 #[allow(clippy::too_many_arguments)]
 pub fn measure(
     rtl: &Rtl,
-    testbench: &RtlFile,
+    testbench: &Testbench,
     netlists: &BTreeMap<String, String>,
     liberty: &Liberty,
     vec_dir: &Path,
@@ -136,13 +137,13 @@ pub fn measure(
     let iv = tools::find(Tool::Iverilog)?;
     let vvp = tools::find(Tool::Vvp)?;
     let mut files = rtl.files.clone();
-    files.push(testbench.clone());
+    files.push(testbench.file.clone());
     let paths = crate::workdir::write_files(&files, dir)?;
     let names: Vec<String> = paths
         .iter()
         .map(|p| p.file_name().expect("file").to_string_lossy().into_owned())
         .collect();
-    let tb = testbench.module.as_str();
+    let tb = testbench.file.module.as_str();
     let param = format!("-P{tb}.N={vectors}");
     let mut args = vec![
         "-g2005",

@@ -4,7 +4,7 @@
 
 use crate::tools::{self, Found, Tool, ToolError};
 use crate::workdir::{write_files, WriteError};
-use rtlgen::verilator_main::Harness;
+use rtlgen::testbench::Testbench;
 use rtlgen::verilog::{Rtl, RtlFile};
 use std::path::Path;
 use std::time::Instant;
@@ -38,8 +38,6 @@ pub enum SimError {
         "{sim}: the testbench did not print its `N passed, N failed` line; output was:\n{output}"
     )]
     NoVerdict { sim: &'static str, output: String },
-    #[error("cannot make the Verilator harness: {0}")]
-    Harness(String),
 }
 
 impl From<WriteError> for SimError {
@@ -264,7 +262,7 @@ fn verilator_seed(seed: u32) -> u32 {
 /// Simulation inputs: the RTL and testbench files, the vector files and the count.
 pub struct SimJob<'a> {
     pub rtl: &'a Rtl,
-    pub testbench: &'a RtlFile,
+    pub testbench: &'a Testbench,
     pub inputs_hex: &'a Path,
     pub expected_hex: &'a Path,
     pub vectors: u64,
@@ -282,7 +280,7 @@ pub struct SimJob<'a> {
 pub fn simulate_vectors(
     sim: Simulator,
     rtl: &Rtl,
-    testbench: &RtlFile,
+    testbench: &Testbench,
     vec_dir: &Path,
     vectors: u64,
     work: &Path,
@@ -304,7 +302,7 @@ pub fn simulate_vectors(
 pub fn simulate_vectors_with(
     sim: Simulator,
     rtl: &Rtl,
-    testbench: &RtlFile,
+    testbench: &Testbench,
     vec_dir: &Path,
     vectors: u64,
     work: &Path,
@@ -332,7 +330,7 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
     let dir = job.work.join(sim.name());
     let mut files = job.rtl.files.clone();
     match sim {
-        Simulator::Icarus => files.push(job.testbench.clone()),
+        Simulator::Icarus => files.push(job.testbench.file.clone()),
         // The harness drives the top directly; the testbench is not compiled.
         Simulator::Verilator => {}
     }
@@ -355,7 +353,7 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
     let vec_arg = format!("+VEC={}", abs(job.inputs_hex));
     let exp_arg = format!("+EXP={}", abs(job.expected_hex));
     let noise = job.stimulus.plusargs(job.vectors);
-    let tb = job.testbench.module.as_str();
+    let tb = job.testbench.file.module.as_str();
     let t0 = Instant::now();
     let (version, out, command, build_secs, cached) = match sim {
         Simulator::Icarus => {
@@ -396,7 +394,7 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
         }
         Simulator::Verilator => {
             let v = tools::find(Tool::Verilator)?;
-            let harness = Harness::from_testbench(job.testbench).map_err(SimError::Harness)?;
+            let harness = &job.testbench.harness;
             let main_cpp = harness.main_cpp();
             let main_path = dir.join(HARNESS_FILE);
             hwmodel::outfile::write_atomic(&main_path, main_cpp.as_bytes()).map_err(|source| {

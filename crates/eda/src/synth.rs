@@ -296,21 +296,10 @@ pub fn closure(rtl: &Rtl, module: &str) -> Vec<RtlFile> {
     rtl.closure(module)
 }
 
-/// A module's body without its name and header: equal bodies have equal cost.
-pub fn body_key(rtl: &Rtl, module: &str) -> String {
-    let mut key = String::new();
-    for f in rtl.closure(module) {
-        let body: String = f
-            .text
-            .lines()
-            .filter(|l| !l.starts_with("//"))
-            .collect::<Vec<_>>()
-            .join("\n");
-        // Module names carry the unit's prefix; equal blocks of different units are equal.
-        key += &body
-            .replace(&f.module, "M")
-            .replace(&format!("{}_", rtl.top), "U_");
-        key.push('\n');
-    }
-    key
+/// A block module's structural key (`rtl::BodyKey`): equal keys print equal bodies, so
+/// they have equal cost, in whichever unit. Names carry the unit's prefix; keys do not.
+pub fn body_key(rtl: &Rtl, module: &str) -> std::sync::Arc<rtlgen::rtl::BodyKey> {
+    rtl.module(module)
+        .and_then(|m| m.key.clone())
+        .expect("a block module of the unit, which has a key")
 }

@@ -11,7 +11,7 @@ use eda::tools::{self, Tool, ToolError};
 use hwmodel::vectors::{self, Layout, PortLayout};
 use hwmodel::{config, Resolved, Unit};
 use rtlgen::testbench;
-use rtlgen::verilator_main::Harness;
+use rtlgen::testbench::Testbench;
 use rtlgen::verilog::{Rtl, RtlFile};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -57,7 +57,7 @@ fn corrupt(path: &Path, lines_to_flip: &[usize]) {
     std::fs::write(path, lines.join("\n") + "\n").unwrap();
 }
 
-fn run(s: Simulator, rtl: &Rtl, tb: &RtlFile, vec_dir: &Path, n: u64, work: &Path) -> SimResult {
+fn run(s: Simulator, rtl: &Rtl, tb: &Testbench, vec_dir: &Path, n: u64, work: &Path) -> SimResult {
     sim::simulate(
         s,
         &SimJob {
@@ -195,7 +195,7 @@ fn harness_and_testbench_agree_on_a_corrupted_set_of_a_combinational_unit() {
 
 /// A hand-written unit with ports of 100, 64, 70 and a few bits (VlWide, QData, CData
 /// in Verilator), one register stage.
-fn wide_unit() -> (Rtl, RtlFile, Layout) {
+fn wide_unit() -> (Rtl, Testbench, Layout) {
     let text = "module wideports (
     input  wire clk,
     input  wire rst,
@@ -256,7 +256,7 @@ fn ports_wider_than_64_bits_are_driven_and_read_whole() {
     if !simulators() {
         return;
     }
-    let (rtl, tb, layout) = wide_unit();
+    let (rtl, tb, _) = wide_unit();
     let work = tempfile::tempdir().unwrap();
     let vec_dir = work.path().join("vectors");
     std::fs::create_dir_all(&vec_dir).unwrap();
@@ -314,10 +314,6 @@ fn ports_wider_than_64_bits_are_driven_and_read_whole() {
         harness.first_mismatch
     );
     assert_eq!(icarus.first_mismatch, harness.first_mismatch);
-    assert_eq!(
-        Harness::from_testbench(&tb).unwrap(),
-        Harness::new(&layout, 1, "wideports")
-    );
 }
 
 #[test]
@@ -448,22 +444,4 @@ fn run_err(u: &UnitRtl, vec_dir: &Path, n: u64, work: &Path) -> String {
     )
     .unwrap_err()
     .to_string()
-}
-
-/// The harness reads back from every shipped testbench the layout the testbench was
-/// written from.
-#[test]
-fn the_harness_layout_is_read_back_from_every_shipped_testbench() {
-    for name in ["default", "minimal", "wide", "pipelined"] {
-        let cfg = load(name);
-        for unit in cfg.units.clone() {
-            let u = build(&cfg, unit).unwrap();
-            let layout = Layout::new(&hwmodel::vectors::Model::new(&cfg, unit), 0, 0, Vec::new());
-            assert_eq!(
-                Harness::from_testbench(&u.testbench).unwrap(),
-                Harness::new(&layout, u.rtl.latency, &u.rtl.top),
-                "{name} {unit}"
-            );
-        }
-    }
 }

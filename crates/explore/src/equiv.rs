@@ -99,7 +99,8 @@ pub fn equiv_all(
     use rayon::prelude::*;
     let t = std::time::Instant::now();
     let cal = setup.calibration_for(cfg)?;
-    let mut seen = std::collections::BTreeSet::new();
+    // Each structural key once: equal blocks of different units are one proof.
+    let mut seen = std::collections::HashSet::new();
     let mut blocks = Vec::new();
     for &unit in &cfg.units {
         let u = std::sync::Arc::new(eda::flow::build_with(cfg, unit, &cal)?.rtl);

@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 pub type NodeId = usize;
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum Op {
     /// Input port `index` (in port order).
     Input(usize),

@@ -1,9 +1,62 @@
 //! The emitted RTL as data: its modules with their ports, instances, registers and
 //! whole-signal assigns, beside each module's Verilog text. Area, synthesis, gate-level
-//! runs and timing read this structure for a unit's wiring; the one reading of printed text
-//! left is module sharing in the area flow (`eda::synth::body_key` compares printed bodies).
+//! runs and timing read this structure for a unit's wiring, and modules are shared by
+//! their [`BodyKey`], never by comparing printed text.
 
 use crate::pipeline::Schedule;
+use hwmodel::fixed::Format;
+use ir::Op;
+use std::sync::Arc;
+
+/// What a module's body is printed from, with every name local to the module and each
+/// module it instantiates given by its own key, so no unit's prefix enters it. Equal keys
+/// print equal bodies: the printer shares one module between equal blocks of a unit, and
+/// the area flow and `equiv` synthesize or prove each key once across units.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum BodyKey {
+    Rom {
+        table: String,
+        addr_bits: u32,
+        fmt: Format,
+        values: Vec<i128>,
+    },
+    Block {
+        kind: String,
+        clocked: bool,
+        /// (direction, name, format), in port order.
+        ports: Vec<(Dir, String, Format)>,
+        nodes: Vec<NodeShape>,
+        children: Vec<ChildShape>,
+        /// Every local signal's name, in the order of the signals' nodes and stages (the
+        /// order the sink of unused bits lists them in).
+        locals: Vec<String>,
+        /// Output port and the local signal that drives it.
+        outputs: Vec<(String, String)>,
+    },
+}
+
+/// One op computed in a module: its local name and format, the op with its operands
+/// numbered 0 (they are given by name), and the register chain behind it.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct NodeShape {
+    pub name: String,
+    pub op: Op,
+    pub fmt: Format,
+    /// The local signal and format of each operand, in operand order.
+    pub operands: Vec<(String, Format)>,
+    /// The registers after the op, by local name (none: empty).
+    pub chain: Vec<String>,
+    /// The ROM a lookup reads.
+    pub rom: Option<Arc<BodyKey>>,
+}
+
+/// A child instance: the child's key, the instance name and each port's local signal.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct ChildShape {
+    pub key: Arc<BodyKey>,
+    pub instance: String,
+    pub conns: Vec<(String, String)>,
+}
 
 /// One emitted file.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -12,7 +65,7 @@ pub struct RtlFile {
     pub text: String,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 pub enum Dir {
     In,
     Out,
@@ -64,6 +117,10 @@ pub struct Module {
     /// Whether the module holds logic of its own (operators, constants or a ROM) beyond
     /// wires, instances and registers.
     pub has_logic: bool,
+    /// What the body is printed from (None for a unit's top module, which is never
+    /// shared).
+    #[serde(skip)]
+    pub key: Option<Arc<BodyKey>>,
 }
 
 impl Module {

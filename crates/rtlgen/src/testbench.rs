@@ -7,11 +7,21 @@
 //! first mismatch with its inputs and ends with the line `N passed, N failed`.
 
 use crate::naming::{escape, GENERATOR};
+use crate::verilator_main::Harness;
 use crate::verilog::RtlFile;
 use hwmodel::vectors::Layout;
 use std::fmt::Write as _;
 
-pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
+/// A unit's testbench: the Verilog file, and the Verilator harness that drives the same
+/// ports from the same layout. Both are built from the layout, so no simulator reads the
+/// printed testbench back to learn its ports.
+#[derive(Debug, Clone)]
+pub struct Testbench {
+    pub file: RtlFile,
+    pub harness: Harness,
+}
+
+pub fn emit(layout: &Layout, latency: u32, top: &str) -> Testbench {
     let tb = format!("tb_{top}");
     let (iw, ow) = (layout.input_bits, layout.output_bits);
     let mut t = String::new();
@@ -174,8 +184,11 @@ pub fn emit(layout: &Layout, latency: u32, top: &str) -> RtlFile {
 endmodule
 "#;
     let t = t.replace("JUNK_WORDS", &junk_words.to_string());
-    RtlFile {
-        module: tb,
-        text: t,
+    Testbench {
+        file: RtlFile {
+            module: tb,
+            text: t,
+        },
+        harness: Harness::new(layout, latency, top),
     }
 }

@@ -9,7 +9,6 @@
 //! Run: `sim +VEC=inputs.hex +EXP=expected.hex +N=<count> [+SEED= +BUBBLE= +RESET_AT= +RESETS= +RESET_GAP=]`.
 
 use crate::naming::{escape, GENERATOR};
-use crate::verilog::RtlFile;
 use hwmodel::vectors::Layout;
 use std::fmt::Write as _;
 
@@ -54,82 +53,6 @@ impl Harness {
             inputs: fields(&layout.inputs),
             outputs: fields(&layout.outputs),
         }
-    }
-
-    /// Read the harness back from a testbench written by `testbench::emit`: its `LAT`,
-    /// `IW` and `OW` parameters and the `dut` instance's connections to slices of `cur`
-    /// (inputs) and `got` (outputs). A simulation job carries the testbench, not the
-    /// layout, and this way the harness drives exactly what the testbench drives.
-    pub fn from_testbench(tb: &RtlFile) -> Result<Harness, String> {
-        let text = &tb.text;
-        let param = |name: &str| -> Result<u32, String> {
-            let key = format!("localparam {name} = ");
-            text.lines()
-                .find_map(|l| l.trim().strip_prefix(key.as_str()))
-                .and_then(|v| v.trim_end_matches(';').trim().parse().ok())
-                .ok_or_else(|| format!("testbench `{}` has no `{key}<n>;`", tb.module))
-        };
-        let (latency, input_bits, output_bits) = (param("LAT")?, param("IW")?, param("OW")?);
-        let mut top = None;
-        let (mut inputs, mut outputs) = (Vec::new(), Vec::new());
-        let mut in_instance = false;
-        for line in text.lines().map(str::trim) {
-            if let Some(name) = line.strip_suffix(" dut (") {
-                top = Some(name.to_string());
-                in_instance = true;
-                continue;
-            }
-            if !in_instance {
-                continue;
-            }
-            if line == ");" {
-                break;
-            }
-            // `.name(cur[hi:lo]),`
-            let conn = line.trim_end_matches(',');
-            let Some((name, rest)) = conn
-                .strip_prefix('.')
-                .and_then(|c| c.strip_suffix(')'))
-                .and_then(|c| c.split_once('('))
-            else {
-                return Err(format!(
-                    "testbench `{}`: cannot read the connection `{line}`",
-                    tb.module
-                ));
-            };
-            let slice = |bus: &str| -> Option<(u32, u32)> {
-                let (hi, lo) = rest
-                    .strip_prefix(bus)?
-                    .strip_prefix('[')?
-                    .strip_suffix(']')?
-                    .split_once(':')?;
-                Some((hi.parse().ok()?, lo.parse().ok()?))
-            };
-            let field = |(hi, lo): (u32, u32)| Field {
-                name: name.to_string(),
-                width: hi - lo + 1,
-                lsb: lo,
-            };
-            if let Some(s) = slice("cur").filter(|(hi, lo)| hi >= lo) {
-                inputs.push(field(s));
-            } else if let Some(s) = slice("got").filter(|(hi, lo)| hi >= lo) {
-                outputs.push(field(s));
-            } else if !matches!(name, "clk" | "rst" | "in_valid" | "out_valid") {
-                return Err(format!(
-                    "testbench `{}`: cannot read the connection `{line}`",
-                    tb.module
-                ));
-            }
-        }
-        let top = top.ok_or_else(|| format!("testbench `{}` has no `dut` instance", tb.module))?;
-        Ok(Harness {
-            top,
-            latency,
-            input_bits,
-            output_bits,
-            inputs,
-            outputs,
-        })
     }
 
     /// The harness's `main.cpp`.

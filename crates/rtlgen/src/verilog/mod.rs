@@ -1,8 +1,8 @@
 //! Verilog-2005 printing of lowered module plans ([`crate::lower`]).
 //!
 //! * One module per file, named after the module; one top module per unit, one module
-//!   per distinct block body (identical bodies with identical register cuts, such as the
-//!   normalizers of L and H, share a module) and one ROM module per table.
+//!   per distinct block (equal structural keys, [`BodyKey`], such as the normalizers of L
+//!   and H with equal register cuts, share a module) and one ROM module per table.
 //! * Every operator works on operands explicitly extended to the result width by
 //!   concatenation (`{{k{a[W-1]}}, a}`), so no result depends on Verilog's context-dependent
 //!   width rules.
@@ -15,26 +15,28 @@
 
 use crate::lower::{Child, Lowering, Plan, Tap};
 use crate::pipeline::{PipelineError, Schedule};
-use crate::rtl::{Dir, Instance, Module, ModuleKind, Port, Register};
+use crate::rtl::{BodyKey, Dir, Instance, Module, ModuleKind, Port, Register};
 pub use crate::rtl::{Rtl, RtlFile};
 use hwmodel::datapath::{CmpOp, Quantizer};
 use hwmodel::fixed::{Format, Overflow, Quant};
 use hwmodel::Resolved;
 use ir::{Netlist, NodeId, Op};
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::fmt::Write as _;
+use std::sync::Arc;
 
 use crate::naming::{escape, GENERATOR};
 
 mod expr;
+mod key;
 use expr::*;
 
 struct Printer<'a> {
     low: Lowering<'a>,
     header: String,
     unit: String,
-    /// Module text (without name) -> module name, for sharing identical bodies.
-    bodies: BTreeMap<String, String>,
+    /// Body key -> module name, for sharing equal bodies.
+    bodies: HashMap<Arc<BodyKey>, String>,
     names_used: BTreeMap<String, usize>,
     files: Vec<RtlFile>,
     modules: Vec<Module>,
@@ -63,10 +65,11 @@ impl Printer<'_> {
         }
     }
 
-    /// Register a module body; identical bodies share one module. `{NAME}` in `body`
-    /// stands for the module's name.
-    fn module(&mut self, kind: &str, body: String, data: Module) -> String {
-        if let Some(n) = self.bodies.get(&body) {
+    /// Register a module body; bodies with equal keys share one module. `{NAME}` in
+    /// `body` stands for the module's name.
+    fn module(&mut self, kind: &str, body: String, data: Module, key: BodyKey) -> String {
+        let key = Arc::new(key);
+        if let Some(n) = self.bodies.get(&key) {
             return n.clone();
         }
         let name = self.unique_name(kind);
@@ -89,9 +92,10 @@ impl Printer<'_> {
                     ..i
                 })
                 .collect(),
+            key: Some(key.clone()),
             ..data
         });
-        self.bodies.insert(body, name.clone());
+        self.bodies.insert(key, name.clone());
         name
     }
 
@@ -142,8 +146,10 @@ impl Printer<'_> {
             registers: Vec::new(),
             assigns: Vec::new(),
             has_logic: true,
+            key: None,
         };
-        self.module(&kind, b, data)
+        let key = self.rom_key(t);
+        self.module(&kind, b, data, key)
     }
 
     /// Lower and print block `b` and everything below it; returns it as a child.
@@ -155,6 +161,7 @@ impl Printer<'_> {
         let kind = net.blocks[b].kind;
         let mut ports: Vec<(String, String)> = Vec::new();
         let mut port_data = Vec::new();
+        let mut port_shapes = Vec::new();
         if plan.clocked {
             ports.push(("input  wire clk".into(), String::new()));
             port_data.push(Port {
@@ -176,6 +183,7 @@ impl Printer<'_> {
                     dir,
                     width: f.width(),
                 });
+                port_shapes.push((dir, p.name.clone(), f));
             }
         }
         let mut text = format!("// Block `{kind}`.\nmodule {{NAME}} ");
@@ -213,8 +221,10 @@ impl Printer<'_> {
             registers: body.registers,
             assigns,
             has_logic,
+            key: None,
         };
-        let module = self.module(kind, text, data);
+        let key = self.block_key(&plan, kind, &port_shapes);
+        let module = self.module(kind, text, data, key);
         Child {
             block: b,
             module,
@@ -550,7 +560,7 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
         low,
         header: header.clone(),
         unit: unit.clone(),
-        bodies: BTreeMap::new(),
+        bodies: HashMap::new(),
         names_used: BTreeMap::new(),
         files: Vec::new(),
         modules: Vec::new(),
@@ -673,6 +683,7 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
         registers: body.registers,
         assigns,
         has_logic: false,
+        key: None,
     });
     let mut files = p.files;
     files.sort_by(|a, b| a.module.cmp(&b.module));
