@@ -6,8 +6,9 @@
 //! beside it.
 
 use crate::flow::UnitRtl;
-use crate::synth::{self, ModuleCost, SynthError};
-use crate::timing::{self, TimingError, UnitTiming};
+use crate::synth::{self, ModuleCost};
+use crate::timing::{self, UnitTiming};
+use crate::Error;
 use hwmodel::Unit;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -95,23 +96,13 @@ impl UnitArea {
     }
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum AreaError {
-    #[error(transparent)]
-    Synth(#[from] SynthError),
-    #[error(transparent)]
-    Timing(#[from] TimingError),
-    #[error(transparent)]
-    Sta(#[from] crate::sta::StaError),
-}
-
 /// Synthesize the distinct modules of several units (two at a time), sum each unit's
 /// area and time it.
 pub fn units_area(
     units: &[&UnitRtl],
     liberty: &crate::liberty::Liberty,
     work: &Path,
-) -> Result<Vec<UnitArea>, AreaError> {
+) -> Result<Vec<UnitArea>, Error> {
     // Distinct bodies across all units (by structural key), each synthesized once, in the
     // order first met.
     type Key = std::sync::Arc<rtlgen::rtl::BodyKey>;
@@ -257,6 +248,6 @@ pub fn flat_synthesis(
     u: &UnitRtl,
     liberty: &crate::liberty::Liberty,
     work: &Path,
-) -> Result<ModuleCost, SynthError> {
+) -> Result<ModuleCost, Error> {
     synth::synthesize(&u.rtl.files, &u.rtl.top, liberty, work)
 }

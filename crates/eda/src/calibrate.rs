@@ -8,37 +8,10 @@
 //! library is calibrated once per machine; the built-in library's ships with the binary.
 
 use crate::liberty::Liberty;
-use crate::synth::SynthError;
+use crate::Error;
 use rtlgen::delay::{self, Calibration, Case, Measured, Scales};
 use rtlgen::verilog::RtlFile;
 use std::path::{Path, PathBuf};
-
-#[derive(Debug, thiserror::Error)]
-pub enum CalibrateError {
-    #[error(transparent)]
-    Synth(#[from] SynthError),
-    #[error(transparent)]
-    Sta(#[from] crate::sta::StaError),
-    #[error("cannot read the calibration `{path}`: {why}")]
-    Read { path: String, why: String },
-    #[error(
-        "the calibration `{path}` is for library `{library}` (hash {found}), not for `{want_name}` \
-         (hash {want}); run `bumpmux calibrate --liberty` on this library, or pass its own file"
-    )]
-    WrongLibrary {
-        path: String,
-        library: String,
-        found: String,
-        want_name: String,
-        want: String,
-    },
-    #[error("cannot write `{path}`: {source}")]
-    Write {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-}
 
 /// The library's content hash with the cells excluded from mapping and the ABC script
 /// used: what a netlist mapped to it, and so a delay calibration, depends on.
@@ -93,21 +66,21 @@ fn file_stem(liberty: &Liberty) -> String {
 
 /// Read a calibration file (a bare [`Calibration`] or a whole [`Fit`]) and check that it
 /// belongs to `liberty`.
-pub fn read(path: &Path, liberty: &Liberty) -> Result<Calibration, CalibrateError> {
+pub fn read(path: &Path, liberty: &Liberty) -> Result<Calibration, Error> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| CalibrateError::Read {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::CalibrationRead {
         path: shown.clone(),
         why: e.to_string(),
     })?;
     let cal = serde_json::from_str::<Fit>(&text)
         .map(|f| f.calibration)
         .or_else(|_| serde_json::from_str::<Calibration>(&text))
-        .map_err(|e| CalibrateError::Read {
+        .map_err(|e| Error::CalibrationRead {
             path: shown.clone(),
             why: e.to_string(),
         })?;
     if cal.library_hash != mapping_hash(liberty) {
-        return Err(CalibrateError::WrongLibrary {
+        return Err(Error::WrongLibrary {
             path: shown,
             library: cal.library,
             found: cal.library_hash,
@@ -124,7 +97,7 @@ pub fn for_library(
     liberty: &Liberty,
     work: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Calibration, CalibrateError> {
+) -> Result<Calibration, Error> {
     if liberty.built_in {
         return Ok(Calibration::built_in());
     }
@@ -140,8 +113,8 @@ pub fn for_library(
 }
 
 /// Write a fit atomically.
-pub fn save(fit: &Fit, path: &Path) -> Result<(), CalibrateError> {
-    let write = |source| CalibrateError::Write {
+pub fn save(fit: &Fit, path: &Path) -> Result<(), Error> {
+    let write = |source| Error::Write {
         path: path.display().to_string(),
         source,
     };
@@ -167,7 +140,7 @@ fn synthesize_cases(
     liberty: &Liberty,
     work: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Vec<(String, String)>, SynthError> {
+) -> Result<Vec<(String, String)>, Error> {
     // The config only names the cases' headers.
     let cfg = hwmodel::config::parse(
         hwmodel::config::built_in("minimal").expect("a built-in config"),
@@ -212,7 +185,7 @@ pub fn measure(
     liberty: &Liberty,
     work: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Vec<Measured>, CalibrateError> {
+) -> Result<Vec<Measured>, Error> {
     let netlists = synthesize_cases(cases, liberty, work, progress)?;
     let timed = crate::sta::combinational_delays(&netlists, liberty, &work.join("sta"))?;
     Ok(cases
@@ -235,7 +208,7 @@ pub fn fit(
     liberty: &Liberty,
     work: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Fit, CalibrateError> {
+) -> Result<Fit, Error> {
     fit_with(
         liberty,
         delay::calibration_cases(),
@@ -252,7 +225,7 @@ pub fn fit_with(
     chain_cases: Vec<Case>,
     work: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Fit, CalibrateError> {
+) -> Result<Fit, Error> {
     let t = std::time::Instant::now();
     let one = Calibration {
         library: if liberty.name.is_empty() {

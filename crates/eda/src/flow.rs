@@ -1,7 +1,7 @@
 //! The whole flow for one unit: trace, emit RTL and testbench, write them, and check the
 //! compiled netlist reading against the model's vector files.
 
-use crate::sim;
+use crate::Error;
 use hwmodel::fixed::Format;
 use hwmodel::vectors::{self, Layout, Model};
 use hwmodel::{Resolved, Unit};
@@ -11,41 +11,9 @@ use rtlgen::{testbench, verilog};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, thiserror::Error)]
-pub enum FlowError {
-    #[error("the {unit} unit is not enabled in config `{config}` (its [units] section)")]
-    UnitNotEnabled { unit: Unit, config: String },
-    #[error("tracing the {unit} datapath: {source}")]
-    Trace {
-        unit: Unit,
-        #[source]
-        source: hwmodel::fixed::FormatError,
-    },
-    #[error("placing the {unit} unit's pipeline registers: {source}")]
-    Pipeline {
-        unit: Unit,
-        #[source]
-        source: rtlgen::pipeline::PipelineError,
-    },
-    #[error(transparent)]
-    Sim(#[from] sim::SimError),
-    #[error("`{path}`")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("`{path}` line {line} is not a vector of this layout")]
-    Malformed { path: String, line: u64 },
-    #[error(transparent)]
-    Vectors(#[from] vectors::VectorsError),
-    #[error("internal error: the {unit} unit's compiled netlist reading disagrees with the model on {detail}")]
-    Disagree { unit: Unit, detail: String },
-}
-
-fn io(p: &Path) -> impl FnOnce(std::io::Error) -> FlowError {
+fn io(p: &Path) -> impl FnOnce(std::io::Error) -> Error {
     let path = p.display().to_string();
-    move |source| FlowError::Io { path, source }
+    move |source| Error::Io { path, source }
 }
 
 /// A unit's RTL and the layout its testbench reads.
@@ -57,7 +25,7 @@ pub struct UnitRtl {
 
 /// Trace a unit and emit its RTL, placing registers with the built-in library's delay
 /// calibration (for a clock target in another library's ps, use [`build_with`]).
-pub fn build(cfg: &Resolved, unit: Unit) -> Result<UnitRtl, FlowError> {
+pub fn build(cfg: &Resolved, unit: Unit) -> Result<UnitRtl, Error> {
     build_with(cfg, unit, &rtlgen::delay::Calibration::built_in())
 }
 
@@ -67,18 +35,18 @@ pub fn build_with(
     cfg: &Resolved,
     unit: Unit,
     cal: &rtlgen::delay::Calibration,
-) -> Result<UnitRtl, FlowError> {
+) -> Result<UnitRtl, Error> {
     if !cfg.has(unit) {
-        return Err(FlowError::UnitNotEnabled {
+        return Err(Error::UnitNotEnabled {
             unit,
             config: cfg.name.clone(),
         });
     }
-    let net = Netlist::build(cfg, unit).map_err(|source| FlowError::Trace { unit, source })?;
+    let net = Netlist::build(cfg, unit).map_err(|source| Error::Trace { unit, source })?;
     // The netlist the RTL is printed from: the traced one, or it with ops split across
     // stages for the clock target; the compiled reading checks it against the model.
     let (net, rtl) =
-        verilog::emit(cfg, net, cal).map_err(|source| FlowError::Pipeline { unit, source })?;
+        verilog::emit(cfg, net, cal).map_err(|source| Error::Pipeline { unit, source })?;
     let layout = Layout::new(&Model::new(cfg, unit), 0, 0, Vec::new());
     let testbench = testbench::emit(&layout, rtl.latency, &rtl.top);
     Ok(UnitRtl {
@@ -89,10 +57,10 @@ pub fn build_with(
 }
 
 /// Write a unit's RTL, testbench and file list into `dir`; returns the files written.
-pub fn write_unit(u: &UnitRtl, dir: &Path) -> Result<Vec<PathBuf>, FlowError> {
+pub fn write_unit(u: &UnitRtl, dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let mut files = u.rtl.files.clone();
     files.push(u.testbench.file.clone());
-    let mut paths = crate::workdir::write_files(&files, dir).map_err(sim::SimError::from)?;
+    let mut paths = crate::workdir::write_files(&files, dir).map_err(Error::from)?;
     let list: String = u
         .rtl
         .files
@@ -130,7 +98,7 @@ pub fn check_compiled(
     net: &Netlist,
     dir: &Path,
     layout: &Layout,
-) -> Result<(u64, Option<String>), FlowError> {
+) -> Result<(u64, Option<String>), Error> {
     let mut compiled = Compiled::new(net);
     compare_file(dir, layout, 1, "compiled reading", &mut |batch| {
         compiled.eval(batch)
@@ -146,7 +114,7 @@ pub fn check_model_sample(
     dir: &Path,
     layout: &Layout,
     every: u64,
-) -> Result<(u64, Option<String>), FlowError> {
+) -> Result<(u64, Option<String>), Error> {
     let mut model = Model::new(cfg, unit);
     compare_file(dir, layout, every.max(1), "model", &mut |batch| {
         batch.iter().map(|v| model.eval(v).to_vec()).collect()
@@ -164,10 +132,10 @@ fn compare_file(
     every: u64,
     name: &str,
     reading: &mut BatchFn,
-) -> Result<(u64, Option<String>), FlowError> {
+) -> Result<(u64, Option<String>), Error> {
     let fmts = port_formats(&layout.inputs);
     let ofmts = port_formats(&layout.outputs);
-    let open = |f: &str| -> Result<std::io::BufReader<std::fs::File>, FlowError> {
+    let open = |f: &str| -> Result<std::io::BufReader<std::fs::File>, Error> {
         let p = dir.join(f);
         Ok(std::io::BufReader::new(
             std::fs::File::open(&p).map_err(io(&p))?,
@@ -185,7 +153,7 @@ fn compare_file(
         index.clear();
         for (k, (i, e)) in lines.by_ref() {
             let k = k as u64;
-            let bad = |f: &str| FlowError::Malformed {
+            let bad = |f: &str| Error::Malformed {
                 path: dir.join(f).display().to_string(),
                 line: k + 1,
             };
@@ -241,14 +209,14 @@ pub fn write_vectors(
     stream: vectors::Stream,
     dir: &Path,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<(Layout, vectors::Summary), FlowError> {
+) -> Result<(Layout, vectors::Summary), Error> {
     if !cfg.has(unit) {
-        return Err(FlowError::UnitNotEnabled {
+        return Err(Error::UnitNotEnabled {
             unit,
             config: cfg.name.clone(),
         });
     }
-    let net = Netlist::build(cfg, unit).map_err(|source| FlowError::Trace { unit, source })?;
+    let net = Netlist::build(cfg, unit).map_err(|source| Error::Trace { unit, source })?;
     let compiled = Compiled::new(&net);
     Ok(vectors::write_vectors_with(
         cfg,
@@ -274,8 +242,8 @@ pub fn error_stats(
     count: u64,
     seed: u64,
     model_every: usize,
-) -> Result<vectors::Stats, FlowError> {
-    let net = Netlist::build(cfg, unit).map_err(|source| FlowError::Trace { unit, source })?;
+) -> Result<vectors::Stats, Error> {
+    let net = Netlist::build(cfg, unit).map_err(|source| Error::Trace { unit, source })?;
     let mut compiled = Compiled::new(&net);
     let mut model = Model::new(cfg, unit);
     let mut stats = vectors::Stats::default();
@@ -297,7 +265,7 @@ pub fn error_stats(
             if seen.is_multiple_of(model_every.max(1)) {
                 let want = model.eval(raws);
                 if want != got {
-                    return Err(FlowError::Disagree {
+                    return Err(Error::Disagree {
                         unit,
                         detail: format!("inputs {raws:?}: model {want:?}, compiled {got:?}"),
                     });

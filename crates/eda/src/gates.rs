@@ -5,38 +5,13 @@
 
 use crate::area::UnitArea;
 use crate::liberty::{to_verilog, Liberty};
-use crate::synth::SynthError;
 use crate::tools::{self, Tool};
+use crate::Error;
 use liberty_db::biodivine_lib_bdd::boolean_expression::BooleanExpression as Expr;
 use rtlgen::naming::GENERATOR;
 use rtlgen::verilog::{Rtl, RtlFile};
 use std::fmt::Write as _;
 use std::path::Path;
-
-#[derive(Debug, thiserror::Error)]
-pub enum GateError {
-    #[error("cell library `{path}`, cell `{cell}`: {reason}")]
-    Cell {
-        path: String,
-        cell: String,
-        reason: String,
-    },
-    #[error("block `{0}` has no mapped netlist; synthesize it first")]
-    NoNetlist(String),
-    #[error("equivalence check: {0}")]
-    Proof(String),
-    #[error(transparent)]
-    Synth(#[from] SynthError),
-    #[error(transparent)]
-    Sim(#[from] crate::sim::SimError),
-    #[error(transparent)]
-    Vectors(#[from] hwmodel::vectors::VectorsError),
-    #[error("{path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
-}
 
 /// The library cells a set of mapped netlists instantiates: every line's first word that
 /// names a cell of the library (Yosys writes one instance per statement).
@@ -77,9 +52,9 @@ fn edge(e: &Expr) -> Option<(String, String)> {
 pub fn cell_models(
     liberty: &Liberty,
     used: &std::collections::BTreeSet<String>,
-) -> Result<RtlFile, GateError> {
+) -> Result<RtlFile, Error> {
     let path = liberty.label();
-    let bad = |cell: &str, reason: &str| GateError::Cell {
+    let bad = |cell: &str, reason: &str| Error::Cell {
         path: path.clone(),
         cell: cell.to_string(),
         reason: reason.to_string(),
@@ -147,14 +122,14 @@ pub fn cell_models(
 /// Each block module's mapped netlist, renamed to the unit's module name.
 pub fn block_netlists(
     area: &UnitArea,
-) -> Result<std::collections::BTreeMap<String, String>, GateError> {
+) -> Result<std::collections::BTreeMap<String, String>, Error> {
     let mut m = std::collections::BTreeMap::new();
     for b in &area.blocks {
         if m.contains_key(&b.module) {
             continue;
         }
         if b.cost.netlist.is_empty() {
-            return Err(GateError::NoNetlist(b.instance.clone()));
+            return Err(Error::NoNetlist(b.instance.clone()));
         }
         m.insert(
             b.module.clone(),
@@ -171,7 +146,7 @@ pub fn block_netlists(
 /// A unit's RTL with each top-level block replaced by its mapped netlist (renamed to the
 /// unit's module name), and the cell models added. The top module, with its pipeline
 /// registers and wiring, stays RTL.
-pub fn gate_level_rtl(rtl: &Rtl, area: &UnitArea, cells: &RtlFile) -> Result<Rtl, GateError> {
+pub fn gate_level_rtl(rtl: &Rtl, area: &UnitArea, cells: &RtlFile) -> Result<Rtl, Error> {
     let mut files = vec![rtl
         .files
         .iter()
@@ -233,7 +208,7 @@ pub fn verify_gate_level(
     sims: &[(crate::sim::Simulator, u64)],
     seed: u64,
     work: &Path,
-) -> Result<Vec<GateCheck>, GateError> {
+) -> Result<Vec<GateCheck>, Error> {
     verify_gate_level_with(
         liberty,
         cfg,
@@ -262,7 +237,7 @@ pub fn verify_gate_level_with(
     seed: u64,
     work: &Path,
     flags: crate::sim::SimFlags,
-) -> Result<Vec<GateCheck>, GateError> {
+) -> Result<Vec<GateCheck>, Error> {
     let used = cells_used(
         areas
             .iter()
@@ -316,7 +291,7 @@ pub fn verify_gate_level_prefix(
     keep: u64,
     work: &Path,
     flags: crate::sim::SimFlags,
-) -> Result<GateCheck, GateError> {
+) -> Result<GateCheck, Error> {
     let used = cells_used(area.blocks.iter().map(|b| b.cost.netlist.as_str()), liberty);
     let cells = cell_models(liberty, &used)?;
     let rtl = gate_level_rtl(&built.rtl, area, &cells)?;
@@ -327,7 +302,7 @@ pub fn verify_gate_level_prefix(
         let (from, to) = (vec_dir.join(name), prefix_dir.join(name));
         let io = |path: &Path| {
             let path = path.display().to_string();
-            move |source| GateError::Io { path, source }
+            move |source| Error::Read { path, source }
         };
         let text = std::fs::read_to_string(&from).map_err(io(&from))?;
         let lines: Vec<&str> = text
@@ -365,7 +340,7 @@ fn gate_run(
     vectors: u64,
     dir: &Path,
     flags: crate::sim::SimFlags,
-) -> Result<GateCheck, GateError> {
+) -> Result<GateCheck, Error> {
     let (inputs_hex, expected_hex) = (vec_dir.join("inputs.hex"), vec_dir.join("expected.hex"));
     let r = crate::sim::simulate(
         s,
@@ -473,12 +448,12 @@ pub fn equivalence(
     dir: &Path,
     latency: u32,
     limit: std::time::Duration,
-) -> Result<Equivalence, GateError> {
-    let yosys = tools::find(Tool::Yosys).map_err(SynthError::from)?;
-    let abc = tools::find(Tool::YosysAbc).map_err(SynthError::from)?;
+) -> Result<Equivalence, Error> {
+    let yosys = tools::find(Tool::Yosys).map_err(Error::from)?;
+    let abc = tools::find(Tool::YosysAbc).map_err(Error::from)?;
     let io = |p: &Path| {
         let path = p.display().to_string();
-        move |source| SynthError::Io { path, source }
+        move |source| Error::Write { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     for f in rtl_files {
@@ -514,7 +489,7 @@ pub fn equivalence(
          flatten\n"
     );
     let t = std::time::Instant::now();
-    let write = |name: &str, text: &str| -> Result<(), SynthError> {
+    let write = |name: &str, text: &str| -> Result<(), Error> {
         let p = dir.join(name);
         hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(io(&p))
     };
@@ -547,8 +522,8 @@ pub fn equivalence(
             let gate = run("gate");
             (gold.join().expect("the gold-side Yosys run"), gate)
         });
-        gold.map_err(SynthError::from)?;
-        gate.map_err(SynthError::from)?;
+        gold.map_err(Error::from)?;
+        gate.map_err(Error::from)?;
     } else {
         write(
             "miter.ys",
@@ -574,7 +549,7 @@ pub fn equivalence(
             dir,
             "miter.out",
         )
-        .map_err(SynthError::from)?;
+        .map_err(Error::from)?;
     }
     let log = dir.join("abc.log");
     let out_file = std::fs::File::create(&log).map_err(io(&log))?;
@@ -607,11 +582,9 @@ pub fn equivalence(
         .stdout(out_file.try_clone().map_err(io(&log))?)
         .stderr(out_file)
         .spawn()
-        .map_err(|source| {
-            SynthError::from(tools::ToolError::Spawn {
-                program: "yosys-abc",
-                source,
-            })
+        .map_err(|source| Error::Spawn {
+            program: "yosys-abc",
+            source,
         })?;
     let finished = loop {
         if child.try_wait().map_err(io(&log))?.is_some() {
@@ -639,7 +612,7 @@ pub fn equivalence(
         } else if lower.contains("networks are undecided") {
             Verdict::Undecided
         } else {
-            return Err(GateError::Proof(format!(
+            return Err(Error::Proof(format!(
                 "{}: ABC `cec` gave no verdict on {module}:\n{}",
                 log.display(),
                 tools::tail(&text, 12)
@@ -663,7 +636,7 @@ pub fn equivalence(
     if latency > 0 && verdict == Verdict::Proved {
         let cone_latches = last_stat(&text, "lat =");
         if cone_latches != Some(0) {
-            return Err(GateError::Proof(format!(
+            return Err(Error::Proof(format!(
                 "{}: the unrolled cone of {module} still holds latches ({cone_latches:?})",
                 log.display()
             )));

@@ -10,6 +10,8 @@
 //! `area`, `gates`.
 
 pub mod area;
+mod error;
+pub use error::Error;
 mod cache;
 pub mod calibrate;
 pub mod flow;

@@ -19,32 +19,12 @@
 //! functional activity, as OpenSTA's propagated activity is.
 
 use crate::liberty::{internal_energy, Cell, Liberty};
-use crate::tools::{self, Tool, ToolError};
+use crate::tools::{self, Tool};
+use crate::Error;
 use rtlgen::testbench::Testbench;
 use rtlgen::verilog::Rtl;
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
-
-#[derive(Debug, thiserror::Error)]
-pub enum PowerError {
-    #[error(transparent)]
-    Tool(#[from] ToolError),
-    #[error(transparent)]
-    Write(#[from] crate::workdir::WriteError),
-    #[error("cannot read `{path}`: {why}")]
-    Read { path: String, why: String },
-    #[error(
-        "the gate-level run for power failed its own check ({passed} of {vectors} vectors \
-         matched the model); see {log}"
-    )]
-    Mismatch {
-        passed: u64,
-        vectors: u64,
-        log: String,
-    },
-    #[error("the library has no D flip-flop for the top module's registers")]
-    NoFlipFlop,
-}
 
 /// Power of one unit at a clock, and energy per fragment.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -133,7 +113,7 @@ pub fn measure(
     skip: u64,
     clock_ps: f64,
     dir: &Path,
-) -> Result<Power, PowerError> {
+) -> Result<Power, Error> {
     let iv = tools::find(Tool::Iverilog)?;
     let vvp = tools::find(Tool::Vvp)?;
     let mut files = rtl.files.clone();
@@ -186,7 +166,7 @@ pub fn measure(
         .and_then(|n| n.parse::<u64>().ok())
         .unwrap_or(0);
     if passed != vectors {
-        return Err(PowerError::Mismatch {
+        return Err(Error::PowerMismatch {
             passed,
             vectors,
             log: dir.join("vvp.log").display().to_string(),
@@ -245,7 +225,7 @@ pub fn price(
     liberty: &Liberty,
     cycles: u64,
     clock_ps: f64,
-) -> Result<Power, PowerError> {
+) -> Result<Power, Error> {
     let cells: Vec<&Cell> = liberty.cells.iter().collect();
     let cell_index: HashMap<&str, usize> = cells
         .iter()
@@ -260,9 +240,9 @@ pub fn price(
         .filter_map(|f| liberty.cell(f))
         .filter(|c| c.inputs.len() == 2 && c.outputs.len() == 1)
         .min_by(|a, b| a.area.total_cmp(&b.area))
-        .ok_or(PowerError::NoFlipFlop)?;
+        .ok_or(Error::NoFlipFlop)?;
 
-    let read_err = |why: String| PowerError::Read {
+    let read_err = |why: String| Error::Unreadable {
         path: vcd_path.display().to_string(),
         why,
     };

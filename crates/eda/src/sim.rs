@@ -2,8 +2,9 @@
 //! Icarus Verilog (the Verilog testbench) or Verilator (its C++ twin,
 //! [`rtlgen::verilator_main`], whose compiled simulator is cached by content).
 
-use crate::tools::{self, Found, Tool, ToolError};
-use crate::workdir::{write_files, WriteError};
+use crate::tools::{self, Found, Tool};
+use crate::workdir::write_files;
+use crate::Error;
 use rtlgen::testbench::Testbench;
 use rtlgen::verilog::{Rtl, RtlFile};
 use std::path::Path;
@@ -20,31 +21,6 @@ impl Simulator {
         match self {
             Simulator::Icarus => "icarus",
             Simulator::Verilator => "verilator",
-        }
-    }
-}
-
-#[derive(Debug, thiserror::Error)]
-pub enum SimError {
-    #[error(transparent)]
-    Tool(#[from] ToolError),
-    #[error("cannot write `{path}`")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error(
-        "{sim}: the testbench did not print its `N passed, N failed` line; output was:\n{output}"
-    )]
-    NoVerdict { sim: &'static str, output: String },
-}
-
-impl From<WriteError> for SimError {
-    fn from(e: WriteError) -> Self {
-        SimError::Io {
-            path: e.path,
-            source: e.source,
         }
     }
 }
@@ -80,7 +56,7 @@ impl SimResult {
 }
 
 /// `verilator --lint-only -Wall` on a unit's RTL (no waivers).
-pub fn lint(rtl: &Rtl, dir: &Path) -> Result<(), SimError> {
+pub fn lint(rtl: &Rtl, dir: &Path) -> Result<(), Error> {
     let v = tools::find(Tool::Verilator)?;
     let paths = write_files(&rtl.files, dir)?;
     let mut args = vec!["--lint-only", "-Wall", "--top-module", rtl.top.as_str()];
@@ -93,7 +69,7 @@ pub fn lint(rtl: &Rtl, dir: &Path) -> Result<(), SimError> {
     Ok(())
 }
 
-fn verdict(sim: Simulator, text: &str) -> Result<(u64, u64, Option<String>), SimError> {
+fn verdict(sim: Simulator, text: &str) -> Result<(u64, u64, Option<String>), Error> {
     let mismatch = text
         .lines()
         .find(|l| l.starts_with("MISMATCH"))
@@ -106,7 +82,7 @@ fn verdict(sim: Simulator, text: &str) -> Result<(u64, u64, Option<String>), Sim
             }
         }
     }
-    Err(SimError::NoVerdict {
+    Err(Error::NoVerdict {
         sim: sim.name(),
         output: text
             .lines()
@@ -284,7 +260,7 @@ pub fn simulate_vectors(
     vec_dir: &Path,
     vectors: u64,
     work: &Path,
-) -> Result<SimResult, SimError> {
+) -> Result<SimResult, Error> {
     simulate_vectors_with(
         sim,
         rtl,
@@ -308,7 +284,7 @@ pub fn simulate_vectors_with(
     work: &Path,
     stimulus: Stimulus,
     flags: SimFlags,
-) -> Result<SimResult, SimError> {
+) -> Result<SimResult, Error> {
     let (inputs_hex, expected_hex) = (vec_dir.join("inputs.hex"), vec_dir.join("expected.hex"));
     simulate(
         sim,
@@ -326,7 +302,7 @@ pub fn simulate_vectors_with(
     )
 }
 
-pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
+pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, Error> {
     let dir = job.work.join(sim.name());
     let mut files = job.rtl.files.clone();
     match sim {
@@ -336,7 +312,7 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
     }
     let paths = write_files(&files, &dir)?;
     // Tools run inside `dir`, so every path handed to them must be absolute.
-    let dir = std::fs::canonicalize(&dir).map_err(|source| SimError::Io {
+    let dir = std::fs::canonicalize(&dir).map_err(|source| Error::Write {
         path: dir.display().to_string(),
         source,
     })?;
@@ -398,7 +374,7 @@ pub fn simulate(sim: Simulator, job: &SimJob) -> Result<SimResult, SimError> {
             let main_cpp = harness.main_cpp();
             let main_path = dir.join(HARNESS_FILE);
             hwmodel::outfile::write_atomic(&main_path, main_cpp.as_bytes()).map_err(|source| {
-                SimError::Io {
+                Error::Write {
                     path: main_path.display().to_string(),
                     source,
                 }
@@ -518,12 +494,12 @@ fn verilator_binary(
     names: &[String],
     dir: &Path,
     sim_flags: &SimFlags,
-) -> Result<bool, SimError> {
+) -> Result<bool, Error> {
     let flags = verilator_flags(top, sim_flags);
     let key = cache_key(v, &flags, files, main_cpp);
     let io = |p: &Path| {
         let path = p.display().to_string();
-        move |source| SimError::Io { path, source }
+        move |source| Error::Write { path, source }
     };
     let bin = dir.join(VERILATOR_BIN);
     let store = crate::cache::Store::open("verilator", CACHE_ENTRIES);

@@ -9,30 +9,11 @@
 //! output, input to output), in ps.
 
 use crate::liberty::Liberty;
-use crate::tools::{self, Tool, ToolError};
+use crate::tools::{self, Tool};
+use crate::Error;
 use rtlgen::verilog::Rtl;
 use std::fmt::Write as _;
 use std::path::Path;
-
-#[derive(Debug, thiserror::Error)]
-pub enum StaError {
-    #[error(transparent)]
-    Tool(#[from] ToolError),
-    #[error("cannot write `{path}`")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("block `{0}` has no mapped netlist; synthesize it first")]
-    NoNetlist(String),
-    #[error("OpenSTA's report for `{top}` lacks {what}; see {log}")]
-    Parse {
-        top: String,
-        what: String,
-        log: String,
-    },
-}
 
 /// The worst path of one group.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -118,15 +99,15 @@ pub fn sign_off(
     liberty: &Liberty,
     clock_ps: Option<f64>,
     dir: &Path,
-) -> Result<SignOff, StaError> {
+) -> Result<SignOff, Error> {
     let yosys = tools::find(Tool::Yosys)?;
     let sta = tools::find(Tool::Sta)?;
     let io = |p: &Path| {
         let path = p.display().to_string();
-        move |source| StaError::Io { path, source }
+        move |source| Error::Write { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let write = |name: &str, text: &str| -> Result<(), StaError> {
+    let write = |name: &str, text: &str| -> Result<(), Error> {
         let p = dir.join(name);
         hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(io(&p))
     };
@@ -139,11 +120,11 @@ pub fn sign_off(
         let text = netlists
             .get(&module)
             .filter(|t| !t.is_empty())
-            .ok_or_else(|| StaError::NoNetlist(module.clone()))?;
+            .ok_or_else(|| Error::NoNetlist(module.clone()))?;
         write(&format!("{module}_gates.v"), text)?;
         let rtl_file = rtl
             .module_file(&module)
-            .ok_or_else(|| StaError::NoNetlist(module.clone()))?;
+            .ok_or_else(|| Error::NoNetlist(module.clone()))?;
         write(&format!("{module}.v"), &rtl_file.text)?;
         blocks.push(module);
     }
@@ -220,7 +201,7 @@ pub fn sign_off(
     let out = tools::run(&sta, &["-no_splash", "-exit", "sta.tcl"], dir, "sta.log")?;
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     let log = dir.join("sta.log").display().to_string();
-    let parse = |what: &str| StaError::Parse {
+    let parse = |what: &str| Error::StaOutput {
         top: top.clone(),
         what: what.to_string(),
         log: log.clone(),
@@ -337,11 +318,11 @@ pub fn combinational_delays(
     modules: &[(String, String)],
     liberty: &Liberty,
     dir: &Path,
-) -> Result<Vec<f64>, StaError> {
+) -> Result<Vec<f64>, Error> {
     let sta = tools::find(Tool::Sta)?;
     let io = |p: &Path| {
         let path = p.display().to_string();
-        move |source| StaError::Io { path, source }
+        move |source| Error::Write { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let full_lib = std::fs::canonicalize(&liberty.text_path)
@@ -379,7 +360,7 @@ pub fn combinational_delays(
     modules
         .iter()
         .map(|(module, _)| {
-            let parse = || StaError::Parse {
+            let parse = || Error::StaOutput {
                 top: module.clone(),
                 what: "a path from an input to an output".into(),
                 log: log.clone(),
@@ -404,11 +385,11 @@ pub fn register_timing(
     netlist: &str,
     liberty: &Liberty,
     dir: &Path,
-) -> Result<(f64, f64), StaError> {
+) -> Result<(f64, f64), Error> {
     let sta = tools::find(Tool::Sta)?;
     let io = |p: &Path| {
         let path = p.display().to_string();
-        move |source| StaError::Io { path, source }
+        move |source| Error::Write { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let p = dir.join(format!("{module}.v"));
@@ -441,7 +422,7 @@ pub fn register_timing(
         "register.log",
     )?;
     let text = String::from_utf8_lossy(&out.stdout).to_string();
-    let parse = |what: &str| StaError::Parse {
+    let parse = |what: &str| Error::StaOutput {
         top: module.to_string(),
         what: what.to_string(),
         log: dir.join("register.log").display().to_string(),
@@ -476,11 +457,11 @@ pub fn report_power(
     clock_ps: f64,
     activity: f64,
     dir: &Path,
-) -> Result<StaPower, StaError> {
+) -> Result<StaPower, Error> {
     let sta = tools::find(Tool::Sta)?;
     let io = |p: &Path| {
         let path = p.display().to_string();
-        move |source| StaError::Io { path, source }
+        move |source| Error::Write { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let full_lib = std::fs::canonicalize(&liberty.text_path)
@@ -530,7 +511,7 @@ pub fn report_power(
                 .collect::<Vec<_>>()
         })
         .filter(|v| v.len() >= 4)
-        .ok_or_else(|| StaError::Parse {
+        .ok_or_else(|| Error::StaOutput {
             top: top.to_string(),
             what: "a Total line in report_power".into(),
             log: dir.join("power.log").display().to_string(),

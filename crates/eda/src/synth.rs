@@ -10,7 +10,8 @@
 //! path, and `ltp -noff` for logic depth.
 
 use crate::liberty::Liberty;
-use crate::tools::{self, Tool, ToolError};
+use crate::tools::{self, Tool};
+use crate::Error;
 use rtlgen::verilog::{Rtl, RtlFile};
 use std::path::Path;
 
@@ -54,26 +55,6 @@ pub struct ModuleCost {
     pub netlist: String,
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum SynthError {
-    #[error(transparent)]
-    Tool(#[from] ToolError),
-    #[error(transparent)]
-    Liberty(#[from] crate::liberty::LibertyError),
-    #[error("cannot write `{path}`")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("yosys output for `{module}` lacks {what}; see {log}")]
-    Parse {
-        module: String,
-        what: &'static str,
-        log: String,
-    },
-}
-
 fn number_after<'a>(text: &'a str, key: &str) -> Option<&'a str> {
     text.lines()
         .rev()
@@ -86,17 +67,14 @@ pub fn synthesize(
     top: &str,
     liberty: &Liberty,
     dir: &Path,
-) -> Result<ModuleCost, SynthError> {
+) -> Result<ModuleCost, Error> {
     let yosys = tools::find(Tool::Yosys)?;
     let io = |p: &Path| {
         let path = p.display().to_string();
-        move |source| SynthError::Io { path, source }
+        move |source| Error::Write { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let paths = crate::workdir::write_files(files, dir).map_err(|e| SynthError::Io {
-        path: e.path,
-        source: e.source,
-    })?;
+    let paths = crate::workdir::write_files(files, dir)?;
     let abc = dir.join("map.abc");
     hwmodel::outfile::write_atomic(&abc, abc_script(liberty).as_bytes()).map_err(io(&abc))?;
     let gen = dir.join("generic.abc");
@@ -164,7 +142,7 @@ pub fn synthesize(
         read("yosys.log"),
         read("mapped.v"),
     );
-    let parse = |what: &'static str| SynthError::Parse {
+    let parse = |what: &'static str| Error::YosysOutput {
         module: top.to_string(),
         what,
         log: dir.join("yosys.log").display().to_string(),

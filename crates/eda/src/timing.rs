@@ -9,18 +9,9 @@
 //! register-to-output or input-to-output. Without registers the result is the unit's
 //! full critical path through every block in series, which a per-block figure misses.
 
+use crate::Error;
 use rtlgen::rtl::{Dir, Rtl};
 use std::collections::{BTreeMap, HashMap};
-
-#[derive(Debug, thiserror::Error)]
-pub enum TimingError {
-    #[error("mapped netlist of `{module}`: {reason}")]
-    Netlist { module: String, reason: String },
-    #[error("mapped netlist of `{module}` uses cell `{cell}`, which the library lacks")]
-    UnknownCell { module: String, cell: String },
-    #[error("the timing graph of `{0}` has a combinational loop")]
-    Loop(String),
-}
 
 /// A cell's timing: pin-to-pin delays (ps) and, for a flip-flop, its data and output pins.
 #[derive(Debug, Clone, Default)]
@@ -161,13 +152,13 @@ impl Parser<'_> {
         self.at += 1;
         t
     }
-    fn err(&self, what: &str) -> TimingError {
-        TimingError::Netlist {
+    fn err(&self, what: &str) -> Error {
+        Error::Netlist {
             module: self.module.to_string(),
             reason: format!("{what} at token {} (`{}`)", self.at, self.peek()),
         }
     }
-    fn expect(&mut self, t: &str) -> Result<(), TimingError> {
+    fn expect(&mut self, t: &str) -> Result<(), Error> {
         if self.peek() == t {
             self.at += 1;
             Ok(())
@@ -175,12 +166,12 @@ impl Parser<'_> {
             Err(self.err(&format!("expected `{t}`")))
         }
     }
-    fn number(&mut self) -> Result<i64, TimingError> {
+    fn number(&mut self) -> Result<i64, Error> {
         let t = self.next();
         t.parse().map_err(|_| self.err("expected a number"))
     }
     /// `[h:l]`, if present.
-    fn range(&mut self) -> Result<Option<(i64, i64)>, TimingError> {
+    fn range(&mut self) -> Result<Option<(i64, i64)>, Error> {
         if self.peek() != "[" {
             return Ok(None);
         }
@@ -196,7 +187,7 @@ impl Parser<'_> {
         Ok(Some((h, l)))
     }
     /// An expression's bits, least significant first.
-    fn expr(&mut self, widths: &BTreeMap<String, (i64, i64)>) -> Result<Vec<Bit>, TimingError> {
+    fn expr(&mut self, widths: &BTreeMap<String, (i64, i64)>) -> Result<Vec<Bit>, Error> {
         let t = self.next();
         if t == "{" {
             let mut parts = Vec::new();
@@ -227,7 +218,7 @@ impl Parser<'_> {
     }
 }
 
-fn parse_mapped(module: &str, text: &str) -> Result<Mapped, TimingError> {
+fn parse_mapped(module: &str, text: &str) -> Result<Mapped, Error> {
     let toks = tokens(text);
     let mut p = Parser {
         toks: &toks,
@@ -345,7 +336,7 @@ pub fn unit_timing(
     rtl: &Rtl,
     netlists: &BTreeMap<String, String>,
     cells: &BTreeMap<String, CellTiming>,
-) -> Result<UnitTiming, TimingError> {
+) -> Result<UnitTiming, Error> {
     // Bits of the stitched design, each an id.
     let mut ids: HashMap<(String, Bit), usize> = HashMap::new();
     let mut id = |scope: &str, b: &Bit| -> Option<usize> {
@@ -378,25 +369,21 @@ pub fn unit_timing(
     };
     let mut parsed: BTreeMap<String, Mapped> = BTreeMap::new();
     for inst in &top.instances {
-        let module = rtl
-            .module(&inst.module)
-            .ok_or_else(|| TimingError::Netlist {
-                module: inst.module.clone(),
-                reason: "not a module of this unit".into(),
-            })?;
-        let text = netlists
-            .get(&inst.module)
-            .ok_or_else(|| TimingError::Netlist {
-                module: inst.module.clone(),
-                reason: "no mapped netlist".into(),
-            })?;
+        let module = rtl.module(&inst.module).ok_or_else(|| Error::Netlist {
+            module: inst.module.clone(),
+            reason: "not a module of this unit".into(),
+        })?;
+        let text = netlists.get(&inst.module).ok_or_else(|| Error::Netlist {
+            module: inst.module.clone(),
+            reason: "no mapped netlist".into(),
+        })?;
         if !parsed.contains_key(&inst.module) {
             parsed.insert(inst.module.clone(), parse_mapped(&inst.module, text)?);
         }
         let m = &parsed[&inst.module];
         let scope = inst.name.clone();
         for (cell, pins) in &m.cells {
-            let c = cells.get(cell).ok_or_else(|| TimingError::UnknownCell {
+            let c = cells.get(cell).ok_or_else(|| Error::UnknownCell {
                 module: inst.module.clone(),
                 cell: cell.clone(),
             })?;
@@ -510,7 +497,7 @@ pub fn unit_timing(
         }
     }
     if seen < n {
-        return Err(TimingError::Loop(rtl.top.clone()));
+        return Err(Error::Loop(rtl.top.clone()));
     }
     let path = |ends: &[usize], f: fn(&Arrival) -> Option<(f64, u64)>| -> TimedPath {
         ends.iter()

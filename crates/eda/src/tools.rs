@@ -2,6 +2,7 @@
 //! override), reading its version, running it with every exit code checked, and errors
 //! that name the package to install or show the tail of the tool's log.
 
+use crate::Error;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -60,30 +61,6 @@ impl Tool {
     }
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum ToolError {
-    #[error("`{program}` was not found (set {env} to its path, or install it: `apt-get install -y {package}`)")]
-    Missing {
-        program: &'static str,
-        env: &'static str,
-        package: &'static str,
-    },
-    #[error("{program} failed ({status}) in {workdir}\n  command: {command}\n  last lines of its output:\n{tail}")]
-    Failed {
-        program: &'static str,
-        status: String,
-        command: String,
-        workdir: String,
-        tail: String,
-    },
-    #[error("cannot run {program}")]
-    Spawn {
-        program: &'static str,
-        #[source]
-        source: std::io::Error,
-    },
-}
-
 /// A tool found on this machine.
 #[derive(Debug, Clone)]
 pub struct Found {
@@ -93,11 +70,11 @@ pub struct Found {
     pub version: String,
 }
 
-pub fn find(tool: Tool) -> Result<Found, ToolError> {
+pub fn find(tool: Tool) -> Result<Found, Error> {
     let path = std::env::var_os(tool.env_var())
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(tool.program()));
-    let missing = || ToolError::Missing {
+    let missing = || Error::ToolMissing {
         program: tool.program(),
         env: tool.env_var(),
         package: tool.package(),
@@ -157,10 +134,10 @@ pub fn tail(text: &str, n: usize) -> String {
 
 /// Run a tool in `workdir`, saving its output to `log`; a non-zero exit is an error that
 /// shows the command and the tail of the output.
-pub fn run(found: &Found, args: &[&str], workdir: &Path, log: &str) -> Result<Output, ToolError> {
+pub fn run(found: &Found, args: &[&str], workdir: &Path, log: &str) -> Result<Output, Error> {
     let mut cmd = Command::new(&found.path);
     cmd.args(args).current_dir(workdir);
-    let out = cmd.output().map_err(|source| ToolError::Spawn {
+    let out = cmd.output().map_err(|source| Error::Spawn {
         program: found.tool.program(),
         source,
     })?;
@@ -168,7 +145,7 @@ pub fn run(found: &Found, args: &[&str], workdir: &Path, log: &str) -> Result<Ou
         String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     let _ = hwmodel::outfile::write_atomic(&workdir.join(log), text.as_bytes());
     if !out.status.success() {
-        return Err(ToolError::Failed {
+        return Err(Error::ToolFailed {
             program: found.tool.program(),
             status: out.status.to_string(),
             command: describe(&cmd),

@@ -1,23 +1,15 @@
 //! Where the tools' files go: writing a unit's RTL into a work directory, and the cache
 //! directory that Verilator builds and the built-in cell library are kept under.
 
+use crate::Error;
 use rtlgen::verilog::RtlFile;
 use std::path::{Path, PathBuf};
 
-/// A file or directory that could not be written.
-#[derive(Debug, thiserror::Error)]
-#[error("cannot write `{path}`")]
-pub struct WriteError {
-    pub path: String,
-    #[source]
-    pub source: std::io::Error,
-}
-
 /// Write files into `dir` (each through a temporary name), returning their paths in order.
-pub fn write_files(files: &[RtlFile], dir: &Path) -> Result<Vec<PathBuf>, WriteError> {
+pub fn write_files(files: &[RtlFile], dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let io = |p: &Path| {
         let path = p.display().to_string();
-        move |source| WriteError { path, source }
+        move |source| Error::Write { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let mut paths = Vec::new();

@@ -6,8 +6,9 @@
 //! Under CI=true a missing simulator fails these tests; elsewhere they are skipped.
 
 use eda::flow::{build, UnitRtl};
-use eda::sim::{self, SimError, SimJob, SimResult, Simulator};
-use eda::tools::{self, Tool, ToolError};
+use eda::sim::{self, SimJob, SimResult, Simulator};
+use eda::tools::{self, Tool};
+use eda::Error;
 use hwmodel::vectors::{self, Layout, PortLayout};
 use hwmodel::{config, Resolved, Unit};
 use rtlgen::testbench;
@@ -405,7 +406,7 @@ fn a_vector_file_shorter_than_the_count_is_refused_by_name() {
         },
     )
     .unwrap_err();
-    let SimError::Tool(ToolError::Failed { tail, .. }) = &err else {
+    let Error::ToolFailed { tail, .. } = &err else {
         panic!("{err}");
     };
     let want = format!(

@@ -2,8 +2,8 @@
 //! override variable. Its own test binary: it sets BUMPMUX_VERILATOR for the process.
 
 use eda::flow::build;
-use eda::sim::{self, SimError, Simulator};
-use eda::tools::ToolError;
+use eda::sim::{self, Simulator};
+use eda::Error;
 use hwmodel::{config, Unit};
 use std::path::PathBuf;
 
@@ -29,10 +29,10 @@ fn a_missing_verilator_is_a_tool_error_naming_the_package() {
     assert!(
         matches!(
             err,
-            SimError::Tool(ToolError::Missing {
+            Error::ToolMissing {
                 program: "verilator",
                 ..
-            })
+            }
         ),
         "{err}"
     );

@@ -18,6 +18,7 @@
 //! and delay cells, the library's own `dont_use`, and the user's `--dont-use` globs) are
 //! left out of the copy of the library that Yosys maps to; OpenSTA reads the whole file.
 
+use crate::Error;
 use liberty_db::biodivine_lib_bdd::boolean_expression::BooleanExpression as Expr;
 use liberty_db::pin::Direction;
 use liberty_db::timing::{TimingTableLookUp, TimingType};
@@ -361,44 +362,6 @@ pub struct Liberty {
     pub built_in: bool,
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum LibertyError {
-    #[error("cannot read cell library `{path}`")]
-    Read {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("cell library `{path}` does not parse: {reason}")]
-    Parse { path: String, reason: String },
-    #[error(
-        "cell library `{path}` has no cell groups (`cell (NAME) {{ ... }}`); is it a Liberty file?"
-    )]
-    NoCells { path: String },
-    #[error("cell library `{path}` has no {what}, which the synthesis flow needs: {why}")]
-    Missing {
-        path: String,
-        what: &'static str,
-        why: &'static str,
-    },
-    #[error("cell library `{path}`: {what}")]
-    Units { path: String, what: String },
-    #[error("cell library `{path}`, cell `{cell}`: {reason}")]
-    Cell {
-        path: String,
-        cell: String,
-        reason: String,
-    },
-    #[error("--dont-use `{pattern}` is not a valid glob: {reason}")]
-    Pattern { pattern: String, reason: String },
-    #[error("cannot write `{path}`")]
-    Write {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-}
-
 impl Liberty {
     /// How reports name it: the built-in library by its place in the repository, a
     /// user's by its path.
@@ -461,7 +424,7 @@ impl Liberty {
 /// The built-in library as a file (Yosys reads files): written once, by content hash,
 /// under the cache directory, so an installed binary needs no source tree.
 /// A read-only cache directory falls back to the temp directory.
-pub fn built_in() -> Result<Liberty, LibertyError> {
+pub fn built_in() -> Result<Liberty, Error> {
     let cache = crate::workdir::cache_dir().join("liberty");
     let name = |tag: &str| format!("bumpmux_ge-{tag}.lib");
     let path = match write_cached(&cache, BUILT_IN_TEXT, name) {
@@ -487,17 +450,13 @@ fn digest(text: &str) -> String {
 }
 
 /// `text` as a file under `dir`, named by its content hash; reused when present.
-fn write_cached(
-    dir: &Path,
-    text: &str,
-    name: impl Fn(&str) -> String,
-) -> Result<PathBuf, LibertyError> {
+fn write_cached(dir: &Path, text: &str, name: impl Fn(&str) -> String) -> Result<PathBuf, Error> {
     let tag = digest(text);
     let path = dir.join(name(&tag));
     if std::fs::metadata(&path).is_ok_and(|m| m.len() == text.len() as u64) {
         return Ok(path);
     }
-    let err = |source| LibertyError::Write {
+    let err = |source| Error::Write {
         path: path.display().to_string(),
         source,
     };
@@ -512,9 +471,9 @@ fn write_cached(
 
 /// Read and check a user's Liberty file (plain or gzipped). `dont_use` adds glob
 /// patterns of cells synthesis may not map to, beside the defaults.
-pub fn read(path: &Path, dont_use: &[String]) -> Result<Liberty, LibertyError> {
+pub fn read(path: &Path, dont_use: &[String]) -> Result<Liberty, Error> {
     let shown = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| LibertyError::Read {
+    let bytes = std::fs::read(path).map_err(|source| Error::Read {
         path: shown.clone(),
         source,
     })?;
@@ -523,13 +482,13 @@ pub fn read(path: &Path, dont_use: &[String]) -> Result<Liberty, LibertyError> {
         let mut s = String::new();
         flate2::read::GzDecoder::new(bytes.as_slice())
             .read_to_string(&mut s)
-            .map_err(|source| LibertyError::Read {
+            .map_err(|source| Error::Read {
                 path: shown.clone(),
                 source,
             })?;
         s
     } else {
-        String::from_utf8(bytes).map_err(|e| LibertyError::Read {
+        String::from_utf8(bytes).map_err(|e| Error::Read {
             path: shown.clone(),
             source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),
         })?
@@ -538,10 +497,10 @@ pub fn read(path: &Path, dont_use: &[String]) -> Result<Liberty, LibertyError> {
     parse(&text, &abs, dont_use)
 }
 
-fn pattern_matches(pattern: &str, name: &str) -> Result<bool, LibertyError> {
+fn pattern_matches(pattern: &str, name: &str) -> Result<bool, Error> {
     glob::Pattern::new(pattern)
         .map(|p| p.matches(name))
-        .map_err(|e| LibertyError::Pattern {
+        .map_err(|e| Error::Pattern {
             pattern: pattern.to_string(),
             reason: e.to_string(),
         })

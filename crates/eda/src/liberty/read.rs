@@ -2,6 +2,7 @@
 //! NLDM timing arcs and internal power, `dont_use`, with errors that name the line.
 
 use super::*;
+use crate::Error;
 
 pub(super) fn read_internal(p: &liberty_db::Pin<DefaultCtx>) -> Vec<InternalPower> {
     p.internal_power
@@ -23,21 +24,21 @@ pub(super) fn read_internal(p: &liberty_db::Pin<DefaultCtx>) -> Vec<InternalPowe
 }
 
 /// Read and check Liberty text; `path` is the file it came from.
-pub fn parse(text: &str, path: &Path, dont_use: &[String]) -> Result<Liberty, LibertyError> {
+pub fn parse(text: &str, path: &Path, dont_use: &[String]) -> Result<Liberty, Error> {
     let shown = path.display().to_string();
     let lib = Library::<DefaultCtx>::parse_lib(text, Some(path)).map_err(|e| {
-        LibertyError::Parse {
+        Error::LibraryParse {
             path: shown.clone(),
             // The crate counts lines from 0.
             reason: one_based_line(&e.to_string()),
         }
     })?;
     if lib.cell.is_empty() {
-        return Err(LibertyError::NoCells { path: shown });
+        return Err(Error::NoCells { path: shown });
     }
     // The crate falls back to 1 ns on a time unit it cannot read; say so instead.
     if let Some(v) = lib.attributes.get("time_unit") {
-        return Err(LibertyError::Units {
+        return Err(Error::Units {
             path: shown,
             what: format!("time_unit {v:?} is not one of 1ps, 10ps, 100ps, 1ns"),
         });
@@ -91,7 +92,7 @@ pub fn parse(text: &str, path: &Path, dont_use: &[String]) -> Result<Liberty, Li
         .filter(usable)
         .any(|c| c.truth_table() == Some(vec![true, false]));
     if !has_inverter {
-        return Err(LibertyError::Missing {
+        return Err(Error::LibraryMissing {
             path: shown,
             what: "inverter (a 1-input cell with function !A)",
             why: "ABC maps logic to the library's cells and needs an inverter",
@@ -104,7 +105,7 @@ pub fn parse(text: &str, path: &Path, dont_use: &[String]) -> Result<Liberty, Li
         .filter(|c| c.truth_table() == Some(vec![true, true, true, false]) && c.area > 0.0)
         .min_by(|a, b| a.area.total_cmp(&b.area));
     let Some(nand2) = nand2 else {
-        return Err(LibertyError::Missing {
+        return Err(Error::LibraryMissing {
             path: shown,
             what: "2-input NAND with an area (function !(A&B), `area : X;`)",
             why: "ABC needs it to map logic, and reported areas are in its gate equivalents",
@@ -123,7 +124,7 @@ pub fn parse(text: &str, path: &Path, dont_use: &[String]) -> Result<Liberty, Li
         .map(|c| c.name.clone())
         .collect();
     if !cells.iter().filter(usable).any(rising_d) {
-        return Err(LibertyError::Missing {
+        return Err(Error::LibraryMissing {
             path: shown,
             what: "D flip-flop clocked on the rising edge (an `ff` group with next_state a pin and clocked_on a pin)",
             why: "pipeline registers map to it (`dfflibmap`)",
@@ -201,10 +202,7 @@ pub(super) fn one_based_line(msg: &str) -> String {
     }
 }
 
-pub(super) fn read_cell(
-    c: &liberty_db::Cell<DefaultCtx>,
-    path: &str,
-) -> Result<Cell, LibertyError> {
+pub(super) fn read_cell(c: &liberty_db::Cell<DefaultCtx>, path: &str) -> Result<Cell, Error> {
     let mut inputs = Vec::new();
     let mut outputs = Vec::new();
     for p in &c.pin {
@@ -269,7 +267,7 @@ pub(super) fn read_cell(
     let ff = match c.ff.iter().next() {
         Some(ff) => {
             let (Some(next), Some(clk)) = (ff.next_state.as_ref(), ff.clocked_on.as_ref()) else {
-                return Err(LibertyError::Cell {
+                return Err(Error::Cell {
                     path: path.to_string(),
                     cell: c.name.clone(),
                     reason: "an ff group needs next_state and clocked_on".into(),
