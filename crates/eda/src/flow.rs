@@ -60,7 +60,7 @@ pub fn build_with(
 pub fn write_unit(u: &UnitRtl, dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let mut files = u.rtl.files.clone();
     files.push(u.testbench.file.clone());
-    let mut paths = crate::workdir::write_files(&files, dir).map_err(Error::from)?;
+    let mut paths = crate::workdir::write_files(&files, dir)?;
     let list: String = u
         .rtl
         .files

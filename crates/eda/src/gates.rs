@@ -449,8 +449,8 @@ pub fn equivalence(
     latency: u32,
     limit: std::time::Duration,
 ) -> Result<Equivalence, Error> {
-    let yosys = tools::find(Tool::Yosys).map_err(Error::from)?;
-    let abc = tools::find(Tool::YosysAbc).map_err(Error::from)?;
+    let yosys = tools::find(Tool::Yosys)?;
+    let abc = tools::find(Tool::YosysAbc)?;
     let io = |p: &Path| {
         let path = p.display().to_string();
         move |source| Error::Write { path, source }
@@ -522,8 +522,8 @@ pub fn equivalence(
             let gate = run("gate");
             (gold.join().expect("the gold-side Yosys run"), gate)
         });
-        gold.map_err(Error::from)?;
-        gate.map_err(Error::from)?;
+        gold?;
+        gate?;
     } else {
         write(
             "miter.ys",
@@ -548,8 +548,7 @@ pub fn equivalence(
             &["-q", "-l", "miter.log", "-s", "miter.ys"],
             dir,
             "miter.out",
-        )
-        .map_err(Error::from)?;
+        )?;
     }
     let log = dir.join("abc.log");
     let out_file = std::fs::File::create(&log).map_err(io(&log))?;

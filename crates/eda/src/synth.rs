@@ -279,5 +279,5 @@ pub fn closure(rtl: &Rtl, module: &str) -> Vec<RtlFile> {
 pub fn body_key(rtl: &Rtl, module: &str) -> std::sync::Arc<rtlgen::rtl::BodyKey> {
     rtl.module(module)
         .and_then(|m| m.key.clone())
-        .expect("a block module of the unit, which has a key")
+        .expect("every printed module has a key")
 }

@@ -250,6 +250,8 @@ pub fn check_pipeline(cfg: &Resolved, path: &Path, cal: &rtlgen::delay::Calibrat
             let key = match e {
                 rtlgen::pipeline::PipelineError::OpTooSlow(_) => "pipeline.clock_ps",
                 rtlgen::pipeline::PipelineError::Contradiction { .. } => "pipeline.stages",
+                // Only printing verifies; scheduling alone never returns it.
+                rtlgen::pipeline::PipelineError::Invariant(_) => return Err(e.into()),
             };
             let text = config::read_source(path)
                 .map(|s| s.text)

@@ -4,13 +4,15 @@
 //! multipliers too slow for a stage split by `split`, then the stage of every node, from
 //! `delay`'s per-op model) -> `lower::Lowering::plan` (one plan per block:
 //! ports, taps, register chains, children) -> `verilog::emit_scheduled` (the printer) ->
-//! `rtl::Rtl` (file texts beside the modules as data). `testbench` and `verilator_main`
-//! print the Icarus testbench and the Verilator C++ harness for a unit's port layout.
+//! `rtl::Rtl` (file texts beside the modules as data, each module with its structural
+//! key) -> `verify::check` (names unique, nets driven, widths matched, the valid pipeline
+//! as long as the schedule). `testbench` and `verilator_main` make the Icarus testbench
+//! and the Verilator C++ harness for a unit's port layout.
 //! `analytic` prices a netlist in GE without synthesis.
 //!
 //! Modules, bottom up (each imports only from those above it in this list):
-//! `naming`, `delay`, `split`, `min_registers`, `pipeline`, `analytic`, `rtl`, `lower`, `verilog`, `testbench`,
-//! `verilator_main`.
+//! `naming`, `delay`, `split`, `min_registers`, `pipeline`, `analytic`, `rtl`, `verify`,
+//! `lower`, `verilog`, `verilator_main`, `testbench`.
 
 pub mod analytic;
 pub mod delay;
@@ -21,5 +23,6 @@ pub mod pipeline;
 pub mod rtl;
 pub mod split;
 pub mod testbench;
+pub mod verify;
 pub mod verilator_main;
 pub mod verilog;

@@ -56,6 +56,9 @@ pub struct OpTooSlow {
 pub enum PipelineError {
     #[error(transparent)]
     OpTooSlow(Box<OpTooSlow>),
+    /// The verifier after printing ([`crate::verify`]) found a breach: a bug, not bad input.
+    #[error("internal error: the printed RTL breaks an invariant: {0}")]
+    Invariant(String),
     #[error(
         "pipeline.stages = {stages} and pipeline.clock_ps = {clock_ps} contradict each other: \
          the clock target needs {needed} stages for the {unit} unit; give more stages, a \

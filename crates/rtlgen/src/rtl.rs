@@ -117,8 +117,8 @@ pub struct Module {
     /// Whether the module holds logic of its own (operators, constants or a ROM) beyond
     /// wires, instances and registers.
     pub has_logic: bool,
-    /// What the body is printed from (None for a unit's top module, which is never
-    /// shared).
+    /// What the body is printed from. A unit's top module has one too, for the verifier,
+    /// but is never shared.
     #[serde(skip)]
     pub key: Option<Arc<BodyKey>>,
 }

@@ -538,6 +538,7 @@ pub fn emit(
         std::borrow::Cow::Borrowed(_) => net,
     };
     let rtl = emit_scheduled(cfg, &net, sched);
+    crate::verify::check(&rtl).map_err(PipelineError::Invariant)?;
     Ok((net, rtl))
 }
 
@@ -625,6 +626,25 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
         let _ = writeln!(body.logic, "    assign {} = {src};", escape(oname));
         assigns.push((escape(oname), src));
     }
+    // The top's key is for the verifier (a top is never shared): its data ports, and the
+    // outputs driven by the assigns above.
+    let data_ports: Vec<(Dir, String, Format)> = net
+        .nodes
+        .iter()
+        .filter_map(|n| match n.op {
+            Op::Input(i) => Some((Dir::In, escape(&net.inputs[i].0), n.fmt)),
+            _ => None,
+        })
+        .chain(
+            net.outputs
+                .iter()
+                .map(|(o, id)| (Dir::Out, escape(o), net.nodes[*id].fmt)),
+        )
+        .collect();
+    let mut top_key = p.block_key(&plan, "top", &data_ports);
+    if let BodyKey::Block { outputs, .. } = &mut top_key {
+        *outputs = assigns.clone();
+    }
     // Valid pipeline.
     if stages == 0 {
         let _ = writeln!(body.logic, "    assign out_valid = in_valid;");
@@ -683,7 +703,7 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
         registers: body.registers,
         assigns,
         has_logic: false,
-        key: None,
+        key: Some(Arc::new(top_key)),
     });
     let mut files = p.files;
     files.sort_by(|a, b| a.module.cmp(&b.module));

@@ -1,0 +1,118 @@
+//! The verifier after printing passes every shipped unit and names each breach planted in
+//! a printed unit's data: a read of an undriven signal, a width mismatch, two signals of
+//! one name, an undriven output port, an unconnected child port and a valid pipeline
+//! shorter than the schedule.
+
+use hwmodel::{config, Unit};
+use rtlgen::delay::Calibration;
+use rtlgen::rtl::BodyKey;
+use rtlgen::verify::check;
+use rtlgen::verilog::Rtl;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+fn unit(name: &str, unit: Unit) -> Rtl {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let cfg = config::load(&root.join(format!("configs/{name}.toml"))).unwrap();
+    let net = ir::Netlist::build(&cfg, unit).unwrap();
+    rtlgen::verilog::emit(&cfg, net, &Calibration::built_in())
+        .unwrap()
+        .1
+}
+
+#[test]
+fn every_shipped_unit_passes() {
+    for name in ["default", "wide", "minimal", "pipelined", "texel8"] {
+        for u in [Unit::Phong, Unit::Proposed, Unit::Classic] {
+            check(&unit(name, u)).unwrap_or_else(|e| panic!("{name} {u}: {e}"));
+        }
+    }
+}
+
+/// The pipelined normalizer of the proposed unit, with its key edited by `edit`.
+fn breach(edit: impl Fn(&mut BodyKey)) -> String {
+    let mut rtl = unit("pipelined", Unit::Proposed);
+    let m = rtl
+        .modules
+        .iter_mut()
+        .find(|m| m.name.ends_with("_normalizer"))
+        .expect("a normalizer module");
+    let mut key = m.key.as_deref().unwrap().clone();
+    edit(&mut key);
+    m.key = Some(Arc::new(key));
+    check(&rtl).expect_err("the breach is found")
+}
+
+fn block(key: &mut BodyKey) -> (&mut Vec<rtlgen::rtl::NodeShape>, &mut Vec<String>) {
+    match key {
+        BodyKey::Block { nodes, locals, .. } => (nodes, locals),
+        BodyKey::Rom { .. } => unreachable!(),
+    }
+}
+
+#[test]
+fn each_breach_is_named() {
+    let e = breach(|k| {
+        let (nodes, _) = block(k);
+        let n = nodes.iter_mut().find(|n| !n.operands.is_empty()).unwrap();
+        n.operands[0].0 = "nowhere".into();
+    });
+    assert!(e.contains("reads `nowhere`, which nothing drives"), "{e}");
+
+    let e = breach(|k| {
+        let (nodes, _) = block(k);
+        let n = nodes.iter_mut().find(|n| !n.operands.is_empty()).unwrap();
+        n.operands[0].1.width += 1;
+    });
+    assert!(e.contains("bits) as"), "{e}");
+
+    let e = breach(|k| {
+        let (_, locals) = block(k);
+        let l = locals[1].clone();
+        locals.push(l);
+    });
+    assert!(e.contains("two signals are named"), "{e}");
+
+    let e = breach(|k| {
+        if let BodyKey::Block { outputs, .. } = k {
+            outputs.pop();
+        }
+    });
+    assert!(e.contains("is not driven"), "{e}");
+
+    let e = breach(|k| {
+        let (nodes, _) = block(k);
+        let n = nodes.iter_mut().find(|n| !n.chain.is_empty()).unwrap();
+        if let Some(r) = n.chain.first_mut() {
+            *r = "clk".into();
+        }
+    });
+    assert!(e.contains("has a port's name"), "{e}");
+
+    // The top's valid pipeline one stage short.
+    let mut rtl = unit("pipelined", Unit::Proposed);
+    let top = rtl.top.clone();
+    let m = rtl.modules.iter_mut().find(|m| m.name == top).unwrap();
+    m.registers
+        .iter_mut()
+        .find(|r| r.name == "valid_pipe")
+        .unwrap()
+        .width -= 1;
+    let e = check(&rtl).unwrap_err();
+    assert!(e.contains("the valid pipeline has"), "{e}");
+}
+
+#[test]
+fn an_unconnected_child_port_is_named() {
+    // The top of default's proposed unit instantiates every block.
+    let mut rtl = unit("default", Unit::Proposed);
+    let top = rtl.top.clone();
+    let m = rtl.modules.iter_mut().find(|m| m.name == top).unwrap();
+    let mut key = m.key.as_deref().unwrap().clone();
+    if let BodyKey::Block { children, .. } = &mut key {
+        children[0].conns.pop();
+    }
+    m.key = Some(Arc::new(key));
+    let e = check(&rtl).unwrap_err();
+    assert!(e.contains("unconnected"), "{e}");
+}
