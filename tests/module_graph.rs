@@ -274,3 +274,29 @@ fn netlist_readers_do_not_depend_on_the_tool_drivers() {
         );
     }
 }
+
+/// No source file, tests included, grows past 800 lines: a file that long holds more than
+/// one job and is split by job.
+#[test]
+fn no_source_file_is_over_800_lines() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut dirs = vec![root.join("src"), root.join("tests")];
+    for e in std::fs::read_dir(root.join("crates")).unwrap().flatten() {
+        for sub in ["src", "tests", "benches", "examples"] {
+            let d = e.path().join(sub);
+            if d.is_dir() {
+                dirs.push(d);
+            }
+        }
+    }
+    let mut long = Vec::new();
+    for d in dirs {
+        for f in rust_files(&d) {
+            let n = std::fs::read_to_string(&f).unwrap().lines().count();
+            if n > 800 {
+                long.push(format!("{} ({n} lines)", f.strip_prefix(root).unwrap().display()));
+            }
+        }
+    }
+    assert!(long.is_empty(), "split by job: {}", long.join(", "));
+}
