@@ -294,7 +294,10 @@ fn no_source_file_is_over_800_lines() {
         for f in rust_files(&d) {
             let n = std::fs::read_to_string(&f).unwrap().lines().count();
             if n > 800 {
-                long.push(format!("{} ({n} lines)", f.strip_prefix(root).unwrap().display()));
+                long.push(format!(
+                    "{} ({n} lines)",
+                    f.strip_prefix(root).unwrap().display()
+                ));
             }
         }
     }
