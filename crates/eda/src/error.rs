@@ -51,6 +51,12 @@ pub enum Error {
     Unreadable { path: String, why: String },
 
     // Cell libraries.
+    #[error("cannot read cell library `{path}`")]
+    LibraryRead {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("cell library `{path}` does not parse: {reason}")]
     LibraryParse { path: String, reason: String },
     #[error(
@@ -139,6 +145,8 @@ pub enum Error {
         #[source]
         source: hwmodel::fixed::FormatError,
     },
+    #[error("internal error: the {unit} unit's printed RTL breaks an invariant: {what}")]
+    Invariant { unit: Unit, what: String },
     #[error("placing the {unit} unit's pipeline registers: {source}")]
     Pipeline {
         unit: Unit,

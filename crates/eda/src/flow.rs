@@ -45,8 +45,10 @@ pub fn build_with(
     let net = Netlist::build(cfg, unit).map_err(|source| Error::Trace { unit, source })?;
     // The netlist the RTL is printed from: the traced one, or it with ops split across
     // stages for the clock target; the compiled reading checks it against the model.
-    let (net, rtl) =
-        verilog::emit(cfg, net, cal).map_err(|source| Error::Pipeline { unit, source })?;
+    let (net, rtl) = verilog::emit(cfg, net, cal).map_err(|source| match source {
+        rtlgen::pipeline::PipelineError::Invariant(what) => Error::Invariant { unit, what },
+        source => Error::Pipeline { unit, source },
+    })?;
     let layout = Layout::new(&Model::new(cfg, unit), 0, 0, Vec::new());
     let testbench = testbench::emit(&layout, rtl.latency, &rtl.top);
     Ok(UnitRtl {

@@ -302,7 +302,7 @@ pub fn verify_gate_level_prefix(
         let (from, to) = (vec_dir.join(name), prefix_dir.join(name));
         let io = |path: &Path| {
             let path = path.display().to_string();
-            move |source| Error::Read { path, source }
+            move |source| Error::Io { path, source }
         };
         let text = std::fs::read_to_string(&from).map_err(io(&from))?;
         let lines: Vec<&str> = text

@@ -5,9 +5,9 @@
 //! `delay`'s per-op model) -> `lower::Lowering::plan` (one plan per block:
 //! ports, taps, register chains, children) -> `verilog::emit_scheduled` (the printer) ->
 //! `rtl::Rtl` (file texts beside the modules as data, each module with its structural
-//! key) -> `verify::check` (names unique, nets driven, widths matched, the valid pipeline
-//! as long as the schedule). `testbench` and `verilator_main` make the Icarus testbench
-//! and the Verilator C++ harness for a unit's port layout.
+//! key) -> `verify::check`, which `verilog::emit` runs on every unit (names unique, nets
+//! driven, widths matched, clocks passed down). `testbench` and `verilator_main` make the
+//! Icarus testbench and the Verilator C++ harness for a unit's port layout.
 //! `analytic` prices a netlist in GE without synthesis.
 //!
 //! Modules, bottom up (each imports only from those above it in this list):

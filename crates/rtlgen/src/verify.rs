@@ -5,12 +5,18 @@
 //!   name, and no two ports do.
 //! * **No net is undriven**: every operand, register input, child connection and output
 //!   port reads a port, an op's result, a register of a chain or a child's output.
-//! * **Widths match**: each operand is read at its own format's width, each child port
-//!   gets a signal of its width, each output port is driven at its width.
-//! * **Paths are balanced**: the top module's valid pipeline is as long as the schedule's
-//!   latency, and every module with a register below it has a clock.
+//! * **Widths match**: each operand and register input is read at its own width, each
+//!   child port gets a signal of its width, each output port is driven at its width.
+//! * **Clocks reach every register**: a module with a register of its own or a clocked
+//!   child has a clock, and passes it to that child; the top's valid pipeline has the
+//!   schedule's latency (both are set from the schedule, so this guards the printer's
+//!   bookkeeping, not the placement, which `pipeline` checks itself).
 //!
-//! [`crate::verilog::emit`] runs it on every unit it prints; a failure is an internal error
+//! ROM address and data widths and the requantizer's own temporaries are not checked:
+//! they are printed from the ROM's table and the op's formats alone.
+//!
+//! [`crate::verilog::emit`] runs it on every unit it prints (the calibration cases, printed
+//! by `emit_scheduled` from a given schedule, are not); a failure is an internal error
 //! that names the module and what broke.
 
 use crate::rtl::{BodyKey, Dir, ModuleKind, Rtl};
@@ -101,6 +107,12 @@ pub fn check(rtl: &Rtl) -> Result<(), String> {
                     c.instance
                 )));
             }
+            if *child_clocked && !c.conns.iter().any(|(p, s)| p == "clk" && s == "clk") {
+                return Err(at(format!(
+                    "instance `{}` holds registers but gets no clock",
+                    c.instance
+                )));
+            }
         }
         if has_registers && !clocked && !top {
             return Err(at("it holds registers but has no clock".into()));
@@ -134,6 +146,13 @@ pub fn check(rtl: &Rtl) -> Result<(), String> {
                     &format!("port `{port}` of instance `{}`", c.instance),
                 )?;
             }
+        }
+        for r in &m.registers {
+            // The top's valid pipeline shifts in `in_valid`, a control port.
+            if top && r.name == "valid_pipe" {
+                continue;
+            }
+            driven(&r.d, r.width, &format!("register `{}`", r.name))?;
         }
         for (_, port, f) in shaped.iter().filter(|p| p.0 == Dir::Out) {
             let Some((_, src)) = outputs.iter().find(|(p, _)| p == port) else {

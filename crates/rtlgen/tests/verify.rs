@@ -102,17 +102,48 @@ fn each_breach_is_named() {
     assert!(e.contains("the valid pipeline has"), "{e}");
 }
 
-#[test]
-fn an_unconnected_child_port_is_named() {
-    // The top of default's proposed unit instantiates every block.
-    let mut rtl = unit("default", Unit::Proposed);
+/// The top of the pipelined proposed unit, its first clocked instance's connections
+/// edited by `edit`.
+fn child_breach(edit: impl Fn(&mut Vec<(String, String)>)) -> String {
+    let mut rtl = unit("pipelined", Unit::Proposed);
     let top = rtl.top.clone();
     let m = rtl.modules.iter_mut().find(|m| m.name == top).unwrap();
     let mut key = m.key.as_deref().unwrap().clone();
     if let BodyKey::Block { children, .. } = &mut key {
-        children[0].conns.pop();
+        let c = children
+            .iter_mut()
+            .find(|c| c.conns.iter().any(|(p, _)| p == "clk"))
+            .expect("a clocked instance");
+        edit(&mut c.conns);
     }
     m.key = Some(Arc::new(key));
-    let e = check(&rtl).unwrap_err();
+    check(&rtl).unwrap_err()
+}
+
+#[test]
+fn an_unconnected_child_port_or_clock_is_named() {
+    let e = child_breach(|conns| {
+        conns.retain(|(p, _)| p == "clk");
+    });
     assert!(e.contains("unconnected"), "{e}");
+    let e = child_breach(|conns| conns.retain(|(p, _)| p != "clk"));
+    assert!(e.contains("gets no clock"), "{e}");
+}
+
+#[test]
+fn a_register_read_at_another_width_is_named() {
+    let mut rtl = unit("pipelined", Unit::Proposed);
+    let m = rtl
+        .modules
+        .iter_mut()
+        .find(|m| m.key.is_some() && m.registers.iter().any(|r| r.name != "valid_pipe"))
+        .expect("a module with a data register");
+    let r = m
+        .registers
+        .iter_mut()
+        .find(|r| r.name != "valid_pipe")
+        .unwrap();
+    r.width += 1;
+    let e = check(&rtl).unwrap_err();
+    assert!(e.contains("register `") && e.contains("bits) as"), "{e}");
 }

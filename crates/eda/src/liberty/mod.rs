@@ -473,7 +473,7 @@ fn write_cached(dir: &Path, text: &str, name: impl Fn(&str) -> String) -> Result
 /// patterns of cells synthesis may not map to, beside the defaults.
 pub fn read(path: &Path, dont_use: &[String]) -> Result<Liberty, Error> {
     let shown = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| Error::Read {
+    let bytes = std::fs::read(path).map_err(|source| Error::LibraryRead {
         path: shown.clone(),
         source,
     })?;
@@ -482,13 +482,13 @@ pub fn read(path: &Path, dont_use: &[String]) -> Result<Liberty, Error> {
         let mut s = String::new();
         flate2::read::GzDecoder::new(bytes.as_slice())
             .read_to_string(&mut s)
-            .map_err(|source| Error::Read {
+            .map_err(|source| Error::LibraryRead {
                 path: shown.clone(),
                 source,
             })?;
         s
     } else {
-        String::from_utf8(bytes).map_err(|e| Error::Read {
+        String::from_utf8(bytes).map_err(|e| Error::LibraryRead {
             path: shown.clone(),
             source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),
         })?
