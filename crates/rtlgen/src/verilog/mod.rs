@@ -587,18 +587,21 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
     );
     let mut ports: Vec<(String, String)> = Vec::new();
     let mut port_data = Vec::new();
-    let mut port = |ports: &mut Vec<(String, String)>,
-                    dir: Dir,
-                    name: String,
-                    f: Option<Format>| {
-        let d = if dir == Dir::In { "input " } else { "output" };
-        let width = f.map(|f| f.width()).unwrap_or(1);
-        match f {
-            Some(f) => ports.push((format!("{d} wire {} {name}", range(width)), fmt_comment(f))),
-            None => ports.push((format!("{d} wire {name}"), String::new())),
-        }
-        port_data.push(Port { name, dir, width });
-    };
+    // The data ports (those with a format) again for the top's key, which the verifier reads.
+    let mut data_ports: Vec<(Dir, String, Format)> = Vec::new();
+    let mut port =
+        |ports: &mut Vec<(String, String)>, dir: Dir, name: String, f: Option<Format>| {
+            let d = if dir == Dir::In { "input " } else { "output" };
+            let width = f.map(|f| f.width()).unwrap_or(1);
+            match f {
+                Some(f) => {
+                    ports.push((format!("{d} wire {} {name}", range(width)), fmt_comment(f)));
+                    data_ports.push((dir, name.clone(), f));
+                }
+                None => ports.push((format!("{d} wire {name}"), String::new())),
+            }
+            port_data.push(Port { name, dir, width });
+        };
     for name in ["clk", "rst", "in_valid"] {
         port(&mut ports, Dir::In, name.into(), None);
     }
@@ -628,19 +631,6 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
     }
     // The top's key is for the verifier (a top is never shared): its data ports, and the
     // outputs driven by the assigns above.
-    let data_ports: Vec<(Dir, String, Format)> = net
-        .nodes
-        .iter()
-        .filter_map(|n| match n.op {
-            Op::Input(i) => Some((Dir::In, escape(&net.inputs[i].0), n.fmt)),
-            _ => None,
-        })
-        .chain(
-            net.outputs
-                .iter()
-                .map(|(o, id)| (Dir::Out, escape(o), net.nodes[*id].fmt)),
-        )
-        .collect();
     let mut top_key = p.block_key(&plan, "top", &data_ports);
     if let BodyKey::Block { outputs, .. } = &mut top_key {
         *outputs = assigns.clone();
