@@ -274,8 +274,15 @@ pub fn price(
             }
         }
     }
+    // The nets inside a cell model that join its primitives: the cell's own wiring, not
+    // nets of the netlist (its output pin's edges are the cell's).
+    let mut inside_cells: std::collections::HashSet<vcd::IdCode> = Default::default();
     let mut visit = |path: &[String], v: &vcd::Var| {
         let name = v.reference.trim_start_matches('\\').trim().to_string();
+        if path.len() >= 3 && name.starts_with(crate::gates::CELL_NET_PREFIX) {
+            inside_cells.insert(v.code);
+            return;
+        }
         let net = nets.entry(v.code).or_default();
         if net.name.is_empty() {
             net.name = format!("{}.{name}", path.join("."));
@@ -408,6 +415,8 @@ pub fn price(
             vcd::Command::Begin(vcd::SimulationCommand::Dumpvars) => dumping = true,
             vcd::Command::Begin(vcd::SimulationCommand::Dumpoff) => dumping = false,
             vcd::Command::End(vcd::SimulationCommand::Dumpvars) => dumping = false,
+            vcd::Command::ChangeScalar(code, _) | vcd::Command::ChangeVector(code, _)
+                if inside_cells.contains(&code) => {}
             vcd::Command::ChangeScalar(code, v) => {
                 // The $dumpvars block sets the initial values; edges come after it.
                 if dumping {
