@@ -47,6 +47,12 @@ pub(crate) struct Cli {
     /// picoseconds of the library in use; the fit is what places registers for them.
     #[arg(long, global = true, value_name = "FILE")]
     pub(crate) calibration: Option<PathBuf>,
+    /// Timing closure's effort: at most N register placements per unit (each one
+    /// synthesized and timed by OpenSTA) before a missed clock target is reported; 1
+    /// reports the first placement as it is.
+    #[arg(long, global = true, value_name = "N", default_value_t = explore::synthesis::MAX_PLACEMENTS,
+          value_parser = clap::builder::TypedValueParser::map(clap::value_parser!(u16).range(1..=100), usize::from))]
+    pub(crate) placements: usize,
 }
 
 #[derive(Subcommand)]

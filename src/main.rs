@@ -106,7 +106,9 @@ fn main() {
         allow_large: cli.allow_large,
     };
     let setup = match explore::Setup::new(limits, cli.liberty.as_deref(), &cli.dont_use) {
-        Ok(s) => s.with_calibration_file(cli.calibration.as_deref()),
+        Ok(s) => s
+            .with_calibration_file(cli.calibration.as_deref())
+            .with_placements(cli.placements),
         Err(e) => {
             eprintln!("error: {e:#}");
             std::process::exit(1);

@@ -257,13 +257,29 @@ fn a_missed_clock_target_fails_and_names_its_path() {
         &cfg,
         Some(&lib_path),
         &dir.path().join("w"),
-        &["--units", "phong", "--calibration", &cal_arg],
+        // Two placements are enough to show closure giving up: each one is a synthesis.
+        &[
+            "--units",
+            "phong",
+            "--calibration",
+            &cal_arg,
+            "--placements",
+            "2",
+        ],
     );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
         err.contains("OpenSTA misses") && err.contains("WNS") && err.contains("->"),
         "{err}"
+    );
+    // The report is still written, with both placements tried and the target missed.
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let tries = j["closure"][0]["tries"].as_array().unwrap();
+    assert_eq!(tries.len(), 2, "{}", j["closure"]);
+    assert!(
+        tries.iter().all(|t| t[2].as_f64().unwrap() < 0.0),
+        "{tries:?}"
     );
 }
 

@@ -38,6 +38,8 @@ pub struct Setup {
     pub calibration_file: Option<std::path::PathBuf>,
     /// The delay model's fit to `liberty`, read or fitted on first use.
     calibration: std::sync::Arc<std::sync::OnceLock<rtlgen::delay::Calibration>>,
+    /// Register placements timing closure may try per unit (`--placements`).
+    pub placements: usize,
 }
 
 /// The environment variable naming a Liberty file, as `--liberty` does.
@@ -62,7 +64,13 @@ impl Setup {
             liberty,
             calibration_file: None,
             calibration: Default::default(),
+            placements: synthesis::MAX_PLACEMENTS,
         })
+    }
+    /// The same setup with timing closure held to `n` placements per unit (at least one).
+    pub fn with_placements(mut self, n: usize) -> Setup {
+        self.placements = n.max(1);
+        self
     }
     /// The same setup with this calibration in use.
     pub fn with_fixed_calibration(mut self, cal: rtlgen::delay::Calibration) -> Setup {

@@ -93,7 +93,8 @@ impl Closure {
     }
 }
 
-/// Placements timing closure tries before it gives up on a target.
+/// Placements timing closure tries before it gives up on a target, unless the setup says
+/// otherwise ([`crate::Setup::placements`]).
 pub const MAX_PLACEMENTS: usize = 5;
 
 /// Halvings of the band's step timing closure tries when a placement fails.
@@ -105,7 +106,7 @@ const BISECTIONS: usize = 6;
 /// the stage delay where it was) and it is synthesized again, until the
 /// target is met, no wider band places (an op that one stage cannot hold: the step is
 /// halved towards the last band first), or
-/// [`MAX_PLACEMENTS`] placements are spent. The last placement is kept either way, and a
+/// the setup's placements (default [`MAX_PLACEMENTS`]) are spent. The last placement is kept either way, and a
 /// miss is reported by the caller.
 pub fn synthesize(
     setup: &crate::Setup,
@@ -139,7 +140,7 @@ pub fn synthesize(
         closure[k].tries.push((guard[k], so.stage_ps, so.wns_ps));
     }
     if let Some(clock) = cfg.pipeline_clock_ps.map(f64::from) {
-        for round in 1..MAX_PLACEMENTS {
+        for round in 1..setup.placements {
             let missed: Vec<usize> = (0..units.len())
                 .filter(|&k| !areas[k].sign_off.met())
                 .collect();
