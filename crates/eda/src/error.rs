@@ -143,7 +143,7 @@ pub enum Error {
     Trace {
         unit: Unit,
         #[source]
-        source: hwmodel::fixed::FormatError,
+        source: hwmodel::Error,
     },
     #[error("internal error: the {unit} unit's printed RTL breaks an invariant: {what}")]
     Invariant { unit: Unit, what: String },
@@ -156,7 +156,7 @@ pub enum Error {
     #[error("`{path}` line {line} is not a vector of this layout")]
     Malformed { path: String, line: u64 },
     #[error(transparent)]
-    Vectors(#[from] hwmodel::vectors::VectorsError),
+    Vectors(#[from] hwmodel::Error),
     #[error("internal error: the {unit} unit's compiled netlist reading disagrees with the model on {detail}")]
     Disagree { unit: Unit, detail: String },
 }

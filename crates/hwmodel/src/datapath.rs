@@ -9,7 +9,8 @@
 //! Every operation is explicit about formats: `add`, `sub`, `mul` and `neg` are exact and
 //! widen; only `requant` drops bits, by a named mode; shifts and selects keep their format.
 
-use crate::fixed::{self, Format, FormatError, Fx, Overflow, Quant};
+use crate::fixed::{self, Format, Fx, Overflow, Quant};
+use crate::Error;
 use std::cmp::Ordering;
 use std::sync::Arc;
 
@@ -378,7 +379,7 @@ impl Probe {
     fn block_path(&self) -> String {
         self.path.join("/")
     }
-    fn node(&mut self, op: &'static str, r: Result<Format, FormatError>) -> ProbeSig {
+    fn node(&mut self, op: &'static str, r: Result<Format, Error>) -> ProbeSig {
         match r {
             Ok(fmt) => {
                 self.nodes.push(ProbeNode {
@@ -493,7 +494,7 @@ impl Datapath for Probe {
     }
     fn select(&mut self, _c: &ProbeSig, t: &ProbeSig, f: &ProbeSig) -> ProbeSig {
         if t.fmt != f.fmt {
-            let e = FormatError::Mismatch {
+            let e = Error::Mismatch {
                 what: "select",
                 a: t.fmt,
                 b: f.fmt,

@@ -14,6 +14,7 @@
 pub mod blocks;
 pub mod config;
 pub mod datapath;
+mod error;
 pub mod fixed;
 pub mod float_shader;
 pub mod outfile;
@@ -24,5 +25,6 @@ pub mod tables;
 pub mod units;
 pub mod vectors;
 
-pub use config::{ConfigError, Resolved};
+pub use config::Resolved;
+pub use error::Error;
 pub use units::Unit;

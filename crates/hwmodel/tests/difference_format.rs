@@ -2,7 +2,8 @@
 //! exhaustively for small formats with alignment shifts, by hand for the named cases, and
 //! at shifts too large to form the aligned values.
 
-use hwmodel::fixed::{Format, FormatError};
+use hwmodel::fixed::Format;
+use hwmodel::Error;
 
 /// Every format of 1..=5 bits, signed and unsigned, with fraction bits -2..=4, so that
 /// operands are aligned by up to six bits either way.
@@ -124,7 +125,7 @@ fn large_widths_and_shifts_are_exact_or_width_errors() {
     // −2^130..=1 (131 bits); a = −1 or 0 at frac 200 against b·2^200, b = −1 or 0, gives
     // −1..=2^200 (202 bits); u126 − u1.1000 shifts a by 1000 bits.
     let width_err = |a, b| match diff(a, b) {
-        Err(FormatError::Width { width, what: "sub" }) => width,
+        Err(Error::Width { width, what: "sub" }) => width,
         other => panic!("{a} - {b}: {other:?}"),
     };
     assert_eq!(width_err(u(126, 0), u(1, 0)), 127);

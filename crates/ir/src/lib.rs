@@ -8,7 +8,8 @@
 pub mod compiled;
 
 use hwmodel::datapath::{CmpOp, Datapath, InputSource, Quantizer, Table};
-use hwmodel::fixed::{Format, FormatError};
+use hwmodel::fixed::Format;
+use hwmodel::Error;
 use hwmodel::{units, Resolved, Unit};
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -124,7 +125,7 @@ pub struct Netlist {
 
 impl Netlist {
     /// Trace a unit's datapath into a netlist.
-    pub fn build(cfg: &Resolved, unit: Unit) -> Result<Netlist, FormatError> {
+    pub fn build(cfg: &Resolved, unit: Unit) -> Result<Netlist, Error> {
         let mut t = Trace::new(unit);
         units::shade(&mut t, cfg, unit);
         if let Some(e) = t.error {
@@ -189,7 +190,7 @@ pub struct Trace {
     scope: Vec<usize>,
     siblings: Vec<BTreeMap<&'static str, usize>>,
     table_ids: BTreeMap<String, usize>,
-    error: Option<FormatError>,
+    error: Option<Error>,
 }
 
 impl Trace {
@@ -225,7 +226,7 @@ impl Trace {
         self.net
     }
 
-    fn push(&mut self, op: Op, fmt: Result<Format, FormatError>) -> TraceSig {
+    fn push(&mut self, op: Op, fmt: Result<Format, Error>) -> TraceSig {
         let fmt = match fmt {
             Ok(f) => f,
             Err(e) => {

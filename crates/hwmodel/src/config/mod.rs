@@ -5,6 +5,7 @@ use crate::datapath::{Probe, Quantizer, Table};
 use crate::fixed::{Format, Overflow, Quant, MAX_CONFIG_WIDTH};
 use crate::tables;
 use crate::units::{self, Unit};
+use crate::Error;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::Path;
@@ -25,34 +26,6 @@ pub const HARD_LUT_BITS: u32 = 24;
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Limits {
     pub allow_large: bool,
-}
-
-/// A config problem, located in its file where possible.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    #[error("cannot read config `{path}` (the built-in configs are default, wide, minimal, pipelined and texel8)")]
-    Read {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("config `{path}` is not UTF-8 text")]
-    NotUtf8 { path: String },
-    #[error("{path}: {message}")]
-    Parse { path: String, message: String },
-    #[error("{path}:{}: key `{key}`: {message}", line.map(|l| l.to_string()).unwrap_or_else(|| "?".into()))]
-    Invalid {
-        path: String,
-        key: String,
-        line: Option<usize>,
-        message: String,
-    },
-    #[error("{path}: the {unit} datapath cannot be built with these widths:\n  {}", errors.join("\n  "))]
-    Datapath {
-        path: String,
-        unit: &'static str,
-        errors: Vec<String>,
-    },
 }
 
 /// A format as written in the config: `{ width = 12, frac = 10 }`, optionally with its own
@@ -554,7 +527,7 @@ pub fn knob_of(key: &str) -> Option<&'static Knob> {
 // ---------------------------------------------------------------------------------------
 // Loading and validation.
 
-pub fn load(path: &Path) -> Result<Resolved, ConfigError> {
+pub fn load(path: &Path) -> Result<Resolved, Error> {
     load_with(path, Limits::default())
 }
 
@@ -587,7 +560,7 @@ pub struct Source {
 
 /// Read a config: the file at `path`, or, when no such file exists and `path` is one of
 /// [`BUILT_IN`]'s names, that built-in config.
-pub fn read_source(path: &Path) -> Result<Source, ConfigError> {
+pub fn read_source(path: &Path) -> Result<Source, Error> {
     let shown = path.display().to_string();
     let name = path
         .file_stem()
@@ -602,36 +575,31 @@ pub fn read_source(path: &Path) -> Result<Source, ConfigError> {
             });
         }
     }
-    let bytes = std::fs::read(path).map_err(|source| ConfigError::Read {
+    let bytes = std::fs::read(path).map_err(|source| Error::Read {
         path: shown.clone(),
-        source,
+        source: source.into(),
     })?;
-    let text = String::from_utf8(bytes).map_err(|_| ConfigError::NotUtf8 {
+    let text = String::from_utf8(bytes).map_err(|_| Error::NotUtf8 {
         path: shown.clone(),
     })?;
     Ok(Source { text, shown, name })
 }
 
 /// [`load`] under explicit size limits.
-pub fn load_with(path: &Path, limits: Limits) -> Result<Resolved, ConfigError> {
+pub fn load_with(path: &Path, limits: Limits) -> Result<Resolved, Error> {
     let s = read_source(path)?;
     parse_with(&s.text, &s.shown, &s.name, limits)
 }
 
 /// Parse and validate config text. `path` is used in messages, `name` names the config.
-pub fn parse(text: &str, path: &str, name: &str) -> Result<Resolved, ConfigError> {
+pub fn parse(text: &str, path: &str, name: &str) -> Result<Resolved, Error> {
     parse_with(text, path, name, Limits::default())
 }
 
 /// [`parse`] under explicit size limits.
-pub fn parse_with(
-    text: &str,
-    path: &str,
-    name: &str,
-    limits: Limits,
-) -> Result<Resolved, ConfigError> {
+pub fn parse_with(text: &str, path: &str, name: &str, limits: Limits) -> Result<Resolved, Error> {
     if text.trim().is_empty() {
-        return Err(ConfigError::Parse {
+        return Err(Error::Parse {
             path: path.into(),
             message:
                 "the file is empty; a config needs [units], [features], [interpolator], [texture], \
@@ -639,7 +607,7 @@ pub fn parse_with(
                     .into(),
         });
     }
-    let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+    let cfg: Config = toml::from_str(text).map_err(|e| Error::Parse {
         path: path.into(),
         message: e.to_string().trim_end().to_string(),
     })?;

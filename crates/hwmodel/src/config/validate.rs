@@ -10,8 +10,8 @@ pub(super) struct Validator<'a> {
 }
 
 impl Validator<'_> {
-    fn err(&self, key: &str, message: impl Into<String>) -> ConfigError {
-        ConfigError::Invalid {
+    fn err(&self, key: &str, message: impl Into<String>) -> Error {
+        Error::Invalid {
             path: self.path.into(),
             key: key.into(),
             line: key_line(self.text, key),
@@ -21,7 +21,7 @@ impl Validator<'_> {
 
     /// A table's address bits: at most [`HARD_LUT_BITS`], and past [`MAX_LUT_BITS`] only
     /// with `allow_large`, since the table is built in memory and as a ROM.
-    fn lut_bits(&self, key: &str, v: i64, lo: i64, entry_bits: u32) -> Result<u32, ConfigError> {
+    fn lut_bits(&self, key: &str, v: i64, lo: i64, entry_bits: u32) -> Result<u32, Error> {
         let bits = self.int(key, v, lo, HARD_LUT_BITS as i64)?;
         if bits > MAX_LUT_BITS && !self.limits.allow_large {
             let entries = 1u64 << bits;
@@ -37,14 +37,14 @@ impl Validator<'_> {
         Ok(bits)
     }
 
-    fn int(&self, key: &str, v: i64, lo: i64, hi: i64) -> Result<u32, ConfigError> {
+    fn int(&self, key: &str, v: i64, lo: i64, hi: i64) -> Result<u32, Error> {
         if v < lo || v > hi {
             return Err(self.err(key, format!("{v} is outside {lo}..={hi}")));
         }
         Ok(v as u32)
     }
 
-    fn format(&self, key: &str, spec: &FormatSpec, signed: bool) -> Result<Format, ConfigError> {
+    fn format(&self, key: &str, spec: &FormatSpec, signed: bool) -> Result<Format, Error> {
         if spec.width < 1 || spec.width > MAX_CONFIG_WIDTH as i64 {
             return Err(self.err(
                 &format!("{key}.width"),
@@ -78,7 +78,7 @@ impl Validator<'_> {
         key: &'static str,
         spec: &FormatSpec,
         signed: bool,
-    ) -> Result<Quantizer, ConfigError> {
+    ) -> Result<Quantizer, Error> {
         debug_assert!(knob_of(key).is_some(), "{key} is in KNOBS");
         Ok(Quantizer::new(
             self.format(key, spec, signed)?,
@@ -88,7 +88,7 @@ impl Validator<'_> {
         .keyed(key))
     }
 
-    fn min_int_bits(&self, key: &str, f: Format, need: i32, why: &str) -> Result<(), ConfigError> {
+    fn min_int_bits(&self, key: &str, f: Format, need: i32, why: &str) -> Result<(), Error> {
         if f.int_bits() < need {
             return Err(self.err(
                 key,
@@ -101,7 +101,7 @@ impl Validator<'_> {
         Ok(())
     }
 
-    pub(super) fn resolve(&self, cfg: &Config, name: &str) -> Result<Resolved, ConfigError> {
+    pub(super) fn resolve(&self, cfg: &Config, name: &str) -> Result<Resolved, Error> {
         let d = &cfg.defaults;
         let mut units = Vec::new();
         if cfg.units.phong {
@@ -253,7 +253,7 @@ impl Validator<'_> {
             let mut p = Probe::new();
             units::shade(&mut p, &resolved, unit);
             if !p.errors.is_empty() {
-                return Err(ConfigError::Datapath {
+                return Err(Error::Datapath {
                     path: self.path.into(),
                     unit: unit.name(),
                     errors: p.errors,
@@ -263,11 +263,7 @@ impl Validator<'_> {
         Ok(resolved)
     }
 
-    fn normalizer(
-        &self,
-        cfg: &Config,
-        interp: &InterpParams,
-    ) -> Result<NormalizerParams, ConfigError> {
+    fn normalizer(&self, cfg: &Config, interp: &InterpParams) -> Result<NormalizerParams, Error> {
         let d = &cfg.defaults;
         let n = &cfg.normalizer;
         let rsqrt = self.quantizer(d, "normalizer.rsqrt", &n.rsqrt, false)?;
@@ -345,7 +341,7 @@ impl Validator<'_> {
         d: &Defaults,
         s: &SpecularCfg,
         dot: Format,
-    ) -> Result<SpecularParams, ConfigError> {
+    ) -> Result<SpecularParams, Error> {
         let max = self.int("specular.max_exponent", s.max_exponent, 1, 1 << 16)?;
         match s.method {
             SpecularMethod::Squaring => {

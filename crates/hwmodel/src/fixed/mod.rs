@@ -7,6 +7,7 @@
 //! place where formats and rounding are defined: the datapath blocks, the netlist
 //! emitter and the reference all defer to it.
 
+use crate::Error;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::fmt;
@@ -17,26 +18,6 @@ pub const MAX_WIDTH: u32 = 126;
 
 /// Widths that configs may name for stored values, ports and tables.
 pub const MAX_CONFIG_WIDTH: u32 = 64;
-
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum FormatError {
-    #[error("width {width} is outside 1..={MAX_WIDTH} bits (needed by {what})")]
-    Width { width: i64, what: &'static str },
-    #[error("fraction bits {frac} are out of range (needed by {what})")]
-    Frac { frac: i64, what: &'static str },
-    #[error("{what}: formats differ ({a} vs {b})")]
-    Mismatch {
-        what: &'static str,
-        a: Format,
-        b: Format,
-    },
-    #[error("{what}: operand must be {need}, got {got}")]
-    Operand {
-        what: &'static str,
-        need: &'static str,
-        got: Format,
-    },
-}
 
 /// A fixed-point format: signedness, total width and fraction bits. `frac` may be
 /// negative (the value has implicit trailing zeros) or exceed `width` (a small value);
@@ -49,17 +30,12 @@ pub struct Format {
 }
 
 impl Format {
-    pub fn new(
-        signed: bool,
-        width: i64,
-        frac: i64,
-        what: &'static str,
-    ) -> Result<Self, FormatError> {
+    pub fn new(signed: bool, width: i64, frac: i64, what: &'static str) -> Result<Self, Error> {
         if !(1..=MAX_WIDTH as i64).contains(&width) {
-            return Err(FormatError::Width { width, what });
+            return Err(Error::Width { width, what });
         }
         if !(-1024..=1024).contains(&frac) {
-            return Err(FormatError::Frac { frac, what });
+            return Err(Error::Frac { frac, what });
         }
         Ok(Format {
             signed,
@@ -128,13 +104,13 @@ impl Format {
 
     /// Exact sum format: the common format with one more integer bit. Mixed signedness
     /// gives a signed result.
-    pub fn of_sum(a: Format, b: Format) -> Result<Format, FormatError> {
+    pub fn of_sum(a: Format, b: Format) -> Result<Format, Error> {
         Format::aligned(a, b, 1, "add")
     }
     /// Exact difference format: the narrowest one holding a − b for every pair of values,
     /// at the finer binary point. It is signed unless no difference is negative, which
     /// happens only for an unsigned minus a 1-bit signed (whose values are −lsb and 0).
-    pub fn of_difference(a: Format, b: Format) -> Result<Format, FormatError> {
+    pub fn of_difference(a: Format, b: Format) -> Result<Format, Error> {
         let frac = a.frac().max(b.frac());
         // At the common binary point the raw differences fill [lo, hi], lo = a.min − b.max
         // and hi = a.max − b.min. Both hi and −lo are x·2^s + y with x, y ≥ 0, x from the
@@ -160,7 +136,7 @@ impl Format {
         Format::new(signed, width as i64, frac as i64, "sub")
     }
     /// Exact product format.
-    pub fn of_product(a: Format, b: Format) -> Result<Format, FormatError> {
+    pub fn of_product(a: Format, b: Format) -> Result<Format, Error> {
         Format::new(
             a.signed || b.signed,
             (a.width() + b.width()) as i64,
@@ -169,20 +145,15 @@ impl Format {
         )
     }
     /// Exact negation format: signed, one bit wider.
-    pub fn of_negation(a: Format) -> Result<Format, FormatError> {
+    pub fn of_negation(a: Format) -> Result<Format, Error> {
         Format::new(true, a.width() as i64 + 1, a.frac() as i64, "neg")
     }
     /// Format in which both operands are represented exactly (for compare and select).
-    pub fn common(a: Format, b: Format) -> Result<Format, FormatError> {
+    pub fn common(a: Format, b: Format) -> Result<Format, Error> {
         Format::aligned(a, b, 0, "common")
     }
     /// Both operands' values at a common binary point, plus `extra` integer bits.
-    fn aligned(
-        a: Format,
-        b: Format,
-        extra: i32,
-        what: &'static str,
-    ) -> Result<Format, FormatError> {
+    fn aligned(a: Format, b: Format, extra: i32, what: &'static str) -> Result<Format, Error> {
         let frac = a.frac().max(b.frac());
         let signed = a.signed || b.signed;
         let int_of = |f: Format| {
@@ -196,7 +167,7 @@ impl Format {
         Format::new(signed, (int + frac) as i64, frac as i64, what)
     }
     /// Multiply the value by 2^k without touching the raw bits.
-    pub fn scaled(self, k: i32) -> Result<Format, FormatError> {
+    pub fn scaled(self, k: i32) -> Result<Format, Error> {
         Format::new(
             self.signed,
             self.width() as i64,

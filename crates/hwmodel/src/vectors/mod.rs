@@ -16,6 +16,7 @@ use crate::datapath::Eval;
 use crate::fixed::{Format, Overflow, Quant};
 use crate::reference;
 use crate::units::{shade, FragmentInputs, Ports, Unit};
+use crate::Error;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -456,18 +457,6 @@ pub fn evaluate(model: &mut Model, raws: &[i128]) -> ([i128; 3], [i128; 3]) {
 // ---------------------------------------------------------------------------------------
 // Writing a vector set.
 
-#[derive(Debug, thiserror::Error)]
-pub enum VectorsError {
-    #[error("the {unit} unit is not enabled in config `{config}` (its [units] section)")]
-    UnitNotEnabled { unit: Unit, config: String },
-    #[error("cannot write `{path}`")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-}
-
 /// One port in `layout.json`.
 #[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct PortLayout {
@@ -562,7 +551,7 @@ pub fn write_set(
     seed: u64,
     dir: &std::path::Path,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<(Layout, Summary), VectorsError> {
+) -> Result<(Layout, Summary), Error> {
     write_vectors(cfg, unit, Stream::Random { count, seed }, dir, progress)
 }
 
@@ -597,7 +586,7 @@ pub fn write_vectors(
     stream: Stream,
     dir: &std::path::Path,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<(Layout, Summary), VectorsError> {
+) -> Result<(Layout, Summary), Error> {
     write_vectors_with(cfg, unit, stream, dir, progress, &|| {
         Box::new(Model::new(cfg, unit))
     })
@@ -613,7 +602,7 @@ pub fn write_vectors_with(
     dir: &std::path::Path,
     progress: &(dyn Fn(u64) + Sync),
     reading: &ReadingFactory,
-) -> Result<(Layout, Summary), VectorsError> {
+) -> Result<(Layout, Summary), Error> {
     let (count, seed, given) = match stream {
         Stream::Random { count, seed } => (count, seed, None),
         Stream::Given(rows) => (rows.len() as u64, 0, Some(rows)),
@@ -621,14 +610,17 @@ pub fn write_vectors_with(
     use rayon::prelude::*;
     use std::io::Write;
     if !cfg.has(unit) {
-        return Err(VectorsError::UnitNotEnabled {
+        return Err(Error::UnitNotEnabled {
             unit,
             config: cfg.name.clone(),
         });
     }
     let io = |path: &std::path::Path| {
         let path = path.display().to_string();
-        move |source| VectorsError::Io { path, source }
+        move |source| Error::Write {
+            path,
+            source: std::sync::Arc::new(source),
+        }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let mut model = Model::new(cfg, unit);
