@@ -156,7 +156,7 @@ pub enum Error {
     #[error("`{path}` line {line} is not a vector of this layout")]
     Malformed { path: String, line: u64 },
     #[error(transparent)]
-    Vectors(#[from] hwmodel::Error),
+    Model(#[from] hwmodel::Error),
     #[error("internal error: the {unit} unit's compiled netlist reading disagrees with the model on {detail}")]
     Disagree { unit: Unit, detail: String },
 }
