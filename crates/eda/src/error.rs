@@ -151,7 +151,7 @@ pub enum Error {
     Pipeline {
         unit: Unit,
         #[source]
-        source: rtlgen::pipeline::PipelineError,
+        source: rtlgen::Error,
     },
     #[error("`{path}` line {line} is not a vector of this layout")]
     Malformed { path: String, line: u64 },

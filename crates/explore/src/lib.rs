@@ -256,10 +256,13 @@ pub fn check_pipeline(cfg: &Resolved, path: &Path, cal: &rtlgen::delay::Calibrat
         let net = ir::Netlist::build(cfg, unit)?;
         if let Err(e) = rtlgen::pipeline::schedule(cfg, &net, cal) {
             let key = match e {
-                rtlgen::pipeline::PipelineError::OpTooSlow(_) => "pipeline.clock_ps",
-                rtlgen::pipeline::PipelineError::Contradiction { .. } => "pipeline.stages",
-                // Only printing verifies; scheduling alone never returns it.
-                rtlgen::pipeline::PipelineError::Invariant(_) => return Err(e.into()),
+                rtlgen::Error::OpTooSlow(_) => "pipeline.clock_ps",
+                rtlgen::Error::Contradiction { .. } => "pipeline.stages",
+                // Only printing verifies, and an LP failure falls back to ASAP inside
+                // `schedule`: neither is a fault of the config's keys.
+                rtlgen::Error::Invariant(_)
+                | rtlgen::Error::LpSolver(_)
+                | rtlgen::Error::LpFractional { .. } => return Err(e.into()),
             };
             let text = config::read_source(path)
                 .map(|s| s.text)

@@ -16,6 +16,7 @@
 
 pub mod analytic;
 pub mod delay;
+mod error;
 pub mod lower;
 pub mod min_registers;
 pub mod naming;
@@ -26,3 +27,5 @@ pub mod testbench;
 pub mod verify;
 pub mod verilator_main;
 pub mod verilog;
+
+pub use error::Error;

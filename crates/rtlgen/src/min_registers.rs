@@ -21,19 +21,11 @@
 //! is one pair above: the pairs are exact. The caller still times the result bit by bit.
 
 use crate::delay::{latest, profile, Calibration, Profile};
+use crate::Error;
 use good_lp::{
     constraint, microlp, variable, Expression, ProblemVariables, Solution, SolverModel, Variable,
 };
 use ir::{Netlist, NodeId, Op};
-
-/// Why the LP gave no schedule (the caller keeps ASAP's).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum LpError {
-    #[error("the register-minimizing LP has no solution: {0}")]
-    Solver(String),
-    #[error("the register-minimizing LP gave a fractional stage ({value}) for node {node}")]
-    Fractional { node: NodeId, value: f64 },
-}
 
 /// Node pairs `(a, b)` that cannot share a stage at `budget_ps`: the first nodes along
 /// each path from `a` at which the path, started with `a`'s operands registered, passes
@@ -117,7 +109,7 @@ pub fn solve(
     free: &[bool],
     latency: u32,
     pairs: &[(NodeId, NodeId)],
-) -> Result<Vec<u32>, LpError> {
+) -> Result<Vec<u32>, Error> {
     let n = net.nodes.len();
     let top = latency as f64;
     let mut vars = ProblemVariables::new();
@@ -169,14 +161,14 @@ pub fn solve(
             model = model.with(constraint!(sb - sa >= 1.0));
         }
     }
-    let sol = model.solve().map_err(|e| LpError::Solver(e.to_string()))?;
+    let sol = model.solve().map_err(|e| Error::LpSolver(e.to_string()))?;
     let mut stage = vec![0u32; n];
     for id in 0..n {
         if let Some(sv) = s[id] {
             let x = sol.value(sv);
             let r = x.round();
             if (x - r).abs() > 1e-6 || r < 0.0 {
-                return Err(LpError::Fractional { node: id, value: x });
+                return Err(Error::LpFractional { node: id, value: x });
             }
             stage[id] = r as u32;
         }

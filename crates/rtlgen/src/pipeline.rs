@@ -20,6 +20,7 @@
 use crate::delay::{latest, op_delay_ps, profile, Calibration, Profile};
 use crate::min_registers;
 use crate::split::{self, Splits};
+use crate::Error;
 use hwmodel::config::PipelineSchedule;
 use hwmodel::Resolved;
 use ir::{Netlist, NodeId, Op};
@@ -50,26 +51,6 @@ pub struct OpTooSlow {
     pub guard_pct: f64,
     /// The floor: every op of every unit fits a stage at this clock, so a placement exists.
     pub need_ps: u32,
-}
-
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum PipelineError {
-    #[error(transparent)]
-    OpTooSlow(Box<OpTooSlow>),
-    /// The verifier after printing ([`crate::verify`]) found a breach: a bug, not bad input.
-    #[error("internal error: the printed RTL breaks an invariant: {0}")]
-    Invariant(String),
-    #[error(
-        "pipeline.stages = {stages} and pipeline.clock_ps = {clock_ps} contradict each other: \
-         the clock target needs {needed} stages for the {unit} unit; give more stages, a \
-         slower clock, or only one of the two"
-    )]
-    Contradiction {
-        stages: u32,
-        clock_ps: u32,
-        needed: u32,
-        unit: hwmodel::Unit,
-    },
 }
 
 /// Where the registers go.
@@ -420,7 +401,7 @@ fn describe(
     failed: NodeId,
     clock_ps: u32,
     cal: &Calibration,
-) -> PipelineError {
+) -> Error {
     let built: Vec<Netlist> = cfg
         .units
         .iter()
@@ -443,7 +424,7 @@ fn describe(
         .unwrap_or((net, failed, op_delay_ps(net, failed, cal)));
     let n = &net.nodes[id];
     let node = net.node_name(id);
-    PipelineError::OpTooSlow(Box::new(OpTooSlow {
+    Error::OpTooSlow(Box::new(OpTooSlow {
         clock_ps,
         library: cal.library.clone(),
         unit: net.unit,
@@ -470,7 +451,7 @@ pub fn schedule<'n>(
     cfg: &Resolved,
     net: &'n Netlist,
     cal: &Calibration,
-) -> Result<(Cow<'n, Netlist>, Schedule), PipelineError> {
+) -> Result<(Cow<'n, Netlist>, Schedule), Error> {
     // Past an op no split helps, placement refuses whatever is split.
     if let Some(clock) = cfg
         .pipeline_clock_ps
@@ -487,11 +468,7 @@ pub fn schedule<'n>(
 }
 
 /// [`schedule`] of `net` as it is, no op split.
-fn schedule_net(
-    cfg: &Resolved,
-    net: &Netlist,
-    cal: &Calibration,
-) -> Result<Schedule, PipelineError> {
+fn schedule_net(cfg: &Resolved, net: &Netlist, cal: &Calibration) -> Result<Schedule, Error> {
     let flat = Schedule::combinational(net, cal);
     let unpipelined_ps = flat.unpipelined_ps;
     let (stage, at, latency, budget) = match (cfg.pipeline_clock_ps, cfg.pipeline_stages) {
@@ -502,7 +479,7 @@ fn schedule_net(
             let needed = latency_of(net, &stage);
             let latency = match stages {
                 Some(s) if s < needed => {
-                    return Err(PipelineError::Contradiction {
+                    return Err(Error::Contradiction {
                         stages: s,
                         clock_ps: clock,
                         needed,

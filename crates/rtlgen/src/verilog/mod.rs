@@ -14,9 +14,10 @@
 //!   too; each module with a register below it has a `clk` port.
 
 use crate::lower::{Child, Lowering, Plan, Tap};
-use crate::pipeline::{PipelineError, Schedule};
+use crate::pipeline::Schedule;
 use crate::rtl::{BodyKey, Dir, Instance, Module, ModuleKind, Port, Register};
 pub use crate::rtl::{Rtl, RtlFile};
+use crate::Error;
 use hwmodel::datapath::{CmpOp, Quantizer};
 use hwmodel::fixed::{Format, Overflow, Quant};
 use hwmodel::Resolved;
@@ -530,7 +531,7 @@ pub fn emit(
     cfg: &Resolved,
     net: Netlist,
     cal: &crate::delay::Calibration,
-) -> Result<(Netlist, Rtl), PipelineError> {
+) -> Result<(Netlist, Rtl), Error> {
     let (cut, sched) = crate::pipeline::schedule(cfg, &net, cal)?;
     // The traced netlist itself where nothing was split: no copy.
     let net = match cut {
@@ -538,7 +539,7 @@ pub fn emit(
         std::borrow::Cow::Borrowed(_) => net,
     };
     let rtl = emit_scheduled(cfg, &net, sched);
-    crate::verify::check(&rtl).map_err(PipelineError::Invariant)?;
+    crate::verify::check(&rtl).map_err(Error::Invariant)?;
     Ok((net, rtl))
 }
 
