@@ -11,7 +11,7 @@
 
 use crate::pipeline::Schedule;
 use ir::{Netlist, NodeId, Op};
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 
 /// A node read at a stage.
 pub type Tap = (NodeId, u32);
@@ -164,27 +164,19 @@ impl<'a> Lowering<'a> {
     }
 
     /// Port names of a block: the block's own names for its signals where it gave them,
-    /// a later tap of the same signal with `_d<k>` (k registers later), unique and legal.
+    /// a later tap of the same signal with `_d<k>` (k registers later), escaped to be
+    /// legal. Two ports of one name are not renamed here: the verifier after printing
+    /// ([`crate::verify::check`]) refuses the module, since a name the datapath gave
+    /// twice is a bug in the datapath's names, which a suffix would hide.
     fn port_names(&self, x: usize, ins: &[Tap], outs: &[Tap]) -> (Vec<TapPort>, Vec<TapPort>) {
         let net = self.net;
-        let mut used: BTreeSet<String> = ["clk".to_string()].into();
-        let mut name_of = |tap: Tap, base: String, delay: u32| -> String {
-            let mut n = if delay > 0 {
+        let name_of = |_: Tap, base: String, delay: u32| -> String {
+            let n = if delay > 0 {
                 format!("{base}_d{delay}")
             } else {
                 base
             };
-            n = crate::naming::escape(&n);
-            if used.contains(&n) {
-                let mut k = 1;
-                while used.contains(&format!("{n}_{k}")) {
-                    k += 1;
-                }
-                n = format!("{n}_{k}");
-            }
-            used.insert(n.clone());
-            let _ = tap;
-            n
+            crate::naming::escape(&n)
         };
         let base = |a: NodeId, fallback: String| -> String {
             net.port_names

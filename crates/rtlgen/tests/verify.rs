@@ -89,6 +89,20 @@ fn each_breach_is_named() {
     });
     assert!(e.contains("has a port's name"), "{e}");
 
+    // Two ports of one name, which lowering leaves as they are rather than renaming one.
+    let mut rtl = unit("pipelined", Unit::Proposed);
+    let m = rtl
+        .modules
+        .iter_mut()
+        .find(|m| m.name.ends_with("_normalizer"))
+        .unwrap();
+    let data: Vec<usize> = (0..m.ports.len())
+        .filter(|&k| m.ports[k].name != "clk")
+        .collect();
+    m.ports[data[1]].name = m.ports[data[0]].name.clone();
+    let e = check(&rtl).unwrap_err();
+    assert!(e.contains("two ports are named"), "{e}");
+
     // The top's valid pipeline one stage short.
     let mut rtl = unit("pipelined", Unit::Proposed);
     let top = rtl.top.clone();
