@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn tools_here() -> bool {
-    for t in [Tool::Yosys, Tool::Sta, Tool::Iverilog, Tool::Vvp] {
+    for t in [Tool::Yosys, Tool::Sta] {
         if let Err(e) = tools::find(t) {
             if std::env::var("CI").is_ok_and(|v| v == "true") {
                 panic!("CI=true and a tool is missing: {e}");
@@ -707,13 +707,19 @@ fn clock_only_power_agrees_with_opensta() {
 }
 
 /// Every combinational cell's model (its Liberty functions as gate primitives) gives what
-/// the function's own Verilog operators give, on every input of 0, 1 and X, in Icarus:
-/// the built-in library, its NLDM copy and, with `$BUMPMUX_PDK_DIR`, all of sky130 hd.
+/// the function's own Verilog operators give, on every input word over 0, 1, X and Z, in
+/// Icarus: the built-in library, its NLDM copy and, with `$BUMPMUX_PDK_DIR`, all of
+/// sky130 hd.
 #[test]
 fn cell_models_give_their_functions_in_four_states() {
     if !tools_here() {
         return;
     }
+    let icarus = |t: Tool| match tools::find(t) {
+        Ok(f) => f.path,
+        Err(e) => panic!("{e}"),
+    };
+    let (iverilog, vvp) = (icarus(Tool::Iverilog), icarus(Tool::Vvp));
     let dir = tempfile::tempdir().unwrap();
     let mut libs = vec![
         eda::liberty::built_in().unwrap(),
@@ -730,7 +736,13 @@ fn cell_models_give_their_functions_in_four_states() {
         assert!(comb.len() >= 10, "{}: {} cells", lib.name, comb.len());
         let used = comb.iter().map(|c| c.name.clone()).collect();
         let models = eda::gates::cell_models(lib, &used).unwrap();
-        assert!(!models.text.contains("assign Y"), "primitives, not assigns");
+        assert!(
+            ["    and (", "    or (", "    not ("]
+                .iter()
+                .all(|g| models.text.contains(g)),
+            "{}: primitives, not assigns",
+            lib.name
+        );
         // The reference: one continuous assign of each function, in a module of its own.
         let mut v = String::new();
         let mut tb = String::from("module tb;\n  integer bad = 0;\n");
@@ -779,10 +791,10 @@ fn cell_models_give_their_functions_in_four_states() {
         tb += "  integer n, d, b, t;\n  initial begin\n";
         for (i, c) in comb.iter().enumerate() {
             let n = c.inputs.len();
-            // Every word over {0, 1, X}: 3^n of them.
+            // Every word over {0, 1, X, Z}: 4^n of them.
             tb += &format!(
-                "    for (n = 0; n < {}; n = n + 1) begin\n      t = n;\n      for (b = 0; b < {n}; b = b + 1) begin\n        d = t % 3; t = t / 3;\n        i{i}[b] = d == 2 ? 1'bx : d;\n      end\n      #1;\n      if (g{i} !== r{i}) begin\n        bad = bad + 1;\n        $display(\"MISMATCH {} inputs %b: model %b, function %b\", i{i}, g{i}, r{i});\n      end\n    end\n",
-                3usize.pow(n as u32),
+                "    for (n = 0; n < {}; n = n + 1) begin\n      t = n;\n      for (b = 0; b < {n}; b = b + 1) begin\n        d = t % 4; t = t / 4;\n        i{i}[b] = d == 3 ? 1'bz : d == 2 ? 1'bx : d;\n      end\n      #1;\n      if (g{i} !== r{i}) begin\n        bad = bad + 1;\n        $display(\"MISMATCH {} inputs %b: model %b, function %b\", i{i}, g{i}, r{i});\n      end\n    end\n",
+                4usize.pow(n as u32),
                 c.name
             );
         }
@@ -795,7 +807,7 @@ fn cell_models_give_their_functions_in_four_states() {
         std::fs::write(d.join("cells.v"), &models.text).unwrap();
         std::fs::write(d.join("ref.v"), v).unwrap();
         std::fs::write(d.join("tb.v"), tb).unwrap();
-        let run = |cmd: &str, args: &[&str]| {
+        let run = |cmd: &Path, args: &[&str]| {
             let out = Command::new(cmd)
                 .current_dir(&d)
                 .args(args)
@@ -803,18 +815,24 @@ fn cell_models_give_their_functions_in_four_states() {
                 .unwrap();
             let text = String::from_utf8_lossy(&out.stdout).to_string()
                 + &String::from_utf8_lossy(&out.stderr);
-            assert!(out.status.success(), "{cmd} on {}: {text}", lib.name);
+            assert!(
+                out.status.success(),
+                "{} on {}: {text}",
+                cmd.display(),
+                lib.name
+            );
             text
         };
         run(
-            "iverilog",
+            &iverilog,
             &[
                 "-g2005", "-o", "sim.vvp", "-s", "tb", "tb.v", "cells.v", "ref.v",
             ],
         );
-        let text = run("vvp", &["-n", "sim.vvp"]);
+        let text = run(&vvp, &["-n", "sim.vvp"]);
+        let verdict = format!("0 mismatches over {} cells", comb.len());
         assert!(
-            text.contains(&format!("0 mismatches over {} cells", comb.len())),
+            !text.contains("MISMATCH") && text.lines().any(|l| l.trim() == verdict),
             "{}:\n{text}",
             lib.name
         );

@@ -47,15 +47,18 @@ fn edge(e: &Expr) -> Option<(String, String)> {
     }
 }
 
-/// The prefix of the nets inside a cell model that join its gate primitives; no pin has
-/// it, and energy runs leave these nets out of the toggle count.
+/// The prefix of the nets inside a cell model that join its gate primitives; no pin or
+/// state variable of the cell has it, and energy runs leave these nets out of the toggle
+/// count.
 pub const CELL_NET_PREFIX: &str = "bumpmux_n";
 
 /// A Liberty function written as Verilog gate primitives (`and`, `nand`, `or`, `nor`,
 /// `xor`, `xnor`, `not`, `buf`), nested operators joined by [`CELL_NET_PREFIX`] nets.
 /// Icarus evaluates a primitive about twice as fast as a continuous assign of the same
-/// expression, and their four-state truth tables are the same, so a gate-level netlist
-/// simulates the same values, and each of its nets the same edges.
+/// expression, and their four-state truth tables are the same (a Z input reads as X in
+/// both), so a gate-level netlist simulates the same values, and each of its nets the
+/// same edges. An output that is an input as it is stays an assign, which passes Z on
+/// where `buf` would make it X.
 struct Gates<'a> {
     pins: Vec<&'a str>,
     temps: usize,
@@ -81,7 +84,10 @@ impl Gates<'_> {
         match e {
             Expr::Variable(name) => match to {
                 None => name.clone(),
-                Some(_) => self.gate("buf", to, vec![name.clone()]),
+                Some(d) => {
+                    let _ = writeln!(self.text, "    assign {d} = {name};");
+                    d.to_string()
+                }
             },
             Expr::Const(b) => {
                 let d = to.map_or_else(|| self.fresh(), str::to_string);
@@ -213,11 +219,16 @@ pub fn cell_models(
             );
         }
         let mut gates = Gates {
+            // Every name the module declares: its pins and a flip-flop's state.
             pins: c
                 .inputs
                 .iter()
                 .map(|p| p.name.as_str())
                 .chain(c.outputs.iter().map(|o| o.name.as_str()))
+                .chain(
+                    c.ff.iter()
+                        .flat_map(|f| [f.state.as_str(), f.state_n.as_str()]),
+                )
                 .collect(),
             temps: 0,
             text: String::new(),
