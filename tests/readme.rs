@@ -118,7 +118,7 @@ const PLAN: &[(&str, Plan)] = &[
     ),
     (
         "bumpmux area minimal --units phong --liberty sky130_fd_sc_hd__tt_025C_1v80.lib.gz --gate-level 300",
-        Plan::RunBy("tests/silicon.rs", "&[\"--units\", \"phong\", \"--gate-level\", \"300\"]"),
+        Plan::RunBy("tests/silicon/main.rs", "&[\"--units\", \"phong\", \"--gate-level\", \"300\"]"),
     ),
     (
         SWEEP,
