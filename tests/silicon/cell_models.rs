@@ -31,7 +31,7 @@ fn cell_models_give_their_functions_in_four_states() {
             .collect();
         assert!(comb.len() >= 10, "{}: {} cells", lib.name, comb.len());
         let used = comb.iter().map(|c| c.name.clone()).collect();
-        let models = eda::gates::cell_models(lib, &used).unwrap();
+        let models = eda::cell_models::cell_models(lib, &used).unwrap();
         assert!(
             ["    and (", "    or (", "    not ("]
                 .iter()

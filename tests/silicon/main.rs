@@ -521,8 +521,8 @@ fn chain_energy(
     cycles: u64,
     dir: &Path,
 ) -> eda::power::Power {
-    let used = eda::gates::cells_used([netlist], lib);
-    let cells = eda::gates::cell_models(lib, &used).unwrap();
+    let used = eda::cell_models::cells_used([netlist], lib);
+    let cells = eda::cell_models::cell_models(lib, &used).unwrap();
     std::fs::write(dir.join("chain.v"), netlist).unwrap();
     std::fs::write(dir.join("cells.v"), &cells.text).unwrap();
     let tb = format!(

@@ -280,7 +280,7 @@ pub fn price(
     let mut visit = |path: &[String], v: &vcd::Var| {
         let name = v.reference.trim_start_matches('\\').trim().to_string();
         let in_cell = path.len() >= 4 || (path.len() == 3 && top_cells.contains_key(&path[2]));
-        if in_cell && name.starts_with(crate::gates::CELL_NET_PREFIX) {
+        if in_cell && name.starts_with(crate::cell_models::CELL_NET_PREFIX) {
             inside_cells.insert(v.code);
             return;
         }

@@ -79,13 +79,13 @@ pub fn power_of(
     stimulus: &dyn Fn(Unit, u64) -> Result<Vec<Vec<i128>>>,
     work: &Path,
 ) -> Result<Vec<(Unit, eda::power::Power)>> {
-    let used = gates::cells_used(
+    let used = eda::cell_models::cells_used(
         run.areas
             .iter()
             .flat_map(|a| a.blocks.iter().map(|b| b.cost.netlist.as_str())),
         run.liberty,
     );
-    let cells = gates::cell_models(run.liberty, &used)?;
+    let cells = eda::cell_models::cell_models(run.liberty, &used)?;
     let mut out = Vec::new();
     for (u, a) in run.built.iter().zip(run.areas) {
         let dir = work.join(format!("power_{}", a.unit));
