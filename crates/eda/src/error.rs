@@ -145,8 +145,12 @@ pub enum Error {
         #[source]
         source: hwmodel::Error,
     },
-    #[error("internal error: the {unit} unit's printed RTL breaks an invariant: {what}")]
-    Invariant { unit: Unit, what: String },
+    #[error("internal error: the {unit} unit's {pass} breaks an invariant: {what}")]
+    Invariant {
+        unit: Unit,
+        pass: &'static str,
+        what: String,
+    },
     #[error("placing the {unit} unit's pipeline registers: {source}")]
     Pipeline {
         unit: Unit,

@@ -46,7 +46,7 @@ pub fn build_with(
     // The netlist the RTL is printed from: the traced one, or it with ops split across
     // stages for the clock target; the compiled reading checks it against the model.
     let (net, rtl) = verilog::emit(cfg, net, cal).map_err(|source| match source {
-        rtlgen::Error::Invariant(what) => Error::Invariant { unit, what },
+        rtlgen::Error::Invariant { pass, what } => Error::Invariant { unit, pass, what },
         source => Error::Pipeline { unit, source },
     })?;
     let layout = Layout::new(&Model::new(cfg, unit), 0, 0, Vec::new());

@@ -258,9 +258,9 @@ pub fn check_pipeline(cfg: &Resolved, path: &Path, cal: &rtlgen::delay::Calibrat
             let key = match e {
                 rtlgen::Error::OpTooSlow(_) => "pipeline.clock_ps",
                 rtlgen::Error::Contradiction { .. } => "pipeline.stages",
-                // Only printing verifies, and an LP failure falls back to ASAP inside
-                // `schedule`: neither is a fault of the config's keys.
-                rtlgen::Error::Invariant(_)
+                // A verifier's breach is a bug, and an LP failure falls back to ASAP
+                // inside `schedule`: neither is a fault of the config's keys.
+                rtlgen::Error::Invariant { .. }
                 | rtlgen::Error::LpSolver(_)
                 | rtlgen::Error::LpFractional { .. } => return Err(e.into()),
             };

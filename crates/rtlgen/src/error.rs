@@ -6,9 +6,10 @@
 pub enum Error {
     #[error(transparent)]
     OpTooSlow(Box<crate::pipeline::OpTooSlow>),
-    /// The verifier after printing ([`crate::verify`]) found a breach: a bug, not bad input.
-    #[error("internal error: the printed RTL breaks an invariant: {0}")]
-    Invariant(String),
+    /// A verifier after a pass ([`crate::verify`]) found a breach: a bug, not bad input.
+    /// `pass` names the checked result: "split netlist", "schedule" or "printed RTL".
+    #[error("internal error: the {pass} breaks an invariant: {what}")]
+    Invariant { pass: &'static str, what: String },
     #[error(
         "pipeline.stages = {stages} and pipeline.clock_ps = {clock_ps} contradict each other: \
          the clock target needs {needed} stages for the {unit} unit; give more stages, a \

@@ -5,8 +5,11 @@
 //! `delay`'s per-op model) -> `lower::Lowering::plan` (one plan per block:
 //! ports, taps, register chains, children) -> `verilog::emit_scheduled` (the printer) ->
 //! `rtl::Rtl` (file texts beside the modules as data, each module with its structural
-//! key) -> `verify::check`, which `verilog::emit` runs on every unit (names unique, nets
-//! driven, widths matched, clocks passed down). `testbench` and `verilator_main` make the
+//! key). `verilog::emit` runs a verifier after each pass: `verify::check_netlist` on a
+//! split netlist (operands in order, widths as the ops give them),
+//! `verify::check_schedule` on the placement (paths balanced, stages within budget) and
+//! `verify::check` on the printed modules (names unique, nets driven, widths matched,
+//! clocks passed down). `testbench` and `verilator_main` make the
 //! Icarus testbench and the Verilator C++ harness for a unit's port layout.
 //! `analytic` prices a netlist in GE without synthesis.
 //!

@@ -1,5 +1,14 @@
-//! The verifier after lowering, naming and sharing: checks on the printed RTL's data
-//! (`rtl::Module` and each module's [`BodyKey`]), not on its text.
+//! The verifiers between rtlgen's passes, each over the pass's data, never over text:
+//!
+//! * [`check_netlist`], after splitting wide ops across stages (and on any netlist): every
+//!   operand comes before its user, every index (input port, table, block) exists, and
+//!   each op's result has the width its operands give it.
+//! * [`check_schedule`], after register placement: every path is balanced, so no node is
+//!   in an earlier stage than its operands or past the latency, inputs are in stage 0,
+//!   the stage-free nodes are exactly the ones computed from constants, and at a clock
+//!   target every node arrives within the stage budget.
+//! * [`check`], after lowering, naming and sharing, over the printed RTL's data
+//!   (`rtl::Module` and each module's [`BodyKey`]):
 //!
 //! * **Names are unique**: no two signals of a module, and no signal and port, share a
 //!   name, and no two ports do.
@@ -15,14 +24,177 @@
 //! ROM address and data widths and the requantizer's own temporaries are not checked:
 //! they are printed from the ROM's table and the op's formats alone.
 //!
-//! [`crate::verilog::emit`] runs it on every unit it prints (the calibration cases, printed
-//! by `emit_scheduled` from a given schedule, are not); a failure is an internal error
-//! that names the module and what broke.
+//! [`crate::verilog::emit`] runs all three on every unit it prints, each after its pass
+//! (the calibration cases, printed by `emit_scheduled` from a given schedule, are not); a
+//! failure is an internal error that names the node or module and what broke.
 
+use crate::pipeline::Schedule;
 use crate::rtl::{BodyKey, Dir, ModuleKind, Rtl};
+use hwmodel::fixed::Format;
+use ir::{Netlist, Op};
 use std::collections::{BTreeMap, BTreeSet};
 
-/// Every invariant above, over every module of `rtl`; the first breach, named.
+/// The structure of a netlist: operand order, indices and result widths; the first
+/// breach, named.
+pub fn check_netlist(net: &Netlist) -> Result<(), String> {
+    let n = net.nodes.len();
+    for (b, block) in net.blocks.iter().enumerate() {
+        if block.parent.is_some_and(|p| p >= b) {
+            return Err(format!("block `{}` comes before its parent", block.name));
+        }
+    }
+    let mut ports_seen = vec![false; net.inputs.len()];
+    for (id, node) in net.nodes.iter().enumerate() {
+        let at = |what: String| Err(format!("node {id} ({}): {what}", node.op.name()));
+        if node.block >= net.blocks.len() {
+            return at(format!("block {} does not exist", node.block));
+        }
+        for o in node.op.operands() {
+            if o >= id {
+                return at(format!("reads node {o}, which does not come before it"));
+            }
+        }
+        let w = |o: usize| net.nodes[o].fmt.width();
+        let have = node.fmt.width();
+        let want: Option<u32> = match node.op {
+            Op::Input(i) => {
+                let Some((name, f)) = net.inputs.get(i) else {
+                    return at(format!("input port {i} does not exist"));
+                };
+                if std::mem::replace(&mut ports_seen[i], true) {
+                    return at(format!("a second node reads input port `{name}`"));
+                }
+                if *f != node.fmt {
+                    return at(format!("input port `{name}` is {f}, the node {}", node.fmt));
+                }
+                None
+            }
+            Op::Const(_) | Op::Add(..) | Op::Sub(..) | Op::Mul(..) | Op::Neg(_) => None,
+            Op::Requant(_, q) => {
+                if q.fmt != node.fmt {
+                    return at(format!(
+                        "requantizes to {}, the node is {}",
+                        q.fmt, node.fmt
+                    ));
+                }
+                None
+            }
+            Op::Scale(a) | Op::Shl(a, _) | Op::Shr(a, _) => Some(w(a)),
+            Op::Lzc(a) => Some(Format::uint_for(w(a) as u64).width()),
+            Op::Slice(a, hi, lo) => {
+                if lo > hi || hi >= w(a) {
+                    return at(format!("bits {hi}..{lo} of a {}-bit operand", w(a)));
+                }
+                Some(hi - lo + 1)
+            }
+            Op::Concat(a, b) => Some(w(a) + w(b)),
+            Op::Cmp(..) => Some(1),
+            Op::Select(c, t, f) => {
+                if w(c) != 1 {
+                    return at(format!("selects on a {}-bit condition", w(c)));
+                }
+                if w(t) != w(f) {
+                    return at(format!("selects between {} and {} bits", w(t), w(f)));
+                }
+                Some(w(t))
+            }
+            Op::Lut(_, t) => {
+                let Some(table) = net.tables.get(t) else {
+                    return at(format!("table {t} does not exist"));
+                };
+                if table.fmt != node.fmt {
+                    return at(format!(
+                        "table `{}` is {}, the node {}",
+                        table.name, table.fmt, node.fmt
+                    ));
+                }
+                None
+            }
+        };
+        if let Some(want) = want {
+            if want != have {
+                return at(format!("{have} bits where its operands give {want}"));
+            }
+        }
+    }
+    let mut names = BTreeSet::new();
+    for (name, id) in &net.outputs {
+        if *id >= n {
+            return Err(format!(
+                "output `{name}` reads node {id}, which does not exist"
+            ));
+        }
+        if !names.insert(name) {
+            return Err(format!("two outputs are named `{name}`"));
+        }
+    }
+    Ok(())
+}
+
+/// A placement of `net`'s nodes in stages: balanced paths and stage budgets; the first
+/// breach, named.
+pub fn check_schedule(net: &Netlist, sched: &Schedule) -> Result<(), String> {
+    let n = net.nodes.len();
+    if sched.stage.len() != n || sched.stage_free.len() != n || sched.arrival_ps.len() != n {
+        return Err(format!(
+            "{} nodes, but {} stages, {} stage-free flags and {} arrivals",
+            n,
+            sched.stage.len(),
+            sched.stage_free.len(),
+            sched.arrival_ps.len()
+        ));
+    }
+    // Half a picosecond: arrivals are sums of floating-point delays.
+    let budget = sched
+        .clock_ps
+        .map(|c| sched.calibration.budget_ps(c as f64) + 0.5);
+    for (id, node) in net.nodes.iter().enumerate() {
+        let at = |what: String| Err(format!("node {id} ({}): {what}", node.op.name()));
+        let operands = node.op.operands();
+        let free = match node.op {
+            Op::Const(_) => true,
+            Op::Input(_) => false,
+            _ => operands.iter().all(|&o| sched.stage_free[o]),
+        };
+        if free != sched.stage_free[id] {
+            return at(format!(
+                "marked {}stage-free, but it is {}computed from constants alone",
+                if sched.stage_free[id] { "" } else { "not " },
+                if free { "" } else { "not " }
+            ));
+        }
+        if free {
+            continue;
+        }
+        let s = sched.stage[id];
+        if matches!(node.op, Op::Input(_)) && s != 0 {
+            return at(format!("an input in stage {s}"));
+        }
+        if s > sched.latency {
+            return at(format!("stage {s}, past the latency {}", sched.latency));
+        }
+        for &o in &operands {
+            if !sched.stage_free[o] && sched.stage[o] > s {
+                return at(format!(
+                    "stage {s}, before its operand node {o} (stage {})",
+                    sched.stage[o]
+                ));
+            }
+        }
+        if let Some(b) = budget {
+            if sched.arrival_ps[id] > b {
+                return at(format!(
+                    "arrives at {:.1} ps, past the stage budget of {:.1} ps",
+                    sched.arrival_ps[id],
+                    b - 0.5
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every invariant of the printed RTL, over every module of `rtl`; the first breach, named.
 pub fn check(rtl: &Rtl) -> Result<(), String> {
     for m in &rtl.modules {
         let at = |what: String| format!("module `{}`: {what}", m.name);

@@ -524,7 +524,8 @@ fn port_list(ports: &[(String, String)]) -> String {
 }
 
 /// Emit the RTL of one unit: place its registers by the config's `[pipeline]` section
-/// (splitting the ops too slow for a stage), then lower and print every module. `cal` is
+/// (splitting the ops too slow for a stage), then lower and print every module, with the
+/// verifier of [`crate::verify`] after splitting, after placement and after printing. `cal` is
 /// the delay model's fit to the cell library the clock target is in. Returns the netlist
 /// the RTL was printed from (`net`, or `net` with ops split) beside it.
 pub fn emit(
@@ -532,14 +533,20 @@ pub fn emit(
     net: Netlist,
     cal: &crate::delay::Calibration,
 ) -> Result<(Netlist, Rtl), Error> {
+    use crate::verify;
+    let breach = |pass: &'static str| move |what| Error::Invariant { pass, what };
     let (cut, sched) = crate::pipeline::schedule(cfg, &net, cal)?;
     // The traced netlist itself where nothing was split: no copy.
     let net = match cut {
-        std::borrow::Cow::Owned(cut) => cut,
+        std::borrow::Cow::Owned(cut) => {
+            verify::check_netlist(&cut).map_err(breach("split netlist"))?;
+            cut
+        }
         std::borrow::Cow::Borrowed(_) => net,
     };
+    verify::check_schedule(&net, &sched).map_err(breach("schedule"))?;
     let rtl = emit_scheduled(cfg, &net, sched);
-    crate::verify::check(&rtl).map_err(Error::Invariant)?;
+    verify::check(&rtl).map_err(breach("printed RTL"))?;
     Ok((net, rtl))
 }
 
