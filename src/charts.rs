@@ -5,6 +5,7 @@ use anyhow::Result;
 use eda::area::UnitArea;
 use explore::area::AreaRun;
 use explore::sweep::ParetoChart;
+use explore::ChartError;
 use hwmodel::Unit;
 use plotters::prelude::*;
 
@@ -12,14 +13,14 @@ use plotters::prelude::*;
 pub struct Plotters;
 
 impl explore::Charts for Plotters {
-    fn pareto(&self, chart: &ParetoChart) -> Result<Option<(String, Vec<u8>)>> {
+    fn pareto(&self, chart: &ParetoChart) -> Result<Option<(String, Vec<u8>)>, ChartError> {
         Ok(Some((plot::svg(chart)?, plot::png(chart)?)))
     }
-    fn area_blocks(&self, run: &AreaRun) -> Result<Option<String>> {
-        block_chart(run).map(Some)
+    fn area_blocks(&self, run: &AreaRun) -> Result<Option<String>, ChartError> {
+        Ok(Some(block_chart(run)?))
     }
-    fn area_series(&self, series: &[(i64, AreaRun)]) -> Result<Option<String>> {
-        series_chart(series).map(Some)
+    fn area_series(&self, series: &[(i64, AreaRun)]) -> Result<Option<String>, ChartError> {
+        Ok(Some(series_chart(series)?))
     }
 }
 

@@ -114,7 +114,7 @@ fn main() {
             std::process::exit(1);
         }
     };
-    let load = |p: &Path| explore::load(p, &setup);
+    let load = |p: &Path| explore::load(p, &setup).map_err(anyhow::Error::from);
     // Ctrl-C or SIGTERM: delete the files still being written, so nothing half-written
     // remains, not even under a temporary name.
     let _ = ctrlc::set_handler(|| {
@@ -252,7 +252,7 @@ fn main() {
                 charts: &charts::Plotters,
                 print: &print_out,
             };
-            area::run(&cfg, &units, &opts)
+            Ok(area::run(&cfg, &units, &opts)?)
         }),
         Cmd::Equiv {
             config,
@@ -264,8 +264,8 @@ fn main() {
             shard,
             work,
         } => load(config).and_then(|cfg| match (block, all) {
-            (Some(b), _) => explore::equiv::equiv(&setup, &cfg, *unit, b, *limit, work)
-                .map(|line| print_out(&line)),
+            (Some(b), _) => Ok(explore::equiv::equiv(&setup, &cfg, *unit, b, *limit, work)
+                .map(|line| print_out(&line))?),
             (None, _) => {
                 // The table goes to stdout whatever the verdicts, so a report keeps an
                 // undecided row; then a block not proved makes the command fail.
@@ -312,7 +312,7 @@ fn main() {
                 }),
                 setup: setup.clone(),
             };
-            soak::run(&o).and_then(|s| {
+            soak::run(&o).map_err(anyhow::Error::from).and_then(|s| {
                 print_out(&soak::summary_text(&s));
                 if s.disagreements.is_empty() {
                     Ok(())
@@ -397,7 +397,7 @@ fn main() {
                 unit: *unit,
                 setup: &setup,
             };
-            fit::run(&o).and_then(|r| {
+            fit::run(&o).map_err(anyhow::Error::from).and_then(|r| {
                 if let Some(j) = json {
                     hwmodel::outfile::write_atomic(
                         j,
@@ -415,38 +415,42 @@ fn main() {
             units,
             widen,
             out,
-        } => attribute::run(&setup, config, scene, units, *widen).and_then(|rows| {
-            let md = attribute::markdown(&rows, *widen, &scene.display().to_string());
-            print_out(&md);
-            if let Some(p) = out {
-                hwmodel::outfile::write_atomic(p, md.as_bytes())
-                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display()))?;
-                let j = p.with_extension("json");
-                hwmodel::outfile::write_atomic(
-                    &j,
-                    (serde_json::to_string_pretty(&rows)? + "\n").as_bytes(),
-                )
-                .map_err(|e| anyhow::anyhow!("writing {}: {e}", j.display()))?;
-            }
-            Ok(())
-        }),
-        Cmd::SweepMerge { inputs, out } => sweep::merge(inputs).and_then(|pts| {
-            sweep::write_results(&pts, out, &charts::Plotters)?;
-            print_out(&sweep::table(&pts));
-            Ok(())
-        }),
+        } => attribute::run(&setup, config, scene, units, *widen)
+            .map_err(anyhow::Error::from)
+            .and_then(|rows| {
+                let md = attribute::markdown(&rows, *widen, &scene.display().to_string());
+                print_out(&md);
+                if let Some(p) = out {
+                    hwmodel::outfile::write_atomic(p, md.as_bytes())
+                        .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display()))?;
+                    let j = p.with_extension("json");
+                    hwmodel::outfile::write_atomic(
+                        &j,
+                        (serde_json::to_string_pretty(&rows)? + "\n").as_bytes(),
+                    )
+                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", j.display()))?;
+                }
+                Ok(())
+            }),
+        Cmd::SweepMerge { inputs, out } => sweep::merge(inputs)
+            .and_then(|pts| {
+                sweep::write_results(&pts, out, &charts::Plotters)?;
+                print_out(&sweep::table(&pts));
+                Ok(())
+            })
+            .map_err(anyhow::Error::from),
         Cmd::ReliabilityReport {
             corpus,
             fuzz,
             soak,
             out,
-        } => reliability::write(corpus, fuzz, soak, out),
+        } => reliability::write(corpus, fuzz, soak, out).map_err(anyhow::Error::from),
         Cmd::SiliconReport {
             built_in,
             foundry,
             command,
             out,
-        } => explore::silicon::write(built_in, foundry, command, out),
+        } => explore::silicon::write(built_in, foundry, command, out).map_err(anyhow::Error::from),
         Cmd::Clocks {
             config,
             clocks,
@@ -489,14 +493,16 @@ fn main() {
             out,
             save,
             work,
-        } => clocks::calibrate(&setup, configs, save.as_deref(), work).and_then(|md| match out {
-            Some(p) => hwmodel::outfile::write_atomic(p, md.as_bytes())
-                .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display())),
-            None => {
-                print_out(&md);
-                Ok(())
-            }
-        }),
+        } => clocks::calibrate(&setup, configs, save.as_deref(), work)
+            .map_err(anyhow::Error::from)
+            .and_then(|md| match out {
+                Some(p) => hwmodel::outfile::write_atomic(p, md.as_bytes())
+                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display())),
+                None => {
+                    print_out(&md);
+                    Ok(())
+                }
+            }),
         Cmd::TradeoffReport {
             sweep,
             fits,
@@ -512,7 +518,8 @@ fn main() {
             fidelity,
             out,
             charts: &charts::Plotters,
-        }),
+        })
+        .map_err(anyhow::Error::from),
         Cmd::CheckConfig { config, all } => {
             load(config).and_then(|cfg| check_config::run(&cfg, *all))
         }

@@ -5,8 +5,8 @@
 
 pub use crate::area_report::AreaReport;
 use crate::area_report::{csv, flat_markdown, gate_markdown, json, markdown, ratio};
+use crate::error::{bail, Context, Result};
 pub use crate::synthesis::*;
-use anyhow::{bail, Context, Result};
 use eda::gates::GateCheck;
 use eda::sim::Simulator;
 use hwmodel::{config, Resolved, Unit};
@@ -143,7 +143,7 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
         ));
     }
     if let Some(b) = bad {
-        bail!(b);
+        bail!("{b}");
     }
     Ok(())
 }

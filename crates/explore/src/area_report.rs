@@ -1,8 +1,8 @@
 //! The area report's text: `bumpmux area`'s markdown, CSV and JSON, and the gate-level
 //! and flattened-timing sections. The runs they read are made in [`crate::synthesis`].
 
+use crate::error::{Context, Result};
 use crate::synthesis::{AreaRun, Closure, FlatCheck, Headline};
-use anyhow::{Context, Result};
 use eda::area::{self, UnitArea};
 use eda::gates::GateCheck;
 use hwmodel::Unit;

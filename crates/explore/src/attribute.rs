@@ -3,7 +3,7 @@
 //! drop in the image's mean squared error against the f64 reference is that node's share
 //! of the error. Table sizes and Newton steps are tried the same way.
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use hwmodel::{config, Unit};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -130,7 +130,7 @@ pub fn run(
     let mut rows = Vec::new();
     for (&unit, mine_knobs) in units.iter().zip(&per_unit) {
         if !base.has(unit) {
-            anyhow::bail!(
+            crate::error::bail!(
                 "the {unit} unit is not enabled in {}",
                 config_path.display()
             );

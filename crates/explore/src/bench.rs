@@ -2,7 +2,7 @@
 //! one run with the readings interleaved round by round, and quoted as ratios against the
 //! f32 float shader (the baseline), because these machines are noisy.
 
-use anyhow::Result;
+use crate::error::Result;
 use hwmodel::{float_shader, vectors, Resolved, Unit};
 use std::hint::black_box;
 use std::time::Instant;
@@ -59,7 +59,7 @@ pub fn run(
     // The compiled reading must be the model, on every fragment timed.
     for (k, raws) in frags.iter().enumerate() {
         let want = model.eval(raws);
-        anyhow::ensure!(
+        crate::error::ensure!(
             flat[3 * k..3 * k + 3] == want,
             "internal error: the compiled netlist reading disagrees with the model on inputs {raws:?}: model {want:?}, compiled {:?}",
             &flat[3 * k..3 * k + 3]
@@ -96,7 +96,7 @@ pub fn run(
                 layout.vectors,
                 &work,
             )?;
-            anyhow::ensure!(
+            crate::error::ensure!(
                 res.passed_all(layout.vectors),
                 "{} disagrees with the model: {} of {} vectors passed; first mismatch: {}",
                 s.name(),

@@ -4,7 +4,7 @@
 //! docs/delay-model.md is made of).
 
 pub use crate::edit::with_clock;
-use anyhow::Result;
+use crate::error::Result;
 use eda::area::{self, UnitArea};
 use hwmodel::{Resolved, Unit};
 use rtlgen::delay;

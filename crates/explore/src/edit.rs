@@ -3,7 +3,7 @@
 //! specular method all edit the TOML text with `toml_edit`, so comments and layout survive
 //! and the result is the config a user would write by hand.
 
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 
 pub const VECTOR_WIDTH: &str = "vector.width";
 /// The same series named by its vectors' fraction bits: `vector.frac = F` is W = F + 2

@@ -2,7 +2,7 @@
 //! line, or random vectors) through each unit's gate-level netlist, priced by
 //! `eda::power`, and the page's table.
 
-use anyhow::Result;
+use crate::error::Result;
 use eda::gates;
 use hwmodel::Unit;
 use std::fmt::Write as _;
@@ -58,7 +58,7 @@ pub fn power(
         match scene {
             Some(sc) => {
                 let frags = crate::scene_vectors(sc, run.cfg, unit, setup.limits)?;
-                anyhow::ensure!(
+                crate::error::ensure!(
                     !frags.is_empty(),
                     "{}: the scene has no fragments",
                     sc.display()

@@ -1,7 +1,7 @@
 //! `bumpmux equiv`: every block's mapped netlist proved equal to its RTL, one block or all
 //! of a config's (the proof itself is `eda::gates::equivalence`).
 
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use eda::gates;
 use hwmodel::{Resolved, Unit};
 use std::fmt::Write as _;

@@ -13,6 +13,7 @@ pub mod clocks;
 pub mod edit;
 pub mod energy;
 pub mod equiv;
+pub mod error;
 pub mod fit;
 pub mod reliability;
 pub mod silicon;
@@ -21,7 +22,7 @@ pub mod sweep;
 pub mod synthesis;
 pub mod tradeoff;
 
-use anyhow::Result;
+pub use crate::error::{Error, Result};
 use hwmodel::config::{self, Limits};
 use hwmodel::{Resolved, Unit};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -158,28 +159,31 @@ impl Setup {
     }
 }
 
+/// A drawer's own failure, whatever its plotting library reports.
+pub type ChartError = Box<dyn std::error::Error + Send + Sync>;
+
 /// Draws a report's charts. The CLI draws with plotters; [`NoCharts`] draws none (the
 /// report then has only its tables), for tests and headless callers.
 pub trait Charts {
     /// A Pareto chart as (SVG, PNG).
-    fn pareto(&self, chart: &sweep::ParetoChart) -> Result<Option<(String, Vec<u8>)>>;
+    fn pareto(&self, chart: &sweep::ParetoChart) -> Result<Option<(String, Vec<u8>)>, ChartError>;
     /// GE per block kind, one bar per unit (SVG).
-    fn area_blocks(&self, run: &area::AreaRun) -> Result<Option<String>>;
+    fn area_blocks(&self, run: &area::AreaRun) -> Result<Option<String>, ChartError>;
     /// Total GE per unit against vector width (SVG).
-    fn area_series(&self, series: &[(i64, area::AreaRun)]) -> Result<Option<String>>;
+    fn area_series(&self, series: &[(i64, area::AreaRun)]) -> Result<Option<String>, ChartError>;
 }
 
 /// No charts.
 pub struct NoCharts;
 
 impl Charts for NoCharts {
-    fn pareto(&self, _: &sweep::ParetoChart) -> Result<Option<(String, Vec<u8>)>> {
+    fn pareto(&self, _: &sweep::ParetoChart) -> Result<Option<(String, Vec<u8>)>, ChartError> {
         Ok(None)
     }
-    fn area_blocks(&self, _: &area::AreaRun) -> Result<Option<String>> {
+    fn area_blocks(&self, _: &area::AreaRun) -> Result<Option<String>, ChartError> {
         Ok(None)
     }
-    fn area_series(&self, _: &[(i64, area::AreaRun)]) -> Result<Option<String>> {
+    fn area_series(&self, _: &[(i64, area::AreaRun)]) -> Result<Option<String>, ChartError> {
         Ok(None)
     }
 }
@@ -236,7 +240,7 @@ pub fn load(path: &Path, setup: &Setup) -> Result<Resolved> {
         for &unit in &cfg.units {
             let ge = unit_ge_with(&quick, unit, &cal)?;
             if ge > MAX_UNIT_GE {
-                anyhow::bail!(
+                crate::error::bail!(
                     "{}: the {unit} unit would be about {:.1}M GE (the analytic estimate; \
                      the default config's is about 0.2M), past the {:.0}M GE bound; \
                      narrow its widths, or pass --allow-large to build it anyway",
@@ -270,7 +274,7 @@ pub fn check_pipeline(cfg: &Resolved, path: &Path, cal: &rtlgen::delay::Calibrat
             let line = config::key_line(&text, key)
                 .map(|l| l.to_string())
                 .unwrap_or_else(|| "?".into());
-            anyhow::bail!("{}:{line}: key `{key}`: {e}", path.display());
+            crate::error::bail!("{}:{line}: key `{key}`: {e}", path.display());
         }
     }
     Ok(())

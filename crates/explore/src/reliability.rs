@@ -3,7 +3,7 @@
 //! (tests/bad_inputs.rs), the fuzz summary (scripts/fuzz.sh) and a long soak's totals
 //! (`bumpmux soak --json`). It carries no timings beyond the soak's and fuzz's own.
 
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::fmt::{self, Write as _};

@@ -2,7 +2,7 @@
 //! the built-in library, both from `area --format json` runs, both timed by OpenSTA.
 
 use crate::area::AreaReport;
-use anyhow::{ensure, Result};
+use crate::error::{ensure, Context, Result};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -131,5 +131,5 @@ pub fn write(built_in: &Path, foundry: &Path, command: &str, out: &Path) -> Resu
         command,
     )?;
     hwmodel::outfile::write_atomic(out, md.as_bytes())
-        .map_err(|e| anyhow::anyhow!("writing {}: {e}", out.display()))
+        .with_context(|| format!("writing {}", out.display()))
 }

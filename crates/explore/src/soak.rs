@@ -4,7 +4,7 @@
 //! subset Icarus Verilog and the synthesized gate-level netlist. Any disagreement is
 //! reported with the command that reproduces it.
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use eda::flow::{self, UnitRtl};
 use eda::sim::{self, Simulator};
 use hwmodel::random_config::random_valid;
@@ -362,7 +362,7 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
                 Some(Fault::Rtl) => flip_an_adder(&mut u.rtl)?,
                 None => {}
             }
-            sim::lint(&u.rtl, &w.join("lint")).map_err(|e| anyhow::anyhow!("{unit}: lint: {e}"))?;
+            sim::lint(&u.rtl, &w.join("lint")).with_context(|| format!("{unit}: lint"))?;
             let mut sims = vec![Simulator::Verilator];
             if o.icarus_every > 0 && k.is_multiple_of(o.icarus_every) {
                 sims.push(Simulator::Icarus);
@@ -460,7 +460,7 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
 
 pub fn run(o: &SoakOpts) -> Result<SoakSummary> {
     if o.configs == 0 {
-        anyhow::bail!("--configs must be at least 1");
+        crate::error::bail!("--configs must be at least 1");
     }
     let mut tools = Vec::new();
     if !o.no_sim {

@@ -8,7 +8,7 @@
 //! are cached per point under `OUT/cache/`, keyed by a hash of everything that determines
 //! them, so an interrupted sweep resumes where it stopped.
 
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use hwmodel::{config, float_shader, vectors, Resolved, Unit};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

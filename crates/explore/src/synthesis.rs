@@ -3,7 +3,7 @@
 //! headline in both texel forms; gate-level re-verification and the flattened timing check.
 
 pub use crate::edit::width_variant;
-use anyhow::Result;
+use crate::error::Result;
 use eda::area::{self, UnitArea};
 use eda::flow::UnitRtl;
 use eda::gates::{self, GateCheck};

@@ -10,9 +10,9 @@
 //! so the page changes only when they do.
 
 use crate::area::AreaReport;
+use crate::error::{bail, Context, Result};
 use crate::fit::FitResult;
 use crate::sweep::{ParetoChart, Point};
-use anyhow::{bail, Context, Result};
 use hwmodel::Unit;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -18,7 +18,7 @@
 //! 3. The result is re-rendered, run through Verilator on the scenes' fragments, and
 //!    written with a comment on each choice.
 
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use hwmodel::{config, Resolved, Unit};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
