@@ -20,7 +20,7 @@ fn a_bad_option_is_invalid_and_names_itself() {
 fn a_missing_file_keeps_its_io_cause_under_the_step() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("no-such-shard.json");
-    let e = explore::sweep::merge(&[missing.clone()]).unwrap_err();
+    let e = explore::sweep::merge(std::slice::from_ref(&missing)).unwrap_err();
     let Error::While { what, source } = &e else {
         panic!("not a step with a cause: {e:?}")
     };
