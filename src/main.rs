@@ -53,7 +53,11 @@ fn cmd_vectors(
     // The expected outputs came from the compiled netlist reading: the model, the
     // definition, re-evaluates a sample of them.
     let every = rtl::MODEL_SAMPLE_EVERY;
-    let (sampled, bad) = eda::flow::check_model_sample(&cfg, unit, out, &layout, every)?;
+    let set = eda::readings::VectorSet {
+        dir: out,
+        layout: &layout,
+    };
+    let (sampled, bad) = eda::readings::check_model_sample(&cfg, unit, set, every)?;
     if let Some(m) = bad {
         anyhow::bail!(
             "internal error: the compiled netlist reading disagrees with the model at {m}; \

@@ -1,9 +1,10 @@
 //! `bumpmux gen` and `bumpmux verify`.
 
 use anyhow::Result;
-use eda::flow::{build_with, check_model_sample, port_formats, write_unit};
+use eda::flow::{build_with, write_unit};
+use eda::readings::{check_readings, Reading, Subject, VectorSet};
 use eda::sim::{self, SimJob, Simulator};
-use hwmodel::vectors::{self, Layout};
+use hwmodel::vectors;
 use hwmodel::{Resolved, Unit};
 use std::path::Path;
 use std::time::Instant;
@@ -62,36 +63,6 @@ pub fn cmd_gen(
 }
 
 /// Decode a testbench mismatch line into named port values.
-fn explain_mismatch(line: &str, layout: &Layout) -> String {
-    let words: Vec<&str> = line.split_whitespace().collect();
-    let field = |key: &str| {
-        words
-            .iter()
-            .position(|w| *w == key)
-            .and_then(|i| words.get(i + 1))
-            .copied()
-    };
-    let mut s = format!("  {line}\n");
-    let fmts = port_formats;
-    if let Some(v) = field("inputs").and_then(|h| vectors::unpack_hex(h, &fmts(&layout.inputs))) {
-        s += "  inputs:";
-        for (p, raw) in layout.inputs.iter().zip(v) {
-            s += &format!(" {}={raw}", p.name);
-        }
-        s += "\n";
-    }
-    for (key, what) in [("expected", "expected"), ("got", "got")] {
-        if let Some(v) = field(key).and_then(|h| vectors::unpack_hex(h, &fmts(&layout.outputs))) {
-            s += &format!("  {what}:");
-            for (p, raw) in layout.outputs.iter().zip(v) {
-                s += &format!(" {}={raw}", p.name);
-            }
-            s += "\n";
-        }
-    }
-    s
-}
-
 /// One vector in this many is re-evaluated by the model after a compiled-reading write.
 pub const MODEL_SAMPLE_EVERY: u64 = 61;
 
@@ -147,14 +118,30 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
         "  model vs f64 reference: max {} LSB, {:.2}% exact\n",
         summary.all.max_err_lsb, summary.all.exact_pct
     );
+    let subject = Subject {
+        cfg,
+        unit,
+        net: &u.net,
+        rtl: &u.rtl,
+        gate_rtl: None,
+        testbench: &u.testbench,
+        work: o.work,
+        stimulus: sim::Stimulus::from_env(),
+        flags: sim::SimFlags::default(),
+    };
+    let set = VectorSet {
+        dir: &vec_dir,
+        layout: &layout,
+    };
     let mut ok = true;
     if o.interp {
         // The expected outputs came from the compiled netlist reading; the model (the
         // definition) must agree with them on a sample.
         let t = Instant::now();
         let every = MODEL_SAMPLE_EVERY;
-        let (n, bad) = check_model_sample(cfg, unit, &vec_dir, &layout, every)?;
-        match bad {
+        let model = check_readings(&subject, set, &[Reading::Model], every)?.remove(0);
+        let n = model.agreed;
+        match model.first {
             None => {
                 out += &format!(
                 "  model vs compiled reading: {n} sampled vectors (1 in {every}) agree ({:.1} s)\n",
@@ -176,6 +163,11 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
     crate::print_out(&out);
     out.clear();
     for &s in o.sims {
+        let checked = check_readings(&subject, set, &[Reading::Rtl(s)], 1)?.remove(0);
+        let r = checked
+            .sim
+            .as_ref()
+            .expect("a simulator reading keeps its run");
         let job = SimJob {
             rtl: &u.rtl,
             testbench: &u.testbench,
@@ -184,11 +176,10 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
             vectors: layout.vectors,
             work: o.work,
             vcd: None,
-            stimulus: sim::Stimulus::from_env(),
-            flags: sim::SimFlags::default(),
+            stimulus: subject.stimulus,
+            flags: subject.flags,
         };
-        let r = sim::simulate(s, &job)?;
-        let pass = r.passed_all(layout.vectors);
+        let pass = checked.passed();
         ok &= pass;
         out += &format!(
             "  {:<9} {} passed, {} failed  (build {:.1} s, run {:.1} s; {})\n",
@@ -199,13 +190,13 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
             r.run_secs,
             r.version
         );
-        if let Some(m) = &r.first_mismatch {
+        if let (Some(m), Some(line)) = (&checked.first, &r.first_mismatch) {
             out += "  first mismatch:\n";
-            out += &explain_mismatch(m, &layout);
+            out += &format!("  {line}\n  {m}\n");
             out += &format!("  reproduce: {}\n", r.command);
             if o.vcd {
                 // "MISMATCH vector V cycle C: ..." names the cycle the output was seen.
-                let cycle: u64 = m
+                let cycle: u64 = line
                     .split_whitespace()
                     .skip_while(|w| *w != "cycle")
                     .nth(1)

@@ -8,7 +8,8 @@
 //! Under CI=true a missing simulator fails these tests; elsewhere they are skipped with a
 //! message naming the package.
 
-use eda::flow::{build, check_compiled};
+use eda::flow::build;
+use eda::readings::{check_compiled, VectorSet};
 use eda::sim::{self, SimJob, Simulator};
 use eda::tools::{self, Tool};
 use hwmodel::{config, vectors, Resolved, Unit};
@@ -97,7 +98,11 @@ fn run_job(job: &Job, dir: &Path) -> Result<(), String> {
     let (layout, _) = vectors::write_set(&job.cfg, job.unit, job.count, 11, &vec_dir, &|_| {})
         .map_err(|e| e.to_string())?;
     // Third reading: the compiled netlist reading on every vector.
-    let (n, bad) = check_compiled(&u.net, &vec_dir, &layout).map_err(|e| e.to_string())?;
+    let set = VectorSet {
+        dir: &vec_dir,
+        layout: &layout,
+    };
+    let (n, bad) = check_compiled(&u.net, set).map_err(|e| e.to_string())?;
     if let Some(m) = bad {
         return Err(format!(
             "the compiled netlist reading disagrees with the model at {m}"

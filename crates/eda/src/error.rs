@@ -161,6 +161,31 @@ pub enum Error {
     Malformed { path: String, line: u64 },
     #[error(transparent)]
     Model(#[from] hwmodel::Error),
-    #[error("internal error: the {unit} unit's compiled netlist reading disagrees with the model on {detail}")]
-    Disagree { unit: Unit, detail: String },
+    #[error("internal error: the {unit} unit's compiled netlist reading disagrees with the model on {mismatch} (the model is the expected side; vectors counted from the extremes set)")]
+    Disagree {
+        unit: Unit,
+        /// The typed mismatch (`readings::Mismatch`) as text: this module sits below
+        /// `readings`.
+        mismatch: String,
+    },
+    #[error("the {unit} unit has no gate-level RTL to read: synthesize it first")]
+    NoGateLevel { unit: Unit },
+}
+
+impl Error {
+    /// For `map_err` on reading `p`.
+    pub(crate) fn read(p: &std::path::Path) -> impl FnOnce(std::io::Error) -> Error {
+        let path = p.display().to_string();
+        move |source| Error::Read { path, source }
+    }
+    /// For `map_err` on writing `p` (or creating a directory).
+    pub(crate) fn write(p: &std::path::Path) -> impl FnOnce(std::io::Error) -> Error {
+        let path = p.display().to_string();
+        move |source| Error::Write { path, source }
+    }
+    /// For `map_err` on a file operation on `p` that both reads and writes.
+    pub(crate) fn io(p: &std::path::Path) -> impl FnOnce(std::io::Error) -> Error {
+        let path = p.display().to_string();
+        move |source| Error::Io { path, source }
+    }
 }

@@ -2,19 +2,12 @@
 //! compiled netlist reading against the model's vector files.
 
 use crate::Error;
-use hwmodel::fixed::Format;
 use hwmodel::vectors::{self, Layout, Model};
 use hwmodel::{Resolved, Unit};
 use ir::compiled::Compiled;
 use ir::Netlist;
 use rtlgen::{testbench, verilog};
-use std::io::BufRead;
 use std::path::{Path, PathBuf};
-
-fn io(p: &Path) -> impl FnOnce(std::io::Error) -> Error {
-    let path = p.display().to_string();
-    move |source| Error::Io { path, source }
-}
 
 /// A unit's RTL and the layout its testbench reads.
 pub struct UnitRtl {
@@ -70,124 +63,17 @@ pub fn write_unit(u: &UnitRtl, dir: &Path) -> Result<Vec<PathBuf>, Error> {
         .map(|f| format!("{}.v\n", f.module))
         .collect();
     let fl = dir.join("files.f");
-    hwmodel::outfile::write_atomic(&fl, list.as_bytes()).map_err(io(&fl))?;
+    hwmodel::outfile::write_atomic(&fl, list.as_bytes()).map_err(Error::io(&fl))?;
     paths.push(fl);
     // Remove stale modules from an earlier config of the same unit.
     let keep: std::collections::BTreeSet<_> = paths.iter().cloned().collect();
-    for e in std::fs::read_dir(dir).map_err(io(dir))? {
-        let p = e.map_err(io(dir))?.path();
+    for e in std::fs::read_dir(dir).map_err(Error::io(dir))? {
+        let p = e.map_err(Error::io(dir))?.path();
         if p.extension().is_some_and(|x| x == "v") && !keep.contains(&p) {
-            std::fs::remove_file(&p).map_err(io(&p))?;
+            std::fs::remove_file(&p).map_err(Error::io(&p))?;
         }
     }
     Ok(paths)
-}
-
-/// The formats of a layout's ports.
-pub fn port_formats(ports: &[vectors::PortLayout]) -> Vec<Format> {
-    ports
-        .iter()
-        .map(|p| {
-            Format::new(p.signed, p.width as i64, p.frac as i64, "port")
-                .expect("layout formats are valid")
-        })
-        .collect()
-}
-
-/// The compiled netlist reading against a vector set's expected outputs, on every vector
-/// (the sets `write_set` writes come from the model): (checked, first mismatch).
-pub fn check_compiled(
-    net: &Netlist,
-    dir: &Path,
-    layout: &Layout,
-) -> Result<(u64, Option<String>), Error> {
-    let mut compiled = Compiled::new(net);
-    compare_file(dir, layout, 1, "compiled reading", &mut |batch| {
-        compiled.eval(batch)
-    })
-}
-
-/// The model (`Eval`, the definition) against a vector set's expected outputs on every
-/// `every`-th vector: the check for sets whose expected outputs came from the compiled
-/// reading ([`write_vectors`]). (checked, first mismatch).
-pub fn check_model_sample(
-    cfg: &Resolved,
-    unit: Unit,
-    dir: &Path,
-    layout: &Layout,
-    every: u64,
-) -> Result<(u64, Option<String>), Error> {
-    let mut model = Model::new(cfg, unit);
-    compare_file(dir, layout, every.max(1), "model", &mut |batch| {
-        batch.iter().map(|v| model.eval(v).to_vec()).collect()
-    })
-}
-
-/// A reading of a batch of input rows: each row's outputs.
-type BatchFn<'a> = dyn FnMut(&[Vec<i128>]) -> Vec<Vec<i128>> + 'a;
-
-/// Read a vector set in batches of 256 (keeping every `every`-th vector) and compare each
-/// with `reading`'s outputs.
-fn compare_file(
-    dir: &Path,
-    layout: &Layout,
-    every: u64,
-    name: &str,
-    reading: &mut BatchFn,
-) -> Result<(u64, Option<String>), Error> {
-    let fmts = port_formats(&layout.inputs);
-    let ofmts = port_formats(&layout.outputs);
-    let open = |f: &str| -> Result<std::io::BufReader<std::fs::File>, Error> {
-        let p = dir.join(f);
-        Ok(std::io::BufReader::new(
-            std::fs::File::open(&p).map_err(io(&p))?,
-        ))
-    };
-    let (ins, exp) = (open("inputs.hex")?, open("expected.hex")?);
-    let mut batch = Vec::with_capacity(256);
-    let mut want = Vec::with_capacity(256);
-    let mut index = Vec::with_capacity(256);
-    let mut checked = 0u64;
-    let mut lines = ins.lines().zip(exp.lines()).enumerate();
-    loop {
-        batch.clear();
-        want.clear();
-        index.clear();
-        for (k, (i, e)) in lines.by_ref() {
-            let k = k as u64;
-            let bad = |f: &str| Error::Malformed {
-                path: dir.join(f).display().to_string(),
-                line: k + 1,
-            };
-            let i = i.map_err(io(dir))?;
-            let e = e.map_err(io(dir))?;
-            if !k.is_multiple_of(every) {
-                continue;
-            }
-            batch.push(vectors::unpack_hex(&i, &fmts).ok_or_else(|| bad("inputs.hex"))?);
-            want.push(vectors::unpack_hex(&e, &ofmts).ok_or_else(|| bad("expected.hex"))?);
-            index.push(k);
-            if batch.len() == 256 {
-                break;
-            }
-        }
-        if batch.is_empty() {
-            return Ok((checked, None));
-        }
-        let got = reading(&batch);
-        for k in 0..batch.len() {
-            if got[k] != want[k] {
-                return Ok((
-                    checked + k as u64,
-                    Some(format!(
-                        "vector {}: inputs {:?} expected {:?} {name} {:?}",
-                        index[k], batch[k], want[k], got[k]
-                    )),
-                ));
-            }
-        }
-        checked += batch.len() as u64;
-    }
 }
 
 /// The compiled reading as a [`vectors::BatchReading`] for [`write_vectors`].
@@ -204,7 +90,8 @@ impl vectors::BatchReading for CompiledReading {
 }
 
 /// `hwmodel::vectors::write_vectors` with the expected outputs from the compiled netlist
-/// reading: the fast way to write a large set. Check it with [`check_model_sample`].
+/// reading: the fast way to write a large set. Check it with
+/// [`crate::readings::check_model_sample`].
 pub fn write_vectors(
     cfg: &Resolved,
     unit: Unit,
@@ -267,9 +154,18 @@ pub fn error_stats(
             if seen.is_multiple_of(model_every.max(1)) {
                 let want = model.eval(raws);
                 if want != got {
+                    let layout = Layout::new(&model, 0, 0, Vec::new());
                     return Err(Error::Disagree {
                         unit,
-                        detail: format!("inputs {raws:?}: model {want:?}, compiled {got:?}"),
+                        mismatch: crate::readings::Mismatch {
+                            reading: crate::readings::Reading::Compiled,
+                            vector: seen as u64,
+                            detail: None,
+                            inputs: crate::readings::named(&layout.inputs, raws),
+                            expected: crate::readings::named(&layout.outputs, &want),
+                            actual: crate::readings::named(&layout.outputs, &got),
+                        }
+                        .to_string(),
                     });
                 }
             }

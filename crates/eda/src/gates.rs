@@ -190,20 +190,16 @@ pub fn verify_gate_level_prefix(
     let mut kept = 0;
     for name in ["inputs.hex", "expected.hex"] {
         let (from, to) = (vec_dir.join(name), prefix_dir.join(name));
-        let io = |path: &Path| {
-            let path = path.display().to_string();
-            move |source| Error::Io { path, source }
-        };
-        let text = std::fs::read_to_string(&from).map_err(io(&from))?;
+        let text = std::fs::read_to_string(&from).map_err(Error::io(&from))?;
         let lines: Vec<&str> = text
             .lines()
             .filter(|l| !l.trim().is_empty())
             .take(keep as usize)
             .collect();
         kept = lines.len() as u64;
-        std::fs::create_dir_all(&prefix_dir).map_err(io(&prefix_dir))?;
+        std::fs::create_dir_all(&prefix_dir).map_err(Error::io(&prefix_dir))?;
         hwmodel::outfile::write_atomic(&to, (lines.join("\n") + "\n").as_bytes())
-            .map_err(io(&to))?;
+            .map_err(Error::io(&to))?;
     }
     gate_run(
         &cfg.name,
@@ -341,14 +337,10 @@ pub fn equivalence(
 ) -> Result<Equivalence, Error> {
     let yosys = tools::find(Tool::Yosys)?;
     let abc = tools::find(Tool::YosysAbc)?;
-    let io = |p: &Path| {
-        let path = p.display().to_string();
-        move |source| Error::Write { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
     for f in rtl_files {
         let p = dir.join(format!("{}.v", f.module));
-        hwmodel::outfile::write_atomic(&p, f.text.as_bytes()).map_err(io(&p))?;
+        hwmodel::outfile::write_atomic(&p, f.text.as_bytes()).map_err(Error::write(&p))?;
     }
     let gate = dir.join("gate.v");
     hwmodel::outfile::write_atomic(
@@ -357,9 +349,9 @@ pub fn equivalence(
             .replacen(&format!("module {module}("), "module gate(", 1)
             .as_bytes(),
     )
-    .map_err(io(&gate))?;
+    .map_err(Error::write(&gate))?;
     let lib = std::fs::canonicalize(&liberty.map_path)
-        .map_err(io(&liberty.map_path))?
+        .map_err(Error::read(&liberty.map_path))?
         .display()
         .to_string();
     let names: Vec<String> = rtl_files
@@ -381,7 +373,7 @@ pub fn equivalence(
     let t = std::time::Instant::now();
     let write = |name: &str, text: &str| -> Result<(), Error> {
         let p = dir.join(name);
-        hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(io(&p))
+        hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(Error::write(&p))
     };
     if latency == 0 {
         // Each side to an AIG with its port names, the two Yosys runs side by side.
@@ -441,7 +433,7 @@ pub fn equivalence(
         )?;
     }
     let log = dir.join("abc.log");
-    let out_file = std::fs::File::create(&log).map_err(io(&log))?;
+    let out_file = std::fs::File::create(&log).map_err(Error::write(&log))?;
     let (method, abc_script) = if latency == 0 {
         (
             "cec of two AIGs".to_string(),
@@ -468,7 +460,7 @@ pub fn equivalence(
     let mut child = std::process::Command::new(&abc.path)
         .args(["-c", &abc_script])
         .current_dir(dir)
-        .stdout(out_file.try_clone().map_err(io(&log))?)
+        .stdout(out_file.try_clone().map_err(Error::write(&log))?)
         .stderr(out_file)
         .spawn()
         .map_err(|source| Error::Spawn {
@@ -476,7 +468,7 @@ pub fn equivalence(
             source,
         })?;
     let finished = loop {
-        if child.try_wait().map_err(io(&log))?.is_some() {
+        if child.try_wait().map_err(Error::write(&log))?.is_some() {
             break true;
         }
         if t.elapsed() > limit {

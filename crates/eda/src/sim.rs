@@ -497,10 +497,6 @@ fn verilator_binary(
 ) -> Result<bool, Error> {
     let flags = verilator_flags(top, sim_flags);
     let key = cache_key(v, &flags, files, main_cpp);
-    let io = |p: &Path| {
-        let path = p.display().to_string();
-        move |source| Error::Write { path, source }
-    };
     let bin = dir.join(VERILATOR_BIN);
     let store = crate::cache::Store::open("verilator", CACHE_ENTRIES);
     if let Some(entry) = store.as_ref().and_then(|s| s.get(&key)) {
@@ -514,7 +510,7 @@ fn verilator_binary(
     }
     // A stale binary from an earlier build must not pass for this one.
     match std::fs::remove_file(&bin) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&bin)(e)),
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(Error::write(&bin)(e)),
         _ => {}
     }
     let mut args: Vec<&str> = flags.iter().map(String::as_str).collect();

@@ -102,14 +102,10 @@ pub fn sign_off(
 ) -> Result<SignOff, Error> {
     let yosys = tools::find(Tool::Yosys)?;
     let sta = tools::find(Tool::Sta)?;
-    let io = |p: &Path| {
-        let path = p.display().to_string();
-        move |source| Error::Write { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
     let write = |name: &str, text: &str| -> Result<(), Error> {
         let p = dir.join(name);
-        hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(io(&p))
+        hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(Error::write(&p))
     };
     // The blocks' netlists, each under its unit module name, and their RTL headers.
     let mut blocks: Vec<String> = Vec::new();
@@ -135,7 +131,7 @@ pub fn sign_off(
     write(&format!("{top}.v"), &top_file.text)?;
     write("map.abc", crate::synth::abc_script(liberty))?;
     let lib = std::fs::canonicalize(&liberty.map_path)
-        .map_err(io(&liberty.map_path))?
+        .map_err(Error::write(&liberty.map_path))?
         .display()
         .to_string();
     write("top.ys", &top_script(&lib, top, &blocks))?;
@@ -151,7 +147,7 @@ pub fn sign_off(
     let period = period_ps / unit;
     let has_clk = rtl.top_module().port("clk").is_some();
     let full_lib = std::fs::canonicalize(&liberty.text_path)
-        .map_err(io(&liberty.text_path))?
+        .map_err(Error::write(&liberty.text_path))?
         .display()
         .to_string();
     let mut tcl = format!("read_liberty {full_lib}\nread_verilog {top}_mapped.v\n");
@@ -320,20 +316,16 @@ pub fn combinational_delays(
     dir: &Path,
 ) -> Result<Vec<f64>, Error> {
     let sta = tools::find(Tool::Sta)?;
-    let io = |p: &Path| {
-        let path = p.display().to_string();
-        move |source| Error::Write { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
     let full_lib = std::fs::canonicalize(&liberty.text_path)
-        .map_err(io(&liberty.text_path))?
+        .map_err(Error::write(&liberty.text_path))?
         .display()
         .to_string();
     let mut tcl = format!("read_liberty {full_lib}\n");
     for (k, (module, text)) in modules.iter().enumerate() {
         let file = format!("m{k:03}_{module}.v");
         let p = dir.join(&file);
-        hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+        hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(Error::write(&p))?;
         let _ = writeln!(
             tcl,
             "read_verilog {file}\nlink_design {module}\n\
@@ -347,7 +339,7 @@ pub fn combinational_delays(
         );
     }
     let p = dir.join("delays.tcl");
-    hwmodel::outfile::write_atomic(&p, tcl.as_bytes()).map_err(io(&p))?;
+    hwmodel::outfile::write_atomic(&p, tcl.as_bytes()).map_err(Error::write(&p))?;
     let out = tools::run(
         &sta,
         &["-no_splash", "-exit", "delays.tcl"],
@@ -387,15 +379,11 @@ pub fn register_timing(
     dir: &Path,
 ) -> Result<(f64, f64), Error> {
     let sta = tools::find(Tool::Sta)?;
-    let io = |p: &Path| {
-        let path = p.display().to_string();
-        move |source| Error::Write { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
     let p = dir.join(format!("{module}.v"));
-    hwmodel::outfile::write_atomic(&p, netlist.as_bytes()).map_err(io(&p))?;
+    hwmodel::outfile::write_atomic(&p, netlist.as_bytes()).map_err(Error::write(&p))?;
     let full_lib = std::fs::canonicalize(&liberty.text_path)
-        .map_err(io(&liberty.text_path))?
+        .map_err(Error::write(&liberty.text_path))?
         .display()
         .to_string();
     let period_ps = 1.0e5;
@@ -414,7 +402,7 @@ pub fn register_timing(
          report_checks -path_delay max -from [all_registers -clock_pins] -to [all_outputs] -digits 6\n"
     );
     let t = dir.join("register.tcl");
-    hwmodel::outfile::write_atomic(&t, tcl.as_bytes()).map_err(io(&t))?;
+    hwmodel::outfile::write_atomic(&t, tcl.as_bytes()).map_err(Error::write(&t))?;
     let out = tools::run(
         &sta,
         &["-no_splash", "-exit", "register.tcl"],
@@ -459,19 +447,15 @@ pub fn report_power(
     dir: &Path,
 ) -> Result<StaPower, Error> {
     let sta = tools::find(Tool::Sta)?;
-    let io = |p: &Path| {
-        let path = p.display().to_string();
-        move |source| Error::Write { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
     let full_lib = std::fs::canonicalize(&liberty.text_path)
-        .map_err(io(&liberty.text_path))?
+        .map_err(Error::write(&liberty.text_path))?
         .display()
         .to_string();
     let mut tcl = format!("read_liberty {full_lib}\n");
     for (name, text) in files {
         let p = dir.join(format!("{name}.v"));
-        hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+        hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(Error::write(&p))?;
         let _ = writeln!(tcl, "read_verilog {name}.v");
     }
     let has_clk = files.iter().any(|(_, t)| t.contains(" clk"));
@@ -493,7 +477,7 @@ pub fn report_power(
         "set_power_activity -input -activity {activity}\nputs \"@@power\"\nreport_power -digits 6"
     );
     let p = dir.join("power.tcl");
-    hwmodel::outfile::write_atomic(&p, tcl.as_bytes()).map_err(io(&p))?;
+    hwmodel::outfile::write_atomic(&p, tcl.as_bytes()).map_err(Error::write(&p))?;
     let out = tools::run(
         &sta,
         &["-no_splash", "-exit", "power.tcl"],

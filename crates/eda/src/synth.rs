@@ -69,18 +69,15 @@ pub fn synthesize(
     dir: &Path,
 ) -> Result<ModuleCost, Error> {
     let yosys = tools::find(Tool::Yosys)?;
-    let io = |p: &Path| {
-        let path = p.display().to_string();
-        move |source| Error::Write { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
     let paths = crate::workdir::write_files(files, dir)?;
     let abc = dir.join("map.abc");
-    hwmodel::outfile::write_atomic(&abc, abc_script(liberty).as_bytes()).map_err(io(&abc))?;
+    hwmodel::outfile::write_atomic(&abc, abc_script(liberty).as_bytes())
+        .map_err(Error::write(&abc))?;
     let gen = dir.join("generic.abc");
-    hwmodel::outfile::write_atomic(&gen, ABC_GENERIC.as_bytes()).map_err(io(&gen))?;
+    hwmodel::outfile::write_atomic(&gen, ABC_GENERIC.as_bytes()).map_err(Error::write(&gen))?;
     let lib = std::fs::canonicalize(&liberty.map_path)
-        .map_err(io(&liberty.map_path))?
+        .map_err(Error::read(&liberty.map_path))?
         .display()
         .to_string();
     let names: Vec<String> = paths
@@ -113,7 +110,7 @@ pub fn synthesize(
         files = names.join(" ")
     );
     let ys = dir.join("synth.ys");
-    hwmodel::outfile::write_atomic(&ys, script.as_bytes()).map_err(io(&ys))?;
+    hwmodel::outfile::write_atomic(&ys, script.as_bytes()).map_err(Error::write(&ys))?;
     let key = cache_key(&yosys, &script, &lib, files, top, liberty);
     let store = crate::cache::Store::open("synth", CACHE_ENTRIES);
     // A hit puts Yosys's own output files in `dir`, and the one reading below parses

@@ -7,15 +7,11 @@ use std::path::{Path, PathBuf};
 
 /// Write files into `dir` (each through a temporary name), returning their paths in order.
 pub fn write_files(files: &[RtlFile], dir: &Path) -> Result<Vec<PathBuf>, Error> {
-    let io = |p: &Path| {
-        let path = p.display().to_string();
-        move |source| Error::Write { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
     let mut paths = Vec::new();
     for f in files {
         let p = dir.join(format!("{}.v", f.module));
-        hwmodel::outfile::write_atomic(&p, f.text.as_bytes()).map_err(io(&p))?;
+        hwmodel::outfile::write_atomic(&p, f.text.as_bytes()).map_err(Error::write(&p))?;
         paths.push(p);
     }
     Ok(paths)

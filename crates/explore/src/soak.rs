@@ -6,9 +6,10 @@
 
 use crate::error::{Context, Result};
 use eda::flow::{self, UnitRtl};
+use eda::readings::{check_readings, Reading, Subject, VectorSet};
 use eda::sim::{self, Simulator};
 use hwmodel::random_config::random_valid;
-use hwmodel::{vectors, Resolved};
+use hwmodel::{vectors, Resolved, Unit};
 use rand::SeedableRng;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -243,55 +244,54 @@ fn reproduce(o: &SoakOpts, k: u64) -> String {
     )
 }
 
-/// Check the compiled netlist reading against the model on one vector set (every vector); `None` when they agree.
-fn interp_check(u: &UnitRtl, dir: &Path, layout: &vectors::Layout) -> Result<Option<String>> {
-    let (n, bad) = flow::check_compiled(&u.net, dir, layout)?;
-    if let Some(m) = bad {
-        return Ok(Some(format!(
-            "compiled netlist reading disagrees with the model at {m}"
-        )));
-    }
-    if n != layout.vectors {
-        return Ok(Some(format!(
-            "compiled netlist reading checked {n} of {} vectors",
-            layout.vectors
-        )));
-    }
-    Ok(None)
-}
-
-fn sim_check(
-    s: Simulator,
-    rtl: &rtlgen::verilog::Rtl,
+/// Each of `readings` against the vector set (every vector): one failure line per
+/// reading that disagrees, with its typed first mismatch.
+fn check(
     u: &UnitRtl,
+    cfg: &Resolved,
+    unit: Unit,
     vec_dir: &Path,
     layout: &vectors::Layout,
     work: &Path,
-) -> Result<Option<String>> {
-    // Each config's bubbles, idle data and reset point follow its seed, so that a soak
-    // varies them and `--seed` replays them.
-    let r = sim::simulate_vectors_with(
-        s,
-        rtl,
-        &u.testbench,
-        vec_dir,
-        layout.vectors,
+    readings: &[Reading],
+) -> Result<Vec<(Reading, Option<String>)>> {
+    let subject = Subject {
+        cfg,
+        unit,
+        net: &u.net,
+        rtl: &u.rtl,
+        gate_rtl: None,
+        testbench: &u.testbench,
         work,
-        sim::Stimulus::from_seed(layout.seed),
-        FAST,
-    )?;
-    if !r.passed_all(layout.vectors) {
-        return Ok(Some(format!(
-            "{}: {} passed, {} failed of {}; first mismatch: {}\n    rerun the simulation: {}",
-            s.name(),
-            r.passed,
-            r.failed,
-            layout.vectors,
-            r.first_mismatch.unwrap_or_default(),
-            r.command
-        )));
-    }
-    Ok(None)
+        // Each config's bubbles, idle data and reset point follow its seed, so that a
+        // soak varies them and `--seed` replays them.
+        stimulus: sim::Stimulus::from_seed(layout.seed),
+        flags: FAST,
+    };
+    let set = VectorSet {
+        dir: vec_dir,
+        layout,
+    };
+    Ok(check_readings(&subject, set, readings, 1)?
+        .into_iter()
+        .map(|c| {
+            let first = c
+                .first
+                .as_ref()
+                .map_or_else(|| "none".to_string(), |m| m.to_string());
+            let failure = (!c.passed()).then(|| match &c.sim {
+                Some(r) => format!(
+                    "{}: {} passed, {} failed of {}; first mismatch: {first}\n    rerun the simulation: {}",
+                    c.reading, r.passed, r.failed, layout.vectors, r.command
+                ),
+                None => format!(
+                    "{} disagrees with the model at {first} ({} of {} vectors agree)",
+                    c.reading, c.agreed, c.compared
+                ),
+            });
+            (c.reading, failure)
+        })
+        .collect())
 }
 
 /// Flip the lowest bit of the third expected output.
@@ -347,7 +347,16 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
             res.split_units += u.rtl.schedule.splits.any() as u64;
             let vec_dir = dir.join(unit.name()).join("vectors");
             let (layout, _) = vectors::write_set(&cfg, unit, o.vectors, o.seed, &vec_dir, &|_| {})?;
-            if let Some(f) = interp_check(&u, &vec_dir, &layout)? {
+            let compiled = check(
+                &u,
+                &cfg,
+                unit,
+                &vec_dir,
+                &layout,
+                &dir,
+                &[Reading::Compiled],
+            )?;
+            if let Some(f) = compiled.into_iter().find_map(|(_, f)| f) {
                 res.failures.push(format!("{unit}: {f}"));
                 continue;
             }
@@ -363,14 +372,16 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
                 None => {}
             }
             sim::lint(&u.rtl, &w.join("lint")).with_context(|| format!("{unit}: lint"))?;
-            let mut sims = vec![Simulator::Verilator];
+            let mut sims = vec![Reading::Rtl(Simulator::Verilator)];
             if o.icarus_every > 0 && k.is_multiple_of(o.icarus_every) {
-                sims.push(Simulator::Icarus);
+                sims.push(Reading::Rtl(Simulator::Icarus));
             }
-            for s in sims {
-                match sim_check(s, &u.rtl, &u, &vec_dir, &layout, &w)? {
+            for (r, failure) in check(&u, &cfg, unit, &vec_dir, &layout, &w, &sims)? {
+                match failure {
                     Some(f) => res.failures.push(format!("{unit}: {f}")),
-                    None if s == Simulator::Verilator => res.verilator_vectors += layout.vectors,
+                    None if r == Reading::Rtl(Simulator::Verilator) => {
+                        res.verilator_vectors += layout.vectors
+                    }
                     None => res.icarus_vectors += layout.vectors,
                 }
             }
