@@ -16,6 +16,29 @@ pub struct UnitRtl {
     pub testbench: testbench::Testbench,
 }
 
+impl UnitRtl {
+    /// What [`crate::readings::check_readings`] reads for this unit: its netlist, RTL and
+    /// testbench, simulated in `work` with the stimulus of `BUMPMUX_SEED` and the default
+    /// simulator flags (as `sim::simulate_vectors` runs them).
+    pub fn subject<'a>(
+        &'a self,
+        cfg: &'a Resolved,
+        work: &'a Path,
+    ) -> crate::readings::Subject<'a> {
+        crate::readings::Subject {
+            cfg,
+            unit: self.net.unit,
+            net: &self.net,
+            rtl: &self.rtl,
+            gate_rtl: None,
+            testbench: &self.testbench,
+            work,
+            stimulus: crate::sim::Stimulus::from_env(),
+            flags: crate::sim::SimFlags::default(),
+        }
+    }
+}
+
 /// Trace a unit and emit its RTL, placing registers with the built-in library's delay
 /// calibration (for a clock target in another library's ps, use [`build_with`]).
 pub fn build(cfg: &Resolved, unit: Unit) -> Result<UnitRtl, Error> {

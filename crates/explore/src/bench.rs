@@ -88,21 +88,17 @@ pub fn run(
         let vec_dir = work.join("vectors");
         let (layout, _) = vectors::write_set(cfg, unit, n, 1, &vec_dir, &|_| {})?;
         for s in [eda::sim::Simulator::Verilator, eda::sim::Simulator::Icarus] {
-            let res = eda::sim::simulate_vectors(
-                s,
-                &u.rtl,
-                &u.testbench,
-                &vec_dir,
-                layout.vectors,
-                &work,
-            )?;
+            let c = rtl_reading(&u, cfg, s, &vec_dir, &layout, &work)?;
+            let res = c.sim.as_ref().expect("a simulator reading keeps its run");
             crate::error::ensure!(
-                res.passed_all(layout.vectors),
+                c.passed(),
                 "{} disagrees with the model: {} of {} vectors passed; first mismatch: {}",
                 s.name(),
                 res.passed,
                 layout.vectors,
-                res.first_mismatch.clone().unwrap_or_default()
+                c.first
+                    .as_ref()
+                    .map_or_else(|| "none".into(), |m| m.to_string())
             );
             r.push(Reading {
                 name: if s == eda::sim::Simulator::Verilator {
@@ -287,14 +283,8 @@ pub fn fidelity(
             &|_| {},
         )?;
         for s in [eda::sim::Simulator::Verilator, eda::sim::Simulator::Icarus] {
-            let res = eda::sim::simulate_vectors(
-                s,
-                &u.rtl,
-                &u.testbench,
-                &vec_dir,
-                layout.vectors,
-                &work,
-            )?;
+            let c = rtl_reading(&u, cfg, s, &vec_dir, &layout, &work)?;
+            let res = c.sim.as_ref().expect("a simulator reading keeps its run");
             rows.push(Fidelity {
                 name: if s == eda::sim::Simulator::Verilator {
                     "Verilator"
@@ -341,4 +331,19 @@ pub fn fidelity_markdown(cfg: &Resolved, unit: Unit, scene: &str, rows: &[Fideli
         );
     }
     s
+}
+
+/// One simulator's reading of the unit's RTL on a vector set, through
+/// [`eda::readings::check_readings`].
+fn rtl_reading(
+    u: &eda::flow::UnitRtl,
+    cfg: &Resolved,
+    s: eda::sim::Simulator,
+    dir: &std::path::Path,
+    layout: &vectors::Layout,
+    work: &std::path::Path,
+) -> Result<eda::readings::Checked> {
+    let set = eda::readings::VectorSet { dir, layout };
+    let rtl = eda::readings::Reading::Rtl(s);
+    Ok(eda::readings::check_readings(&u.subject(cfg, work), set, &[rtl], 1)?.remove(0))
 }

@@ -380,24 +380,24 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             &vec_dir,
             &|_| {},
         )?;
-        let r = eda::sim::simulate_vectors(
-            eda::sim::Simulator::Verilator,
-            &u.rtl,
-            &u.testbench,
-            &vec_dir,
-            layout.vectors,
-            o.work,
-        )?;
-        if !r.passed_all(layout.vectors) {
+        use eda::readings::{check_readings, Reading, VectorSet};
+        let set = VectorSet {
+            dir: &vec_dir,
+            layout: &layout,
+        };
+        let verilator = Reading::Rtl(eda::sim::Simulator::Verilator);
+        let c = check_readings(&u.subject(&cfg, o.work), set, &[verilator], 1)?.remove(0);
+        let r = c.sim.as_ref().expect("a simulator reading keeps its run");
+        if !c.passed() {
             bail!(
                 "the fitted RTL disagrees with the model in Verilator: {} of {} failed; first: {}\nreproduce: {}",
                 r.failed,
                 layout.vectors,
-                r.first_mismatch.unwrap_or_default(),
+                c.first.as_ref().map_or_else(|| "none".into(), |m| m.to_string()),
                 r.command
             );
         }
-        rtl_vectors = r.passed;
+        rtl_vectors = c.agreed;
     }
 
     // The default config's same unit, for the saving.
