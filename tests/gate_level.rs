@@ -78,7 +78,9 @@ fn gate_level(cfg: &Resolved, units: &[Unit], icarus: u64, verilator: u64) {
             cfg.name,
             c.unit,
             c.sim.name(),
-            c.first_mismatch.unwrap_or_default(),
+            c.first_mismatch
+                .as_ref()
+                .map_or_else(|| "none".into(), |m| m.to_string()),
             c.command
         );
         assert!(
@@ -260,7 +262,9 @@ fn passes_with_no_loop(data: &str) {
         "{} with {flags:?}: first mismatch {:?}\nreproduce: {}",
         cfg.name, check.first_mismatch, check.command
     );
-    let dir = work.path().join("gates_proposed_verilator/verilator");
+    let dir = work
+        .path()
+        .join("gates_proposed_verilator/gate_level/verilator");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())

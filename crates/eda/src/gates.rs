@@ -75,16 +75,15 @@ pub struct GateCheck {
     pub vectors: u64,
     /// Mismatching vectors, plus any the simulator never reported on.
     pub failed: u64,
-    pub first_mismatch: Option<String>,
+    /// The first vector that failed, typed (inputs, expected and actual by port).
+    pub first_mismatch: Option<crate::readings::Mismatch>,
     pub command: String,
 }
 
 impl GateCheck {
     /// The index of the first vector that failed, when the testbench named one.
     pub fn first_failing_vector(&self) -> Option<u64> {
-        self.first_mismatch
-            .as_deref()
-            .and_then(crate::sim::mismatch_vector)
+        self.first_mismatch.as_ref().map(|m| m.vector)
     }
 }
 
@@ -150,17 +149,7 @@ pub fn verify_gate_level_with(
         let dir = work.join(format!("gates_{}_{}", a.unit, s.name()));
         let vec_dir = dir.join("vectors");
         let (layout, _) = hwmodel::vectors::write_set(cfg, a.unit, count, seed, &vec_dir, &|_| {})?;
-        gate_run(
-            &cfg.name,
-            &rtls[k],
-            u,
-            a.unit,
-            s,
-            &vec_dir,
-            layout.vectors,
-            &dir,
-            flags,
-        )
+        gate_run(cfg, &rtls[k], u, s, &vec_dir, layout.vectors, &dir, flags)
     })
     .into_iter()
     .collect()
@@ -201,49 +190,42 @@ pub fn verify_gate_level_prefix(
         hwmodel::outfile::write_atomic(&to, (lines.join("\n") + "\n").as_bytes())
             .map_err(Error::io(&to))?;
     }
-    gate_run(
-        &cfg.name,
-        &rtl,
-        built,
-        area.unit,
-        sim,
-        &prefix_dir,
-        kept,
-        &dir,
-        flags,
-    )
+    gate_run(cfg, &rtl, built, sim, &prefix_dir, kept, &dir, flags)
 }
 
-/// One simulation of a gate-level `rtl` on the vector files in `vec_dir`.
+/// One simulation of a gate-level `rtl` on the first `vectors` of the set in `vec_dir`,
+/// as the gate-level reading of [`crate::readings::check_readings`] (run in
+/// `dir/gate_level/<simulator>`).
 #[allow(clippy::too_many_arguments)]
 fn gate_run(
-    config: &str,
+    cfg: &hwmodel::Resolved,
     rtl: &Rtl,
     u: &crate::flow::UnitRtl,
-    unit: hwmodel::Unit,
     s: crate::sim::Simulator,
     vec_dir: &Path,
     vectors: u64,
     dir: &Path,
     flags: crate::sim::SimFlags,
 ) -> Result<GateCheck, Error> {
-    let (inputs_hex, expected_hex) = (vec_dir.join("inputs.hex"), vec_dir.join("expected.hex"));
-    let r = crate::sim::simulate(
-        s,
-        &crate::sim::SimJob {
-            rtl,
-            testbench: &u.testbench,
-            inputs_hex: &inputs_hex,
-            expected_hex: &expected_hex,
-            vectors,
-            work: dir,
-            vcd: None,
-            stimulus: crate::sim::Stimulus::from_env(),
-            flags,
-        },
-    )?;
+    use crate::readings::{check_readings, Reading, Subject, VectorSet};
+    let unit = u.net.unit;
+    // The ports' layout is the unit's; the count is the prefix's.
+    let model = hwmodel::vectors::Model::new(cfg, unit);
+    let layout = hwmodel::vectors::Layout::new(&model, 0, vectors, Vec::new());
+    let subject = Subject {
+        gate_rtl: Some(rtl),
+        flags,
+        ..u.subject(cfg, dir)
+    };
+    let set = VectorSet {
+        dir: vec_dir,
+        layout: &layout,
+    };
+    let c = check_readings(&subject, set, &[Reading::GateLevel(s)], 1)?.remove(0);
+    let r = c.sim.expect("a simulator reading keeps its run");
     eprintln!(
-        "{config} {unit} gate-level in {}: {} passed, {} failed (build {:.1} s, run {:.1} s)",
+        "{} {unit} gate-level in {}: {} passed, {} failed (build {:.1} s, run {:.1} s)",
+        cfg.name,
         s.name(),
         r.passed,
         r.failed,
@@ -255,7 +237,7 @@ fn gate_run(
         sim: s,
         vectors,
         failed: r.not_passed(vectors),
-        first_mismatch: r.first_mismatch,
+        first_mismatch: c.first,
         command: r.command,
     })
 }

@@ -355,3 +355,56 @@ fn compare_file(
         checked += batch.len() as u64;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn layout() -> Layout {
+        let text = hwmodel::config::built_in("minimal").unwrap();
+        let cfg = hwmodel::config::parse(text, "minimal", "minimal").unwrap();
+        Layout::new(&Model::new(&cfg, Unit::Phong), 0, 1, Vec::new())
+    }
+
+    #[test]
+    fn a_simulator_line_reads_by_port() {
+        let l = layout();
+        let hex = |bits: u32, last: &str| {
+            let n = bits.div_ceil(4) as usize;
+            "0".repeat(n - last.len()) + last
+        };
+        let line = format!(
+            "MISMATCH vector 1029 cycle 11: output differs; inputs {} expected {} got {}",
+            hex(l.input_bits, "0"),
+            hex(l.output_bits, "1"),
+            hex(l.output_bits, "0")
+        );
+        let m = Mismatch::from_sim_line(Reading::Rtl(Simulator::Icarus), &line, &l).unwrap();
+        assert_eq!(m.vector, 1029);
+        assert_eq!(m.detail.as_deref(), Some("cycle 11: output differs"));
+        let names: Vec<&str> = m.inputs.iter().map(|p| p.0.as_str()).collect();
+        let want: Vec<&str> = l.inputs.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, want);
+        assert!(m.inputs.iter().all(|p| p.1 == 0));
+        // The lowest hex digit is the last output port's low bits.
+        assert_eq!(m.expected.last().unwrap().1, 1, "{m}");
+        assert_eq!(m.actual.last().unwrap().1, 0, "{m}");
+
+        // An X in the output: the values that decode are kept, the reading's are empty.
+        let x = line.replace(&format!("got {}", hex(l.output_bits, "0")), "got xx");
+        let m = Mismatch::from_sim_line(Reading::Rtl(Simulator::Icarus), &x, &l).unwrap();
+        assert!(m.actual.is_empty() && !m.expected.is_empty(), "{m}");
+        assert!(m.to_string().contains("icarus (no value)"), "{m}");
+
+        for bad in [
+            "TIMEOUT: 3 of 9 outputs seen",
+            "MISMATCH vector x cycle 2: X; inputs 0 expected 0 got 0",
+            "MISMATCH vector 3 cycle 2: no values",
+        ] {
+            assert!(
+                Mismatch::from_sim_line(Reading::Rtl(Simulator::Icarus), bad, &l).is_none(),
+                "{bad}"
+            );
+        }
+    }
+}

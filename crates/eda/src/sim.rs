@@ -96,16 +96,6 @@ fn verdict(sim: Simulator, text: &str) -> Result<(u64, u64, Option<String>), Err
     })
 }
 
-/// The index of the vector in a testbench mismatch line (`MISMATCH vector K cycle C: ...`),
-/// the format the testbench and the C++ harness both print.
-pub fn mismatch_vector(line: &str) -> Option<u64> {
-    line.strip_prefix("MISMATCH vector ")?
-        .split_whitespace()
-        .next()?
-        .parse()
-        .ok()
-}
-
 fn ccache_present() -> bool {
     static PRESENT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *PRESENT.get_or_init(|| {
@@ -558,18 +548,6 @@ fn cache_key(v: &Found, flags: &[String], files: &[RtlFile], main_cpp: &str) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_mismatch_line_names_its_vector() {
-        let line = "MISMATCH vector 5 cycle 11: output differs; inputs 00 expected 09 got 06";
-        assert_eq!(mismatch_vector(line), Some(5));
-        assert_eq!(
-            mismatch_vector("MISMATCH vector 1029 cycle 2: X"),
-            Some(1029)
-        );
-        assert_eq!(mismatch_vector("TIMEOUT: 3 of 9 outputs seen"), None);
-        assert_eq!(mismatch_vector("MISMATCH vector x cycle 2"), None);
-    }
 
     #[test]
     fn every_x_seed_is_one_verilator_accepts() {

@@ -82,7 +82,9 @@ pub fn run(cfg: &Resolved, units: &[Unit], o: &AreaOpts) -> Result<()> {
             c.sim.name(),
             c.failed,
             c.vectors,
-            c.first_mismatch.clone().unwrap_or_default(),
+            c.first_mismatch
+                .as_ref()
+                .map_or_else(|| "none".into(), |m| m.to_string()),
             c.command
         )
     });

@@ -436,7 +436,7 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
                             c.sim.name(),
                             c.failed,
                             c.vectors,
-                            c.first_mismatch.unwrap_or_default(),
+                            c.first_mismatch.as_ref().map_or_else(|| "none".into(), |m| m.to_string()),
                             c.command
                         ));
                     } else {
