@@ -19,17 +19,18 @@ struct Knob {
 /// The knobs of [`config::KNOBS`] a config's text has, for `unit`, in the list's order. The
 /// colour output's width is not a knob: it is the unit the error is measured in.
 fn knobs(text: &str, unit: Unit, widen: i64) -> Result<Vec<Knob>> {
-    let doc: toml_edit::DocumentMut = text.parse().context("parsing the config")?;
+    let doc: crate::edit::ConfigDoc = text.parse().context("parsing the config")?;
     let mut out = Vec::new();
     for k in config::KNOBS.iter().filter(|k| k.applies(unit)) {
-        let (section, key) = k.key.split_once('.').expect("knob keys are section.key");
-        let Some(v) = doc.get(section).and_then(|s| s.get(key)) else {
+        if doc.item(k.key).is_none() {
             continue;
-        };
+        }
         let full = k.key.to_string();
         match k.kind {
             config::KnobKind::Count { widen: step, .. } => {
-                let Some(n) = v.as_integer() else { continue };
+                let Some(n) = doc.integer(k.key) else {
+                    continue;
+                };
                 let step = step.unwrap_or(widen);
                 out.push(Knob {
                     key: full.clone(),
@@ -38,11 +39,7 @@ fn knobs(text: &str, unit: Unit, widen: i64) -> Result<Vec<Knob>> {
                 });
             }
             _ => {
-                let Some(f) = v.as_table_like() else { continue };
-                let (Some(w), Some(fr)) = (
-                    f.get("width").and_then(|x| x.as_integer()),
-                    f.get("frac").and_then(|x| x.as_integer()),
-                ) else {
+                let Some((w, fr)) = doc.format(k.key) else {
                     continue;
                 };
                 out.push(Knob {

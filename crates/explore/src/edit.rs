@@ -39,33 +39,14 @@ pub fn point_text(base: &str, settings: &[(String, String)]) -> Result<String> {
         let w = if k == VECTOR_FRAC { n + 2 } else { n };
         text = width_variant(&text, w)?;
     }
-    let mut doc: toml_edit::DocumentMut = text.parse().context("parsing the base config")?;
+    let mut doc: ConfigDoc = text.parse().context("parsing the base config")?;
     for (key, v) in settings
         .iter()
         .filter(|(k, _)| k != VECTOR_WIDTH && k != VECTOR_FRAC)
     {
-        let parts: Vec<&str> = key.split('.').collect();
-        let (last, path) = parts.split_last().expect("split gives one part");
-        let mut item = doc.as_item_mut();
-        for p in path {
-            let t = item.as_table_like_mut().with_context(|| {
-                format!("--vary `{key}`: `{p}` is not a table in the base config")
-            })?;
-            if t.get(p).is_none() {
-                bail!("--vary `{key}`: the base config has no `{p}`");
-            }
-            item = t.get_mut(p).expect("checked above");
-        }
-        let t = item
-            .as_table_like_mut()
-            .with_context(|| format!("--vary `{key}`: its parent is not a table"))?;
-        // `pipeline.clock_ps=0` (or `none`) is the unpipelined point of a clock axis.
-        if key.starts_with("pipeline.") && (v == "0" && key == "pipeline.clock_ps" || v == "none") {
-            t.remove(last);
-            continue;
-        }
-        t.insert(last, toml_edit::Item::Value(toml_value(v)));
+        doc.set(key, v)?;
     }
+    let mut doc = doc.0;
     let given = |k: &str| settings.iter().any(|(s, _)| s == k);
     if let Some((_, m)) = settings.iter().find(|(k, _)| k == "specular.method") {
         specular_method_keys(&mut doc, m, &given);
@@ -252,5 +233,100 @@ mod tests {
             t.contains("\"linear\"") && t.contains("interp_bits = 10"),
             "{t}"
         );
+    }
+}
+
+/// A config as a TOML document, comments and layout kept: the one place explore reads a
+/// config's values by key, and annotates them, without resolving it. Keys are the dotted
+/// names of [`hwmodel::config::KNOBS`] (`normalizer.rsqrt`, `dot.format`).
+#[derive(Debug, Clone)]
+pub struct ConfigDoc(toml_edit::DocumentMut);
+
+impl std::str::FromStr for ConfigDoc {
+    type Err = crate::Error;
+    fn from_str(text: &str) -> Result<ConfigDoc> {
+        Ok(ConfigDoc(text.parse()?))
+    }
+}
+
+impl std::fmt::Display for ConfigDoc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl ConfigDoc {
+    /// The item at a dotted key.
+    pub fn item(&self, key: &str) -> Option<&toml_edit::Item> {
+        let mut item = self.0.as_item();
+        for p in key.split('.') {
+            item = item.as_table_like()?.get(p)?;
+        }
+        Some(item)
+    }
+    /// The width and fraction bits of the `{ width, frac }` format at `key`.
+    pub fn format(&self, key: &str) -> Option<(i64, i64)> {
+        let t = self.item(key)?.as_table_like()?;
+        Some((t.get("width")?.as_integer()?, t.get("frac")?.as_integer()?))
+    }
+    /// The integer at `key`.
+    pub fn integer(&self, key: &str) -> Option<i64> {
+        self.item(key)?.as_integer()
+    }
+    /// The string at `key`.
+    pub fn string(&self, key: &str) -> Option<&str> {
+        self.item(key)?.as_str()
+    }
+    /// The value at `key` as the config writes it (`?` where there is none).
+    pub fn value_text(&self, key: &str) -> String {
+        match self.item(key) {
+            None => "?".into(),
+            Some(item) => item
+                .as_value()
+                .map(|v| v.to_string().trim().to_string())
+                .unwrap_or_default(),
+        }
+    }
+    /// Set the value at `key` (`none`, or a zero `pipeline.clock_ps`, removes a pipeline
+    /// key); every table on the way must exist.
+    pub fn set(&mut self, key: &str, v: &str) -> Result<()> {
+        let (path, last) = key.rsplit_once('.').unwrap_or(("", key));
+        let mut item = self.0.as_item_mut();
+        for p in path.split('.').filter(|p| !p.is_empty()) {
+            let t = item.as_table_like_mut().with_context(|| {
+                format!("--vary `{key}`: `{p}` is not a table in the base config")
+            })?;
+            if t.get(p).is_none() {
+                bail!("--vary `{key}`: the base config has no `{p}`");
+            }
+            item = t.get_mut(p).expect("checked above");
+        }
+        let t = item
+            .as_table_like_mut()
+            .with_context(|| format!("--vary `{key}`: its parent is not a table"))?;
+        if key.starts_with("pipeline.") && (v == "0" && key == "pipeline.clock_ps" || v == "none") {
+            t.remove(last);
+            return Ok(());
+        }
+        t.insert(last, toml_edit::Item::Value(toml_value(v)));
+        Ok(())
+    }
+    /// Attach `# comment` after the value at `key` (nothing where there is none).
+    pub fn annotate(&mut self, key: &str, comment: &str) {
+        let (path, last) = key.rsplit_once('.').unwrap_or(("", key));
+        let mut item = self.0.as_item_mut();
+        for p in path.split('.').filter(|p| !p.is_empty()) {
+            match item.as_table_like_mut().and_then(|t| t.get_mut(p)) {
+                Some(i) => item = i,
+                None => return,
+            }
+        }
+        if let Some(v) = item
+            .as_table_like_mut()
+            .and_then(|t| t.get_mut(last))
+            .and_then(|i| i.as_value_mut())
+        {
+            v.decor_mut().set_suffix(format!("   # {comment}"));
+        }
     }
 }

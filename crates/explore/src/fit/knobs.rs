@@ -71,39 +71,21 @@ impl std::fmt::Display for Knob {
     }
 }
 
-/// The item at a dotted key of a config document.
-pub(super) fn item_at<'a>(
-    doc: &'a toml_edit::DocumentMut,
-    key: &str,
-) -> Option<&'a toml_edit::Item> {
-    let mut item = doc.as_item();
-    for p in key.split('.') {
-        item = item.as_table_like()?.get(p)?;
-    }
-    Some(item)
-}
-
-/// The width and fraction bits of the `{ width, frac }` format at `key`.
-pub(super) fn width_frac(doc: &toml_edit::DocumentMut, key: &str) -> Option<(i64, i64)> {
-    let t = item_at(doc, key)?.as_table_like()?;
-    Some((t.get("width")?.as_integer()?, t.get("frac")?.as_integer()?))
-}
-
 /// A narrowing step of one knob, as settings for `sweep::point_text`, or None at its floor.
 /// Integer bits drop only while the measured range still fits.
 pub(super) fn narrower(
-    doc: &toml_edit::DocumentMut,
+    doc: &crate::edit::ConfigDoc,
     knob: Knob,
     ranges: &[KeyRange],
 ) -> Option<Settings> {
     let key = knob.key();
     if knob.int_bits {
         let r = ranges.iter().find(|r| r.key == key)?;
-        let (w, f) = width_frac(doc, key)?;
+        let (w, f) = doc.format(key)?;
         return covers(r.signed, w - 1, f, r.lo, r.hi)
             .then(|| vec![(format!("{key}.width"), (w - 1).to_string())]);
     }
-    if let Some((w, f)) = width_frac(doc, key) {
+    if let Some((w, f)) = doc.format(key) {
         if w <= 3 || f <= 1 {
             return None;
         }
@@ -112,7 +94,7 @@ pub(super) fn narrower(
             (format!("{key}.frac"), (f - 1).to_string()),
         ]);
     }
-    let n = item_at(doc, key)?.as_integer()?;
+    let n = doc.item(key)?.as_integer()?;
     let floor = match knob.entry().kind {
         config::KnobKind::Count { floor, .. } => floor,
         _ => return None,
@@ -124,13 +106,13 @@ pub(super) fn narrower(
 /// (a format's width and fraction together, a count by one), plus the integer bits of
 /// each format with measured headroom.
 pub(super) fn knob_keys(
-    doc: &toml_edit::DocumentMut,
+    doc: &crate::edit::ConfigDoc,
     unit: Unit,
     ranges: &[KeyRange],
 ) -> Vec<Knob> {
     let mut out = Vec::new();
     for (id, k) in config::KNOBS.iter().enumerate() {
-        if !k.applies(unit) || item_at(doc, k.key).is_none() {
+        if !k.applies(unit) || doc.item(k.key).is_none() {
             continue;
         }
         let knob = Knob {
@@ -149,43 +131,13 @@ pub(super) fn knob_keys(
     out
 }
 
-pub(super) fn value_text(doc: &toml_edit::DocumentMut, key: &str) -> String {
-    match item_at(doc, key) {
-        None => "?".into(),
-        Some(item) => item
-            .as_value()
-            .map(|v| v.to_string().trim().to_string())
-            .unwrap_or_default(),
-    }
-}
-
-/// Attach `# comment` after the value at `key`.
-pub(super) fn annotate(doc: &mut toml_edit::DocumentMut, key: &str, comment: &str) {
-    let parts: Vec<&str> = key.split('.').collect();
-    let (last, path) = parts.split_last().expect("non-empty key");
-    let mut item = doc.as_item_mut();
-    for p in path {
-        match item.as_table_like_mut().and_then(|t| t.get_mut(p)) {
-            Some(i) => item = i,
-            None => return,
-        }
-    }
-    if let Some(v) = item
-        .as_table_like_mut()
-        .and_then(|t| t.get_mut(last))
-        .and_then(|i| i.as_value_mut())
-    {
-        v.decor_mut().set_suffix(format!("   # {comment}"));
-    }
-}
-
 /// The base switched to the other method of each block that has two (and of both), each
 /// with the new method's own knobs wide enough to narrow from: (what changed, text).
 /// Narrowing only narrows, so it cannot trade a Newton step for a larger table, nor the
 /// log/exp tables for squarings; each method gets a fit of its own instead.
 pub(super) fn alternatives(text: &str) -> Result<Vec<(String, String)>> {
-    let doc: toml_edit::DocumentMut = text.parse()?;
-    let get = |k: &str| item_at(&doc, k);
+    let doc: crate::edit::ConfigDoc = text.parse()?;
+    let get = |k: &str| doc.item(k);
     let int = |k: &str| get(k).and_then(|i| i.as_integer());
     let name = |k: &str| get(k).and_then(|i| i.as_str()).map(str::to_string);
     let set = |pairs: &[(&str, String)]| -> Vec<(String, String)> {

@@ -203,8 +203,8 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     if let Some(c) = o.clock_ps {
         start.push(("pipeline.clock_ps".into(), c.to_string()));
         // A clock target replaces a stage count the base may give.
-        let base_doc: toml_edit::DocumentMut = base_text.parse()?;
-        if item_at(&base_doc, "pipeline.stages").is_some() {
+        let base_doc: crate::edit::ConfigDoc = base_text.parse()?;
+        if base_doc.item("pipeline.stages").is_some() {
             start.push(("pipeline.stages".into(), "none".into()));
         }
     }
@@ -247,7 +247,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         count: 0,
         pb,
     };
-    let base_doc: toml_edit::DocumentMut = text.parse()?;
+    let base_doc: crate::edit::ConfigDoc = text.parse()?;
     let mut starts = vec![(String::new(), text.clone())];
     starts.extend(alternatives(&text)?);
     // Each start narrowed: (what it switched, its text, its ranges, the narrowed point).
@@ -338,15 +338,15 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     let best = p.score;
     let ge = p.ge;
     let stopped = p.stopped;
-    let start_doc: toml_edit::DocumentMut = start_text.parse()?;
+    let start_doc: crate::edit::ConfigDoc = start_text.parse()?;
     // The knobs narrowed, with their values at the winning start: a format's fraction bits
     // as the knob, its integer bits as the knob's integer-bit one.
     let mut narrowed: Vec<(Knob, String)> = Vec::new();
     {
-        let doc: toml_edit::DocumentMut = text.parse()?;
+        let doc: crate::edit::ConfigDoc = text.parse()?;
         for k in knob_keys(&doc, unit, &[]) {
-            let from = value_text(&start_doc, k.key());
-            match (width_frac(&doc, k.key()), width_frac(&start_doc, k.key())) {
+            let from = start_doc.value_text(k.key());
+            match (doc.format(k.key()), start_doc.format(k.key())) {
                 (Some((w, f)), Some((sw, sf))) => {
                     if f < sf {
                         narrowed.push((k, from.clone()));
@@ -355,7 +355,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
                         narrowed.push((k.int(), from));
                     }
                 }
-                _ if value_text(&doc, k.key()) != from => narrowed.push((k, from)),
+                _ if doc.value_text(k.key()) != from => narrowed.push((k, from)),
                 _ => {}
             }
         }
@@ -420,11 +420,10 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     };
 
     // Comments on each choice.
-    let mut doc: toml_edit::DocumentMut = text.parse()?;
+    let mut doc: crate::edit::ConfigDoc = text.parse()?;
     let names: Vec<String> = scenes.iter().map(|s| s.name.clone()).collect();
     let unit_key = format!("units.{unit}");
-    annotate(
-        &mut doc,
+    doc.annotate(
         &unit_key,
         &match (bump, o.unit) {
             (true, Some(u)) => format!(
@@ -438,8 +437,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             (false, _) => format!("fit: no scene bump-maps: the {unit} unit"),
         },
     );
-    annotate(
-        &mut doc,
+    doc.annotate(
         "features.specular",
         &if specular {
             format!("fit: a scene has ks > 0; largest exponent {max_exp}")
@@ -447,28 +445,24 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
             "fit: no scene has a specular term".into()
         },
     );
-    annotate(
-        &mut doc,
+    doc.annotate(
         "features.filter",
         &format!("fit: the scenes declare {filter}; measured LOD {lod_lo:.2}..{lod_hi:.2}"),
     );
-    annotate(
-        &mut doc,
+    doc.annotate(
         "combine.output_bits",
         "fit: the display's colour bits (--output-bits); the bound is in these LSBs",
     );
     if specular {
-        annotate(
-            &mut doc,
+        doc.annotate(
             "specular.max_exponent",
             &format!("fit: covers exponent {max_exp}"),
         );
     }
     for key in ["normalizer.method", "specular.method"] {
-        let from = value_text(&base_doc, key);
-        if value_text(&start_doc, key) != from {
-            annotate(
-                &mut doc,
+        let from = base_doc.value_text(key);
+        if start_doc.value_text(key) != from {
+            doc.annotate(
                 key,
                 &format!(
                     "fit: the base has {from}; each method was fitted and this one is the smallest"
@@ -504,7 +498,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         if let Some(r) = ranges.iter().find(|r| r.key == base) {
             parts.push(format!("holds {:.4}..{:.4} over the scenes", r.lo, r.hi));
         }
-        annotate(&mut doc, base, &format!("fit: {}", parts.join("; ")));
+        doc.annotate(base, &format!("fit: {}", parts.join("; ")));
     }
     let header = format!(
         "# bumpmux fit: the {unit} unit for scene(s) {} within {} LSB of the f64 reference{}.\n\
@@ -659,7 +653,7 @@ mod tests {
             assert_eq!((a.lo, a.hi), (t.lo, t.hi), "{key}: the range is its own");
         }
         // The integer-bit knob follows each key's own range.
-        let doc: toml_edit::DocumentMut = same.parse().unwrap();
+        let doc: crate::edit::ConfigDoc = same.parse().unwrap();
         let keys = knob_keys(&doc, Unit::Classic, &kt);
         for r in &kt {
             let int_knob = Knob::of(&r.key).unwrap().int();
@@ -681,11 +675,11 @@ mod tests {
 
     #[test]
     fn a_step_back_undoes_one_narrowing_and_stops_at_the_start() {
-        let cap: toml_edit::DocumentMut =
+        let cap: crate::edit::ConfigDoc =
             "[dot]\nformat = { width = 21, frac = 20 }\n[normalizer]\nlut_bits = 8\n"
                 .parse()
                 .unwrap();
-        let doc: toml_edit::DocumentMut =
+        let doc: crate::edit::ConfigDoc =
             "[dot]\nformat = { width = 16, frac = 15 }\n[normalizer]\nlut_bits = 8\n"
                 .parse()
                 .unwrap();
@@ -754,7 +748,7 @@ mod tests {
             hi,
             spare_int_bits: 1,
         };
-        let doc: toml_edit::DocumentMut = "[combine]\ncoef = { width = 17, frac = 16 }\n"
+        let doc: crate::edit::ConfigDoc = "[combine]\ncoef = { width = 17, frac = 16 }\n"
             .parse()
             .unwrap();
         let key = Knob::of("combine.coef").unwrap().int();

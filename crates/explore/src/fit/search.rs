@@ -109,7 +109,7 @@ pub(super) fn narrow(
     // A held format holds its integer bits too.
     let held = |k: Knob| hold.iter().any(|h| h.key() == k.key());
     loop {
-        let doc: toml_edit::DocumentMut = p.text.parse()?;
+        let doc: crate::edit::ConfigDoc = p.text.parse()?;
         // (knob, GE one step saves)
         let mut order: Vec<(Knob, f64)> = Vec::new();
         for k in knob_keys(&doc, t.unit, ranges) {
@@ -135,7 +135,7 @@ pub(super) fn narrow(
         let mut changed = false;
         for (key, _) in order {
             loop {
-                let doc: toml_edit::DocumentMut = p.text.parse()?;
+                let doc: crate::edit::ConfigDoc = p.text.parse()?;
                 let Some(set) = narrower(&doc, key, ranges) else {
                     p.stopped.insert(key, key.floor_reason().into());
                     break;
@@ -186,18 +186,18 @@ pub(super) fn narrow(
 /// A step of one knob back towards `cap` (the start the search narrowed from): the inverse
 /// of [`narrower`], or None where the knob is already at the start's value.
 pub(super) fn wider(
-    doc: &toml_edit::DocumentMut,
+    doc: &crate::edit::ConfigDoc,
     knob: Knob,
-    cap: &toml_edit::DocumentMut,
+    cap: &crate::edit::ConfigDoc,
 ) -> Option<Settings> {
     let key = knob.key();
     if knob.int_bits {
-        let (w, f) = width_frac(doc, key)?;
-        let (cw, cf) = width_frac(cap, key)?;
+        let (w, f) = doc.format(key)?;
+        let (cw, cf) = cap.format(key)?;
         return (w - f < cw - cf).then(|| vec![(format!("{key}.width"), (w + 1).to_string())]);
     }
-    if let Some((w, f)) = width_frac(doc, key) {
-        let (_, cf) = width_frac(cap, key)?;
+    if let Some((w, f)) = doc.format(key) {
+        let (_, cf) = cap.format(key)?;
         return (f < cf).then(|| {
             vec![
                 (format!("{key}.width"), (w + 1).to_string()),
@@ -205,10 +205,7 @@ pub(super) fn wider(
             ]
         });
     }
-    let (n, c) = (
-        item_at(doc, key)?.as_integer()?,
-        item_at(cap, key)?.as_integer()?,
-    );
+    let (n, c) = (doc.item(key)?.as_integer()?, cap.item(key)?.as_integer()?);
     (n < c).then(|| vec![(key.to_string(), (n + 1).to_string())])
 }
 
@@ -221,7 +218,7 @@ pub(super) fn step_back(
     t: &mut Trials,
     mut p: Point,
     ranges: &[KeyRange],
-    cap: &toml_edit::DocumentMut,
+    cap: &crate::edit::ConfigDoc,
 ) -> Result<Point> {
     loop {
         // (key, the wider text, the GE the step back costs)
