@@ -62,7 +62,6 @@ pub fn cmd_gen(
     Ok(())
 }
 
-/// Decode a testbench mismatch line into named port values.
 /// One vector in this many is re-evaluated by the model after a compiled-reading write.
 pub const MODEL_SAMPLE_EVERY: u64 = 61;
 
@@ -190,9 +189,12 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
             r.run_secs,
             r.version
         );
-        if let (Some(m), Some(line)) = (&checked.first, &r.first_mismatch) {
+        if let Some(line) = &r.first_mismatch {
             out += "  first mismatch:\n";
-            out += &format!("  {line}\n  {m}\n");
+            out += &format!("  {line}\n");
+            if let Some(m) = &checked.first {
+                out += &format!("  {m}\n");
+            }
             out += &format!("  reproduce: {}\n", r.command);
             if o.vcd {
                 // "MISMATCH vector V cycle C: ..." names the cycle the output was seen.

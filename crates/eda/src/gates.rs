@@ -442,7 +442,7 @@ pub fn equivalence(
     let mut child = std::process::Command::new(&abc.path)
         .args(["-c", &abc_script])
         .current_dir(dir)
-        .stdout(out_file.try_clone().map_err(Error::write(&log))?)
+        .stdout(out_file.try_clone().map_err(Error::io(&log))?)
         .stderr(out_file)
         .spawn()
         .map_err(|source| Error::Spawn {
@@ -450,7 +450,7 @@ pub fn equivalence(
             source,
         })?;
     let finished = loop {
-        if child.try_wait().map_err(Error::write(&log))?.is_some() {
+        if child.try_wait().map_err(Error::io(&log))?.is_some() {
             break true;
         }
         if t.elapsed() > limit {

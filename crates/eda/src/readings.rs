@@ -148,7 +148,8 @@ pub struct VectorSet<'a> {
 #[derive(Debug, Clone)]
 pub struct Checked {
     pub reading: Reading,
-    /// Vectors compared and agreeing (before the first mismatch, if any).
+    /// Vectors that agreed: for the model and the compiled reading, those before the first
+    /// mismatch (they stop there); for a simulator, its testbench's passed count.
     pub agreed: u64,
     /// Vectors compared in all: the whole set, or every `every`-th for a sampled model.
     pub compared: u64,
@@ -242,14 +243,20 @@ fn check_one(s: &Subject, set: VectorSet, r: Reading, model_every: u64) -> Resul
                 flags: s.flags,
             };
             let res = sim::simulate(sim, &job)?;
-            let first = res.first_mismatch.as_deref().map(|line| {
-                Mismatch::from_sim_line(r, line, set.layout).unwrap_or(Mismatch {
-                    reading: r,
-                    vector: res.passed,
-                    detail: Some(line.to_string()),
-                    inputs: Vec::new(),
-                    expected: Vec::new(),
-                    actual: Vec::new(),
+            // A line whose values do not decode (an X in the inputs) keeps its vector and
+            // its text; one that names no vector gives no typed mismatch (the counts
+            // still fail the check).
+            let first = res.first_mismatch.as_deref().and_then(|line| {
+                Mismatch::from_sim_line(r, line, set.layout).or_else(|| {
+                    let v = line.strip_prefix("MISMATCH vector ")?;
+                    Some(Mismatch {
+                        reading: r,
+                        vector: v.split_whitespace().next()?.parse().ok()?,
+                        detail: Some(line.to_string()),
+                        inputs: Vec::new(),
+                        expected: Vec::new(),
+                        actual: Vec::new(),
+                    })
                 })
             });
             Ok(Checked {

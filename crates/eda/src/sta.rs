@@ -131,7 +131,7 @@ pub fn sign_off(
     write(&format!("{top}.v"), &top_file.text)?;
     write("map.abc", crate::synth::abc_script(liberty))?;
     let lib = std::fs::canonicalize(&liberty.map_path)
-        .map_err(Error::write(&liberty.map_path))?
+        .map_err(Error::read(&liberty.map_path))?
         .display()
         .to_string();
     write("top.ys", &top_script(&lib, top, &blocks))?;
@@ -147,7 +147,7 @@ pub fn sign_off(
     let period = period_ps / unit;
     let has_clk = rtl.top_module().port("clk").is_some();
     let full_lib = std::fs::canonicalize(&liberty.text_path)
-        .map_err(Error::write(&liberty.text_path))?
+        .map_err(Error::read(&liberty.text_path))?
         .display()
         .to_string();
     let mut tcl = format!("read_liberty {full_lib}\nread_verilog {top}_mapped.v\n");
@@ -318,7 +318,7 @@ pub fn combinational_delays(
     let sta = tools::find(Tool::Sta)?;
     std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
     let full_lib = std::fs::canonicalize(&liberty.text_path)
-        .map_err(Error::write(&liberty.text_path))?
+        .map_err(Error::read(&liberty.text_path))?
         .display()
         .to_string();
     let mut tcl = format!("read_liberty {full_lib}\n");
@@ -383,7 +383,7 @@ pub fn register_timing(
     let p = dir.join(format!("{module}.v"));
     hwmodel::outfile::write_atomic(&p, netlist.as_bytes()).map_err(Error::write(&p))?;
     let full_lib = std::fs::canonicalize(&liberty.text_path)
-        .map_err(Error::write(&liberty.text_path))?
+        .map_err(Error::read(&liberty.text_path))?
         .display()
         .to_string();
     let period_ps = 1.0e5;
@@ -449,7 +449,7 @@ pub fn report_power(
     let sta = tools::find(Tool::Sta)?;
     std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
     let full_lib = std::fs::canonicalize(&liberty.text_path)
-        .map_err(Error::write(&liberty.text_path))?
+        .map_err(Error::read(&liberty.text_path))?
         .display()
         .to_string();
     let mut tcl = format!("read_liberty {full_lib}\n");

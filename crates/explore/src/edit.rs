@@ -290,9 +290,10 @@ impl ConfigDoc {
     /// Set the value at `key` (`none`, or a zero `pipeline.clock_ps`, removes a pipeline
     /// key); every table on the way must exist.
     pub fn set(&mut self, key: &str, v: &str) -> Result<()> {
-        let (path, last) = key.rsplit_once('.').unwrap_or(("", key));
+        let parts: Vec<&str> = key.split('.').collect();
+        let (last, path) = parts.split_last().expect("split gives one part");
         let mut item = self.0.as_item_mut();
-        for p in path.split('.').filter(|p| !p.is_empty()) {
+        for p in path {
             let t = item.as_table_like_mut().with_context(|| {
                 format!("--vary `{key}`: `{p}` is not a table in the base config")
             })?;
@@ -313,9 +314,10 @@ impl ConfigDoc {
     }
     /// Attach `# comment` after the value at `key` (nothing where there is none).
     pub fn annotate(&mut self, key: &str, comment: &str) {
-        let (path, last) = key.rsplit_once('.').unwrap_or(("", key));
+        let parts: Vec<&str> = key.split('.').collect();
+        let (last, path) = parts.split_last().expect("split gives one part");
         let mut item = self.0.as_item_mut();
-        for p in path.split('.').filter(|p| !p.is_empty()) {
+        for p in path {
             match item.as_table_like_mut().and_then(|t| t.get_mut(p)) {
                 Some(i) => item = i,
                 None => return,

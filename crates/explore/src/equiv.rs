@@ -65,7 +65,7 @@ impl std::str::FromStr for Shard {
     fn from_str(s: &str) -> Result<Shard, String> {
         crate::sweep::parse_shard(s)
             .map(|(i, n)| Shard { i, n })
-            .map_err(|e| format!("{e:#}"))
+            .map_err(|e| e.chain())
     }
 }
 

@@ -1,7 +1,8 @@
 //! The one error type of explore. The core crates' errors pass through as they are;
 //! explore's own are a bad option or input (`Invalid`), a file it cannot read or write,
 //! and the step that was under way when something below failed (`While`, which keeps
-//! the cause as its source, so `{:#}` prints `step: cause`).
+//! the cause as its source, so the binary's `{:#}` through anyhow, and [`Error::chain`],
+//! print `step: cause`).
 
 /// Everything explore can fail on.
 #[derive(Debug, thiserror::Error)]
@@ -14,7 +15,8 @@ pub enum Error {
     Rtl(#[from] rtlgen::Error),
     #[error(transparent)]
     Scene(#[from] scene::SceneError),
-    /// An option, a config or an input file explore cannot use; the message names it.
+    /// A failure explore itself found: an option, a config or an input it cannot use, or
+    /// a check that did not hold (a reading that disagrees); the message says which.
     #[error("{0}")]
     Invalid(String),
     #[error(transparent)]
@@ -43,6 +45,21 @@ pub enum Error {
         #[source]
         source: Box<Error>,
     },
+}
+
+impl Error {
+    /// The message and every cause below it, `step: cause: …`, as `anyhow`'s `{:#}` prints
+    /// a chain (`{:#}` on this type prints the top message only).
+    pub fn chain(&self) -> String {
+        let mut s = self.to_string();
+        let mut e: &dyn std::error::Error = self;
+        while let Some(c) = e.source() {
+            s.push_str(": ");
+            s.push_str(&c.to_string());
+            e = c;
+        }
+        s
+    }
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

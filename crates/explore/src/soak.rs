@@ -279,13 +279,14 @@ fn check(
                 .first
                 .as_ref()
                 .map_or_else(|| "none".to_string(), |m| m.to_string());
-            let failure = (!c.passed()).then(|| match &c.sim {
-                Some(r) => format!(
+            let failure = (!c.passed()).then(|| match (&c.sim, &c.first) {
+                (Some(r), _) => format!(
                     "{}: {} passed, {} failed of {}; first mismatch: {first}\n    rerun the simulation: {}",
                     c.reading, r.passed, r.failed, layout.vectors, r.command
                 ),
-                None => format!(
-                    "{} disagrees with the model at {first} ({} of {} vectors agree)",
+                (None, Some(m)) => format!("{} disagrees with the model at {m}", c.reading),
+                (None, None) => format!(
+                    "{} checked {} of {} vectors",
                     c.reading, c.agreed, c.compared
                 ),
             });
@@ -376,7 +377,10 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
             if o.icarus_every > 0 && k.is_multiple_of(o.icarus_every) {
                 sims.push(Reading::Rtl(Simulator::Icarus));
             }
-            for (r, failure) in check(&u, &cfg, unit, &vec_dir, &layout, &w, &sims)? {
+            // One reading at a time: a simulator that cannot run keeps the lines of those
+            // before it.
+            for r in sims {
+                let (r, failure) = check(&u, &cfg, unit, &vec_dir, &layout, &w, &[r])?.remove(0);
                 match failure {
                     Some(f) => res.failures.push(format!("{unit}: {f}")),
                     None if r == Reading::Rtl(Simulator::Verilator) => {
@@ -449,7 +453,7 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
         Ok(())
     })();
     if let Err(e) = outcome {
-        res.failures.push(format!("{e:#}"));
+        res.failures.push(e.chain());
     }
     if !res.failures.is_empty() {
         let head = format!(

@@ -36,3 +36,18 @@ fn a_missing_file_keeps_its_io_cause_under_the_step() {
         "{shown}"
     );
 }
+
+#[test]
+fn a_key_with_an_empty_segment_is_refused_not_guessed() {
+    let base = "[normalizer]\nlut_bits = 6\n";
+    for key in ["normalizer..lut_bits", ".lut_bits"] {
+        let e =
+            explore::edit::point_text(base, &[(key.to_string(), "4".to_string())]).expect_err(key);
+        assert!(
+            matches!(e, Error::Invalid(_)) && e.to_string().contains("has no ``"),
+            "{key}: {e}"
+        );
+    }
+    let ok = explore::edit::point_text(base, &[("normalizer.lut_bits".into(), "4".into())]);
+    assert!(ok.unwrap().contains("lut_bits = 4"));
+}

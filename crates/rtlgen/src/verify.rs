@@ -2,7 +2,9 @@
 //!
 //! * [`check_netlist`], after splitting wide ops across stages (and on any netlist): every
 //!   operand comes before its user, every index (input port, table, block) exists, and
-//!   each op's result has the width its operands give it.
+//!   the result of each op whose width its operands fix (slice, concat, select, compare,
+//!   shift, leading-zero count, requantization, table) has that width; the widening
+//!   arithmetic ops take theirs from the format rules, which `Probe` checks.
 //! * [`check_schedule`], after register placement: every path is balanced, so no node is
 //!   in an earlier stage than its operands or past the latency, inputs are in stage 0,
 //!   the stage-free nodes are exactly the ones computed from constants, and at a clock

@@ -137,9 +137,8 @@ pub(super) fn knob_keys(
 /// log/exp tables for squarings; each method gets a fit of its own instead.
 pub(super) fn alternatives(text: &str) -> Result<Vec<(String, String)>> {
     let doc: crate::edit::ConfigDoc = text.parse()?;
-    let get = |k: &str| doc.item(k);
-    let int = |k: &str| get(k).and_then(|i| i.as_integer());
-    let name = |k: &str| get(k).and_then(|i| i.as_str()).map(str::to_string);
+    let int = |k: &str| doc.integer(k);
+    let name = |k: &str| doc.string(k).map(str::to_string);
     let set = |pairs: &[(&str, String)]| -> Vec<(String, String)> {
         pairs
             .iter()
@@ -173,7 +172,7 @@ pub(super) fn alternatives(text: &str) -> Result<Vec<(String, String)>> {
         )),
         _ => {}
     }
-    if get("features.specular").and_then(|i| i.as_bool()) == Some(true) {
+    if doc.item("features.specular").and_then(|i| i.as_bool()) == Some(true) {
         match name("specular.method").as_deref() {
             Some("logexp") => blocks.push((
                 "specular.method = \"squaring\"".into(),

@@ -256,7 +256,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         let c = match parse(&start) {
             Ok(c) => c,
             Err(e) => {
-                fits_skipped.push(format!("{what}: refused: {e:#}"));
+                fits_skipped.push(format!("{what}: refused: {}", e.chain()));
                 continue;
             }
         };
@@ -405,7 +405,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     let (default_ge, default_score) = match config::parse(default_text, "default", "default") {
         Ok(d) if d.has(unit) => (
             crate::unit_ge_with(&d, unit, &o.setup.calibration_for(&d)?)?,
-            score(&d, unit, &staged).map_err(|e| format!("{e:#}")),
+            score(&d, unit, &staged).map_err(|e| e.chain()),
         ),
         _ => (
             f64::NAN,
