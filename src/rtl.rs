@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use eda::flow::{build_with, write_unit};
-use eda::readings::{check_readings, Reading, Subject, VectorSet};
+use eda::readings::{check_readings, Reading, VectorSet};
 use eda::sim::{self, SimJob, Simulator};
 use hwmodel::vectors;
 use hwmodel::{Resolved, Unit};
@@ -117,17 +117,7 @@ pub fn cmd_verify(cfg: &Resolved, unit: Unit, o: &VerifyOptions) -> Result<bool>
         "  model vs f64 reference: max {} LSB, {:.2}% exact\n",
         summary.all.max_err_lsb, summary.all.exact_pct
     );
-    let subject = Subject {
-        cfg,
-        unit,
-        net: &u.net,
-        rtl: &u.rtl,
-        gate_rtl: None,
-        testbench: &u.testbench,
-        work: o.work,
-        stimulus: sim::Stimulus::from_env(),
-        flags: sim::SimFlags::default(),
-    };
+    let subject = u.subject(cfg, o.work);
     let set = VectorSet {
         dir: &vec_dir,
         layout: &layout,

@@ -211,16 +211,12 @@ fn check_one(s: &Subject, set: VectorSet, r: Reading, model_every: u64) -> Resul
     };
     match r {
         Reading::Model => {
-            let mut model = Model::new(s.cfg, s.unit);
             let every = model_every.max(1);
-            let (agreed, first) = compare_file(set, every, r, &mut |batch| {
-                batch.iter().map(|v| model.eval(v).to_vec()).collect()
-            })?;
+            let (agreed, first) = check_model_sample(s.cfg, s.unit, set, every)?;
             Ok(sw(agreed, set.layout.vectors.div_ceil(every), first))
         }
         Reading::Compiled => {
-            let mut compiled = Compiled::new(s.net);
-            let (agreed, first) = compare_file(set, 1, r, &mut |b| compiled.eval(b))?;
+            let (agreed, first) = check_compiled(s.net, set)?;
             Ok(sw(agreed, set.layout.vectors, first))
         }
         Reading::Rtl(sim) | Reading::GateLevel(sim) => {

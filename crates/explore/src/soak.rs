@@ -9,7 +9,7 @@ use eda::flow::{self, UnitRtl};
 use eda::readings::{check_readings, Reading, Subject, VectorSet};
 use eda::sim::{self, Simulator};
 use hwmodel::random_config::random_valid;
-use hwmodel::{vectors, Resolved, Unit};
+use hwmodel::{vectors, Resolved};
 use rand::SeedableRng;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -249,24 +249,17 @@ fn reproduce(o: &SoakOpts, k: u64) -> String {
 fn check(
     u: &UnitRtl,
     cfg: &Resolved,
-    unit: Unit,
     vec_dir: &Path,
     layout: &vectors::Layout,
     work: &Path,
     readings: &[Reading],
 ) -> Result<Vec<(Reading, Option<String>)>> {
     let subject = Subject {
-        cfg,
-        unit,
-        net: &u.net,
-        rtl: &u.rtl,
-        gate_rtl: None,
-        testbench: &u.testbench,
-        work,
         // Each config's bubbles, idle data and reset point follow its seed, so that a
         // soak varies them and `--seed` replays them.
         stimulus: sim::Stimulus::from_seed(layout.seed),
         flags: FAST,
+        ..u.subject(cfg, work)
     };
     let set = VectorSet {
         dir: vec_dir,
@@ -348,15 +341,7 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
             res.split_units += u.rtl.schedule.splits.any() as u64;
             let vec_dir = dir.join(unit.name()).join("vectors");
             let (layout, _) = vectors::write_set(&cfg, unit, o.vectors, o.seed, &vec_dir, &|_| {})?;
-            let compiled = check(
-                &u,
-                &cfg,
-                unit,
-                &vec_dir,
-                &layout,
-                &dir,
-                &[Reading::Compiled],
-            )?;
+            let compiled = check(&u, &cfg, &vec_dir, &layout, &dir, &[Reading::Compiled])?;
             if let Some(f) = compiled.into_iter().find_map(|(_, f)| f) {
                 res.failures.push(format!("{unit}: {f}"));
                 continue;
@@ -380,7 +365,7 @@ fn soak_one(o: &SoakOpts, k: u64, gate: bool) -> ConfigResult {
             // One reading at a time: a simulator that cannot run keeps the lines of those
             // before it.
             for r in sims {
-                let (r, failure) = check(&u, &cfg, unit, &vec_dir, &layout, &w, &[r])?.remove(0);
+                let (r, failure) = check(&u, &cfg, &vec_dir, &layout, &w, &[r])?.remove(0);
                 match failure {
                     Some(f) => res.failures.push(format!("{unit}: {f}")),
                     None if r == Reading::Rtl(Simulator::Verilator) => {
