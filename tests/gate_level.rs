@@ -424,7 +424,7 @@ fn prove(cfg: &str, kind: &str, limit_s: u64) {
     let bad = gates::equivalence(
         &files,
         &module,
-        &inject_bug(&cost.netlist),
+        &synth::MappedNetlist::new(inject_bug(cost.netlist.text()), &module).unwrap(),
         &lib,
         &work.path().join("bug"),
         gates::stages_to_unroll(&u.rtl, &module),
@@ -442,7 +442,8 @@ fn prove(cfg: &str, kind: &str, limit_s: u64) {
     );
     // A port that does not pair up with the RTL's is a failed check that names it, not a
     // verdict on the block.
-    let header = &cost.netlist[cost.netlist.find(&format!("module {module}(")).unwrap()..];
+    let text = cost.netlist.text();
+    let header = &text[text.find(&format!("module {module}(")).unwrap()..];
     let first = header[header.find('(').unwrap() + 1..]
         .split([',', ')'])
         .next()
@@ -451,7 +452,8 @@ fn prove(cfg: &str, kind: &str, limit_s: u64) {
         .to_string();
     // (A block with register stages is a Yosys miter, which pairs ports itself.)
     if gates::stages_to_unroll(&u.rtl, &module) == 0 {
-        let renamed = rename_word(&cost.netlist, &first, "renamed_port");
+        let renamed =
+            synth::MappedNetlist::new(rename_word(text, &first, "renamed_port"), &module).unwrap();
         let msg = gates::equivalence(
             &files,
             &module,

@@ -136,11 +136,7 @@ pub fn units_area(
         .enumerate()
         .map(|(k, (_, c))| {
             let name = format!("block{k:03}");
-            let text = c.netlist.replacen(
-                &format!("module {}(", c.module),
-                &format!("module {name}("),
-                1,
-            );
+            let text = c.netlist.named(&name);
             (name, text)
         })
         .collect();
@@ -186,14 +182,7 @@ pub fn units_area(
             let b = block_of[&instance];
             let kind = u.net.blocks[b].kind.to_string();
             let analytic_ge = analytic.get(&instance).copied().unwrap_or(0.0);
-            netlists.insert(
-                module.clone(),
-                cost.netlist.replacen(
-                    &format!("module {}(", cost.module),
-                    &format!("module {module}("),
-                    1,
-                ),
-            );
+            netlists.insert(module.clone(), cost.netlist.named(&module));
             blocks.push(BlockArea {
                 model_delay_ps: rtlgen::pipeline::block_path_ps(&u.net, &rtl.schedule, b),
                 sta_delay_ps: sta_delays.get(&key).copied(),

@@ -161,11 +161,7 @@ fn synthesize_cases(
         )
         .map(|cost| {
             let name = format!("calibration_case{k:03}");
-            let text = cost.netlist.replacen(
-                &format!("module {}(", rtl.top),
-                &format!("module {name}("),
-                1,
-            );
+            let text = cost.netlist.named(&name);
             (name, text)
         });
         progress(
@@ -271,7 +267,7 @@ pub fn fit_with(
     )?;
     let (clk_to_q_ps, setup_ps) = crate::sta::register_timing(
         "calibration_register",
-        &reg.netlist,
+        reg.netlist.text(),
         liberty,
         &work.join("register"),
     )?;

@@ -21,14 +21,7 @@ pub fn block_netlists(
         if b.cost.netlist.is_empty() {
             return Err(Error::NoNetlist(b.instance.clone()));
         }
-        m.insert(
-            b.module.clone(),
-            b.cost.netlist.replacen(
-                &format!("module {}(", b.cost.module),
-                &format!("module {}(", b.module),
-                1,
-            ),
-        );
+        m.insert(b.module.clone(), b.cost.netlist.named(&b.module));
     }
     Ok(m)
 }
@@ -130,7 +123,7 @@ pub fn verify_gate_level_with(
     let used = cells_used(
         areas
             .iter()
-            .flat_map(|a| a.blocks.iter().map(|b| b.cost.netlist.as_str())),
+            .flat_map(|a| a.blocks.iter().map(|b| b.cost.netlist.text())),
         liberty,
     );
     let cells = cell_models(liberty, &used)?;
@@ -171,7 +164,7 @@ pub fn verify_gate_level_prefix(
     work: &Path,
     flags: crate::sim::SimFlags,
 ) -> Result<GateCheck, Error> {
-    let used = cells_used(area.blocks.iter().map(|b| b.cost.netlist.as_str()), liberty);
+    let used = cells_used(area.blocks.iter().map(|b| b.cost.netlist.text()), liberty);
     let cells = cell_models(liberty, &used)?;
     let rtl = gate_level_rtl(&built.rtl, area, &cells)?;
     let dir = work.join(format!("gates_{}_{}_first{keep}", area.unit, sim.name()));
@@ -311,7 +304,7 @@ pub struct Equivalence {
 pub fn equivalence(
     rtl_files: &[RtlFile],
     module: &str,
-    netlist: &str,
+    netlist: &crate::synth::MappedNetlist,
     liberty: &crate::liberty::Liberty,
     dir: &Path,
     latency: u32,
@@ -327,9 +320,7 @@ pub fn equivalence(
     let gate = dir.join("gate.v");
     hwmodel::outfile::write_atomic(
         &gate,
-        netlist
-            .replacen(&format!("module {module}("), "module gate(", 1)
-            .as_bytes(),
+        netlist.named("gate").as_bytes(),
     )
     .map_err(Error::write(&gate))?;
     let lib = std::fs::canonicalize(&liberty.map_path)

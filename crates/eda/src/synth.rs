@@ -52,7 +52,57 @@ pub struct ModuleCost {
     pub depth: u64,
     /// The mapped netlist (`write_verilog -noattr`), for gate-level simulation.
     #[serde(skip)]
-    pub netlist: String,
+    pub netlist: MappedNetlist,
+}
+
+/// A mapped netlist as Yosys wrote it, with the place of its module's name in its
+/// `module NAME(` header found once, when the netlist is read: the area flow, gate-level
+/// runs and calibration use one netlist under the names of every module that shares its
+/// key, and set that name as a field rather than searching the text at each use.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MappedNetlist {
+    text: String,
+    /// The byte range of the module's name in `text`.
+    name: std::ops::Range<usize>,
+}
+
+impl MappedNetlist {
+    /// The netlist `text` of module `module`; None when `text` has no `module NAME(`
+    /// header at the start of a line, or more than one.
+    pub fn new(text: String, module: &str) -> Option<MappedNetlist> {
+        let head = format!("module {module}(");
+        let at: Vec<usize> = text
+            .match_indices(&head)
+            .map(|(i, _)| i)
+            .filter(|&i| i == 0 || text.as_bytes()[i - 1] == b'\n')
+            .collect();
+        let [i] = at[..] else { return None };
+        let start = i + "module ".len();
+        Some(MappedNetlist {
+            name: start..start + module.len(),
+            text,
+        })
+    }
+    /// The module's name as synthesized.
+    pub fn module(&self) -> &str {
+        &self.text[self.name.clone()]
+    }
+    /// The netlist as Yosys wrote it.
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+    pub fn is_empty(&self) -> bool {
+        self.text.is_empty()
+    }
+    /// The netlist with its module named `name`.
+    pub fn named(&self, name: &str) -> String {
+        [
+            &self.text[..self.name.start],
+            name,
+            &self.text[self.name.end..],
+        ]
+        .concat()
+    }
 }
 
 fn number_after<'a>(text: &'a str, key: &str) -> Option<&'a str> {
@@ -148,12 +198,13 @@ pub fn synthesize(
     // A block that passes its input through (x^1 from a specular power with
     // max_exponent = 1) has no port and no cell: Yosys writes no module and no
     // statistics for it.
-    let (netlist, cells) = if netlist.contains(&format!("module {top}(")) {
-        (netlist, counted.ok_or_else(|| parse("a cell count"))?)
-    } else if counted.unwrap_or(0) == 0 {
-        (format!("module {top}();\nendmodule\n"), 0)
-    } else {
-        return Err(parse("a mapped netlist (mapped.v)"));
+    let (netlist, cells) = match MappedNetlist::new(netlist, top) {
+        Some(n) => (n, counted.ok_or_else(|| parse("a cell count"))?),
+        None if counted.unwrap_or(0) == 0 => (
+            MappedNetlist::new(format!("module {top}();\nendmodule\n"), top).expect("one header"),
+            0,
+        ),
+        None => return Err(parse("a mapped netlist (mapped.v)")),
     };
     // A module that is only wiring (a nearest-texel filter) maps to no cell, and Yosys
     // then prints no chip area.
@@ -277,4 +328,23 @@ pub fn body_key(rtl: &Rtl, module: &str) -> std::sync::Arc<rtlgen::rtl::BodyKey>
     rtl.module(module)
         .and_then(|m| m.key.clone())
         .expect("every printed module has a key")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::MappedNetlist;
+
+    #[test]
+    fn a_mapped_netlist_is_renamed_at_its_header_only() {
+        let text = "/* module a( in a comment */\nmodule a(x, y);\n  a_cell u (.A(x), .Y(y));\nendmodule\n";
+        let n = MappedNetlist::new(text.to_string(), "a").unwrap();
+        assert_eq!(n.module(), "a");
+        assert_eq!(
+            n.named("blk"),
+            "/* module a( in a comment */\nmodule blk(x, y);\n  a_cell u (.A(x), .Y(y));\nendmodule\n"
+        );
+        assert!(MappedNetlist::new(text.to_string(), "b").is_none());
+        let twice = format!("{text}{text}");
+        assert!(MappedNetlist::new(twice, "a").is_none());
+    }
 }

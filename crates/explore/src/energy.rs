@@ -82,7 +82,7 @@ pub fn power_of(
     let used = eda::cell_models::cells_used(
         run.areas
             .iter()
-            .flat_map(|a| a.blocks.iter().map(|b| b.cost.netlist.as_str())),
+            .flat_map(|a| a.blocks.iter().map(|b| b.cost.netlist.text())),
         run.liberty,
     );
     let cells = eda::cell_models::cell_models(run.liberty, &used)?;

@@ -3,18 +3,19 @@
 //! Flow: `ir::Netlist` (traced from the model) -> `pipeline::schedule` (adders and
 //! multipliers too slow for a stage split by `split`, then the stage of every node, from
 //! `delay`'s per-op model) -> `lower::Lowering::plan` (one plan per block:
-//! ports, taps, register chains, children) -> `verilog::emit_scheduled` (the printer) ->
-//! `rtl::Rtl` (file texts beside the modules as data, each module with its structural
-//! key). `verilog::emit` runs a verifier after each pass: `verify::check_netlist` on a
+//! ports, taps, register chains, children) -> `verilog::emit_scheduled` (builds each
+//! module as a `vast::Module`, the Verilog AST, and prints it with `vast`'s one printer)
+//! -> `rtl::Rtl` (every module's AST, the wiring read from it and its structural key,
+//! beside the text it prints as). `verilog::emit` runs a verifier after each pass: `verify::check_netlist` on a
 //! split netlist (operands in order, widths as the ops give them),
 //! `verify::check_schedule` on the placement (paths balanced, stages within budget) and
 //! `verify::check` on the printed modules (names unique, nets driven, widths matched,
-//! clocks passed down). `testbench` and `verilator_main` make the
+//! clocks passed down; and over each AST, every net declared once and driven once). `testbench` and `verilator_main` make the
 //! Icarus testbench and the Verilator C++ harness for a unit's port layout.
 //! `analytic` prices a netlist in GE without synthesis.
 //!
 //! Modules, bottom up (each imports only from those above it in this list):
-//! `naming`, `delay`, `split`, `min_registers`, `pipeline`, `analytic`, `rtl`, `verify`,
+//! `naming`, `vast`, `delay`, `split`, `min_registers`, `pipeline`, `analytic`, `rtl`, `verify`,
 //! `lower`, `verilog`, `verilator_main`, `testbench`.
 
 pub mod analytic;
@@ -27,6 +28,7 @@ pub mod pipeline;
 pub mod rtl;
 pub mod split;
 pub mod testbench;
+pub mod vast;
 pub mod verify;
 pub mod verilator_main;
 pub mod verilog;

@@ -1,9 +1,11 @@
-//! The emitted RTL as data: its modules with their ports, instances, registers and
-//! whole-signal assigns, beside each module's Verilog text. Area, synthesis, gate-level
-//! runs and timing read this structure for a unit's wiring, and modules are shared by
-//! their [`BodyKey`], never by comparing printed text.
+//! The emitted RTL as data: each module's Verilog AST ([`crate::vast`]) and, read from
+//! it, its ports, instances, registers and whole-signal assigns, beside the text the AST
+//! prints as. Area, synthesis, gate-level runs and timing read this structure for a
+//! unit's wiring, and modules are shared by their [`BodyKey`], never by comparing
+//! printed text.
 
 use crate::pipeline::Schedule;
+use crate::vast;
 use hwmodel::fixed::Format;
 use ir::Op;
 use std::sync::Arc;
@@ -121,9 +123,96 @@ pub struct Module {
     /// but is never shared.
     #[serde(skip)]
     pub key: Option<Arc<BodyKey>>,
+    /// The module itself; the fields above are read from it.
+    #[serde(skip)]
+    pub ast: vast::Module,
 }
 
 impl Module {
+    /// The module `ast` is, with its ports, instances, registers (the nonblocking
+    /// assignments of its clocked blocks; a register loaded under a condition by the
+    /// signal it shifts in) and whole-signal assigns read from it.
+    pub fn new(
+        ast: vast::Module,
+        kind: ModuleKind,
+        has_logic: bool,
+        key: Option<Arc<BodyKey>>,
+    ) -> Module {
+        let ports = ast
+            .ports
+            .iter()
+            .map(|p| Port {
+                name: p.name.clone(),
+                dir: match p.dir {
+                    vast::PortDir::Input => Dir::In,
+                    vast::PortDir::Output => Dir::Out,
+                },
+                width: p.bits(),
+            })
+            .collect();
+        let mut instances = Vec::new();
+        let mut registers = Vec::new();
+        let mut assigns = Vec::new();
+        // The signal a register loads: itself, or the last part of a shift.
+        fn shifted_in(e: &vast::Expr) -> Option<&str> {
+            match e {
+                vast::Expr::Ident(n) => Some(n),
+                vast::Expr::Concat(parts) => parts.last().and_then(|p| p.ident()),
+                _ => None,
+            }
+        }
+        for item in &ast.items {
+            match item {
+                vast::Item::Instance {
+                    module,
+                    name,
+                    conns,
+                } => instances.push(Instance {
+                    module: module.clone(),
+                    name: name.clone(),
+                    conns: conns.clone(),
+                }),
+                vast::Item::Assign(lhs, e) => {
+                    if let Some(src) = e.ident() {
+                        assigns.push((lhs.clone(), src.to_string()));
+                    }
+                }
+                vast::Item::Clocked { body, .. } => {
+                    for st in body {
+                        let load = match st {
+                            vast::Stmt::NonBlocking(q, e) => Some((q, e)),
+                            vast::Stmt::If(_, _, Some(other)) => match other.as_ref() {
+                                vast::Stmt::NonBlocking(q, e) => Some((q, e)),
+                                _ => None,
+                            },
+                            _ => None,
+                        };
+                        if let Some((q, e)) = load {
+                            registers.push(Register {
+                                name: q.clone(),
+                                width: ast
+                                    .width_of(q)
+                                    .expect("the printer declares every register"),
+                                d: shifted_in(e).unwrap_or_default().to_string(),
+                            });
+                        }
+                    }
+                }
+                vast::Item::Comb(_) | vast::Item::WireInit(..) => {}
+            }
+        }
+        Module {
+            name: ast.name.clone(),
+            kind,
+            ports,
+            instances,
+            registers,
+            assigns,
+            has_logic,
+            key,
+            ast,
+        }
+    }
     pub fn port(&self, name: &str) -> Option<&Port> {
         self.ports.iter().find(|p| p.name == name)
     }

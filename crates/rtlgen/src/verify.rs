@@ -23,8 +23,12 @@
 //!   schedule's latency (both are set from the schedule, so this guards the printer's
 //!   bookkeeping, not the placement, which `pipeline` checks itself).
 //!
-//! ROM address and data widths and the requantizer's own temporaries are not checked:
-//! they are printed from the ROM's table and the op's formats alone.
+//! * **The AST is whole** ([`check_ast`], over each module's [`crate::vast`] tree, which
+//!   is what prints): every name is declared once; every net and output port is driven
+//!   exactly once (by an assign, an always block or an instance's output) and no input
+//!   is; every name read is declared, and every bit index and slice lies within its net;
+//!   every instance connects each port of its module once, to a net of the port's width.
+//!   This covers the requantizer's temporaries and the ROMs' ports too.
 //!
 //! [`crate::verilog::emit`] runs all three on every unit it prints, each after its pass
 //! (the calibration cases, printed by `emit_scheduled` from a given schedule, are not); a
@@ -32,6 +36,7 @@
 
 use crate::pipeline::Schedule;
 use crate::rtl::{BodyKey, Dir, ModuleKind, Rtl};
+use crate::vast;
 use hwmodel::fixed::Format;
 use ir::{Netlist, Op};
 use std::collections::{BTreeMap, BTreeSet};
@@ -333,6 +338,175 @@ pub fn check(rtl: &Rtl) -> Result<(), String> {
                 return Err(at(format!("output port `{port}` is not driven")));
             };
             driven(src, f.width(), &format!("output port `{port}`"))?;
+        }
+    }
+    check_ast(rtl)
+}
+
+/// Every module's AST: declarations, drivers, reads and instance connections (see the
+/// module doc); the first breach, named.
+pub fn check_ast(rtl: &Rtl) -> Result<(), String> {
+    use vast::{Expr, Item, PortDir, Stmt};
+    for m in &rtl.modules {
+        let ast = &m.ast;
+        let at = |what: String| format!("module `{}`: {what}", m.name);
+        // name -> (width, an input port)
+        let mut decl: BTreeMap<&str, (u32, bool)> = BTreeMap::new();
+        let ports = ast
+            .ports
+            .iter()
+            .map(|p| (&p.name, p.bits(), p.dir == PortDir::Input));
+        let nets = ast.nets.iter().map(|n| (&n.name, n.width, false));
+        for (name, w, input) in ports.chain(nets) {
+            if decl.insert(name, (w, input)).is_some() {
+                return Err(at(format!("`{name}` is declared twice")));
+            }
+        }
+        let mut drivers: BTreeMap<&str, usize> = BTreeMap::new();
+        let mut reads: Vec<(&str, Option<u32>)> = Vec::new();
+        fn read<'e>(e: &'e Expr, out: &mut Vec<(&'e str, Option<u32>)>) {
+            match e {
+                Expr::Ident(n) => out.push((n, None)),
+                Expr::Bit(n, b) => out.push((n, Some(*b))),
+                Expr::Slice(n, hi, lo) => {
+                    out.push((n, Some(*hi)));
+                    out.push((n, Some(*lo)));
+                }
+                Expr::Const { .. } => {}
+                Expr::Concat(parts) => parts.iter().for_each(|p| read(p, out)),
+                Expr::Repeat(_, a) | Expr::Unary(_, a) | Expr::Signed(a) | Expr::Paren(a) => {
+                    read(a, out)
+                }
+                Expr::Binary(_, a, b) => {
+                    read(a, out);
+                    read(b, out);
+                }
+                Expr::Cond(c, t, e) => {
+                    read(c, out);
+                    read(t, out);
+                    read(e, out);
+                }
+            }
+        }
+        // The nets one statement assigns (an if or a case assigns each of its targets once).
+        fn stmt<'e>(
+            st: &'e Stmt,
+            targets: &mut BTreeSet<&'e str>,
+            reads: &mut Vec<(&'e str, Option<u32>)>,
+        ) {
+            match st {
+                Stmt::Blocking(q, e) | Stmt::NonBlocking(q, e) => {
+                    targets.insert(q);
+                    read(e, reads);
+                }
+                Stmt::If(c, t, e) => {
+                    read(c, reads);
+                    stmt(t, targets, reads);
+                    if let Some(e) = e {
+                        stmt(e, targets, reads);
+                    }
+                }
+                Stmt::Case { sel, arms, default } => {
+                    read(sel, reads);
+                    for (label, s) in arms {
+                        read(label, reads);
+                        stmt(s, targets, reads);
+                    }
+                    stmt(default, targets, reads);
+                }
+            }
+        }
+        for item in &ast.items {
+            match item {
+                Item::Assign(q, e) | Item::WireInit(q, e) => {
+                    if matches!(item, Item::WireInit(..)) && decl.insert(q, (1, false)).is_some() {
+                        return Err(at(format!("`{q}` is declared twice")));
+                    }
+                    *drivers.entry(q).or_default() += 1;
+                    read(e, &mut reads);
+                }
+                Item::Comb(body) | Item::Clocked { body, .. } => {
+                    if let Item::Clocked { clock, .. } = item {
+                        reads.push((clock, None));
+                    }
+                    for st in body {
+                        let mut targets = BTreeSet::new();
+                        stmt(st, &mut targets, &mut reads);
+                        for q in targets {
+                            *drivers.entry(q).or_default() += 1;
+                        }
+                    }
+                }
+                Item::Instance {
+                    module,
+                    name,
+                    conns,
+                } => {
+                    let Some(child) = rtl.module(module) else {
+                        return Err(at(format!(
+                            "instance `{name}` of `{module}`, which is not emitted"
+                        )));
+                    };
+                    for p in &child.ast.ports {
+                        let n = conns.iter().filter(|(q, _)| *q == p.name).count();
+                        if n != 1 {
+                            return Err(at(format!(
+                                "instance `{name}` connects port `{}` {n} times",
+                                p.name
+                            )));
+                        }
+                    }
+                    for (q, signal) in conns {
+                        let Some(p) = child.ast.ports.iter().find(|p| p.name == *q) else {
+                            return Err(at(format!(
+                                "instance `{name}`: `{module}` has no port `{q}`"
+                            )));
+                        };
+                        match decl.get(signal.as_str()) {
+                            Some(&(w, _)) if w == p.bits() => {}
+                            Some(&(w, _)) => {
+                                return Err(at(format!(
+                                    "instance `{name}` connects `{signal}` ({w} bits) to port `{q}` ({} bits)",
+                                    p.bits()
+                                )))
+                            }
+                            None => {
+                                return Err(at(format!(
+                                    "instance `{name}` connects `{signal}`, which is not declared"
+                                )))
+                            }
+                        }
+                        if p.dir == PortDir::Output {
+                            *drivers.entry(signal).or_default() += 1;
+                        } else {
+                            reads.push((signal, None));
+                        }
+                    }
+                }
+            }
+        }
+        for (name, bit) in reads {
+            match (decl.get(name), bit) {
+                (None, _) => return Err(at(format!("`{name}` is read but not declared"))),
+                (Some(&(w, _)), Some(b)) if b >= w => {
+                    return Err(at(format!(
+                        "bit {b} of `{name}` is read, which has {w} bits"
+                    )))
+                }
+                _ => {}
+            }
+        }
+        if let Some(name) = drivers.keys().find(|n| !decl.contains_key(*n)) {
+            return Err(at(format!("`{name}` is driven but not declared")));
+        }
+        for (name, &(_, input)) in &decl {
+            let n = drivers.get(name).copied().unwrap_or(0);
+            match (input, n) {
+                (true, 0) | (false, 1) => {}
+                (true, _) => return Err(at(format!("input `{name}` is driven inside"))),
+                (false, 0) => return Err(at(format!("`{name}` is not driven"))),
+                (false, n) => return Err(at(format!("`{name}` has {n} drivers"))),
+            }
         }
     }
     Ok(())

@@ -1,7 +1,9 @@
 //! The verifier after printing passes every shipped unit and names each breach planted in
 //! a printed unit's data: a read of an undriven signal, a width mismatch, two signals of
 //! one name, an undriven output port, an unconnected child port and a valid pipeline
-//! shorter than the schedule.
+//! shorter than the schedule; and in a module's AST, a net left undeclared or declared twice,
+//! a second driver, a net left undriven, a bit past a net's width, an input driven inside
+//! and an instance connected at the wrong width or with a port left open.
 
 use hwmodel::{config, Unit};
 use rtlgen::delay::Calibration;
@@ -160,4 +162,100 @@ fn a_register_read_at_another_width_is_named() {
     r.width += 1;
     let e = check(&rtl).unwrap_err();
     assert!(e.contains("register `") && e.contains("bits) as"), "{e}");
+}
+
+/// The pipelined proposed unit with the AST of its normalizer edited by `edit`; the
+/// breach [`rtlgen::verify::check_ast`] names.
+fn ast_breach(edit: impl Fn(&mut rtlgen::vast::Module)) -> String {
+    let mut rtl = unit("pipelined", Unit::Proposed);
+    let m = rtl
+        .modules
+        .iter_mut()
+        .find(|m| m.name.ends_with("_normalizer"))
+        .expect("a normalizer module");
+    edit(&mut m.ast);
+    rtlgen::verify::check_ast(&rtl).expect_err("the breach is found")
+}
+
+#[test]
+fn each_ast_breach_is_named() {
+    use rtlgen::vast::{Expr, Item, Stmt};
+    rtlgen::verify::check_ast(&unit("pipelined", Unit::Proposed)).unwrap();
+    // A net dropped from the declarations.
+    let e = ast_breach(|m| {
+        m.nets.remove(0);
+    });
+    assert!(
+        e.contains("is read but not declared") || e.contains("is driven but not declared"),
+        "{e}"
+    );
+    // A net declared twice.
+    let e = ast_breach(|m| {
+        let n = m.nets[0].clone();
+        m.nets.push(n);
+    });
+    assert!(e.contains("is declared twice"), "{e}");
+    // A second driver of an output port.
+    let e = ast_breach(|m| {
+        let p = m
+            .ports
+            .iter()
+            .rev()
+            .find(|p| p.dir == rtlgen::vast::PortDir::Output)
+            .unwrap();
+        m.items
+            .push(Item::Assign(p.name.clone(), Expr::hex(0, p.bits())));
+    });
+    assert!(e.contains("has 2 drivers"), "{e}");
+    // A computed net nobody drives: its comb assignment removed.
+    let e = ast_breach(|m| {
+        for item in &mut m.items {
+            if let Item::Comb(body) = item {
+                body.pop();
+                return;
+            }
+        }
+        panic!("no always block");
+    });
+    assert!(e.contains("is not driven"), "{e}");
+    // A bit past a net's width.
+    let e = ast_breach(|m| {
+        let n = m.nets[0].clone();
+        m.items
+            .push(Item::WireInit("probe".into(), Expr::Bit(n.name, n.width)));
+    });
+    assert!(e.contains("which has"), "{e}");
+    // An input port driven inside.
+    let e = ast_breach(|m| {
+        let p = m.ports.iter().find(|p| p.name != "clk").unwrap().clone();
+        let zero = Expr::hex(0, p.bits());
+        m.items.push(Item::Comb(vec![Stmt::Blocking(p.name, zero)]));
+    });
+    assert!(e.contains("is driven inside"), "{e}");
+    // An instance connected at the wrong width, or with a port left open.
+    let e = ast_breach(|m| {
+        for item in &mut m.items {
+            if let Item::Instance { conns, .. } = item {
+                let signal = conns.last().unwrap().1.clone();
+                let w = m.nets.iter().find(|n| n.name == signal).map(|n| n.width);
+                for n in &mut m.nets {
+                    if Some(n.width) == w && n.name == signal {
+                        n.width += 1;
+                    }
+                }
+                return;
+            }
+        }
+        panic!("no instance");
+    });
+    assert!(e.contains("bits) to port"), "{e}");
+    let e = ast_breach(|m| {
+        for item in &mut m.items {
+            if let Item::Instance { conns, .. } = item {
+                conns.pop();
+                return;
+            }
+        }
+    });
+    assert!(e.contains("times"), "{e}");
 }

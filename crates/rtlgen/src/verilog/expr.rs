@@ -1,71 +1,72 @@
-//! Verilog expressions: ranges, constants, operands extended to a width, and the
-//! requantizer (shift, rounding increment, overflow) as one expression per node.
+//! Verilog expressions of the datapath's ops as [`vast`] trees: operands explicitly
+//! extended to a width, and the requantizer (shift, rounding increment, overflow) as a
+//! few named temporaries and one expression per node.
 
 use super::*;
-
-pub(super) fn range(w: u32) -> String {
-    format!("[{}:0]", w - 1)
-}
-
-pub(super) fn hex(raw: i128, w: u32) -> String {
-    let mask = if w >= 128 {
-        u128::MAX
-    } else {
-        (1u128 << w) - 1
-    };
-    format!("{w}'h{:x}", (raw as u128) & mask)
-}
+use crate::vast::{BinOp, Expr, NetDecl, NetKind, Stmt, UnOp};
 
 /// `a` (format `f`) as a `to`-bit expression: `shl` zero bits appended below, then
 /// sign- or zero-extended above according to `f`'s signedness.
-pub(super) fn ext(a: &str, f: Format, to: u32, shl: u32) -> String {
+pub(super) fn ext(a: &str, f: Format, to: u32, shl: u32) -> Expr {
     let w = f.width();
     assert!(to >= w + shl, "extension {a}: {w} + {shl} > {to}");
     let k = to - w - shl;
     let mut parts = Vec::new();
     if k > 0 {
         let bit = if f.signed {
-            format!("{a}[{}]", w - 1)
+            Expr::Bit(a.into(), w - 1)
         } else {
-            "1'b0".to_string()
+            Expr::bit(false)
         };
         parts.push(if k == 1 {
             bit
         } else {
-            format!("{{{k}{{{bit}}}}}")
+            Expr::Repeat(k, Box::new(bit))
         });
     }
-    parts.push(a.to_string());
+    parts.push(Expr::id(a));
     if shl > 0 {
-        parts.push(format!("{{{shl}{{1'b0}}}}"));
+        parts.push(Expr::Repeat(shl, Box::new(Expr::bit(false))));
     }
     if parts.len() == 1 {
         parts.pop().expect("one part")
     } else {
-        format!("{{{}}}", parts.join(", "))
+        Expr::Concat(parts)
     }
 }
 
+/// Where the requantizer puts its temporaries: declarations, their assignments in the
+/// node's always block, and the signals whose bits it drops on purpose.
+pub(super) struct Temps<'a> {
+    pub(super) nets: &'a mut Vec<NetDecl>,
+    pub(super) comb: &'a mut Vec<Stmt>,
+    pub(super) unused: &'a mut Vec<String>,
+}
+
 /// Requantization logic: rounding of the dropped fraction bits by `q.quant`, then the
-/// overflow mode. Mirrors `hwmodel::fixed::requantize` bit for bit.
-pub(super) fn requant(
-    y: &str,
-    a: &str,
-    fa: Format,
-    q: Quantizer,
-    decl: &mut String,
-    comb: &mut String,
-    unused: &mut Vec<String>,
-) -> String {
+/// overflow mode. The rounding increment of each mode is the one `fixed::rounds_up`
+/// decides from (the half bit, the sticky bits, the sign and the kept LSB), and the
+/// whole mirrors `hwmodel::fixed::requantize` bit for bit.
+pub(super) fn requant(y: &str, a: &str, fa: Format, q: Quantizer, t: Temps) -> Expr {
+    let Temps { nets, comb, unused } = t;
     let to = q.fmt;
     let w = to.width();
     let d = to.frac() - fa.frac();
-    let mut wire = |suffix: &str, width: u32, e: String| -> String {
+    let mut wire = |suffix: &str, width: u32, e: Expr| -> String {
         let name = format!("{y}_{suffix}");
-        let _ = writeln!(decl, "    reg  {} {name};", range(width));
-        let _ = writeln!(comb, "        {name} = {e};");
+        nets.push(NetDecl {
+            kind: NetKind::Reg,
+            width,
+            name: name.clone(),
+            comment: None,
+        });
+        comb.push(Stmt::Blocking(name.clone(), e));
         name
     };
+    use BinOp::{And, Or};
+    let and = |a: Expr, b: Expr| Expr::bin(And, a, b);
+    let or = |a: Expr, b: Expr| Expr::bin(Or, a, b);
+    let not = |a: Expr| Expr::un(UnOp::Not, a);
     // Step 1: the value at the target's binary point, rounded: `r` of width `wr`, with the
     // source's signedness.
     let (r, wr) = if d >= 0 {
@@ -76,27 +77,27 @@ pub(super) fn requant(
         let we = fa.width().max(s + 1);
         let ae = wire("e", we, ext(a, fa, we, 0));
         let wf = we - s;
-        let half = format!("{ae}[{}]", s - 1);
+        let half = Expr::Bit(ae.clone(), s - 1);
         let sticky = if s >= 2 {
-            format!("(|{ae}[{}:0])", s - 2)
+            Expr::un(UnOp::OrReduce, Expr::Slice(ae.clone(), s - 2, 0)).paren()
         } else {
-            "1'b0".into()
+            Expr::bit(false)
         };
         let neg = if fa.signed {
-            format!("{ae}[{}]", we - 1)
+            Expr::Bit(ae.clone(), we - 1)
         } else {
-            "1'b0".into()
+            Expr::bit(false)
         };
-        let lsb = format!("{ae}[{s}]");
+        let lsb = Expr::Bit(ae.clone(), s);
         let inc = match q.quant {
-            Quant::Trn => "1'b0".to_string(),
-            Quant::TrnZero => format!("{neg} & ({half} | {sticky})"),
-            Quant::Rnd => half.clone(),
-            Quant::RndZero => format!("{half} & ({sticky} | {neg})"),
-            Quant::RndInf => format!("{half} & ({sticky} | ~{neg})"),
-            Quant::RndMinInf => format!("{half} & {sticky}"),
-            Quant::RndConv => format!("{half} & ({sticky} | {lsb})"),
-            Quant::RndConvOdd => format!("{half} & ({sticky} | ~{lsb})"),
+            Quant::Trn => Expr::bit(false),
+            Quant::TrnZero => and(neg, or(half, sticky).paren()),
+            Quant::Rnd => half,
+            Quant::RndZero => and(half, or(sticky, neg).paren()),
+            Quant::RndInf => and(half, or(sticky, not(neg)).paren()),
+            Quant::RndMinInf => and(half, sticky),
+            Quant::RndConv => and(half, or(sticky, lsb).paren()),
+            Quant::RndConvOdd => and(half, or(sticky, not(lsb)).paren()),
         };
         let inc = wire("inc", 1, inc);
         // TRN reads none of the dropped bits and RND only the half bit.
@@ -108,20 +109,14 @@ pub(super) fn requant(
             width: wf as u8,
             frac: 0,
         };
-        let fl = wire("f", wf, format!("{ae}[{}:{s}]", we - 1));
+        let fl = wire("f", wf, Expr::Slice(ae, we - 1, s));
         let wr = wf + 1;
-        (
-            wire(
-                "r",
-                wr,
-                format!(
-                    "{} + {}",
-                    ext(&fl, floor_f, wr, 0),
-                    ext(&inc, Format::bool(), wr, 0)
-                ),
-            ),
-            wr,
-        )
+        let sum = Expr::bin(
+            BinOp::Add,
+            ext(&fl, floor_f, wr, 0),
+            ext(&inc, Format::bool(), wr, 0),
+        );
+        (wire("r", wr, sum), wr)
     };
     // Step 2: overflow. If the rounded range always fits, the low bits are the result.
     let rf = Format {
@@ -136,7 +131,7 @@ pub(super) fn requant(
             unused.push(r.clone());
         }
         return if wr >= w {
-            format!("{r}[{}:0]", w - 1)
+            Expr::Slice(r, w - 1, 0)
         } else {
             ext(&r, rf, w, 0)
         };
@@ -147,32 +142,37 @@ pub(super) fn requant(
     } else {
         r
     };
-    let low = format!("{rx}[{}:0]", w - 1);
+    let low = || Expr::Slice(rx.clone(), w - 1, 0);
+    let top = Expr::Bit(rx.clone(), wx - 1);
+    let any = |hi: u32, lo: u32| Expr::un(UnOp::OrReduce, Expr::Slice(rx.clone(), hi, lo));
     let (hi, lo) = match (fa.signed, to.signed) {
         (true, true) => (
-            format!("~{rx}[{}] & (|{rx}[{}:{}])", wx - 1, wx - 2, w - 1),
-            format!("{rx}[{}] & ~(&{rx}[{}:{}])", wx - 1, wx - 2, w - 1),
+            and(not(top.clone()), any(wx - 2, w - 1).paren()),
+            and(
+                top,
+                not(Expr::un(UnOp::AndReduce, Expr::Slice(rx.clone(), wx - 2, w - 1)).paren()),
+            ),
         ),
-        (true, false) => (
-            format!("~{rx}[{}] & (|{rx}[{}:{w}])", wx - 1, wx - 2),
-            format!("{rx}[{}]", wx - 1),
-        ),
-        (false, true) => (format!("|{rx}[{}:{}]", wx - 1, w - 1), "1'b0".to_string()),
-        (false, false) => (format!("|{rx}[{}:{w}]", wx - 1), "1'b0".to_string()),
+        (true, false) => (and(not(top.clone()), any(wx - 2, w).paren()), top),
+        (false, true) => (any(wx - 1, w - 1), Expr::bit(false)),
+        (false, false) => (any(wx - 1, w), Expr::bit(false)),
     };
-    let hi = wire("hi", 1, hi);
-    let lo = wire("lo", 1, lo);
-    let (max, min) = (hex(to.max_raw(), w), hex(to.min_raw(), w));
+    let hi = Expr::id(wire("hi", 1, hi));
+    let lo = Expr::id(wire("lo", 1, lo));
+    let (max, min) = (Expr::hex(to.max_raw(), w), Expr::hex(to.min_raw(), w));
+    let sat = |lo: Expr, min: Expr| {
+        Expr::cond(hi.clone(), max.clone(), Expr::cond(lo, min, low()).paren())
+    };
     match q.overflow {
         Overflow::Wrap => unreachable!("handled above"),
-        Overflow::Sat => format!("{hi} ? {max} : ({lo} ? {min} : {low})"),
-        Overflow::SatZero => format!("({hi} | {lo}) ? {} : {low}", hex(0, w)),
+        Overflow::Sat => sat(lo, min),
+        Overflow::SatZero => Expr::cond(or(hi.clone(), lo).paren(), Expr::hex(0, w), low()),
         Overflow::SatSym => {
             if to.signed {
-                let negmax = hex(-to.max_raw(), w);
-                format!("{hi} ? {max} : (({lo} | ({low} == {min})) ? {negmax} : {low})")
+                let at_min = Expr::bin(BinOp::Eq, low(), min).paren();
+                sat(or(lo, at_min).paren(), Expr::hex(-to.max_raw(), w))
             } else {
-                format!("{hi} ? {max} : ({lo} ? {min} : {low})")
+                sat(lo, min)
             }
         }
     }

@@ -1,4 +1,5 @@
-//! Verilog-2005 printing of lowered module plans ([`crate::lower`]).
+//! Lowered module plans ([`crate::lower`]) as Verilog-2005 ASTs ([`crate::vast`]), each
+//! printed by `vast`'s printer into its file.
 //!
 //! * One module per file, named after the module; one top module per unit, one module
 //!   per distinct block (equal structural keys, [`BodyKey`], such as the normalizers of L
@@ -15,15 +16,15 @@
 
 use crate::lower::{Child, Lowering, Plan, Tap};
 use crate::pipeline::Schedule;
-use crate::rtl::{BodyKey, Dir, Instance, Module, ModuleKind, Port, Register};
+use crate::rtl::{BodyKey, Dir, Module, ModuleKind};
 pub use crate::rtl::{Rtl, RtlFile};
+use crate::vast::{self, BinOp, Expr, Item, NetDecl, NetKind, PortDecl, PortDir, Radix, Stmt};
 use crate::Error;
 use hwmodel::datapath::{CmpOp, Quantizer};
 use hwmodel::fixed::{Format, Overflow, Quant};
 use hwmodel::Resolved;
 use ir::{Netlist, NodeId, Op};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::fmt::Write as _;
 use std::sync::Arc;
 
 use crate::naming::{escape, GENERATOR};
@@ -43,15 +44,56 @@ struct Printer<'a> {
     modules: Vec<Module>,
 }
 
-/// A module's body while it is printed.
+/// A module's body while it is built: its nets and items in print order, the register
+/// chains' assignments (one clocked block, after the items) and the signals whose bits it
+/// drops on purpose.
 #[derive(Default)]
 struct Body {
-    decl: String,
-    logic: String,
-    regs: String,
+    nets: Vec<NetDecl>,
+    items: Vec<Item>,
+    regs: Vec<Stmt>,
     unused: Vec<String>,
-    registers: Vec<Register>,
-    instances: Vec<Instance>,
+}
+
+impl Body {
+    /// The module: `items`, then the register chains' block and the sink of unused bits.
+    fn module(mut self, comments: Vec<String>, ports: Vec<PortDecl>, top: bool) -> vast::Module {
+        if !self.regs.is_empty() {
+            self.items.push(Item::Clocked {
+                clock: "clk".into(),
+                body: self.regs,
+            });
+        }
+        if !self.unused.is_empty() {
+            let mut parts = vec![Expr::bit(false)];
+            parts.extend(self.unused.into_iter().map(Expr::Ident));
+            self.items.push(Item::WireInit(
+                "unused_ok".into(),
+                Expr::un(vast::UnOp::AndReduce, Expr::Concat(parts)),
+            ));
+        }
+        vast::Module {
+            name: String::new(),
+            top,
+            comments,
+            ports,
+            nets: self.nets,
+            items: self.items,
+        }
+    }
+}
+
+fn port(dir: Dir, name: String, width: Option<u32>, f: Option<Format>) -> PortDecl {
+    PortDecl {
+        dir: match dir {
+            Dir::In => PortDir::Input,
+            Dir::Out => PortDir::Output,
+        },
+        kind: NetKind::Wire,
+        width,
+        name,
+        comment: f.map(|f| f.to_string()),
+    }
 }
 
 impl Printer<'_> {
@@ -66,36 +108,27 @@ impl Printer<'_> {
         }
     }
 
-    /// Register a module body; bodies with equal keys share one module. `{NAME}` in
-    /// `body` stands for the module's name.
-    fn module(&mut self, kind: &str, body: String, data: Module, key: BodyKey) -> String {
+    /// Register a module; modules with equal keys share one. Returns its name.
+    fn module(
+        &mut self,
+        kind: &str,
+        mut ast: vast::Module,
+        role: ModuleKind,
+        has_logic: bool,
+        key: BodyKey,
+    ) -> String {
         let key = Arc::new(key);
         if let Some(n) = self.bodies.get(&key) {
             return n.clone();
         }
         let name = self.unique_name(kind);
-        let text = format!(
-            "{}// module: {name}\n`default_nettype none\n\n{}\n`default_nettype wire\n",
-            self.header,
-            body.replace("{NAME}", &name)
-        );
+        ast.name = name.clone();
         self.files.push(RtlFile {
             module: name.clone(),
-            text,
+            text: ast.file(&self.header),
         });
-        self.modules.push(Module {
-            name: name.clone(),
-            instances: data
-                .instances
-                .into_iter()
-                .map(|i| Instance {
-                    module: i.module.replace("{NAME}", &name),
-                    ..i
-                })
-                .collect(),
-            key: Some(key.clone()),
-            ..data
-        });
+        self.modules
+            .push(Module::new(ast, role, has_logic, Some(key.clone())));
         self.bodies.insert(key, name.clone());
         name
     }
@@ -103,54 +136,47 @@ impl Printer<'_> {
     fn rom(&mut self, t: usize) -> String {
         let table = &self.low.net.tables[t];
         let (a, w) = (table.addr_bits, table.fmt.width());
-        let mut b = String::new();
-        let _ = writeln!(
-            b,
-            "// ROM `{}`: {} entries of {} ({} bits).",
+        let comments = vec![format!(
+            "ROM `{}`: {} entries of {} ({} bits).",
             table.name,
             table.values.len(),
             table.fmt,
             table.bits()
-        );
-        let _ = writeln!(
-            b,
-            "module {{NAME}} (\n    input  wire {} addr,\n    output reg  {} data\n);",
-            range(a),
-            range(w)
-        );
-        let _ = writeln!(b, "    always @(*) begin\n        case (addr)");
-        for (i, v) in table.values.iter().enumerate() {
-            let _ = writeln!(b, "            {a}'d{i}: data = {};", hex(*v, w));
-        }
-        let _ = writeln!(
-            b,
-            "            default: data = {};\n        endcase\n    end\nendmodule",
-            hex(0, w)
-        );
-        let kind = format!("rom_{}", table.name);
-        let data = Module {
+        )];
+        let data = |e: Expr| Stmt::Blocking("data".into(), e);
+        let arms = table
+            .values
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                (
+                    Expr::sized(i as i128, a, Radix::Dec),
+                    data(Expr::hex(*v, w)),
+                )
+            })
+            .collect();
+        let ast = vast::Module {
             name: String::new(),
-            kind: ModuleKind::Rom(table.name.clone()),
+            top: false,
+            comments,
             ports: vec![
-                Port {
-                    name: "addr".into(),
-                    dir: Dir::In,
-                    width: a,
-                },
-                Port {
-                    name: "data".into(),
-                    dir: Dir::Out,
-                    width: w,
+                port(Dir::In, "addr".into(), Some(a), None),
+                PortDecl {
+                    kind: NetKind::Reg,
+                    ..port(Dir::Out, "data".into(), Some(w), None)
                 },
             ],
-            instances: Vec::new(),
-            registers: Vec::new(),
-            assigns: Vec::new(),
-            has_logic: true,
-            key: None,
+            nets: Vec::new(),
+            items: vec![Item::Comb(vec![Stmt::Case {
+                sel: Expr::id("addr"),
+                arms,
+                default: Box::new(data(Expr::hex(0, w))),
+            }])],
         };
+        let kind = format!("rom_{}", table.name);
         let key = self.rom_key(t);
-        self.module(&kind, b, data, key)
+        let role = ModuleKind::Rom(table.name.clone());
+        self.module(&kind, ast, role, true, key)
     }
 
     /// Lower and print block `b` and everything below it; returns it as a child.
@@ -160,72 +186,29 @@ impl Printer<'_> {
         let plan = self.low.plan(b, children);
         let net = self.low.net;
         let kind = net.blocks[b].kind;
-        let mut ports: Vec<(String, String)> = Vec::new();
-        let mut port_data = Vec::new();
+        let mut ports = Vec::new();
         let mut port_shapes = Vec::new();
         if plan.clocked {
-            ports.push(("input  wire clk".into(), String::new()));
-            port_data.push(Port {
-                name: "clk".into(),
-                dir: Dir::In,
-                width: 1,
-            });
+            ports.push(port(Dir::In, "clk".into(), None, None));
         }
         for (dir, list) in [(Dir::In, &plan.inputs), (Dir::Out, &plan.outputs)] {
             for p in list {
                 let f = net.nodes[p.tap.0].fmt;
-                let d = if dir == Dir::In { "input " } else { "output" };
-                ports.push((
-                    format!("{d} wire {} {}", range(f.width()), p.name),
-                    fmt_comment(f),
-                ));
-                port_data.push(Port {
-                    name: p.name.clone(),
-                    dir,
-                    width: f.width(),
-                });
+                ports.push(port(dir, p.name.clone(), Some(f.width()), Some(f)));
                 port_shapes.push((dir, p.name.clone(), f));
             }
         }
-        let mut text = format!("// Block `{kind}`.\nmodule {{NAME}} ");
-        text += &port_list(&ports);
         let mut body = Body::default();
         let has_logic = self.contents(&plan, &mut body);
-        let mut assigns = Vec::new();
         for p in &plan.outputs {
             let src = plan.names[&p.tap].clone();
-            let _ = writeln!(body.logic, "    assign {} = {src};", p.name);
-            assigns.push((p.name.clone(), src));
+            body.items
+                .push(Item::Assign(p.name.clone(), Expr::Ident(src)));
         }
-        text += &body.decl;
-        text += &body.logic;
-        if !body.regs.is_empty() {
-            let _ = writeln!(
-                text,
-                "    always @(posedge clk) begin\n{}    end",
-                body.regs
-            );
-        }
-        if !body.unused.is_empty() {
-            let _ = writeln!(
-                text,
-                "    wire unused_ok = &{{1'b0, {}}};",
-                body.unused.join(", ")
-            );
-        }
-        text += "endmodule\n";
-        let data = Module {
-            name: String::new(),
-            kind: ModuleKind::Block(kind.to_string()),
-            ports: port_data,
-            instances: body.instances,
-            registers: body.registers,
-            assigns,
-            has_logic,
-            key: None,
-        };
+        let ast = body.module(vec![format!("Block `{kind}`.")], ports, false);
         let key = self.block_key(&plan, kind, &port_shapes);
-        let module = self.module(kind, text, data, key);
+        let role = ModuleKind::Block(kind.to_string());
+        let module = self.module(kind, ast, role, has_logic, key);
         Child {
             block: b,
             module,
@@ -243,6 +226,12 @@ impl Printer<'_> {
         let stage = &self.low.sched.stage;
         let names = &plan.names;
         let own_stage = |id: NodeId| (id, stage[id]);
+        let decl = |kind, width, name: &str, f: Option<Format>| NetDecl {
+            kind,
+            width,
+            name: name.to_string(),
+            comment: f.map(|f| f.to_string()),
+        };
         // Declarations: own nodes (a `reg` when computed by an always block), register
         // chains, child outputs.
         for &id in &plan.own {
@@ -250,42 +239,27 @@ impl Printer<'_> {
             let f = n.fmt;
             if !matches!(n.op, Op::Input(_)) {
                 let kind = if matches!(n.op, Op::Lut(..)) {
-                    "wire"
+                    NetKind::Wire
                 } else {
-                    "reg "
+                    NetKind::Reg
                 };
-                let _ = writeln!(
-                    body.decl,
-                    "    {kind} {} {};{}",
-                    range(f.width()),
-                    names[&own_stage(id)],
-                    fmt_comment(f)
-                );
+                let name = &names[&own_stage(id)];
+                body.nets.push(decl(kind, f.width(), name, Some(f)));
             }
             for j in 1..=self.low.chain[id] {
-                let _ = writeln!(
-                    body.decl,
-                    "    reg  {} {};",
-                    range(f.width()),
-                    names[&(id, stage[id] + j)]
-                );
+                let name = &names[&(id, stage[id] + j)];
+                body.nets.push(decl(NetKind::Reg, f.width(), name, None));
             }
         }
         for c in &plan.children {
             for p in &c.outputs {
                 let f = net.nodes[p.tap.0].fmt;
-                let _ = writeln!(
-                    body.decl,
-                    "    wire {} {};{}",
-                    range(f.width()),
-                    names[&p.tap],
-                    fmt_comment(f)
-                );
+                body.nets
+                    .push(decl(NetKind::Wire, f.width(), &names[&p.tap], Some(f)));
             }
         }
         // Child instances.
         for c in &plan.children {
-            let inst = format!("u_{}", escape(&net.blocks[c.block].name));
             let mut conns: Vec<(String, String)> = Vec::new();
             if c.clocked {
                 conns.push(("clk".into(), "clk".into()));
@@ -293,11 +267,9 @@ impl Printer<'_> {
             for p in c.inputs.iter().chain(&c.outputs) {
                 conns.push((p.name.clone(), names[&p.tap].clone()));
             }
-            let text: Vec<String> = conns.iter().map(|(p, s)| format!(".{p}({s})")).collect();
-            let _ = writeln!(body.logic, "    {} {inst} ({});", c.module, text.join(", "));
-            body.instances.push(Instance {
+            body.items.push(Item::Instance {
                 module: c.module.clone(),
-                name: inst,
+                name: format!("u_{}", escape(&net.blocks[c.block].name)),
                 conns,
             });
         }
@@ -338,7 +310,7 @@ impl Printer<'_> {
             }
         }
         let levels = level.values().copied().max().unwrap_or(0);
-        let mut comb = vec![String::new(); levels + 1];
+        let mut comb: Vec<Vec<Stmt>> = vec![Vec::new(); levels + 1];
         let mut has_logic = false;
         for &id in &plan.own {
             let n = &net.nodes[id];
@@ -355,41 +327,32 @@ impl Printer<'_> {
                     .collect();
             let nm = |a: NodeId| operands[&a].clone();
             let y = names[&own_stage(id)].clone();
-            let mut logic = String::new();
-            self.node(
-                id,
-                &y,
-                &nm,
-                &mut body.decl,
-                &mut logic,
-                &mut comb[l],
-                &mut body.unused,
-            );
             if let Op::Lut(a, t) = n.op {
                 let rom = self.rom(t);
-                body.instances.push(Instance {
+                body.items.push(Item::Instance {
                     module: rom,
                     name: format!("u_rom_{y}"),
                     conns: vec![("addr".into(), nm(a)), ("data".into(), y.clone())],
                 });
+                continue;
             }
-            body.logic += &logic;
+            let temps = Temps {
+                nets: &mut body.nets,
+                comb: &mut comb[l],
+                unused: &mut body.unused,
+            };
+            let e = self.node(id, &y, &nm, temps);
+            comb[l].push(Stmt::Blocking(y, e));
         }
-        for c in comb.iter().filter(|c| !c.is_empty()) {
-            let _ = write!(body.logic, "    always @(*) begin\n{c}    end\n");
+        for c in comb.into_iter().filter(|c| !c.is_empty()) {
+            body.items.push(Item::Comb(c));
         }
         // Register chains.
         for &(id, len) in &plan.chains {
-            let w = net.nodes[id].fmt.width();
             for j in 1..=len {
                 let q = names[&(id, stage[id] + j)].clone();
                 let d = names[&(id, stage[id] + j - 1)].clone();
-                let _ = writeln!(body.regs, "        {q} <= {d};");
-                body.registers.push(Register {
-                    name: q,
-                    width: w,
-                    d,
-                });
+                body.regs.push(Stmt::NonBlocking(q, Expr::Ident(d)));
             }
         }
         // Signals some of whose bits are dropped on purpose (read only through slices,
@@ -419,108 +382,82 @@ impl Printer<'_> {
         has_logic
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn node(
-        &mut self,
-        id: NodeId,
-        y: &str,
-        nm: &dyn Fn(NodeId) -> String,
-        decl: &mut String,
-        logic: &mut String,
-        comb: &mut String,
-        unused: &mut Vec<String>,
-    ) {
+    /// The expression node `id` (named `y`, operands named by `nm`) computes; the
+    /// requantizer's temporaries go to `temps`.
+    fn node(&mut self, id: NodeId, y: &str, nm: &dyn Fn(NodeId) -> String, temps: Temps) -> Expr {
         let net = self.low.net;
         let n = &net.nodes[id];
         let f = n.fmt;
         let w = f.width();
         let fa = |x: NodeId| net.nodes[x].fmt;
-        let expr = match n.op {
+        let signed2 = |op, a: Expr, b: Expr, signed: bool| {
+            if signed {
+                Expr::bin(op, a.signed(), b.signed())
+            } else {
+                Expr::bin(op, a, b)
+            }
+        };
+        match n.op {
             Op::Input(_) => unreachable!("inputs are ports of the top module"),
-            Op::Const(c) => hex(c, w),
+            Op::Lut(..) => unreachable!("a lookup is a ROM instance"),
+            Op::Const(c) => Expr::hex(c, w),
             Op::Add(a, b) | Op::Sub(a, b) => {
                 let ax = ext(&nm(a), fa(a), w, (f.frac() - fa(a).frac()) as u32);
                 let bx = ext(&nm(b), fa(b), w, (f.frac() - fa(b).frac()) as u32);
                 let op = if matches!(n.op, Op::Add(..)) {
-                    "+"
+                    BinOp::Add
                 } else {
-                    "-"
+                    BinOp::Sub
                 };
-                format!("{ax} {op} {bx}")
+                Expr::bin(op, ax, bx)
             }
             Op::Mul(a, b) => {
                 let ax = ext(&nm(a), fa(a), w, 0);
                 let bx = ext(&nm(b), fa(b), w, 0);
-                if f.signed {
-                    format!("$signed({ax}) * $signed({bx})")
-                } else {
-                    format!("{ax} * {bx}")
-                }
+                signed2(BinOp::Mul, ax, bx, f.signed)
             }
-            Op::Neg(a) => format!("{} - {}", hex(0, w), ext(&nm(a), fa(a), w, 0)),
-            Op::Requant(a, q) => requant(y, &nm(a), fa(a), q, decl, comb, unused),
-            Op::Scale(a) => nm(a),
+            Op::Neg(a) => Expr::bin(BinOp::Sub, Expr::hex(0, w), ext(&nm(a), fa(a), w, 0)),
+            Op::Requant(a, q) => requant(y, &nm(a), fa(a), q, temps),
+            Op::Scale(a) => Expr::Ident(nm(a)),
             Op::Lzc(a) => {
                 let wa = fa(a).width();
-                let mut e = hex(wa as i128, w);
+                let mut e = Expr::hex(wa as i128, w);
                 for bit in 0..wa {
                     // Built inside out: the most significant set bit wins.
-                    e = format!(
-                        "{}[{bit}] ? {} : ({e})",
-                        nm(a),
-                        hex((wa - 1 - bit) as i128, w)
+                    e = Expr::cond(
+                        Expr::Bit(nm(a), bit),
+                        Expr::hex((wa - 1 - bit) as i128, w),
+                        e.paren(),
                     );
                 }
                 e
             }
-            Op::Shl(a, s) => format!("{} << {}", nm(a), nm(s)),
+            Op::Shl(a, s) => Expr::bin(BinOp::Shl, Expr::Ident(nm(a)), Expr::Ident(nm(s))),
             Op::Shr(a, s) => {
                 if f.signed {
-                    format!("$signed({}) >>> {}", nm(a), nm(s))
+                    Expr::bin(BinOp::AShr, Expr::Ident(nm(a)).signed(), Expr::Ident(nm(s)))
                 } else {
-                    format!("{} >> {}", nm(a), nm(s))
+                    Expr::bin(BinOp::Shr, Expr::Ident(nm(a)), Expr::Ident(nm(s)))
                 }
             }
-            Op::Slice(a, hi, lo) => format!("{}[{hi}:{lo}]", nm(a)),
-            Op::Concat(a, b) => format!("{{{}, {}}}", nm(a), nm(b)),
+            Op::Slice(a, hi, lo) => Expr::Slice(nm(a), hi, lo),
+            Op::Concat(a, b) => Expr::Concat(vec![Expr::Ident(nm(a)), Expr::Ident(nm(b))]),
             Op::Cmp(op, a, b) => {
                 let c = Format::common(fa(a), fa(b)).expect("checked by the probe");
                 let ax = ext(&nm(a), fa(a), c.width(), (c.frac() - fa(a).frac()) as u32);
                 let bx = ext(&nm(b), fa(b), c.width(), (c.frac() - fa(b).frac()) as u32);
-                let sym = match op {
-                    CmpOp::Lt => "<",
-                    CmpOp::Ge => ">=",
-                    CmpOp::Eq => "==",
+                let op2 = match op {
+                    CmpOp::Lt => BinOp::Lt,
+                    CmpOp::Ge => BinOp::Ge,
+                    CmpOp::Eq => BinOp::Eq,
                 };
-                if c.signed && op != CmpOp::Eq {
-                    format!("$signed({ax}) {sym} $signed({bx})")
-                } else {
-                    format!("{ax} {sym} {bx}")
-                }
+                signed2(op2, ax, bx, c.signed && op != CmpOp::Eq)
             }
-            Op::Select(c, t, e) => format!("{} ? {} : {}", nm(c), nm(t), nm(e)),
-            Op::Lut(a, t) => {
-                let rom = self.rom(t);
-                let _ = writeln!(logic, "    {rom} u_rom_{y} (.addr({}), .data({y}));", nm(a));
-                return;
+            Op::Select(c, t, e) => {
+                Expr::cond(Expr::Ident(nm(c)), Expr::Ident(nm(t)), Expr::Ident(nm(e)))
             }
-        };
-        let _ = writeln!(comb, "        {y} = {expr};");
+        }
     }
-}
-
-fn fmt_comment(f: Format) -> String {
-    format!("  // {f}")
-}
-
-/// A port list, one port a line, each line's comment after its comma.
-fn port_list(ports: &[(String, String)]) -> String {
-    let mut s = String::from("(\n");
-    for (k, (decl, comment)) in ports.iter().enumerate() {
-        let comma = if k + 1 < ports.len() { "," } else { "" };
-        let _ = writeln!(s, "    {decl}{comma}{comment}");
-    }
-    s + ");\n"
 }
 
 /// Emit the RTL of one unit: place its registers by the config's `[pipeline]` section
@@ -580,129 +517,99 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
         .map(|c| p.block(c))
         .collect();
     let plan = p.low.plan(0, children);
-    let mut top = String::new();
-    let _ = writeln!(
-        top,
-        "{header}// module: {unit} (top)\n`default_nettype none\n"
-    );
     let clock = match sched.clock_ps {
         Some(c) => format!(" for a {c} ps clock"),
         None => String::new(),
     };
-    let _ = writeln!(
-        top,
-        "// Unit `{unit}`: latency {stages} cycle(s){clock}; one vector per clock. Data registers\n// have no reset; `rst` clears the valid pipeline."
-    );
-    let mut ports: Vec<(String, String)> = Vec::new();
-    let mut port_data = Vec::new();
+    let comments = vec![
+        format!(
+            "Unit `{unit}`: latency {stages} cycle(s){clock}; one vector per clock. Data registers"
+        ),
+        "have no reset; `rst` clears the valid pipeline.".to_string(),
+    ];
+    let mut ports = Vec::new();
     // The data ports (those with a format) again for the top's key, which the verifier reads.
     let mut data_ports: Vec<(Dir, String, Format)> = Vec::new();
-    let mut port =
-        |ports: &mut Vec<(String, String)>, dir: Dir, name: String, f: Option<Format>| {
-            let d = if dir == Dir::In { "input " } else { "output" };
-            let width = f.map(|f| f.width()).unwrap_or(1);
-            match f {
-                Some(f) => {
-                    ports.push((format!("{d} wire {} {name}", range(width)), fmt_comment(f)));
-                    data_ports.push((dir, name.clone(), f));
-                }
-                None => ports.push((format!("{d} wire {name}"), String::new())),
-            }
-            port_data.push(Port { name, dir, width });
-        };
+    let mut add = |dir: Dir, name: String, f: Option<Format>| {
+        if let Some(f) = f {
+            data_ports.push((dir, name.clone(), f));
+        }
+        ports.push(port(dir, name, f.map(|f| f.width()), f));
+    };
     for name in ["clk", "rst", "in_valid"] {
-        port(&mut ports, Dir::In, name.into(), None);
+        add(Dir::In, name.into(), None);
     }
     for n in net.nodes.iter() {
         if let Op::Input(i) = n.op {
-            port(&mut ports, Dir::In, escape(&net.inputs[i].0), Some(n.fmt));
+            add(Dir::In, escape(&net.inputs[i].0), Some(n.fmt));
         }
     }
-    port(&mut ports, Dir::Out, "out_valid".into(), None);
+    add(Dir::Out, "out_valid".into(), None);
     for (oname, id) in &net.outputs {
-        port(
-            &mut ports,
-            Dir::Out,
-            escape(oname),
-            Some(net.nodes[*id].fmt),
-        );
+        add(Dir::Out, escape(oname), Some(net.nodes[*id].fmt));
     }
-    top += &format!("module {unit} ");
-    top += &port_list(&ports);
     let mut body = Body::default();
     p.contents(&plan, &mut body);
-    let mut assigns = Vec::new();
+    let mut outputs = Vec::new();
     for (oname, id) in &net.outputs {
         let src = plan.names[&p.low.tap(*id, stages)].clone();
-        let _ = writeln!(body.logic, "    assign {} = {src};", escape(oname));
-        assigns.push((escape(oname), src));
+        body.items
+            .push(Item::Assign(escape(oname), Expr::Ident(src.clone())));
+        outputs.push((escape(oname), src));
     }
     // The top's key is for the verifier (a top is never shared): its data ports, and the
     // outputs driven by the assigns above.
     let mut top_key = p.block_key(&plan, "top", &data_ports);
-    if let BodyKey::Block { outputs, .. } = &mut top_key {
-        *outputs = assigns.clone();
+    if let BodyKey::Block { outputs: o, .. } = &mut top_key {
+        *o = outputs;
     }
     // Valid pipeline.
     if stages == 0 {
-        let _ = writeln!(body.logic, "    assign out_valid = in_valid;");
-        assigns.push(("out_valid".into(), "in_valid".into()));
+        body.items
+            .push(Item::Assign("out_valid".into(), Expr::id("in_valid")));
         // A combinational unit keeps the clock and reset ports for a uniform interface.
         body.unused.extend(["clk".to_string(), "rst".to_string()]);
     } else {
-        let _ = writeln!(body.decl, "    reg  {} valid_pipe;", range(stages));
-        let shift = if stages == 1 {
-            "in_valid".to_string()
-        } else {
-            format!("{{valid_pipe[{}:0], in_valid}}", stages - 2)
-        };
-        let _ = writeln!(
-            body.logic,
-            "    always @(posedge clk) begin\n        if (rst) valid_pipe <= {};\n        else valid_pipe <= {shift};\n    end",
-            hex(0, stages)
-        );
-        let _ = writeln!(
-            body.logic,
-            "    assign out_valid = valid_pipe[{}];",
-            stages - 1
-        );
-        body.registers.push(Register {
-            name: "valid_pipe".into(),
+        body.nets.push(NetDecl {
+            kind: NetKind::Reg,
             width: stages,
-            d: "in_valid".into(),
+            name: "valid_pipe".into(),
+            comment: None,
         });
+        let shift = if stages == 1 {
+            Expr::id("in_valid")
+        } else {
+            Expr::Concat(vec![
+                Expr::Slice("valid_pipe".into(), stages - 2, 0),
+                Expr::id("in_valid"),
+            ])
+        };
+        let load = |e| Box::new(Stmt::NonBlocking("valid_pipe".into(), e));
+        body.items.push(Item::Clocked {
+            clock: "clk".into(),
+            body: vec![Stmt::If(
+                Expr::id("rst"),
+                load(Expr::hex(0, stages)),
+                Some(load(shift)),
+            )],
+        });
+        body.items.push(Item::Assign(
+            "out_valid".into(),
+            Expr::Bit("valid_pipe".into(), stages - 1),
+        ));
     }
-    if !body.regs.is_empty() {
-        let _ = writeln!(
-            body.logic,
-            "    always @(posedge clk) begin\n{}    end",
-            body.regs
-        );
-    }
-    top += &body.decl;
-    top += &body.logic;
-    if !body.unused.is_empty() {
-        let _ = writeln!(
-            top,
-            "    wire unused_ok = &{{1'b0, {}}};",
-            body.unused.join(", ")
-        );
-    }
-    top += "endmodule\n\n`default_nettype wire\n";
+    let mut ast = body.module(comments, ports, true);
+    ast.name = unit.clone();
     p.files.push(RtlFile {
         module: unit.clone(),
-        text: top,
+        text: ast.file(&header),
     });
-    p.modules.push(Module {
-        name: unit.clone(),
-        kind: ModuleKind::Top,
-        ports: port_data,
-        instances: body.instances,
-        registers: body.registers,
-        assigns,
-        has_logic: false,
-        key: Some(Arc::new(top_key)),
-    });
+    p.modules.push(Module::new(
+        ast,
+        ModuleKind::Top,
+        false,
+        Some(Arc::new(top_key)),
+    ));
     let mut files = p.files;
     files.sort_by(|a, b| a.module.cmp(&b.module));
     let mut modules = p.modules;
