@@ -318,11 +318,8 @@ pub fn equivalence(
         hwmodel::outfile::write_atomic(&p, f.text.as_bytes()).map_err(Error::write(&p))?;
     }
     let gate = dir.join("gate.v");
-    hwmodel::outfile::write_atomic(
-        &gate,
-        netlist.named("gate").as_bytes(),
-    )
-    .map_err(Error::write(&gate))?;
+    hwmodel::outfile::write_atomic(&gate, netlist.named("gate").as_bytes())
+        .map_err(Error::write(&gate))?;
     let lib = std::fs::canonicalize(&liberty.map_path)
         .map_err(Error::read(&liberty.map_path))?
         .display()

@@ -198,8 +198,16 @@ pub fn unit_ge(cfg: &Resolved, unit: Unit) -> Result<f64> {
 
 /// [`unit_ge`] with registers placed by the calibration `cal`.
 pub fn unit_ge_with(cfg: &Resolved, unit: Unit, cal: &rtlgen::delay::Calibration) -> Result<f64> {
-    let net = ir::Netlist::build(cfg, unit)?;
-    let (net, sched) = rtlgen::pipeline::schedule(cfg, &net, cal)?;
+    netlist_ge(cfg, &ir::Netlist::build(cfg, unit)?, cal)
+}
+
+/// [`unit_ge_with`] of a unit traced already (`net`, from `cfg`).
+pub fn netlist_ge(
+    cfg: &Resolved,
+    net: &ir::Netlist,
+    cal: &rtlgen::delay::Calibration,
+) -> Result<f64> {
+    let (net, sched) = rtlgen::pipeline::schedule(cfg, net, cal)?;
     Ok(rtlgen::analytic::pipelined_unit_ge(&net, &sched))
 }
 

@@ -291,6 +291,9 @@ pub struct Inputs<'a> {
     pub mesh: &'a Mesh,
     pub maps: Option<&'a Maps>,
     pub exponent: Option<f64>,
+    /// The all-zero fragment of the first unit asked for, which every fragment starts
+    /// from (reading it takes a walk over the config's input list).
+    pub zero: std::sync::OnceLock<(Unit, FragmentInputs<f64>)>,
 }
 
 fn tri3(v: [DVec3; 3]) -> [[f64; 3]; 3] {
@@ -302,7 +305,14 @@ impl Inputs<'_> {
     pub fn fragment(&self, unit: Unit, vd: &VertexData, s: &Sample) -> FragmentInputs<f64> {
         let t = self.mesh.triangles[s.tri as usize];
         let fr = t.map(|i| self.mesh.frames[i]);
-        let mut f = zero_fragment(self.cfg, unit);
+        let zero = self
+            .zero
+            .get_or_init(|| (unit, zero_fragment(self.cfg, unit)));
+        let mut f = if zero.0 == unit {
+            zero.1.clone()
+        } else {
+            zero_fragment(self.cfg, unit)
+        };
         f.w1 = s.b[1];
         f.w2 = s.b[2];
         let m = &self.scene.material;

@@ -67,6 +67,28 @@ pub struct Staged<'a> {
     raster: Arc<Raster>,
     /// Maps built so far, by the bits of the gradient range they were built for.
     maps: std::sync::Mutex<Vec<(u64, Arc<Maps>)>>,
+    /// The f64 references of frames shaded so far, by what they read of a config.
+    references: std::sync::Mutex<Vec<(ReferenceKey, Arc<Vec<Pixel>>)>>,
+}
+
+/// One pixel of a frame's f64 reference: its output codes and shading normal.
+pub type Pixel = ([i128; 3], glam::DVec3);
+
+/// Everything of a config that a frame's f64 reference reads ([`shade_reference`]): the
+/// fragments' exact inputs read the unit, the texture filter, the specular feature, the
+/// scene's exponent in the config's format and the maps (by identity: a `Staged` keeps
+/// one per gradient range); the shading reads the specular method and the exponent
+/// cap, and the codes the output quantizer. No width of the datapath enters, so the
+/// trials of a fit share one reference per frame and start.
+#[derive(Debug, Clone, PartialEq)]
+struct ReferenceKey {
+    unit: Unit,
+    frame: u32,
+    filter: hwmodel::config::Filter,
+    specular: Option<(hwmodel::config::SpecularMethod, u32)>,
+    exponent: Option<u64>,
+    maps: Option<usize>,
+    out: hwmodel::datapath::Quantizer,
 }
 
 impl<'a> Staged<'a> {
@@ -90,6 +112,7 @@ impl<'a> Staged<'a> {
             .unwrap_or(1.0);
         let raster = raster::rasterize(scene, &mesh, map_size);
         Ok(Staged {
+            references: Default::default(),
             scene,
             geometry,
             mesh: Arc::new(mesh),
@@ -101,6 +124,44 @@ impl<'a> Staged<'a> {
 
     pub fn scene(&self) -> &'a Scene {
         self.scene
+    }
+
+    /// How many frame references [`Staged::metrics`] keeps.
+    pub fn references_kept(&self) -> usize {
+        self.references
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .len()
+    }
+
+    /// [`scene_metrics_with`] of the scene prepared for `cfg`, each frame's f64 reference
+    /// computed once for all configs that agree on what it reads ([`ReferenceKey`]).
+    pub fn metrics(&self, p: &Prepared, unit: Unit, bit_true: &BitTrue) -> Metrics {
+        let frames: Vec<Shaded> = (0..p.scene.image.frames)
+            .map(|frame| {
+                let key = ReferenceKey {
+                    unit,
+                    frame,
+                    filter: p.cfg.texture.filter,
+                    specular: p.cfg.specular.as_ref().map(|s| (s.method, s.max_exponent)),
+                    exponent: p.exponent.map(f64::to_bits),
+                    maps: p.maps.as_ref().map(|m| Arc::as_ptr(m) as usize),
+                    out: p.cfg.combine.out,
+                };
+                let cached = {
+                    let refs = self.references.lock().unwrap_or_else(|e| e.into_inner());
+                    refs.iter().find(|(k, _)| *k == key).map(|(_, r)| r.clone())
+                };
+                let reference = cached.unwrap_or_else(|| {
+                    let r = Arc::new(shade_reference(p, unit, frame));
+                    let mut refs = self.references.lock().unwrap_or_else(|e| e.into_inner());
+                    refs.push((key, r.clone()));
+                    r
+                });
+                shade_frame(p, unit, frame, bit_true, Some(&reference), &|_| {}).0
+            })
+            .collect();
+        metrics(unit, &frames, p.cfg.combine.out.fmt.max_raw() as f64)
     }
 
     /// The scene prepared for `cfg`: its fit to the config checked, its maps built for the
@@ -193,6 +254,7 @@ impl Prepared<'_> {
             mesh: &self.mesh,
             maps: self.maps.as_deref(),
             exponent: self.exponent,
+            zero: Default::default(),
         }
     }
 
@@ -275,17 +337,43 @@ pub fn shade(
     frame: u32,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (Shaded, Timing) {
+    shade_with(p, unit, frame, &BitTrue::new(p.cfg, unit), progress)
+}
+
+/// [`shade`] with the bit-true pass given (built for `p`'s config and `unit`).
+pub fn shade_with(
+    p: &Prepared,
+    unit: Unit,
+    frame: u32,
+    bit_true: &BitTrue,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Shaded, Timing) {
+    shade_frame(p, unit, frame, bit_true, None, progress)
+}
+
+/// [`shade_with`], with the frame's f64 reference given when it is known already (from
+/// [`shade_reference`] on a config that agrees on what it reads).
+fn shade_frame(
+    p: &Prepared,
+    unit: Unit,
+    frame: u32,
+    bit_true: &BitTrue,
+    reference: Option<&[Pixel]>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Shaded, Timing) {
     use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
     let vd = raster::vertex_data(p.scene, &p.mesh, frame);
     let inp = p.inputs();
     let (w, h) = (p.raster.width, p.raster.height);
-    let bit_true = BitTrue::new(p.cfg, unit);
     let nanos = [AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0)];
     let lap = |k: usize, t: std::time::Instant| {
         nanos[k].fetch_add(t.elapsed().as_nanos() as u64, Relaxed);
     };
     let mut px: Vec<([i128; 3], glam::DVec3)> = vec![([0; 3], glam::DVec3::ZERO); w * h];
-    let mut refs: Vec<([i128; 3], glam::DVec3)> = vec![([0; 3], glam::DVec3::ZERO); w * h];
+    let mut refs: Vec<Pixel> = match reference {
+        Some(r) => r.to_vec(),
+        None => vec![([0; 3], glam::DVec3::ZERO); w * h],
+    };
     px.par_chunks_mut(w * TILE_ROWS)
         .zip(refs.par_chunks_mut(w * TILE_ROWS))
         .enumerate()
@@ -303,6 +391,9 @@ pub fn shade(
                 lap(0, t);
                 let t = std::time::Instant::now();
                 for (out, ins) in ref_rows.iter_mut().zip(frags.iter()) {
+                    if reference.is_some() {
+                        break;
+                    }
                     if let Some(ins) = ins {
                         let r = reference::shade_inputs(p.cfg, unit, ins);
                         *out = (reference::output_codes(p.cfg, &r), r.normal);
@@ -375,11 +466,17 @@ impl<'a> BitTrue<'a> {
     pub fn new(cfg: &'a Resolved, unit: Unit) -> Self {
         // A config that resolved traces (the model itself runs the same datapath).
         let net = ir::Netlist::build(cfg, unit).expect("a resolved config traces");
+        Self::with_netlist(cfg, unit, &net)
+    }
+
+    /// From the unit's netlist, traced from `cfg` already.
+    pub fn with_netlist(cfg: &'a Resolved, unit: Unit, net: &ir::Netlist) -> Self {
+        debug_assert_eq!(net.unit, unit, "the netlist is the unit's");
         let normal = hwmodel::units::SHADING_NORMAL.map(|n| {
             net.observed(n)
                 .expect("every unit observes its shading normal")
         });
-        let compiled = ir::compiled::Compiled::with_extra_outputs(&net, &normal);
+        let compiled = ir::compiled::Compiled::with_extra_outputs(net, &normal);
         let normal_fmts = normal.map(|id| net.nodes[id].fmt);
         BitTrue {
             model: Model::new(cfg, unit),
@@ -497,8 +594,14 @@ pub struct Metrics {
 /// Shade every frame of a prepared scene and measure the unit against its reference: the
 /// figures of `render`'s metrics.json, without the images.
 pub fn scene_metrics(p: &Prepared, unit: Unit) -> Metrics {
+    scene_metrics_with(p, unit, &BitTrue::new(p.cfg, unit))
+}
+
+/// [`scene_metrics`] with the unit's compiled netlist given: one trace serves every frame
+/// and every scene a config is shaded on.
+pub fn scene_metrics_with(p: &Prepared, unit: Unit, bit_true: &BitTrue) -> Metrics {
     let frames: Vec<Shaded> = (0..p.scene.image.frames)
-        .map(|f| shade(p, unit, f, &|_| {}).0)
+        .map(|f| shade_with(p, unit, f, bit_true, &|_| {}).0)
         .collect();
     metrics(unit, &frames, p.cfg.combine.out.fmt.max_raw() as f64)
 }

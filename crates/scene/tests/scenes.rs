@@ -1,7 +1,8 @@
 //! Properties of the scene pipeline that can fail: crack-free rasterization, eq. 11 equal
 //! to eq. 9 exactly where the paper says it is (a plane) and different where it is not,
 //! convergence of the bit-true image to the reference as widths grow, determinism, and
-//! clear errors for bad height maps and scene keys.
+//! clear errors for bad height maps and scene keys, and a frame reference reused across
+//! configs that equals a fresh render.
 
 use hwmodel::{config, Resolved, Unit};
 use scene::format::{self, MapKind};
@@ -320,4 +321,42 @@ fn a_staged_scene_renders_as_a_fresh_one_under_each_config() {
             );
         }
     }
+}
+
+/// `Staged::metrics` computes each frame's f64 reference once for every config that
+/// agrees on what it reads, and reuses it: over configs that differ only in widths (a
+/// reuse), in the output quantizer, filter and specular method (no reuse) and back, its
+/// figures equal a render from scratch, for the proposed and the classic unit.
+#[test]
+fn a_reused_reference_gives_the_figures_of_a_fresh_render() {
+    let s = format::parse(PLANE, "plane.toml").unwrap();
+    let staged = render::Staged::new(&s).unwrap();
+    let text = std::fs::read_to_string(root().join("configs/default.toml")).unwrap();
+    let narrow = "coef = { width = 8, frac = 8 }";
+    assert!(text.contains(narrow));
+    let narrowed = text.replace(narrow, "coef = { width = 5, frac = 5 }");
+    let narrowed = config::parse(&narrowed, "narrowed", "narrowed").unwrap();
+    let configs = [
+        cfg("default"),
+        narrowed,
+        cfg("wide"),
+        cfg("minimal"),
+        cfg("default"),
+    ];
+    for unit in [Unit::Proposed, Unit::Classic] {
+        let mut figures = Vec::new();
+        for c in &configs {
+            let p = staged.prepare(c).unwrap();
+            let reused = staged.metrics(&p, unit, &render::BitTrue::new(c, unit));
+            let fresh = render::scene_metrics(&render::prepare(&s, c).unwrap(), unit);
+            assert_eq!(reused, fresh, "{} {unit}", c.name);
+            figures.push(fresh.psnr_db);
+        }
+        // The narrowed config shades differently from the default, so a reuse that kept
+        // the default's bit-true codes would have failed above.
+        assert_ne!(figures[0], figures[1], "{unit}: {figures:?}");
+        assert_eq!(figures[0], figures[4], "{unit}: {figures:?}");
+    }
+    // One reference per unit for default and its narrowing, one each for wide and minimal.
+    assert_eq!(staged.references_kept(), 6);
 }

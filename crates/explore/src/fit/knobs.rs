@@ -7,12 +7,25 @@ use super::*;
 /// A config edit: keys and their values, for `edit::point_text`.
 pub(super) type Settings = Vec<(String, String)>;
 
+/// An entry of [`config::KNOBS`], the one knob list: its index there.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub(super) struct KnobId(usize);
+
+impl KnobId {
+    /// Every knob of the list, in its order.
+    pub(super) fn all() -> impl Iterator<Item = KnobId> {
+        (0..config::KNOBS.len()).map(KnobId)
+    }
+    pub(super) fn entry(self) -> &'static config::Knob {
+        &config::KNOBS[self.0]
+    }
+}
+
 /// A knob fit turns: one entry of [`config::KNOBS`] (a format's width and fraction
 /// together, a table's address bits, a count), or a format's integer bits alone.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub(super) struct Knob {
-    /// Index into [`config::KNOBS`].
-    id: usize,
+    id: KnobId,
     /// The integer bits of a format: one fewer keeps the fraction bits.
     pub(super) int_bits: bool,
 }
@@ -21,16 +34,15 @@ impl Knob {
     /// The knob of a key of [`config::KNOBS`] (its whole format, for a format key).
     #[cfg(test)]
     pub(super) fn of(key: &str) -> Option<Knob> {
-        config::KNOBS
-            .iter()
-            .position(|k| k.key == key)
+        KnobId::all()
+            .find(|id| id.entry().key == key)
             .map(|id| Knob {
                 id,
                 int_bits: false,
             })
     }
     pub(super) fn entry(self) -> &'static config::Knob {
-        &config::KNOBS[self.id]
+        self.id.entry()
     }
     /// Its config key (the format's, for integer bits).
     pub(super) fn key(self) -> &'static str {
@@ -71,35 +83,131 @@ impl std::fmt::Display for Knob {
     }
 }
 
-/// A narrowing step of one knob, as settings for `sweep::point_text`, or None at its floor.
-/// Integer bits drop only while the measured range still fits.
-pub(super) fn narrower(
-    doc: &crate::edit::ConfigDoc,
-    knob: Knob,
-    ranges: &[KeyRange],
-) -> Option<Settings> {
-    let key = knob.key();
-    if knob.int_bits {
-        let r = ranges.iter().find(|r| r.key == key)?;
-        let (w, f) = doc.format(key)?;
-        return covers(r.signed, w - 1, f, r.lo, r.hi)
-            .then(|| vec![(format!("{key}.width"), (w - 1).to_string())]);
-    }
-    if let Some((w, f)) = doc.format(key) {
-        if w <= 3 || f <= 1 {
-            return None;
+/// Which way a [`Step`] moves its knob.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Dir {
+    /// One step narrower: a format's width and fraction together (or, for an integer-bit
+    /// knob, one integer bit fewer while the measured range still fits), a count by one.
+    Narrow,
+    /// One step back towards the start the search narrowed from: the inverse of `Narrow`.
+    Widen,
+}
+
+/// One step of one knob: what the search tries, labels its trials with and records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct Step {
+    pub(super) knob: Knob,
+    pub(super) dir: Dir,
+}
+
+/// A step with the config settings that make it.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct Edit {
+    pub(super) step: Step,
+    pub(super) settings: Settings,
+}
+
+impl std::fmt::Display for Step {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.dir {
+            Dir::Narrow => write!(f, "{} narrower", self.knob),
+            Dir::Widen => write!(f, "{} back", self.knob),
         }
-        return Some(vec![
-            (format!("{key}.width"), (w - 1).to_string()),
-            (format!("{key}.frac"), (f - 1).to_string()),
-        ]);
     }
-    let n = doc.item(key)?.as_integer()?;
-    let floor = match knob.entry().kind {
-        config::KnobKind::Count { floor, .. } => floor,
-        _ => return None,
-    };
-    (n > floor).then(|| vec![(key.to_string(), (n - 1).to_string())])
+}
+
+impl Edit {
+    /// `text` with the step made.
+    pub(super) fn apply(&self, text: &str) -> Result<String> {
+        crate::sweep::point_text(text, &self.settings)
+    }
+}
+
+impl Step {
+    /// One step narrower of `knob` in `doc`, or None at its floor. Integer bits drop only
+    /// while the measured range (`ranges`) still fits.
+    pub(super) fn narrow(
+        knob: Knob,
+        doc: &crate::edit::ConfigDoc,
+        ranges: &[KeyRange],
+    ) -> Option<Edit> {
+        let step = Step {
+            knob,
+            dir: Dir::Narrow,
+        };
+        let edit = |settings| Some(Edit { step, settings });
+        let key = knob.key();
+        if knob.int_bits {
+            let r = ranges.iter().find(|r| r.key == key)?;
+            let (w, f) = doc.format(key)?;
+            return if covers(r.signed, w - 1, f, r.lo, r.hi) {
+                edit(vec![(format!("{key}.width"), (w - 1).to_string())])
+            } else {
+                None
+            };
+        }
+        if let Some((w, f)) = doc.format(key) {
+            if w <= 3 || f <= 1 {
+                return None;
+            }
+            return edit(vec![
+                (format!("{key}.width"), (w - 1).to_string()),
+                (format!("{key}.frac"), (f - 1).to_string()),
+            ]);
+        }
+        let n = doc.item(key)?.as_integer()?;
+        let floor = match knob.entry().kind {
+            config::KnobKind::Count { floor, .. } => floor,
+            _ => return None,
+        };
+        if n > floor {
+            edit(vec![(key.to_string(), (n - 1).to_string())])
+        } else {
+            None
+        }
+    }
+
+    /// One step of `knob` in `doc` back towards `cap` (the start the search narrowed
+    /// from): the inverse of [`Step::narrow`], or None where the knob is already at the
+    /// start's value.
+    pub(super) fn widen(
+        knob: Knob,
+        doc: &crate::edit::ConfigDoc,
+        cap: &crate::edit::ConfigDoc,
+    ) -> Option<Edit> {
+        let step = Step {
+            knob,
+            dir: Dir::Widen,
+        };
+        let edit = |settings| Some(Edit { step, settings });
+        let key = knob.key();
+        if knob.int_bits {
+            let (w, f) = doc.format(key)?;
+            let (cw, cf) = cap.format(key)?;
+            return if w - f < cw - cf {
+                edit(vec![(format!("{key}.width"), (w + 1).to_string())])
+            } else {
+                None
+            };
+        }
+        if let Some((w, f)) = doc.format(key) {
+            let (_, cf) = cap.format(key)?;
+            return if f < cf {
+                edit(vec![
+                    (format!("{key}.width"), (w + 1).to_string()),
+                    (format!("{key}.frac"), (f + 1).to_string()),
+                ])
+            } else {
+                None
+            };
+        }
+        let (n, c) = (doc.item(key)?.as_integer()?, cap.item(key)?.as_integer()?);
+        if n < c {
+            edit(vec![(key.to_string(), (n + 1).to_string())])
+        } else {
+            None
+        }
+    }
 }
 
 /// The knobs fit may narrow, for `unit`: every knob of [`config::KNOBS`] the config has
@@ -111,7 +219,8 @@ pub(super) fn knob_keys(
     ranges: &[KeyRange],
 ) -> Vec<Knob> {
     let mut out = Vec::new();
-    for (id, k) in config::KNOBS.iter().enumerate() {
+    for id in KnobId::all() {
+        let k = id.entry();
         if !k.applies(unit) || doc.item(k.key).is_none() {
             continue;
         }

@@ -246,6 +246,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         order: (0..staged.len()).collect(),
         count: 0,
         pb,
+        kept: Default::default(),
     };
     let base_doc: crate::edit::ConfigDoc = text.parse()?;
     let mut starts = vec![(String::new(), text.clone())];
@@ -253,7 +254,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     // Each start narrowed: (what it switched, its text, its ranges, the narrowed point).
     let mut fits: Vec<(String, String, Vec<KeyRange>, Point)> = Vec::new();
     for (what, start) in starts {
-        let c = match parse(&start) {
+        let c = match t.parse(&start) {
             Ok(c) => c,
             Err(e) => {
                 fits_skipped.push(format!("{what}: refused: {}", e.chain()));
@@ -278,7 +279,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
         let ranges = if what.is_empty() {
             ranges0.clone()
         } else {
-            measure_ranges(&c, unit, &staged)?.0
+            measure_ranges(&c.cfg, unit, &staged)?.0
         };
         let p = Point {
             text: start.clone(),
@@ -684,7 +685,7 @@ mod tests {
                 .parse()
                 .unwrap();
         assert_eq!(
-            wider(&doc, Knob::of("dot.format").unwrap(), &cap),
+            Step::widen(Knob::of("dot.format").unwrap(), &doc, &cap).map(|e| e.settings),
             Some(vec![
                 ("dot.format.width".into(), "17".into()),
                 ("dot.format.frac".into(), "16".into())
@@ -692,11 +693,11 @@ mod tests {
         );
         // At the start's value, and the integer bit never went.
         assert_eq!(
-            wider(&doc, Knob::of("normalizer.lut_bits").unwrap(), &cap),
+            Step::widen(Knob::of("normalizer.lut_bits").unwrap(), &doc, &cap).map(|e| e.settings),
             None
         );
         assert_eq!(
-            wider(&doc, Knob::of("dot.format").unwrap().int(), &cap),
+            Step::widen(Knob::of("dot.format").unwrap().int(), &doc, &cap).map(|e| e.settings),
             None
         );
     }
@@ -753,12 +754,15 @@ mod tests {
             .unwrap();
         let key = Knob::of("combine.coef").unwrap().int();
         assert_eq!(
-            narrower(&doc, key, &[range(0.04, 0.75)]),
+            Step::narrow(key, &doc, &[range(0.04, 0.75)]).map(|e| e.settings),
             Some(vec![("combine.coef.width".into(), "16".into())])
         );
         // A coefficient of 1.0 needs the integer bit.
-        assert_eq!(narrower(&doc, key, &[range(0.04, 1.0)]), None);
+        assert_eq!(
+            Step::narrow(key, &doc, &[range(0.04, 1.0)]).map(|e| e.settings),
+            None
+        );
         // No measurement, no pruning.
-        assert_eq!(narrower(&doc, key, &[]), None);
+        assert_eq!(Step::narrow(key, &doc, &[]).map(|e| e.settings), None);
     }
 }

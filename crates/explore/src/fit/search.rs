@@ -11,6 +11,16 @@ pub(super) struct Score {
 }
 
 pub(super) fn score(cfg: &Resolved, unit: Unit, scenes: &[scene::render::Staged]) -> Result<Score> {
+    score_with(cfg, unit, scenes, &scene::render::BitTrue::new(cfg, unit))
+}
+
+/// [`score`] with the unit's bit-true pass given, built once for every scene.
+fn score_with(
+    cfg: &Resolved,
+    unit: Unit,
+    scenes: &[scene::render::Staged],
+    bit_true: &scene::render::BitTrue,
+) -> Result<Score> {
     let mut s = Score {
         max_lsb: 0,
         psnr: f64::INFINITY,
@@ -19,12 +29,23 @@ pub(super) fn score(cfg: &Resolved, unit: Unit, scenes: &[scene::render::Staged]
         let prep = sc
             .prepare(cfg)
             .with_context(|| format!("preparing {}", sc.scene().path))?;
-        let m = scene::render::scene_metrics(&prep, unit);
+        let m = sc.metrics(&prep, unit, bit_true);
         s.max_lsb = s.max_lsb.max(m.max_abs_lsb);
         s.psnr = s.psnr.min(m.psnr_db);
     }
     Ok(s)
 }
+
+/// A config the search considers, parsed and traced once: its GE and every scene a trial
+/// shades it on read the same netlist.
+pub(super) struct Candidate {
+    pub(super) cfg: Resolved,
+    net: ir::Netlist,
+    ge: std::cell::OnceCell<f64>,
+}
+
+/// Candidates kept for reuse: narrowing prices every knob's step, then tries them in turn.
+const CANDIDATES_KEPT: usize = 64;
 
 /// The first scene a trial's config misses the bound on, with its figures.
 pub(super) struct Miss {
@@ -44,23 +65,45 @@ pub(super) struct Trials<'a> {
     pub(super) order: Vec<usize>,
     pub(super) count: usize,
     pub(super) pb: indicatif::ProgressBar,
+    /// The candidates parsed last, by text, newest last.
+    pub(super) kept: std::collections::VecDeque<(String, std::rc::Rc<Candidate>)>,
 }
 
 impl Trials<'_> {
-    pub(super) fn parse(&self, text: &str) -> Result<Resolved> {
-        self.o.setup.parse(text, "fit", "fitted")
+    /// The config `text` as a candidate, parsed and traced (or kept from before).
+    pub(super) fn parse(&mut self, text: &str) -> Result<std::rc::Rc<Candidate>> {
+        if let Some((_, c)) = self.kept.iter().find(|(t, _)| t == text) {
+            return Ok(c.clone());
+        }
+        let cfg = self.o.setup.parse(text, "fit", "fitted")?;
+        let net = ir::Netlist::build(&cfg, self.unit)?;
+        let c = std::rc::Rc::new(Candidate {
+            cfg,
+            net,
+            ge: Default::default(),
+        });
+        if self.kept.len() == CANDIDATES_KEPT {
+            self.kept.pop_front();
+        }
+        self.kept.push_back((text.to_string(), c.clone()));
+        Ok(c)
     }
 
     pub(super) fn ok(&self, s: &Score) -> bool {
         s.max_lsb <= self.o.max_lsb && self.o.min_psnr.is_none_or(|p| s.psnr >= p)
     }
 
-    pub(super) fn ge(&self, cfg: &Resolved) -> Result<f64> {
-        crate::unit_ge_with(cfg, self.unit, &self.o.setup.calibration_for(cfg)?)
+    pub(super) fn ge(&self, c: &Candidate) -> Result<f64> {
+        if let Some(&ge) = c.ge.get() {
+            return Ok(ge);
+        }
+        let ge = crate::netlist_ge(&c.cfg, &c.net, &self.o.setup.calibration_for(&c.cfg)?)?;
+        Ok(*c.ge.get_or_init(|| ge))
     }
 
     /// The worst score over the scenes if every one meets the bound, else the first miss.
-    pub(super) fn run(&mut self, cfg: &Resolved, what: &str) -> Result<Result<Score, Miss>> {
+    pub(super) fn run(&mut self, c: &Candidate, what: &str) -> Result<Result<Score, Miss>> {
+        let bit_true = scene::render::BitTrue::with_netlist(&c.cfg, self.unit, &c.net);
         self.count += 1;
         self.pb.set_message(format!("trial {}: {what}", self.count));
         self.pb.tick();
@@ -70,7 +113,7 @@ impl Trials<'_> {
         };
         for i in 0..self.order.len() {
             let sc = &self.scenes[self.order[i]];
-            let s = score(cfg, self.unit, std::slice::from_ref(sc))?;
+            let s = score_with(&c.cfg, self.unit, std::slice::from_ref(sc), &bit_true)?;
             if !self.ok(&s) {
                 let first = self.order.remove(i);
                 self.order.insert(0, first);
@@ -116,9 +159,9 @@ pub(super) fn narrow(
             if held(k) {
                 continue;
             }
-            match narrower(&doc, k, ranges) {
-                Some(set) => {
-                    let text = crate::sweep::point_text(&p.text, &set)?;
+            match Step::narrow(k, &doc, ranges) {
+                Some(edit) => {
+                    let text = edit.apply(&p.text)?;
                     if let Ok(c) = t.parse(&text) {
                         order.push((k, p.ge - t.ge(&c)?));
                     } else {
@@ -136,11 +179,11 @@ pub(super) fn narrow(
         for (key, _) in order {
             loop {
                 let doc: crate::edit::ConfigDoc = p.text.parse()?;
-                let Some(set) = narrower(&doc, key, ranges) else {
+                let Some(edit) = Step::narrow(key, &doc, ranges) else {
                     p.stopped.insert(key, key.floor_reason().into());
                     break;
                 };
-                let text = crate::sweep::point_text(&p.text, &set)?;
+                let text = edit.apply(&p.text)?;
                 let Ok(c) = t.parse(&text) else {
                     p.stopped
                         .insert(key, "one step narrower is refused by validation".into());
@@ -157,7 +200,7 @@ pub(super) fn narrow(
                     );
                     break;
                 }
-                match t.run(&c, &format!("{key} -> {set:?}"))? {
+                match t.run(&c, &edit.step.to_string())? {
                     Err(m) => {
                         p.stopped.insert(
                             key,
@@ -183,32 +226,6 @@ pub(super) fn narrow(
     }
 }
 
-/// A step of one knob back towards `cap` (the start the search narrowed from): the inverse
-/// of [`narrower`], or None where the knob is already at the start's value.
-pub(super) fn wider(
-    doc: &crate::edit::ConfigDoc,
-    knob: Knob,
-    cap: &crate::edit::ConfigDoc,
-) -> Option<Settings> {
-    let key = knob.key();
-    if knob.int_bits {
-        let (w, f) = doc.format(key)?;
-        let (cw, cf) = cap.format(key)?;
-        return (w - f < cw - cf).then(|| vec![(format!("{key}.width"), (w + 1).to_string())]);
-    }
-    if let Some((w, f)) = doc.format(key) {
-        let (_, cf) = cap.format(key)?;
-        return (f < cf).then(|| {
-            vec![
-                (format!("{key}.width"), (w + 1).to_string()),
-                (format!("{key}.frac"), (f + 1).to_string()),
-            ]
-        });
-    }
-    let (n, c) = (doc.item(key)?.as_integer()?, cap.item(key)?.as_integer()?);
-    (n < c).then(|| vec![(key.to_string(), (n + 1).to_string())])
-}
-
 /// Greedy narrowing stops where the knobs it narrowed first have spent the error budget
 /// that later ones needed more. So from a converged point each narrowed knob in turn goes
 /// back one step and the others narrow again with it held; a point that ends smaller is
@@ -223,11 +240,12 @@ pub(super) fn step_back(
     loop {
         // (key, the wider text, the GE the step back costs)
         let mut moves: Vec<(Knob, String, f64)> = Vec::new();
-        for k in knob_keys(&p.text.parse()?, t.unit, ranges) {
-            let Some(set) = wider(&p.text.parse()?, k, cap) else {
+        let doc: crate::edit::ConfigDoc = p.text.parse()?;
+        for k in knob_keys(&doc, t.unit, ranges) {
+            let Some(edit) = Step::widen(k, &doc, cap) else {
                 continue;
             };
-            let text = crate::sweep::point_text(&p.text, &set)?;
+            let text = edit.apply(&p.text)?;
             if let Ok(c) = t.parse(&text) {
                 let ge = t.ge(&c)?;
                 moves.push((k, text, ge - p.ge));
@@ -248,8 +266,10 @@ pub(super) fn step_back(
             }
             // Kept only once a trial passes it: a narrowing that did, or the wider point
             // itself where the analytic model prices it below `p`.
-            let passed =
-                q.text != text || t.run(&t.parse(&q.text)?, &format!("{key} back"))?.is_ok();
+            let passed = q.text != text || {
+                let c = t.parse(&q.text)?;
+                t.run(&c, &format!("{key} back alone"))?.is_ok()
+            };
             if passed {
                 better = Some(q);
                 break;
