@@ -17,16 +17,24 @@
 //!    the results, so the search is never larger than it.
 //! 3. The result is re-rendered, run through Verilator on the scenes' fragments, and
 //!    written with a comment on each choice.
+//!
+//! By job: `features` (step 1 and its comments), `knobs` (the knob list's entries, typed
+//! steps, the other methods' starts), `search` (trials, narrowing, stepping back),
+//! `ranges` (what each format holds over the scenes), `verify` (the RTL in Verilator) and
+//! `report` (the summary and the range table); `run` here strings them together and
+//! writes the config.
 
 use crate::error::{bail, Context, Result};
 use hwmodel::{config, Resolved, Unit};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+mod features;
 mod knobs;
 mod ranges;
 mod report;
 mod search;
+mod verify;
 
 use knobs::*;
 use ranges::*;
@@ -121,94 +129,9 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     let base_text = base_src.text;
 
     // 1. What the scenes use.
-    let bump = scenes.iter().any(|s| s.bump.is_some());
-    let specular = scenes
-        .iter()
-        .any(|s| s.material.ks.iter().any(|&k| k > 0.0));
-    let max_exp = scenes
-        .iter()
-        .map(|s| s.material.exponent)
-        .fold(1.0f64, f64::max);
-    let need = scenes
-        .iter()
-        .filter_map(|s| s.bump.as_ref().map(|b| b.filter))
-        .fold(scene::format::FilterNeed::Nearest, |a, b| {
-            if b > a {
-                b
-            } else {
-                a
-            }
-        });
-    let spaces: Vec<&str> = scenes
-        .iter()
-        .filter_map(|s| s.bump.as_ref())
-        .map(|b| match b.space {
-            scene::format::Space::Tangent => "tangent",
-            scene::format::Space::Object => "object",
-        })
-        .collect();
-    let unit = match o.unit {
-        None if bump => Unit::Proposed,
-        None => Unit::Phong,
-        Some(Unit::Phong) if bump => {
-            bail!("--unit phong cannot shade these scenes: they bump-map (use proposed or classic)")
-        }
-        Some(Unit::Classic) if !bump => {
-            bail!("--unit classic needs a bump-mapped scene: the classic unit perturbs a normal by a height map")
-        }
-        Some(u) => u,
-    };
-    // The LOD range the rasterizer measures (with the base config).
-    let (mut lod_lo, mut lod_hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for s in &staged {
-        let prep = s
-            .prepare(&base_cfg)
-            .with_context(|| format!("preparing {} with the base config", s.scene().path))?;
-        for smp in prep.raster.samples.iter().flatten() {
-            lod_lo = lod_lo.min(smp.lod);
-            lod_hi = lod_hi.max(smp.lod);
-        }
-    }
-    let filter = match need {
-        scene::format::FilterNeed::Nearest => "nearest",
-        scene::format::FilterNeed::Bilinear => "bilinear",
-        scene::format::FilterNeed::Trilinear => "trilinear",
-    };
-    let squaring = matches!(
-        base_cfg.specular.as_ref().map(|s| s.method),
-        Some(config::SpecularMethod::Squaring)
-    );
-    let exp_cap = if squaring {
-        (max_exp.ceil() as u64).next_power_of_two()
-    } else {
-        max_exp.ceil() as u64
-    };
-    let mut start = vec![
-        ("units.phong".to_string(), (unit == Unit::Phong).to_string()),
-        (
-            "units.proposed".to_string(),
-            (unit == Unit::Proposed).to_string(),
-        ),
-        (
-            "units.classic".to_string(),
-            (unit == Unit::Classic).to_string(),
-        ),
-        ("features.specular".to_string(), specular.to_string()),
-        ("features.filter".to_string(), filter.to_string()),
-        ("combine.output_bits".to_string(), o.output_bits.to_string()),
-    ];
-    if specular && base_cfg.specular.is_some() {
-        start.push(("specular.max_exponent".into(), exp_cap.to_string()));
-    }
-    if let Some(c) = o.clock_ps {
-        start.push(("pipeline.clock_ps".into(), c.to_string()));
-        // A clock target replaces a stage count the base may give.
-        let base_doc: crate::edit::ConfigDoc = base_text.parse()?;
-        if base_doc.item("pipeline.stages").is_some() {
-            start.push(("pipeline.stages".into(), "none".into()));
-        }
-    }
-    let text = crate::sweep::point_text(&base_text, &start)?;
+    let needs = features::needs(o, &scenes, &staged, &base_cfg, &base_text)?;
+    let unit = needs.unit;
+    let text = crate::sweep::point_text(&base_text, &needs.start)?;
     let parse = |t: &str| o.setup.parse(t, "fit", "fitted");
     let cfg0 = parse(&text).context("the base config with the scenes' features")?;
     let ok = |s: &Score| s.max_lsb <= o.max_lsb && o.min_psnr.is_none_or(|p| s.psnr >= p);
@@ -364,43 +287,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     let cfg = parse(&text)?;
 
     // 3. The RTL on the scenes' fragments.
-    let mut rtl_vectors = 0;
-    if o.rtl_vectors > 0 {
-        let mut frags = Vec::new();
-        for s in &staged {
-            let prep = s.prepare(&cfg)?;
-            frags.extend(prep.vectors(unit));
-        }
-        frags.truncate(o.rtl_vectors as usize);
-        let u = eda::flow::build_with(&cfg, unit, &o.setup.calibration_for(&cfg)?)?;
-        let vec_dir = o.work.join("vectors");
-        let (layout, _) = hwmodel::vectors::write_vectors(
-            &cfg,
-            unit,
-            hwmodel::vectors::Stream::Given(&frags),
-            &vec_dir,
-            &|_| {},
-        )?;
-        use eda::readings::{check_readings, Reading, VectorSet};
-        let set = VectorSet {
-            dir: &vec_dir,
-            layout: &layout,
-        };
-        let verilator = Reading::Rtl(eda::sim::Simulator::Verilator);
-        let c = check_readings(&u.subject(&cfg, o.work), set, &[verilator], 1)?.remove(0);
-        let r = c.sim.as_ref().expect("a simulator reading keeps its run");
-        if !c.passed() {
-            bail!(
-                "the fitted RTL disagrees with the model in Verilator: {} of {} failed; first: {}\nreproduce: {}",
-                r.failed,
-                layout.vectors,
-                c.first.as_ref().map_or_else(|| "none".into(), |m| m.to_string()),
-                r.command
-            );
-        }
-        rtl_vectors = c.agreed;
-    }
-
+    let rtl_vectors = verify::rtl_on_fragments(o, &cfg, unit, &staged)?;
     // The default config's same unit, for the saving.
     let default_text = config::built_in("default").expect("default is built in");
     let (default_ge, default_score) = match config::parse(default_text, "default", "default") {
@@ -423,43 +310,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     // Comments on each choice.
     let mut doc: crate::edit::ConfigDoc = text.parse()?;
     let names: Vec<String> = scenes.iter().map(|s| s.name.clone()).collect();
-    let unit_key = format!("units.{unit}");
-    doc.annotate(
-        &unit_key,
-        &match (bump, o.unit) {
-            (true, Some(u)) => format!(
-                "fit: the scenes bump-map ({} space); the {u} unit, as --unit asked",
-                spaces.join(", ")
-            ),
-            (true, None) => format!(
-                "fit: the scenes bump-map ({} space): the proposed unit",
-                spaces.join(", ")
-            ),
-            (false, _) => format!("fit: no scene bump-maps: the {unit} unit"),
-        },
-    );
-    doc.annotate(
-        "features.specular",
-        &if specular {
-            format!("fit: a scene has ks > 0; largest exponent {max_exp}")
-        } else {
-            "fit: no scene has a specular term".into()
-        },
-    );
-    doc.annotate(
-        "features.filter",
-        &format!("fit: the scenes declare {filter}; measured LOD {lod_lo:.2}..{lod_hi:.2}"),
-    );
-    doc.annotate(
-        "combine.output_bits",
-        "fit: the display's colour bits (--output-bits); the bound is in these LSBs",
-    );
-    if specular {
-        doc.annotate(
-            "specular.max_exponent",
-            &format!("fit: covers exponent {max_exp}"),
-        );
-    }
+    features::annotate(&mut doc, &needs, o);
     for key in ["normalizer.method", "specular.method"] {
         let from = base_doc.value_text(key);
         if start_doc.value_text(key) != from {
