@@ -152,7 +152,8 @@ fn synthesize_cases(
     let done = std::sync::atomic::AtomicUsize::new(0);
     crate::parallel::each(cases, |k, c| {
         let sched = rtlgen::pipeline::Schedule::combinational(&c.net, &cal);
-        let rtl = rtlgen::verilog::emit_scheduled(&cfg, &c.net, sched);
+        let rtl = rtlgen::verilog::emit_scheduled(&cfg, &c.net, sched)
+            .map_err(|e| Error::rtl(c.net.unit, e))?;
         let r = crate::synth::synthesize(
             &rtl.files,
             &rtl.top,

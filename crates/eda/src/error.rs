@@ -173,6 +173,15 @@ pub enum Error {
 }
 
 impl Error {
+    /// An error of rtlgen's passes for `unit`: a broken invariant as one, anything else
+    /// as the placement of its registers.
+    pub fn rtl(unit: Unit, e: rtlgen::Error) -> Error {
+        match e {
+            rtlgen::Error::Invariant { pass, what } => Error::Invariant { unit, pass, what },
+            source => Error::Pipeline { unit, source },
+        }
+    }
+
     /// For `map_err` on reading `p`.
     pub(crate) fn read(p: &std::path::Path) -> impl FnOnce(std::io::Error) -> Error {
         let path = p.display().to_string();

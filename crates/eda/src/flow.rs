@@ -61,10 +61,7 @@ pub fn build_with(
     let net = Netlist::build(cfg, unit).map_err(|source| Error::Trace { unit, source })?;
     // The netlist the RTL is printed from: the traced one, or it with ops split across
     // stages for the clock target; the compiled reading checks it against the model.
-    let (net, rtl) = verilog::emit(cfg, net, cal).map_err(|source| match source {
-        rtlgen::Error::Invariant { pass, what } => Error::Invariant { unit, pass, what },
-        source => Error::Pipeline { unit, source },
-    })?;
+    let (net, rtl) = verilog::emit(cfg, net, cal).map_err(|e| Error::rtl(unit, e))?;
     let layout = Layout::new(&Model::new(cfg, unit), 0, 0, Vec::new());
     let testbench = testbench::emit(&layout, rtl.latency, &rtl.top);
     Ok(UnitRtl {

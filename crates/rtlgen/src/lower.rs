@@ -1,6 +1,8 @@
 //! Lowering: a netlist and its register schedule become one module plan per block, with
-//! named ports, local signal names, register chains and child instances. The printer in
-//! [`crate::verilog`] turns each plan into text; nothing here writes Verilog.
+//! named ports, local signal names, register chains and child instances, all of them
+//! before anything is shared, named or printed ([`Lowering::lower`]). [`crate::verilog`]
+//! then shares equal plans, names their modules and builds each one's AST; nothing here
+//! writes Verilog.
 //!
 //! A value crosses module boundaries as a *tap*: a node read at some stage. Node `a`'s
 //! register chain lives in the module of `a`'s own block (the top module for the unit's
@@ -45,8 +47,8 @@ pub struct TapPort {
 #[derive(Debug, Clone)]
 pub struct Child {
     pub block: usize,
-    /// The module the child instantiates.
-    pub module: String,
+    /// The child's own plan: its index in [`Lowering::lower`]'s list.
+    pub plan: usize,
     pub inputs: Vec<TapPort>,
     pub outputs: Vec<TapPort>,
     pub clocked: bool,
@@ -219,8 +221,43 @@ impl<'a> Lowering<'a> {
         (inputs, outputs)
     }
 
+    /// The plan of every block's module, each block's children before it and the top's
+    /// (block 0) last.
+    pub fn lower(&self) -> Vec<Plan> {
+        let mut plans = Vec::new();
+        let children = self
+            .net
+            .children(self.scope())
+            .into_iter()
+            .map(|c| self.lower_block(c, &mut plans))
+            .collect();
+        let top = self.plan(0, children);
+        plans.push(top);
+        plans
+    }
+
+    /// Block `b`'s plan and its children's, appended to `plans`; `b` as a child.
+    fn lower_block(&self, b: usize, plans: &mut Vec<Plan>) -> Child {
+        let children = self
+            .net
+            .children(b)
+            .into_iter()
+            .map(|c| self.lower_block(c, plans))
+            .collect();
+        let plan = self.plan(b, children);
+        let child = Child {
+            block: b,
+            plan: plans.len(),
+            inputs: plan.inputs.clone(),
+            outputs: plan.outputs.clone(),
+            clocked: plan.clocked,
+        };
+        plans.push(plan);
+        child
+    }
+
     /// The plan of block `x`'s module (`x = 0`: the top), given its children's plans.
-    pub fn plan(&self, x: usize, children: Vec<Child>) -> Plan {
+    fn plan(&self, x: usize, children: Vec<Child>) -> Plan {
         let net = self.net;
         let (inputs, outputs) = if x == 0 {
             (Vec::new(), Vec::new())

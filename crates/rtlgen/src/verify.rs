@@ -9,7 +9,10 @@
 //!   in an earlier stage than its operands or past the latency, inputs are in stage 0,
 //!   the stage-free nodes are exactly the ones computed from constants, and at a clock
 //!   target every node arrives within the stage budget.
-//! * [`check`], after lowering, naming and sharing, over the printed RTL's data
+//! * [`check_plans`], after lowering and before sharing or naming: every child's plan
+//!   comes before its parent's, no two signals or ports of a plan share a name (a
+//!   duplicate is refused, never renamed), and every tap a plan reads is named in it.
+//! * [`check`], after sharing, naming and building each module's AST, over the RTL's data
 //!   (`rtl::Module` and each module's [`BodyKey`]):
 //!
 //! * **Names are unique**: no two signals of a module, and no signal and port, share a
@@ -30,8 +33,9 @@
 //!   every instance connects each port of its module once, to a net of the port's width.
 //!   This covers the requantizer's temporaries and the ROMs' ports too.
 //!
-//! [`crate::verilog::emit`] runs all three on every unit it prints, each after its pass
-//! (the calibration cases, printed by `emit_scheduled` from a given schedule, are not); a
+//! [`crate::verilog::emit`] runs them all on every unit it prints, each after its pass
+//! (the calibration cases, printed by `emit_scheduled` from a given schedule, get the
+//! lowering check only); a
 //! failure is an internal error that names the node or module and what broke.
 
 use crate::pipeline::Schedule;
@@ -196,6 +200,77 @@ pub fn check_schedule(net: &Netlist, sched: &Schedule) -> Result<(), String> {
                     b - 0.5
                 ));
             }
+        }
+    }
+    Ok(())
+}
+
+/// The plans of lowering ([`crate::lower::Lowering::lower`]), before anything is shared or
+/// named: each child's plan comes before its parent's and is its block's; within a plan,
+/// no two signals and no two ports share a name (a duplicate is refused, never renamed);
+/// every tap an own node, a child's input or an output port reads has a local name.
+pub fn check_plans(
+    net: &Netlist,
+    sched: &Schedule,
+    plans: &[crate::lower::Plan],
+) -> Result<(), String> {
+    for (k, p) in plans.iter().enumerate() {
+        let at = |what: String| {
+            format!(
+                "plan of block {} (`{}`): {what}",
+                p.block, net.blocks[p.block].name
+            )
+        };
+        let mut seen: BTreeMap<&str, (ir::NodeId, u32)> = BTreeMap::new();
+        for (tap, name) in &p.names {
+            if let Some(other) = seen.insert(name, *tap) {
+                return Err(at(format!(
+                    "taps {other:?} and {tap:?} are both named `{name}`"
+                )));
+            }
+        }
+        let mut ports = BTreeSet::new();
+        for port in p.inputs.iter().chain(&p.outputs) {
+            if !ports.insert(port.name.as_str()) {
+                return Err(at(format!("two ports are named `{}`", port.name)));
+            }
+        }
+        let named = |tap: (ir::NodeId, u32), what: &str| -> Result<(), String> {
+            if p.names.contains_key(&tap) {
+                Ok(())
+            } else {
+                Err(at(format!(
+                    "{what} reads node {} at stage {}, which has no name here",
+                    tap.0, tap.1
+                )))
+            }
+        };
+        for &u in &p.own {
+            for a in net.nodes[u].op.operands() {
+                let st = if sched.stage_free[a] {
+                    sched.stage[a]
+                } else {
+                    sched.stage[u]
+                };
+                named((a, st), &format!("node {u}"))?;
+            }
+        }
+        for c in &p.children {
+            if c.plan >= k || plans[c.plan].block != c.block {
+                return Err(at(format!(
+                    "child block {} has no plan before its parent's",
+                    c.block
+                )));
+            }
+            for port in &c.inputs {
+                named(
+                    port.tap,
+                    &format!("port `{}` of child block {}", port.name, c.block),
+                )?;
+            }
+        }
+        for port in &p.outputs {
+            named(port.tap, &format!("output port `{}`", port.name))?;
         }
     }
     Ok(())

@@ -259,3 +259,52 @@ fn each_ast_breach_is_named() {
     });
     assert!(e.contains("times"), "{e}");
 }
+
+/// The plans of the pipelined proposed unit, edited by `edit`; the breach
+/// [`rtlgen::verify::check_plans`] names.
+fn plan_breach(edit: impl Fn(&mut Vec<rtlgen::lower::Plan>)) -> String {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let cfg = config::load(&root.join("configs/pipelined.toml")).unwrap();
+    let net = ir::Netlist::build(&cfg, Unit::Proposed).unwrap();
+    let (net, sched) = rtlgen::pipeline::schedule(&cfg, &net, &Calibration::built_in()).unwrap();
+    let low = rtlgen::lower::Lowering::new(&net, &sched);
+    let mut plans = low.lower();
+    rtlgen::verify::check_plans(&net, &sched, &plans).unwrap();
+    edit(&mut plans);
+    rtlgen::verify::check_plans(&net, &sched, &plans).expect_err("the breach is found")
+}
+
+#[test]
+fn each_lowering_breach_is_named() {
+    // Two taps of one name: an error, where a renaming would hide the datapath's bug.
+    let e = plan_breach(|plans| {
+        let p = plans.iter_mut().find(|p| p.names.len() > 2).unwrap();
+        let first = p.names.values().next().unwrap().clone();
+        let last = p.names.values_mut().last().unwrap();
+        *last = first;
+    });
+    assert!(e.contains("are both named"), "{e}");
+    // A tap an op reads, left without a name.
+    let e = plan_breach(|plans| {
+        let p = plans
+            .iter_mut()
+            .find(|p| !p.inputs.is_empty() && !p.own.is_empty())
+            .unwrap();
+        let tap = p.inputs[0].tap;
+        p.names.remove(&tap);
+    });
+    assert!(e.contains("which has no name here"), "{e}");
+    // Two ports of one name.
+    let e = plan_breach(|plans| {
+        let p = plans.iter_mut().find(|p| p.inputs.len() >= 2).unwrap();
+        p.inputs[1].name = p.inputs[0].name.clone();
+    });
+    assert!(e.contains("two ports are named"), "{e}");
+    // A child whose plan does not come before its parent's.
+    let e = plan_breach(|plans| {
+        let k = plans.len() - 1;
+        let c = &mut plans[k].children[0];
+        c.plan = k;
+    });
+    assert!(e.contains("has no plan before its parent's"), "{e}");
+}

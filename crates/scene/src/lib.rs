@@ -15,6 +15,7 @@ pub mod height;
 pub mod maps;
 pub mod raster;
 pub mod render;
+pub mod staged;
 pub mod surface;
 
 pub use format::{load, Scene, SceneError};

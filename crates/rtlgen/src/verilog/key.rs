@@ -10,15 +10,6 @@ use ir::Op;
 use std::sync::Arc;
 
 impl Printer<'_> {
-    /// The key of a module registered by [`Printer::module`].
-    pub(super) fn key_of(&self, module: &str) -> Arc<BodyKey> {
-        self.modules
-            .iter()
-            .find(|m| m.name == module)
-            .and_then(|m| m.key.clone())
-            .expect("a child module is registered before its parent")
-    }
-
     pub(super) fn rom_key(&self, t: usize) -> BodyKey {
         let table = &self.low.net.tables[t];
         BodyKey::Rom {
@@ -29,7 +20,7 @@ impl Printer<'_> {
         }
     }
 
-    /// The key of a block's body: everything [`Printer::contents`] and the port list print
+    /// The key of a block's body: everything [`Printer::contents`] and the port list build
     /// from, with children and ROMs by their keys.
     pub(super) fn block_key(
         &self,
@@ -70,7 +61,7 @@ impl Printer<'_> {
             .children
             .iter()
             .map(|c| ChildShape {
-                key: self.key_of(&c.module),
+                key: self.keys[c.plan].clone(),
                 instance: escape(&net.blocks[c.block].name),
                 conns: c
                     .inputs

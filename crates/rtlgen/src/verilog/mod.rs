@@ -14,7 +14,7 @@
 //! * Pipelining: registers sit where [`crate::pipeline`] cut the datapath, inside blocks
 //!   too; each module with a register below it has a `clk` port.
 
-use crate::lower::{Child, Lowering, Plan, Tap};
+use crate::lower::{Lowering, Plan, Tap};
 use crate::pipeline::Schedule;
 use crate::rtl::{BodyKey, Dir, Module, ModuleKind};
 pub use crate::rtl::{Rtl, RtlFile};
@@ -42,6 +42,9 @@ struct Printer<'a> {
     names_used: BTreeMap<String, usize>,
     files: Vec<RtlFile>,
     modules: Vec<Module>,
+    /// Each plan's structural key and module name, from [`Printer::share`].
+    keys: Vec<Arc<BodyKey>>,
+    names: Vec<String>,
 }
 
 /// A module's body while it is built: its nets and items in print order, the register
@@ -108,33 +111,71 @@ impl Printer<'_> {
         }
     }
 
-    /// Register a module; modules with equal keys share one. Returns its name.
-    fn module(
+    /// Add a module under its name.
+    fn add(
         &mut self,
-        kind: &str,
+        name: &str,
         mut ast: vast::Module,
         role: ModuleKind,
         has_logic: bool,
-        key: BodyKey,
-    ) -> String {
-        let key = Arc::new(key);
-        if let Some(n) = self.bodies.get(&key) {
-            return n.clone();
-        }
-        let name = self.unique_name(kind);
-        ast.name = name.clone();
+        key: Arc<BodyKey>,
+    ) {
+        ast.name = name.to_string();
         self.files.push(RtlFile {
-            module: name.clone(),
+            module: name.to_string(),
             text: ast.file(&self.header),
         });
         self.modules
-            .push(Module::new(ast, role, has_logic, Some(key.clone())));
-        self.bodies.insert(key, name.clone());
-        name
+            .push(Module::new(ast, role, has_logic, Some(key)));
     }
 
+    /// The name of the module with `key`: the shared one, or a new one for `kind` (then
+    /// `true`). Equal keys share one module.
+    fn share_name(&mut self, kind: &str, key: &Arc<BodyKey>) -> (String, bool) {
+        if let Some(n) = self.bodies.get(key) {
+            return (n.clone(), false);
+        }
+        let name = self.unique_name(kind);
+        self.bodies.insert(key.clone(), name.clone());
+        (name, true)
+    }
+
+    /// Sharing and naming of plan `k` (every plan before it done): its structural key,
+    /// its module's name, and the names of the ROMs its lookups read, in node order.
+    fn share(&mut self, k: usize, plan: &Plan) {
+        for &id in &plan.own {
+            if let Op::Lut(_, t) = self.low.net.nodes[id].op {
+                self.rom(t);
+            }
+        }
+        let kind = self.low.net.blocks[plan.block].kind;
+        let key = Arc::new(self.block_key(plan, kind, &self.port_shapes(plan)));
+        let (name, _) = self.share_name(kind, &key);
+        debug_assert_eq!(self.keys.len(), k, "plans are shared in order");
+        self.keys.push(key);
+        self.names.push(name);
+    }
+
+    /// A block's data ports: (direction, name, format), in port order.
+    fn port_shapes(&self, plan: &Plan) -> Vec<(Dir, String, Format)> {
+        let net = self.low.net;
+        [(Dir::In, &plan.inputs), (Dir::Out, &plan.outputs)]
+            .into_iter()
+            .flat_map(|(dir, list)| {
+                list.iter()
+                    .map(move |p| (dir, p.name.clone(), net.nodes[p.tap.0].fmt))
+            })
+            .collect()
+    }
+
+    /// The ROM module of table `t`, added the first time its key is seen.
     fn rom(&mut self, t: usize) -> String {
         let table = &self.low.net.tables[t];
+        let key = Arc::new(self.rom_key(t));
+        let (name, new) = self.share_name(&format!("rom_{}", table.name), &key);
+        if !new {
+            return name;
+        }
         let (a, w) = (table.addr_bits, table.fmt.width());
         let comments = vec![format!(
             "ROM `{}`: {} entries of {} ({} bits).",
@@ -173,49 +214,33 @@ impl Printer<'_> {
                 default: Box::new(data(Expr::hex(0, w))),
             }])],
         };
-        let kind = format!("rom_{}", table.name);
-        let key = self.rom_key(t);
         let role = ModuleKind::Rom(table.name.clone());
-        self.module(&kind, ast, role, true, key)
+        self.add(&name, ast, role, true, key);
+        name
     }
 
-    /// Lower and print block `b` and everything below it; returns it as a child.
-    fn block(&mut self, b: usize) -> Child {
-        let kids: Vec<usize> = self.low.net.children(b);
-        let children: Vec<Child> = kids.into_iter().map(|c| self.block(c)).collect();
-        let plan = self.low.plan(b, children);
+    /// The AST of plan `k`'s module, added under its name.
+    fn block(&mut self, k: usize, plan: &Plan) {
         let net = self.low.net;
-        let kind = net.blocks[b].kind;
+        let kind = net.blocks[plan.block].kind;
         let mut ports = Vec::new();
-        let mut port_shapes = Vec::new();
         if plan.clocked {
             ports.push(port(Dir::In, "clk".into(), None, None));
         }
-        for (dir, list) in [(Dir::In, &plan.inputs), (Dir::Out, &plan.outputs)] {
-            for p in list {
-                let f = net.nodes[p.tap.0].fmt;
-                ports.push(port(dir, p.name.clone(), Some(f.width()), Some(f)));
-                port_shapes.push((dir, p.name.clone(), f));
-            }
+        for (dir, name, f) in self.port_shapes(plan) {
+            ports.push(port(dir, name, Some(f.width()), Some(f)));
         }
         let mut body = Body::default();
-        let has_logic = self.contents(&plan, &mut body);
+        let has_logic = self.contents(plan, &mut body);
         for p in &plan.outputs {
             let src = plan.names[&p.tap].clone();
             body.items
                 .push(Item::Assign(p.name.clone(), Expr::Ident(src)));
         }
         let ast = body.module(vec![format!("Block `{kind}`.")], ports, false);
-        let key = self.block_key(&plan, kind, &port_shapes);
         let role = ModuleKind::Block(kind.to_string());
-        let module = self.module(kind, ast, role, has_logic, key);
-        Child {
-            block: b,
-            module,
-            inputs: plan.inputs,
-            outputs: plan.outputs,
-            clocked: plan.clocked,
-        }
+        let (name, key) = (self.names[k].clone(), self.keys[k].clone());
+        self.add(&name, ast, role, has_logic, key);
     }
 
     /// Declarations, child instances, logic and register chains of a plan; returns
@@ -268,7 +293,7 @@ impl Printer<'_> {
                 conns.push((p.name.clone(), names[&p.tap].clone()));
             }
             body.items.push(Item::Instance {
-                module: c.module.clone(),
+                module: self.names[c.plan].clone(),
                 name: format!("u_{}", escape(&net.blocks[c.block].name)),
                 conns,
             });
@@ -482,13 +507,16 @@ pub fn emit(
         std::borrow::Cow::Borrowed(_) => net,
     };
     verify::check_schedule(&net, &sched).map_err(breach("schedule"))?;
-    let rtl = emit_scheduled(cfg, &net, sched);
+    let rtl = emit_scheduled(cfg, &net, sched)?;
     verify::check(&rtl).map_err(breach("printed RTL"))?;
     Ok((net, rtl))
 }
 
-/// Emit the RTL of one unit with a given register schedule.
-pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
+/// Emit the RTL of one unit with a given register schedule, in passes: lowering (every
+/// block's plan, checked by [`crate::verify::check_plans`]), sharing and naming (each
+/// plan's structural key; equal keys get one module name), then each distinct module's
+/// AST, printed.
+pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Result<Rtl, Error> {
     let unit = net.unit.name().to_string();
     let header = format!(
         "// Generated by {GENERATOR} from config `{}` (hash {}), unit `{unit}`.\n// Do not edit: regenerate with `bumpmux gen`.\n",
@@ -510,13 +538,26 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
         names_used: BTreeMap::new(),
         files: Vec::new(),
         modules: Vec::new(),
+        keys: Vec::new(),
+        names: Vec::new(),
     };
-    let children: Vec<Child> = net
-        .children(scope)
-        .into_iter()
-        .map(|c| p.block(c))
-        .collect();
-    let plan = p.low.plan(0, children);
+    // Lowering.
+    let mut plans = p.low.lower();
+    crate::verify::check_plans(net, &sched, &plans).map_err(|what| Error::Invariant {
+        pass: "lowering",
+        what,
+    })?;
+    let plan = plans.pop().expect("the top's plan is last");
+    // Sharing and naming, then the AST of each module the first time its name is seen.
+    for (k, b) in plans.iter().enumerate() {
+        p.share(k, b);
+    }
+    let mut built = BTreeSet::new();
+    for (k, b) in plans.iter().enumerate() {
+        if built.insert(p.names[k].clone()) {
+            p.block(k, b);
+        }
+    }
     let clock = match sched.clock_ps {
         Some(c) => format!(" for a {c} ps clock"),
         None => String::new(),
@@ -614,11 +655,11 @@ pub fn emit_scheduled(cfg: &Resolved, net: &Netlist, sched: Schedule) -> Rtl {
     files.sort_by(|a, b| a.module.cmp(&b.module));
     let mut modules = p.modules;
     modules.sort_by(|a, b| a.name.cmp(&b.name));
-    Rtl {
+    Ok(Rtl {
         top: unit,
         files,
         modules,
         latency: stages,
         schedule: sched,
-    }
+    })
 }
