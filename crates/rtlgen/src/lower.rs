@@ -167,9 +167,8 @@ impl<'a> Lowering<'a> {
 
     /// Port names of a block: the block's own names for its signals where it gave them,
     /// a later tap of the same signal with `_d<k>` (k registers later), escaped to be
-    /// legal. Two ports of one name are not renamed here: the verifier that
-    /// [`crate::verilog::emit`] runs after printing ([`crate::verify::check`]) refuses the
-    /// module, since a name the datapath gave
+    /// legal. Two ports of one name are not renamed here: the verifier after lowering
+    /// ([`crate::verify::check_plans`]) refuses the plan, since a name the datapath gave
     /// twice is a bug in the datapath's names, which a suffix would hide.
     fn port_names(&self, x: usize, ins: &[Tap], outs: &[Tap]) -> (Vec<TapPort>, Vec<TapPort>) {
         let net = self.net;

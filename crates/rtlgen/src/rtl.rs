@@ -129,9 +129,9 @@ pub struct Module {
 }
 
 impl Module {
-    /// The module `ast` is, with its ports, instances, registers (the nonblocking
-    /// assignments of its clocked blocks; a register loaded under a condition by the
-    /// signal it shifts in) and whole-signal assigns read from it.
+    /// The module `ast` is, with its ports, instances, registers (the targets of its
+    /// clocked blocks' nonblocking assignments, each with the signal it loads or shifts
+    /// in) and whole-signal assigns read from it.
     pub fn new(
         ast: vast::Module,
         kind: ModuleKind,
@@ -161,6 +161,27 @@ impl Module {
                 _ => None,
             }
         }
+        // Every nonblocking assignment, however deep; a register assigned in two branches
+        // (`if (rst) q <= 0; else q <= d;`) is one register, loaded by the last.
+        fn loads<'s>(st: &'s vast::Stmt, out: &mut Vec<(&'s str, &'s vast::Expr)>) {
+            match st {
+                vast::Stmt::NonBlocking(q, e) => match out.iter_mut().find(|(r, _)| r == q) {
+                    Some(l) => l.1 = e,
+                    None => out.push((q, e)),
+                },
+                vast::Stmt::Blocking(..) => {}
+                vast::Stmt::If(_, t, e) => {
+                    loads(t, out);
+                    if let Some(e) = e {
+                        loads(e, out);
+                    }
+                }
+                vast::Stmt::Case { arms, default, .. } => {
+                    arms.iter().for_each(|(_, s)| loads(s, out));
+                    loads(default, out);
+                }
+            }
+        }
         for item in &ast.items {
             match item {
                 vast::Item::Instance {
@@ -178,25 +199,15 @@ impl Module {
                     }
                 }
                 vast::Item::Clocked { body, .. } => {
-                    for st in body {
-                        let load = match st {
-                            vast::Stmt::NonBlocking(q, e) => Some((q, e)),
-                            vast::Stmt::If(_, _, Some(other)) => match other.as_ref() {
-                                vast::Stmt::NonBlocking(q, e) => Some((q, e)),
-                                _ => None,
-                            },
-                            _ => None,
-                        };
-                        if let Some((q, e)) = load {
-                            registers.push(Register {
-                                name: q.clone(),
-                                width: ast
-                                    .width_of(q)
-                                    .expect("the printer declares every register"),
-                                d: shifted_in(e).unwrap_or_default().to_string(),
-                            });
-                        }
-                    }
+                    let mut l = Vec::new();
+                    body.iter().for_each(|st| loads(st, &mut l));
+                    // An undeclared register reads as 0 bits here; `verify::check_ast`
+                    // names it.
+                    registers.extend(l.into_iter().map(|(q, e)| Register {
+                        name: q.to_string(),
+                        width: ast.width_of(q).unwrap_or(0),
+                        d: shifted_in(e).unwrap_or_default().to_string(),
+                    }));
                 }
                 vast::Item::Comb(_) | vast::Item::WireInit(..) => {}
             }

@@ -29,7 +29,8 @@
 //! * **The AST is whole** ([`check_ast`], over each module's [`crate::vast`] tree, which
 //!   is what prints): every name is declared once; every net and output port is driven
 //!   exactly once (by an assign, an always block or an instance's output) and no input
-//!   is; every name read is declared, and every bit index and slice lies within its net;
+//!   is, a `reg` only from an always block and a `wire` never from one; every name read
+//!   is declared, and every bit index and slice lies within its net;
 //!   every instance connects each port of its module once, to a net of the port's width.
 //!   This covers the requantizer's temporaries and the ROMs' ports too.
 //!
@@ -208,7 +209,10 @@ pub fn check_schedule(net: &Netlist, sched: &Schedule) -> Result<(), String> {
 /// The plans of lowering ([`crate::lower::Lowering::lower`]), before anything is shared or
 /// named: each child's plan comes before its parent's and is its block's; within a plan,
 /// no two signals and no two ports share a name (a duplicate is refused, never renamed);
-/// every tap an own node, a child's input or an output port reads has a local name.
+/// every tap the module's text will name has a local name: what its own nodes read and
+/// compute, its register chains, its children's inputs and outputs, its output ports
+/// and (the top) the unit's outputs. The stage-free rule is restated here rather than
+/// taken from `lower`, so the check does not agree with lowering by construction.
 pub fn check_plans(
     net: &Netlist,
     sched: &Schedule,
@@ -255,12 +259,31 @@ pub fn check_plans(
                 named((a, st), &format!("node {u}"))?;
             }
         }
+        // What the module computes or holds: each own node at its stage and along its
+        // register chain, and each child's outputs.
+        for &u in &p.own {
+            named((u, sched.stage[u]), &format!("node {u} itself"))?;
+        }
+        for &(u, len) in &p.chains {
+            for j in 1..=len {
+                named(
+                    (u, sched.stage[u] + j),
+                    &format!("register {j} of node {u}"),
+                )?;
+            }
+        }
         for c in &p.children {
             if c.plan >= k || plans[c.plan].block != c.block {
                 return Err(at(format!(
                     "child block {} has no plan before its parent's",
                     c.block
                 )));
+            }
+            for port in &c.outputs {
+                named(
+                    port.tap,
+                    &format!("output `{}` of child block {}", port.name, c.block),
+                )?;
             }
             for port in &c.inputs {
                 named(
@@ -271,6 +294,17 @@ pub fn check_plans(
         }
         for port in &p.outputs {
             named(port.tap, &format!("output port `{}`", port.name))?;
+        }
+        // The top reads the unit's outputs at the latency.
+        if p.block == 0 {
+            for (name, o) in &net.outputs {
+                let st = if sched.stage_free[*o] {
+                    sched.stage[*o]
+                } else {
+                    sched.latency
+                };
+                named((*o, st), &format!("unit output `{name}`"))?;
+            }
         }
     }
     Ok(())
@@ -438,6 +472,8 @@ pub fn check_ast(rtl: &Rtl) -> Result<(), String> {
             }
         }
         let mut drivers: BTreeMap<&str, usize> = BTreeMap::new();
+        // Each driven name, and whether an always block drives it (then it is a `reg`).
+        let mut procedural: Vec<(&str, bool)> = Vec::new();
         let mut reads: Vec<(&str, Option<u32>)> = Vec::new();
         fn read<'e>(e: &'e Expr, out: &mut Vec<(&'e str, Option<u32>)>) {
             match e {
@@ -498,6 +534,7 @@ pub fn check_ast(rtl: &Rtl) -> Result<(), String> {
                         return Err(at(format!("`{q}` is declared twice")));
                     }
                     *drivers.entry(q).or_default() += 1;
+                    procedural.push((q, false));
                     read(e, &mut reads);
                 }
                 Item::Comb(body) | Item::Clocked { body, .. } => {
@@ -509,6 +546,7 @@ pub fn check_ast(rtl: &Rtl) -> Result<(), String> {
                         stmt(st, &mut targets, &mut reads);
                         for q in targets {
                             *drivers.entry(q).or_default() += 1;
+                            procedural.push((q, true));
                         }
                     }
                 }
@@ -553,6 +591,7 @@ pub fn check_ast(rtl: &Rtl) -> Result<(), String> {
                         }
                         if p.dir == PortDir::Output {
                             *drivers.entry(signal).or_default() += 1;
+                            procedural.push((signal, false));
                         } else {
                             reads.push((signal, None));
                         }
@@ -566,6 +605,25 @@ pub fn check_ast(rtl: &Rtl) -> Result<(), String> {
                 (Some(&(w, _)), Some(b)) if b >= w => {
                     return Err(at(format!(
                         "bit {b} of `{name}` is read, which has {w} bits"
+                    )))
+                }
+                _ => {}
+            }
+        }
+        let kinds: BTreeMap<&str, vast::NetKind> = ast
+            .ports
+            .iter()
+            .map(|p| (p.name.as_str(), p.kind))
+            .chain(ast.nets.iter().map(|n| (n.name.as_str(), n.kind)))
+            .collect();
+        for &(name, by_always) in &procedural {
+            match (kinds.get(name), by_always) {
+                (Some(vast::NetKind::Wire), true) => {
+                    return Err(at(format!("wire `{name}` is driven from an always block")))
+                }
+                (Some(vast::NetKind::Reg), false) => {
+                    return Err(at(format!(
+                        "reg `{name}` is driven by an assign or an instance"
                     )))
                 }
                 _ => {}

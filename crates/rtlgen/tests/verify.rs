@@ -2,8 +2,10 @@
 //! a printed unit's data: a read of an undriven signal, a width mismatch, two signals of
 //! one name, an undriven output port, an unconnected child port and a valid pipeline
 //! shorter than the schedule; and in a module's AST, a net left undeclared or declared twice,
-//! a second driver, a net left undriven, a bit past a net's width, an input driven inside
-//! and an instance connected at the wrong width or with a port left open.
+//! a second driver, a net left undriven, a bit past a net's width, an input driven inside,
+//! a wire driven from an always block, a reg driven by an assign, and an instance
+//! connected at the wrong width or with a port left open; and in lowering's plans, two
+//! taps of one name, an unnamed tap, two ports of one name and a child planned late.
 
 use hwmodel::{config, Unit};
 use rtlgen::delay::Calibration;
@@ -229,9 +231,26 @@ fn each_ast_breach_is_named() {
     let e = ast_breach(|m| {
         let p = m.ports.iter().find(|p| p.name != "clk").unwrap().clone();
         let zero = Expr::hex(0, p.bits());
-        m.items.push(Item::Comb(vec![Stmt::Blocking(p.name, zero)]));
+        m.items.push(Item::Assign(p.name, zero));
     });
     assert!(e.contains("is driven inside"), "{e}");
+    // A wire driven from an always block, and a reg by an assign.
+    let e = ast_breach(|m| {
+        let p = m.ports.iter().find(|p| p.name != "clk").unwrap().clone();
+        let zero = Expr::hex(0, p.bits());
+        m.items.push(Item::Comb(vec![Stmt::Blocking(p.name, zero)]));
+    });
+    assert!(e.contains("is driven from an always block"), "{e}");
+    let e = ast_breach(|m| {
+        let n = m
+            .nets
+            .iter()
+            .find(|n| n.kind == rtlgen::vast::NetKind::Reg)
+            .unwrap()
+            .clone();
+        m.items.push(Item::Assign(n.name, Expr::hex(0, n.width)));
+    });
+    assert!(e.contains("is driven by an assign"), "{e}");
     // An instance connected at the wrong width, or with a port left open.
     let e = ast_breach(|m| {
         for item in &mut m.items {

@@ -21,8 +21,13 @@ const TILE_ROWS: usize = 8;
 
 impl Staged<'_> {
     /// [`scene_metrics_with`] of the scene prepared for `cfg`, each frame's f64 reference
-    /// computed once for all configs that agree on what it reads ([`ReferenceKey`]).
+    /// computed once for all configs that agree on what it reads (`staged::ReferenceKey`).
+    /// A `p` prepared by another `Staged` (its maps are not this one's) is rendered from
+    /// scratch.
     pub fn metrics(&self, p: &Prepared, unit: Unit, bit_true: &BitTrue) -> Metrics {
+        if !self.prepared_here(p) {
+            return scene_metrics_with(p, unit, bit_true);
+        }
         let frames: Vec<Shaded> = (0..p.scene.image.frames)
             .map(|frame| {
                 let key = crate::staged::ReferenceKey {

@@ -1,6 +1,6 @@
 //! The part of a prepared scene that no config changes, built once and shared by every
 //! config a search shades the scene under: the surface, its height field and raster, the
-//! maps per gradient range, and each frame's f64 reference per [`ReferenceKey`]
+//! maps per gradient range, and each frame's f64 reference per `ReferenceKey`
 //! (`Staged::metrics`, in [`crate::render`], fills and reads them). Nothing here shades.
 
 use crate::format::{FilterNeed, Scene, SceneError};
@@ -31,9 +31,9 @@ pub struct Staged<'a> {
 /// One pixel of a frame's f64 reference: its output codes and shading normal.
 pub type Pixel = ([i128; 3], glam::DVec3);
 
-/// Everything of a config that a frame's f64 reference reads ([`shade_reference`]): the
+/// Everything of a config that a frame's f64 reference reads (`render::shade_reference`): the
 /// fragments' exact inputs read the unit, the texture filter, the specular feature, the
-/// scene's exponent in the config's format and the maps (by identity: a `Staged` keeps
+/// scene's exponent as the config reads it (log2 n for squaring, n for log/exp) and the maps (by identity: a `Staged` keeps
 /// one per gradient range); the shading reads the specular method and the exponent
 /// cap, and the codes the output quantizer. No width of the datapath enters, so the
 /// trials of a fit share one reference per frame and start.
@@ -84,6 +84,12 @@ impl<'a> Staged<'a> {
 
     pub fn scene(&self) -> &'a Scene {
         self.scene
+    }
+
+    /// Whether `p` was prepared by this `Staged` (the same scene and raster), so that its
+    /// maps are among the ones this `Staged` keeps alive.
+    pub fn prepared_here(&self, p: &Prepared) -> bool {
+        std::ptr::eq(p.scene, self.scene) && Arc::ptr_eq(&p.raster, &self.raster)
     }
 
     /// How many frame references [`Staged::metrics`] keeps.

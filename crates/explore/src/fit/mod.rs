@@ -177,7 +177,7 @@ pub fn run(o: &FitOpts) -> Result<FitResult> {
     // Each start narrowed: (what it switched, its text, its ranges, the narrowed point).
     let mut fits: Vec<(String, String, Vec<KeyRange>, Point)> = Vec::new();
     for (what, start) in starts {
-        let c = match t.parse(&start) {
+        let c = match t.parse(&start)? {
             Ok(c) => c,
             Err(e) => {
                 fits_skipped.push(format!("{what}: refused: {}", e.chain()));

@@ -70,12 +70,17 @@ pub(super) struct Trials<'a> {
 }
 
 impl Trials<'_> {
-    /// The config `text` as a candidate, parsed and traced (or kept from before).
-    pub(super) fn parse(&mut self, text: &str) -> Result<std::rc::Rc<Candidate>> {
+    /// The config `text` as a candidate, parsed and traced (or kept from before); the
+    /// inner error is the config's refusal by validation, the outer one a failure to trace
+    /// a config that validated, which is not a step's to refuse.
+    pub(super) fn parse(&mut self, text: &str) -> Result<Result<std::rc::Rc<Candidate>>> {
         if let Some((_, c)) = self.kept.iter().find(|(t, _)| t == text) {
-            return Ok(c.clone());
+            return Ok(Ok(c.clone()));
         }
-        let cfg = self.o.setup.parse(text, "fit", "fitted")?;
+        let cfg = match self.o.setup.parse(text, "fit", "fitted") {
+            Ok(cfg) => cfg,
+            Err(e) => return Ok(Err(e)),
+        };
         let net = ir::Netlist::build(&cfg, self.unit)?;
         let c = std::rc::Rc::new(Candidate {
             cfg,
@@ -86,7 +91,7 @@ impl Trials<'_> {
             self.kept.pop_front();
         }
         self.kept.push_back((text.to_string(), c.clone()));
-        Ok(c)
+        Ok(Ok(c))
     }
 
     pub(super) fn ok(&self, s: &Score) -> bool {
@@ -162,7 +167,7 @@ pub(super) fn narrow(
             match Step::narrow(k, &doc, ranges) {
                 Some(edit) => {
                     let text = edit.apply(&p.text)?;
-                    if let Ok(c) = t.parse(&text) {
+                    if let Ok(c) = t.parse(&text)? {
                         order.push((k, p.ge - t.ge(&c)?));
                     } else {
                         p.stopped
@@ -184,7 +189,7 @@ pub(super) fn narrow(
                     break;
                 };
                 let text = edit.apply(&p.text)?;
-                let Ok(c) = t.parse(&text) else {
+                let Ok(c) = t.parse(&text)? else {
                     p.stopped
                         .insert(key, "one step narrower is refused by validation".into());
                     break;
@@ -246,7 +251,7 @@ pub(super) fn step_back(
                 continue;
             };
             let text = edit.apply(&p.text)?;
-            if let Ok(c) = t.parse(&text) {
+            if let Ok(c) = t.parse(&text)? {
                 let ge = t.ge(&c)?;
                 moves.push((k, text, ge - p.ge));
             }
@@ -267,7 +272,7 @@ pub(super) fn step_back(
             // Kept only once a trial passes it: a narrowing that did, or the wider point
             // itself where the analytic model prices it below `p`.
             let passed = q.text != text || {
-                let c = t.parse(&q.text)?;
+                let c = t.parse(&q.text)??;
                 t.run(&c, &format!("{key} back alone"))?.is_ok()
             };
             if passed {
