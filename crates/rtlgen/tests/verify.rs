@@ -33,14 +33,18 @@ fn every_shipped_unit_passes() {
     }
 }
 
+/// The normalizer module of a unit's RTL.
+fn normalizer(rtl: &mut Rtl) -> &mut rtlgen::rtl::Module {
+    rtl.modules
+        .iter_mut()
+        .find(|m| m.name.ends_with("_normalizer"))
+        .expect("a normalizer module")
+}
+
 /// The pipelined normalizer of the proposed unit, with its key edited by `edit`.
 fn breach(edit: impl Fn(&mut BodyKey)) -> String {
     let mut rtl = unit("pipelined", Unit::Proposed);
-    let m = rtl
-        .modules
-        .iter_mut()
-        .find(|m| m.name.ends_with("_normalizer"))
-        .expect("a normalizer module");
+    let m = normalizer(&mut rtl);
     let mut key = m.key.as_deref().unwrap().clone();
     edit(&mut key);
     m.key = Some(Arc::new(key));
@@ -170,11 +174,7 @@ fn a_register_read_at_another_width_is_named() {
 /// breach [`rtlgen::verify::check_ast`] names.
 fn ast_breach(edit: impl Fn(&mut rtlgen::vast::Module)) -> String {
     let mut rtl = unit("pipelined", Unit::Proposed);
-    let m = rtl
-        .modules
-        .iter_mut()
-        .find(|m| m.name.ends_with("_normalizer"))
-        .expect("a normalizer module");
+    let m = normalizer(&mut rtl);
     edit(&mut m.ast);
     rtlgen::verify::check_ast(&rtl).expect_err("the breach is found")
 }

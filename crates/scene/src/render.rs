@@ -43,13 +43,15 @@ impl Staged<'_> {
                     let refs = self.references.lock().unwrap_or_else(|e| e.into_inner());
                     refs.iter().find(|(k, _)| *k == key).map(|(_, r)| r.clone())
                 };
-                let reference = cached.unwrap_or_else(|| {
-                    let r = Arc::new(shade_reference(p, unit, frame));
-                    let mut refs = self.references.lock().unwrap_or_else(|e| e.into_inner());
-                    refs.push((key, r.clone()));
-                    r
-                });
-                shade_frame(p, unit, frame, bit_true, Some(&reference), &|_| {}).0
+                if let Some(r) = cached {
+                    return shade_frame(p, unit, frame, bit_true, Some(&r), &|_| {}).0;
+                }
+                // A miss shades the reference beside the bit-true pass, from the same
+                // fragments, and keeps it.
+                let (shaded, _, reference) = shade_frame(p, unit, frame, bit_true, None, &|_| {});
+                let mut refs = self.references.lock().unwrap_or_else(|e| e.into_inner());
+                refs.push((key, Arc::new(reference)));
+                shaded
             })
             .collect();
         metrics(unit, &frames, p.cfg.combine.out.fmt.max_raw() as f64)
@@ -174,11 +176,13 @@ pub fn shade_with(
     bit_true: &BitTrue,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (Shaded, Timing) {
-    shade_frame(p, unit, frame, bit_true, None, progress)
+    let (shaded, timing, _) = shade_frame(p, unit, frame, bit_true, None, progress);
+    (shaded, timing)
 }
 
-/// [`shade_with`], with the frame's f64 reference given when it is known already (from
-/// [`shade_reference`] on a config that agrees on what it reads).
+/// [`shade_with`], with the frame's f64 reference given when it is known already (kept
+/// from a config that agrees on what it reads); also returns the reference, given or
+/// shaded.
 fn shade_frame(
     p: &Prepared,
     unit: Unit,
@@ -186,7 +190,7 @@ fn shade_frame(
     bit_true: &BitTrue,
     reference: Option<&[Pixel]>,
     progress: &(dyn Fn(u64) + Sync),
-) -> (Shaded, Timing) {
+) -> (Shaded, Timing, Vec<Pixel>) {
     use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
     let vd = raster::vertex_data(p.scene, &p.mesh, frame);
     let inp = p.inputs();
@@ -260,6 +264,7 @@ fn shade_frame(
             reference_s,
             bit_true_s,
         },
+        refs,
     )
 }
 

@@ -31,7 +31,7 @@ pub struct Staged<'a> {
 /// One pixel of a frame's f64 reference: its output codes and shading normal.
 pub type Pixel = ([i128; 3], glam::DVec3);
 
-/// Everything of a config that a frame's f64 reference reads (`render::shade_reference`): the
+/// Everything of a config that a frame's f64 reference reads (`render::shade_reference`, or the reference beside a bit-true pass): the
 /// fragments' exact inputs read the unit, the texture filter, the specular feature, the
 /// scene's exponent as the config reads it (log2 n for squaring, n for log/exp) and the maps (by identity: a `Staged` keeps
 /// one per gradient range); the shading reads the specular method and the exponent
