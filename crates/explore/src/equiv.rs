@@ -38,7 +38,8 @@ pub fn equiv(
             kinds.into_iter().collect::<Vec<_>>().join(", ")
         );
     };
-    prove_module(setup, cfg, &u.rtl, module, limit, work).and_then(|p| match p.verdict {
+    let block = synthesize_module(setup, cfg, &u.rtl, module, work)?;
+    prove_synthesized(&u.rtl, module, &block, setup, limit).and_then(|p| match p.verdict {
         gates::Verdict::Proved => Ok(p.line),
         gates::Verdict::Differs => bail!("{}{module}: the netlist differs from the RTL", p.line),
         gates::Verdict::Undecided => bail!("{}{module}: undecided within {limit} s", p.line),
@@ -83,8 +84,9 @@ pub struct ProofTable {
     pub not_proved: Vec<String>,
 }
 
-/// `bumpmux equiv --all`: every distinct block module of every unit of `cfg`, proved
-/// `jobs` at a time (each proof is one Yosys and one ABC process); a table of block,
+/// `bumpmux equiv --all`: every distinct block module of every unit of `cfg`, all
+/// synthesized first, then proved `jobs` at a time, the most cells first (each proof is
+/// two Yosys runs and one ABC process); a table of block,
 /// method, seconds and verdict, in the units' order. The table is whole even when a block
 /// is not proved (an undecided block says so), so a report can keep it; an error only
 /// when a proof could not be run.
@@ -123,19 +125,40 @@ pub fn equiv_all(
         .num_threads(jobs.max(1))
         .build()
         .context("starting the proof threads")?;
-    let proofs: Vec<Result<Proof>> = pool.install(|| {
+    // Every block synthesized first, so that the proofs can be ordered by size: the
+    // largest first, each thread taking the next when it is free. Handed out in table
+    // order, two large blocks could fall to one thread while the other idles.
+    let synthesized: Vec<Result<Synthesized>> = pool.install(|| {
         blocks
             .par_iter()
-            .map(|(rtl, module)| {
-                let p = prove_module(setup, cfg, rtl, module, limit, work)?;
-                eprintln!(
-                    "{module}: {:?} by {} in {:.1} s",
-                    p.verdict, p.method, p.seconds
-                );
-                Ok(p)
-            })
+            .map(|(rtl, module)| synthesize_module(setup, cfg, rtl, module, work))
             .collect()
     });
+    let synthesized = synthesized.into_iter().collect::<Result<Vec<_>>>()?;
+    let mut order: Vec<usize> = (0..synthesized.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(synthesized[i].cost.cells));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done = std::sync::Mutex::new(Vec::new());
+    pool.scope(|s| {
+        for _ in 0..jobs.max(1) {
+            s.spawn(|_| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(&i) = order.get(k) else { break };
+                let (rtl, module) = &blocks[i];
+                let p = prove_synthesized(rtl, module, &synthesized[i], setup, limit);
+                if let Ok(p) = &p {
+                    eprintln!(
+                        "{module}: {:?} by {} in {:.1} s",
+                        p.verdict, p.method, p.seconds
+                    );
+                }
+                done.lock().expect("no proof thread panicked").push((i, p));
+            });
+        }
+    });
+    let mut proofs = done.into_inner().expect("no proof thread panicked");
+    proofs.sort_by_key(|(i, _)| *i);
+    let proofs = proofs.into_iter().map(|(_, p)| p);
     let which = match shard {
         Some(sh) => format!(
             "Shard {sh} ({} of the {all_blocks} distinct blocks) of config",
@@ -188,24 +211,42 @@ struct Proof {
     line: String,
 }
 
-/// Synthesize one module and prove its netlist equal to its RTL.
-fn prove_module(
+/// One block synthesized for its proof: its RTL files, the mapped netlist and where the
+/// work lies.
+struct Synthesized {
+    files: Vec<rtlgen::verilog::RtlFile>,
+    cost: eda::synth::ModuleCost,
+    dir: std::path::PathBuf,
+}
+
+/// Synthesize one module for its proof.
+fn synthesize_module(
     setup: &crate::Setup,
     cfg: &Resolved,
     rtl: &rtlgen::verilog::Rtl,
     module: &str,
-    limit: u64,
     work: &Path,
-) -> Result<Proof> {
-    let lib = &setup.liberty;
+) -> Result<Synthesized> {
     let files = eda::synth::closure(rtl, module);
     let dir = work.join(&cfg.name).join(module);
-    let cost = eda::synth::synthesize(&files, module, lib, &dir.join("synth"))?;
+    let cost = eda::synth::synthesize(&files, module, &setup.liberty, &dir.join("synth"))?;
+    Ok(Synthesized { files, cost, dir })
+}
+
+/// Prove a synthesized module's netlist equal to its RTL.
+fn prove_synthesized(
+    rtl: &rtlgen::verilog::Rtl,
+    module: &str,
+    block: &Synthesized,
+    setup: &crate::Setup,
+    limit: u64,
+) -> Result<Proof> {
+    let Synthesized { files, cost, dir } = block;
     let e = gates::equivalence(
-        &files,
+        files,
         module,
         &cost.netlist,
-        lib,
+        &setup.liberty,
         &dir.join("miter"),
         gates::stages_to_unroll(rtl, module),
         std::time::Duration::from_secs(limit),
