@@ -20,13 +20,16 @@
 # Every unit of configs/pipelined.toml closed at its clock by OpenSTA (timing), and every
 # pinned netlist that Verilator once mis-simulated run again (netlists); CI draws one of each.
 # Usage: scripts/gen-reports.sh [area|scenes|analytic|proofs|timing|netlists|reliability|tradeoff|clocks|delay|silicon]
-#   (default: area, scenes and analytic)
+#   (default: scenes, analytic, area, proofs, timing and netlists; the others one at a time)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
 B=target/release/bumpmux
+# Each report says how long it took, so that regeneration costs are measured, not guessed.
+took() { echo "gen-reports.sh $1: $(( SECONDS - $2 )) s" >&2; }
 what="${1:-all}"
 if [[ "$what" == all || "$what" == scenes ]]; then
+  t0=$SECONDS
   for s in configs/scenes/*.toml; do
     n=$(basename "$s" .toml)
     $B render --scene "$s" --config configs/default.toml --out "out/render/$n" > /dev/null
@@ -34,16 +37,22 @@ if [[ "$what" == all || "$what" == scenes ]]; then
     cp "out/render/$n/contact_sheet.png" "out/render/$n/metrics.md" "out/render/$n/metrics.json" "reports/scenes/$n/"
     echo "reports/scenes/$n"
   done
+  took scenes "$t0"
 fi
 if [[ "$what" == all || "$what" == analytic ]]; then
+  t0=$SECONDS
   cargo run --release --quiet -p scene --example analytic_report -- reports/analytic-normals.md
   echo reports/analytic-normals.md
+  took analytic "$t0"
 fi
 if [[ "$what" == all || "$what" == area ]]; then
+  t0=$SECONDS
   bash scripts/ensure-tools.sh
   $B area --config configs/default.toml --report reports/area-default.md --work out/area-report
+  took area "$t0"
 fi
 if [[ "$what" == reliability ]]; then
+  t0=$SECONDS
   bash scripts/ensure-tools.sh
   mkdir -p out/reliability
   BUMPMUX_CORPUS_REPORT="$PWD/out/reliability/corpus.md" \
@@ -57,8 +66,10 @@ if [[ "$what" == reliability ]]; then
     --json out/reliability/soak.json --work out/reliability/soak
   $B reliability-report --corpus out/reliability/corpus.md --fuzz out/fuzz/summary.json \
     --soak out/reliability/soak.json --out reports/reliability.md
+  took reliability "$t0"
 fi
 if [[ "$what" == tradeoff ]]; then
+  t0=$SECONDS
   bash scripts/ensure-tools.sh
   T=out/tradeoff
   wall=configs/scenes/brick_wall.toml
@@ -81,8 +92,10 @@ if [[ "$what" == tradeoff ]]; then
     --area-proposed "$T/area-proposed.json" --area-classic "$T/area-classic.json" \
     --fidelity "$T/fidelity.md" --out reports/tradeoff.md
   echo reports/tradeoff.md
+  took tradeoff "$t0"
 fi
 if [[ "$what" == silicon ]]; then
+  t0=$SECONDS
   # The default config's units on sky130 hd beside the built-in library (about 45 minutes
   # on 2 cores with the energy runs). The library comes from $BUMPMUX_PDK_DIR (sky130hd_tt.lib or .lib.gz).
   bash scripts/ensure-tools.sh
@@ -97,13 +110,15 @@ if [[ "$what" == silicon ]]; then
   $B silicon-report --built-in "$S/built-in.json" --foundry "$S/sky130.json" \
     --command "scripts/gen-reports.sh silicon (bumpmux area --config configs/default.toml --format json [--liberty sky130hd_tt.lib.gz --power 200 --scene configs/scenes/grazing_light.toml])" \
     --out reports/silicon.md
-  # The equal-clock series on sky130 (about 30 minutes; calibrates first if the cache
-  # has no fit for the library).
+  # The equal-clock series on sky130, registers placed by the committed fit to the
+  # library (docs/calibration/, made by `delay`), so the series does not hang on the cache.
   $B --liberty "$lib" clocks --config configs/default.toml --out reports/clocks-sky130.md \
-    --work "$S/clocks"
+    --calibration docs/calibration/sky130_fd_sc_hd__tt_025C_1v80.json --work "$S/clocks"
   echo reports/silicon.md reports/clocks-sky130.md
+  took silicon "$t0"
 fi
 if [[ "$what" == all || "$what" == proofs ]]; then
+  t0=$SECONDS
   # Every distinct block of every shipped config proved equal to its RTL (bumpmux equiv
   # --all, two proofs at a time).
   bash scripts/ensure-tools.sh
@@ -127,28 +142,36 @@ if [[ "$what" == all || "$what" == proofs ]]; then
   mv "$P/proofs.md" reports/proofs.md
   echo reports/proofs.md
   [ "$proofs_status" -eq 0 ] || { echo "reports/proofs.md: a block is not proved" >&2; exit 1; }
+  took proofs "$t0"
 fi
 if [[ "$what" == all || "$what" == timing ]]; then
+  t0=$SECONDS
   # Every unit of the shipped pipelined config synthesized, timed by OpenSTA and closed at
   # its clock target (CI times one unit per run, drawn from its seed; about 13 minutes).
   bash scripts/ensure-tools.sh
   BUMPMUX_CLOSURE_UNITS=all cargo test --quiet --test area the_shipped_pipelined_config_meets_its_clock_by_opensta
+  took timing "$t0"
 fi
 if [[ "$what" == all || "$what" == netlists ]]; then
+  t0=$SECONDS
   # Every pinned netlist of tests/data/verilator_*_netlist.toml synthesized and simulated in
   # Verilator with every pass on (CI checks one per run, drawn from its seed).
   bash scripts/ensure-tools.sh
   BUMPMUX_SPLIT_NETS=all cargo test --quiet --test gate_level pinned_split_net_netlists_pass_with_every_verilator_pass_on
+  took netlists "$t0"
 fi
 if [[ "$what" == clocks ]]; then
+  t0=$SECONDS
   # The three units at equal clock: unpipelined down to the fastest clock the library
   # allows, each point synthesized, timed by OpenSTA and closed, proposed and classic in
   # both texel forms (25 minutes on 2 cores with the raw forms' syntheses cached).
   bash scripts/ensure-tools.sh
   $B clocks --config configs/default.toml --out reports/clocks.md --work out/clocks
   echo reports/clocks.md
+  took clocks "$t0"
 fi
 if [[ "$what" == delay ]]; then
+  t0=$SECONDS
   # The delay model fitted to the built-in library and held to OpenSTA: every op alone,
   # chains, every block of the default config (about 6 minutes on 2 cores); with
   # BUMPMUX_PDK_DIR, the same for sky130 hd (about 10 minutes more). The built-in fit is
@@ -163,4 +186,5 @@ if [[ "$what" == delay ]]; then
       --out docs/delay-model-sky130.md --work out/calibrate/sky130
   fi
   echo docs/delay-model.md
+  took delay "$t0"
 fi
