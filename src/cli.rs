@@ -248,7 +248,8 @@ pub(crate) enum Cmd {
         /// Give up after this many seconds (per block).
         #[arg(long, default_value_t = 600)]
         limit: u64,
-        /// Blocks proved at once with --all (each proof is one Yosys and one ABC process).
+        /// Blocks proved at once with --all (each proof is two Yosys runs and one ABC
+        /// process; the largest blocks go first).
         #[arg(long, short, default_value_t = 2)]
         jobs: usize,
         /// With --all, prove only shard i of n (`i/n`, 0 ≤ i < n, as in `sweep`): the
@@ -256,6 +257,11 @@ pub(crate) enum Cmd {
         /// prove every block, so n machines (or n runs) can split a config's proofs.
         #[arg(long, conflicts_with = "block")]
         shard: Option<explore::equiv::Shard>,
+        /// Prove every block again, whatever the cache holds. Without it, a block whose
+        /// RTL, netlist, tools and scripts equal those of a proof decided before takes that
+        /// verdict from the cache (`BUMPMUX_CACHE_DIR`), and the table marks it cached.
+        #[arg(long)]
+        fresh: bool,
         #[arg(long, default_value = "out/equiv")]
         work: PathBuf,
     },

@@ -266,19 +266,26 @@ fn main() {
             limit,
             jobs,
             shard,
+            fresh,
             work,
-        } => load(config).and_then(|cfg| match (block, all) {
-            (Some(b), _) => Ok(explore::equiv::equiv(&setup, &cfg, *unit, b, *limit, work)
-                .map(|line| print_out(&line))?),
-            (None, _) => {
-                // The table goes to stdout whatever the verdicts, so a report keeps an
-                // undecided row; then a block not proved makes the command fail.
-                let t = explore::equiv::equiv_all(&setup, &cfg, *limit, *jobs, *shard, work)?;
-                print_out(&t.text);
-                if t.not_proved.is_empty() {
-                    Ok(())
-                } else {
-                    Err(anyhow::anyhow!("not proved: {}", t.not_proved.join(", ")))
+        } => load(config).and_then(|cfg| {
+            let opts = eda::gates::ProofOptions {
+                limit: std::time::Duration::from_secs(*limit),
+                reuse_cached: !*fresh,
+            };
+            match (block, all) {
+                (Some(b), _) => Ok(explore::equiv::equiv(&setup, &cfg, *unit, b, opts, work)
+                    .map(|line| print_out(&line))?),
+                (None, _) => {
+                    // The table goes to stdout whatever the verdicts, so a report keeps an
+                    // undecided row; then a block not proved makes the command fail.
+                    let t = explore::equiv::equiv_all(&setup, &cfg, opts, *jobs, *shard, work)?;
+                    print_out(&t.text);
+                    if t.not_proved.is_empty() {
+                        Ok(())
+                    } else {
+                        Err(anyhow::anyhow!("not proved: {}", t.not_proved.join(", ")))
+                    }
                 }
             }
         }),

@@ -401,7 +401,11 @@ fn prove(cfg: &str, kind: &str, limit_s: u64) {
     let module = format!("proposed_{kind}");
     let files = synth::closure(&u.rtl, &module);
     let cost = synth::synthesize(&files, &module, &lib, &work.path().join("synth")).unwrap();
-    let limit = std::time::Duration::from_secs(limit_s);
+    // Fresh proofs: this checks the prover, so it must not read its own earlier answers.
+    let limit = gates::ProofOptions {
+        limit: std::time::Duration::from_secs(limit_s),
+        reuse_cached: false,
+    };
     let e = gates::equivalence(
         &files,
         &module,
@@ -507,7 +511,7 @@ fn normal_mux_is_formally_equivalent_at_every_shipped_config() {
 fn equiv_all_table(cfg: &str, extra: &[&str]) -> (String, Vec<String>) {
     let work = tempfile::tempdir().unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
-        .args(["equiv", "--config", cfg, "--all"])
+        .args(["equiv", "--config", cfg, "--all", "--fresh"])
         .args(extra)
         .args(["--limit", "300", "--work"])
         .arg(work.path())
@@ -516,7 +520,7 @@ fn equiv_all_table(cfg: &str, extra: &[&str]) -> (String, Vec<String>) {
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
         out.status.success(),
-        "{text}{}\nreproduce: bumpmux equiv --config {cfg} --all {}",
+        "{text}{}\nreproduce: bumpmux equiv --config {cfg} --all --fresh {}",
         String::from_utf8_lossy(&out.stderr),
         extra.join(" ")
     );
@@ -526,6 +530,43 @@ fn equiv_all_table(cfg: &str, extra: &[&str]) -> (String, Vec<String>) {
         .map(str::to_string)
         .collect();
     (text, rows)
+}
+
+/// A decided proof is kept in the cache and taken from it when the same block is proved
+/// again, and says so; `--fresh` proves it again, and another block is never a hit.
+#[test]
+fn a_decided_proof_is_reused_and_marked_cached() {
+    if !tools_here() {
+        return;
+    }
+    let cache = tempfile::tempdir().unwrap();
+    let work = tempfile::tempdir().unwrap();
+    let run = |block: &str, extra: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
+            .args(["equiv", "--config", "minimal", "--block", block])
+            .args(extra)
+            .arg("--work")
+            .arg(work.path())
+            .env("BUMPMUX_CACHE_DIR", cache.path())
+            .env_remove("BUMPMUX_NO_CACHE")
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(
+            out.status.success(),
+            "{text}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(text.contains(": Proved by "), "{text}");
+        text.contains("(cached)")
+    };
+    assert!(!run("normal_mux", &[]), "a first proof is made, not cached");
+    assert!(
+        run("normal_mux", &[]),
+        "the same block again is taken from the cache"
+    );
+    assert!(!run("normal_mux", &["--fresh"]), "--fresh proves it again");
+    assert!(!run("dot", &[]), "another block is not a hit");
 }
 
 /// `bumpmux equiv --all` on `cfg`: every distinct block of its three units proved, and

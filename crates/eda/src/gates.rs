@@ -50,7 +50,7 @@ pub fn gate_level_rtl(rtl: &Rtl, area: &UnitArea, cells: &RtlFile) -> Result<Rtl
 }
 
 /// The verdict of a formal equivalence check.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Verdict {
     /// No input makes RTL and netlist differ, on any output bit.
     Proved,
@@ -270,6 +270,9 @@ fn stats(text: &str, key: &str) -> Vec<u64> {
 pub struct Equivalence {
     pub module: String,
     pub verdict: Verdict,
+    /// Taken from the proof cache: an earlier run decided the same RTL against the same
+    /// netlist with the same tools and scripts (`seconds` is that run's).
+    pub cached: bool,
     /// How it was decided: `cec of two AIGs` or `miter unrolled N frames`.
     pub method: String,
     /// And-inverter graph nodes proved: both sides' for `cec`, the unrolled miter cone's
@@ -308,8 +311,9 @@ pub fn equivalence(
     liberty: &crate::liberty::Liberty,
     dir: &Path,
     latency: u32,
-    limit: std::time::Duration,
+    opts: ProofOptions,
 ) -> Result<Equivalence, Error> {
+    let limit = opts.limit;
     let yosys = tools::find(Tool::Yosys)?;
     let abc = tools::find(Tool::YosysAbc)?;
     std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
@@ -340,6 +344,54 @@ pub fn equivalence(
          hierarchy -top gate\n\
          flatten\n"
     );
+    // ABC's script, with the time limit as a parameter: the verdicts kept in the cache
+    // (proved or differs) do not depend on it.
+    let abc_script = |limit: u64| {
+        if latency == 0 {
+            // `cec` takes a runtime limit of its own (`-T`, 20 s unless told) for its
+            // fraiging; rather than depend on how ABC applies it, it gets the whole limit,
+            // which the loop below enforces as well.
+            format!(
+                "read_aiger gold.aig; strash; print_stats; read_aiger gate.aig; strash; \
+                 print_stats; cec -T {limit} gold.aig gate.aig"
+            )
+        } else {
+            format!(
+                "read_aiger miter.aig; strash; print_stats; frames -F {frames}; \
+                 cone -O {last}; strash; print_stats; iprove",
+                frames = latency + 2,
+                last = latency + 1
+            )
+        }
+    };
+    let method = if latency == 0 {
+        "cec of two AIGs".to_string()
+    } else {
+        format!("miter unrolled {} frames", latency + 2)
+    };
+    let key = proof_key(
+        [&yosys, &abc],
+        &[&gold_script, &gate_script, &abc_script(0)],
+        &lib,
+        rtl_files,
+        netlist,
+        liberty,
+    );
+    let store = crate::cache::Store::open("equiv", PROOF_ENTRIES);
+    let reused = store.as_ref().filter(|_| opts.reuse_cached);
+    if let Some(hit) = reused.and_then(|s| s.get(&key)).and_then(|e| {
+        let text = std::fs::read_to_string(e.join(PROOF_FILE)).ok()?;
+        serde_json::from_str::<CachedProof>(&text).ok()
+    }) {
+        return Ok(Equivalence {
+            module: module.to_string(),
+            verdict: hit.verdict,
+            cached: true,
+            method,
+            miter_nodes: hit.miter_nodes,
+            seconds: hit.seconds,
+        });
+    }
     let t = std::time::Instant::now();
     let write = |name: &str, text: &str| -> Result<(), Error> {
         let p = dir.join(name);
@@ -404,29 +456,7 @@ pub fn equivalence(
     }
     let log = dir.join("abc.log");
     let out_file = std::fs::File::create(&log).map_err(Error::write(&log))?;
-    let (method, abc_script) = if latency == 0 {
-        (
-            "cec of two AIGs".to_string(),
-            // `cec` takes a runtime limit of its own (`-T`, 20 s unless told) for its
-            // fraiging; rather than depend on how ABC applies it, it gets the whole limit,
-            // which the loop below enforces as well.
-            format!(
-                "read_aiger gold.aig; strash; print_stats; read_aiger gate.aig; strash; \
-                 print_stats; cec -T {} gold.aig gate.aig",
-                limit.as_secs().max(1)
-            ),
-        )
-    } else {
-        let frames = latency + 2;
-        (
-            format!("miter unrolled {frames} frames"),
-            format!(
-                "read_aiger miter.aig; strash; print_stats; frames -F {frames}; \
-                 cone -O {last}; strash; print_stats; iprove",
-                last = frames - 1
-            ),
-        )
-    };
+    let abc_script = abc_script(limit.as_secs().max(1));
     let mut child = std::process::Command::new(&abc.path)
         .args(["-c", &abc_script])
         .current_dir(dir)
@@ -493,13 +523,83 @@ pub fn equivalence(
             )));
         }
     }
+    // A decided proof is kept; an undecided one is not, since more time may decide it.
+    if verdict != Verdict::Undecided {
+        if let Some(store) = &store {
+            let entry = CachedProof {
+                verdict,
+                miter_nodes,
+                seconds,
+            };
+            let _ = store.put(&key, |d| {
+                std::fs::write(
+                    d.join(PROOF_FILE),
+                    serde_json::to_string_pretty(&entry).unwrap_or_default(),
+                )?;
+                std::fs::copy(&log, d.join("abc.log")).map(|_| ())
+            });
+        }
+    }
     Ok(Equivalence {
         module: module.to_string(),
         verdict,
+        cached: false,
         method,
         miter_nodes,
         seconds,
     })
+}
+
+/// How [`equivalence`] may spend its effort.
+#[derive(Debug, Clone, Copy)]
+pub struct ProofOptions {
+    /// Undecided after this long.
+    pub limit: std::time::Duration,
+    /// Take a decided proof from the cache when one is kept for the same inputs. Off, the
+    /// prover runs whatever the cache holds (and still stores what it decides): a check
+    /// of the prover itself must not read its own earlier answer.
+    pub reuse_cached: bool,
+}
+
+/// Decided proofs kept in the cache: a config's blocks many times over.
+const PROOF_ENTRIES: usize = 400;
+const PROOF_FILE: &str = "proof.json";
+
+/// A decided proof as the cache keeps it, beside ABC's log.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct CachedProof {
+    verdict: Verdict,
+    miter_nodes: u64,
+    seconds: f64,
+}
+
+/// The proof cache's key: everything that decides a verdict. The tools (version and
+/// path), the Yosys and ABC scripts (the library's path as `LIB`), the library's content,
+/// the RTL sources and the mapped netlist.
+fn proof_key(
+    tools: [&tools::Found; 2],
+    scripts: &[&str],
+    lib: &str,
+    rtl_files: &[RtlFile],
+    netlist: &crate::synth::MappedNetlist,
+    liberty: &crate::liberty::Liberty,
+) -> String {
+    let mut h = crate::cache::Fnv128::new();
+    h.field(b"bumpmux equivalence 1");
+    for t in tools {
+        h.field(t.version.as_bytes());
+        h.field(t.path.as_os_str().as_encoded_bytes());
+    }
+    for s in scripts {
+        h.field(s.replace(lib, "LIB").as_bytes());
+    }
+    h.field(liberty.hash.as_bytes());
+    for f in rtl_files {
+        h.field(f.module.as_bytes());
+        h.field(f.text.as_bytes());
+    }
+    h.field(netlist.named("gate").as_bytes());
+    h.key()
 }
 
 #[cfg(test)]

@@ -14,9 +14,10 @@ pub fn equiv(
     cfg: &Resolved,
     unit: Unit,
     kind: &str,
-    limit: u64,
+    opts: gates::ProofOptions,
     work: &Path,
 ) -> Result<String> {
+    let limit = opts.limit.as_secs();
     let u = eda::flow::build_with(cfg, unit, &setup.calibration_for(cfg)?)?;
     let instances = u.rtl.instances();
     let Some((module, _)) = instances.iter().find(|(_, inst)| {
@@ -39,7 +40,7 @@ pub fn equiv(
         );
     };
     let block = synthesize_module(setup, cfg, &u.rtl, module, work)?;
-    prove_synthesized(&u.rtl, module, &block, setup, limit).and_then(|p| match p.verdict {
+    prove_synthesized(&u.rtl, module, &block, setup, opts).and_then(|p| match p.verdict {
         gates::Verdict::Proved => Ok(p.line),
         gates::Verdict::Differs => bail!("{}{module}: the netlist differs from the RTL", p.line),
         gates::Verdict::Undecided => bail!("{}{module}: undecided within {limit} s", p.line),
@@ -93,11 +94,12 @@ pub struct ProofTable {
 pub fn equiv_all(
     setup: &crate::Setup,
     cfg: &Resolved,
-    limit: u64,
+    opts: gates::ProofOptions,
     jobs: usize,
     shard: Option<Shard>,
     work: &Path,
 ) -> Result<ProofTable> {
+    let limit = opts.limit.as_secs();
     use rayon::prelude::*;
     let t = std::time::Instant::now();
     let cal = setup.calibration_for(cfg)?;
@@ -145,7 +147,7 @@ pub fn equiv_all(
                 let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let Some(&i) = order.get(k) else { break };
                 let (rtl, module) = &blocks[i];
-                let p = prove_synthesized(rtl, module, &synthesized[i], setup, limit);
+                let p = prove_synthesized(rtl, module, &synthesized[i], setup, opts);
                 if let Ok(p) = &p {
                     eprintln!(
                         "{module}: {:?} by {} in {:.1} s",
@@ -170,7 +172,10 @@ pub fn equiv_all(
         "{which} `{}` (hash {}) against its RTL: the mapped netlist and Yosys's \
          `synth -flatten -noabc` of the RTL, each written as an AIG and decided by ABC `cec` \
          (limit {limit} s each). A block with register stages is a Yosys miter of the two, \
-         unrolled past the unit's latency, its last frame proved by ABC `iprove`.\n\n\
+         unrolled past the unit's latency, its last frame proved by ABC `iprove`. A proof \
+         marked cached was made by an earlier run on the same RTL, netlist, tools and \
+         scripts, and its seconds are that run's (`BUMPMUX_NO_CACHE=1` proves every block \
+         again).\n\n\
          | block | method | cells | AIG nodes | seconds | verdict |\n|---|---|---:|---:|---:|---|\n",
         cfg.name,
         cfg.hash()
@@ -239,8 +244,9 @@ fn prove_synthesized(
     module: &str,
     block: &Synthesized,
     setup: &crate::Setup,
-    limit: u64,
+    opts: gates::ProofOptions,
 ) -> Result<Proof> {
+    let limit = opts.limit.as_secs();
     let Synthesized { files, cost, dir } = block;
     let e = gates::equivalence(
         files,
@@ -249,21 +255,26 @@ fn prove_synthesized(
         &setup.liberty,
         &dir.join("miter"),
         gates::stages_to_unroll(rtl, module),
-        std::time::Duration::from_secs(limit),
+        opts,
     )?;
+    // A proof from the cache says so, with the time the proof took when it was made.
+    let method = if e.cached {
+        format!("{} (cached)", e.method)
+    } else {
+        e.method.clone()
+    };
     let line = format!(
-        "{module} ({} cells, {:.1} GE) against its RTL: {:?} by {} ({} AIG nodes, {:.1} s, limit {limit} s)\n  work directory: {}\n",
+        "{module} ({} cells, {:.1} GE) against its RTL: {:?} by {method} ({} AIG nodes, {:.1} s, limit {limit} s)\n  work directory: {}\n",
         cost.cells,
         cost.area_ge,
         e.verdict,
-        e.method,
         e.miter_nodes,
         e.seconds,
         dir.display()
     );
     Ok(Proof {
         verdict: e.verdict,
-        method: e.method.clone(),
+        method,
         cells: cost.cells,
         nodes: e.miter_nodes,
         seconds: e.seconds,
