@@ -1,7 +1,8 @@
 //! A store of tool results keyed by everything that decides them, under the user's cache
-//! directory ([`crate::workdir::cache_dir`]): Verilator's compiled simulators (`sim`) and
-//! Yosys's mapped netlists with their statistics (`synth`). A run that would repeat an
-//! identical build or synthesis copies the result instead.
+//! directory ([`crate::workdir::cache_dir`]): Verilator's compiled simulators (`sim`),
+//! Yosys's mapped netlists with their statistics (`synth`) and decided equivalence proofs
+//! (`equiv`, from `gates`). A run that would repeat an identical build, synthesis or proof
+//! copies the result instead.
 //!
 //! An entry is a directory named by its key. It is filled under a temporary name and
 //! renamed into place, so a reader sees a whole entry or none; another process evicting
