@@ -316,14 +316,7 @@ pub fn equivalence(
     let limit = opts.limit;
     let yosys = tools::find(Tool::Yosys)?;
     let abc = tools::find(Tool::YosysAbc)?;
-    std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
-    for f in rtl_files {
-        let p = dir.join(format!("{}.v", f.module));
-        hwmodel::outfile::write_atomic(&p, f.text.as_bytes()).map_err(Error::write(&p))?;
-    }
-    let gate = dir.join("gate.v");
-    hwmodel::outfile::write_atomic(&gate, netlist.named("gate").as_bytes())
-        .map_err(Error::write(&gate))?;
+    let gate_text = netlist.named("gate");
     let lib = std::fs::canonicalize(&liberty.map_path)
         .map_err(Error::read(&liberty.map_path))?
         .display()
@@ -374,7 +367,7 @@ pub fn equivalence(
         &[&gold_script, &gate_script, &abc_script(0)],
         &lib,
         rtl_files,
-        netlist,
+        &gate_text,
         liberty,
     );
     let store = crate::cache::Store::open("equiv", PROOF_ENTRIES);
@@ -392,6 +385,14 @@ pub fn equivalence(
             seconds: hit.seconds,
         });
     }
+    // The inputs are written only for a proof that runs.
+    std::fs::create_dir_all(dir).map_err(Error::write(dir))?;
+    for f in rtl_files {
+        let p = dir.join(format!("{}.v", f.module));
+        hwmodel::outfile::write_atomic(&p, f.text.as_bytes()).map_err(Error::write(&p))?;
+    }
+    let gate = dir.join("gate.v");
+    hwmodel::outfile::write_atomic(&gate, gate_text.as_bytes()).map_err(Error::write(&gate))?;
     let t = std::time::Instant::now();
     let write = |name: &str, text: &str| -> Result<(), Error> {
         let p = dir.join(name);
@@ -575,13 +576,13 @@ struct CachedProof {
 
 /// The proof cache's key: everything that decides a verdict. The tools (version and
 /// path), the Yosys and ABC scripts (the library's path as `LIB`), the library's content,
-/// the RTL sources and the mapped netlist.
+/// the RTL sources and the mapped netlist (renamed `gate`, as proved).
 fn proof_key(
     tools: [&tools::Found; 2],
     scripts: &[&str],
     lib: &str,
     rtl_files: &[RtlFile],
-    netlist: &crate::synth::MappedNetlist,
+    gate_text: &str,
     liberty: &crate::liberty::Liberty,
 ) -> String {
     let mut h = crate::cache::Fnv128::new();
@@ -598,7 +599,7 @@ fn proof_key(
         h.field(f.module.as_bytes());
         h.field(f.text.as_bytes());
     }
-    h.field(netlist.named("gate").as_bytes());
+    h.field(gate_text.as_bytes());
     h.key()
 }
 
