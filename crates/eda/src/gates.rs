@@ -283,15 +283,16 @@ pub struct Equivalence {
 
 /// Prove a block's mapped netlist equal to its RTL.
 ///
-/// The gold side is the RTL through `synth -flatten -noabc`, the same generic netlist the
-/// area flow hands ABC, so both sides' multipliers share their structure and SAT sweeping
-/// finds the internal equivalences. What stays unproved is Yosys's own lowering of the RTL
-/// to that generic netlist.
+/// The gold side is the RTL through `synth -flatten -noabc`, the generic netlist the area
+/// flow hands ABC, so both sides' multipliers share their structure and SAT sweeping finds
+/// the internal equivalences. What stays unproved is Yosys's own lowering of the RTL to
+/// that generic netlist.
 ///
-/// A combinational block (`latency` 0) is proved by ABC's `cec` on two AIGs, one per side:
-/// Yosys writes the gold netlist and the mapped netlist (cells read from the Liberty
-/// functions) each as an AIG with its port names, and `cec` matches inputs and outputs by
-/// name and decides them by fraiging. This closes where a Yosys miter decided by `iprove`
+/// A combinational block (`latency` 0) is proved by ABC's `cec` on two AIGs, one per side.
+/// The gold AIG is `generic_aig`, the one the synthesis wrote of that generic netlist
+/// ([`crate::synth::ModuleCost::generic_aig`]), so the proof does not lower the RTL a
+/// second time. Yosys writes the mapped netlist (cells read from the Liberty functions) as
+/// the other, and `cec` matches inputs and outputs by name and decides them by fraiging. This closes where a Yosys miter decided by `iprove`
 /// does not: the wide config's classic normalizer (144,307 AIG nodes as one miter) stayed
 /// undecided after 600 s that way and proves in about 5 minutes this way, and building
 /// the two AIGs costs less than building the miter.
@@ -308,6 +309,7 @@ pub fn equivalence(
     rtl_files: &[RtlFile],
     module: &str,
     netlist: &crate::synth::MappedNetlist,
+    generic_aig: &[u8],
     liberty: &crate::liberty::Liberty,
     dir: &Path,
     latency: u32,
@@ -333,7 +335,7 @@ pub fn equivalence(
     );
     let gate_script = format!(
         "read_liberty -ignore_miss_func {lib}\n\
-         read_verilog gate.v\n\
+         read_verilog -noblackbox gate.v\n\
          hierarchy -top gate\n\
          flatten\n"
     );
@@ -345,8 +347,8 @@ pub fn equivalence(
             // fraiging; rather than depend on how ABC applies it, it gets the whole limit,
             // which the loop below enforces as well.
             format!(
-                "read_aiger gold.aig; strash; print_stats; read_aiger gate.aig; strash; \
-                 print_stats; cec -T {limit} gold.aig gate.aig"
+                "read_aiger generic.aig; strash; print_stats; read_aiger gate.aig; strash; \
+                 print_stats; cec -T {limit} generic.aig gate.aig"
             )
         } else {
             format!(
@@ -367,7 +369,7 @@ pub fn equivalence(
         &[&gold_script, &gate_script, &abc_script(0)],
         &lib,
         rtl_files,
-        &gate_text,
+        &[gate_text.as_bytes(), generic_aig],
         liberty,
     );
     let store = crate::cache::Store::open("equiv", PROOF_ENTRIES);
@@ -399,36 +401,25 @@ pub fn equivalence(
         hwmodel::outfile::write_atomic(&p, text.as_bytes()).map_err(Error::write(&p))
     };
     if latency == 0 {
-        // Each side to an AIG with its port names, the two Yosys runs side by side.
-        write(
-            "gold.ys",
-            &format!("{gold_script}aigmap\nwrite_aiger -symbols gold.aig\n"),
-        )?;
+        // The gold side as the synthesis wrote it; the mapped side to an AIG with its port
+        // names.
+        if generic_aig.is_empty() {
+            return Err(Error::Proof(format!(
+                "{module}: the synthesis wrote no generic netlist (generic.aig) to prove against"
+            )));
+        }
+        let gold = dir.join("generic.aig");
+        hwmodel::outfile::write_atomic(&gold, generic_aig).map_err(Error::write(&gold))?;
         write(
             "gate.ys",
-            &format!("{gate_script}opt_clean\naigmap\nwrite_aiger -symbols gate.aig\n"),
+            &format!("{gate_script}aigmap\nwrite_aiger -symbols gate.aig\n"),
         )?;
-        let run = |side: &str| {
-            tools::run(
-                &yosys,
-                &[
-                    "-q",
-                    "-l",
-                    &format!("{side}.log"),
-                    "-s",
-                    &format!("{side}.ys"),
-                ],
-                dir,
-                &format!("{side}.out"),
-            )
-        };
-        let (gold, gate) = std::thread::scope(|s| {
-            let gold = s.spawn(|| run("gold"));
-            let gate = run("gate");
-            (gold.join().expect("the gold-side Yosys run"), gate)
-        });
-        gold?;
-        gate?;
+        tools::run(
+            &yosys,
+            &["-q", "-l", "gate.log", "-s", "gate.ys"],
+            dir,
+            "gate.out",
+        )?;
     } else {
         write(
             "miter.ys",
@@ -576,17 +567,18 @@ struct CachedProof {
 
 /// The proof cache's key: everything that decides a verdict. The tools (version and
 /// path), the Yosys and ABC scripts (the library's path as `LIB`), the library's content,
-/// the RTL sources and the mapped netlist (renamed `gate`, as proved).
+/// the RTL sources, the mapped netlist (renamed `gate`, as proved) and the generic one's
+/// AIG.
 fn proof_key(
     tools: [&tools::Found; 2],
     scripts: &[&str],
     lib: &str,
     rtl_files: &[RtlFile],
-    gate_text: &str,
+    netlists: &[&[u8]],
     liberty: &crate::liberty::Liberty,
 ) -> String {
     let mut h = crate::cache::Fnv128::new();
-    h.field(b"bumpmux equivalence 1");
+    h.field(b"bumpmux equivalence 2");
     for t in tools {
         h.field(t.version.as_bytes());
         h.field(t.path.as_os_str().as_encoded_bytes());
@@ -599,7 +591,9 @@ fn proof_key(
         h.field(f.module.as_bytes());
         h.field(f.text.as_bytes());
     }
-    h.field(gate_text.as_bytes());
+    for n in netlists {
+        h.field(n);
+    }
     h.key()
 }
 

@@ -53,6 +53,10 @@ pub struct ModuleCost {
     /// The mapped netlist (`write_verilog -noattr`), for gate-level simulation.
     #[serde(skip)]
     pub netlist: MappedNetlist,
+    /// The generic netlist ABC was handed (`synth -flatten -noabc` of the RTL), as an AIG
+    /// with its port names (registers as latches): the gold side of a proof.
+    #[serde(skip)]
+    pub generic_aig: Vec<u8>,
 }
 
 /// A mapped netlist as Yosys wrote it, with the place of its module's name in its
@@ -134,6 +138,11 @@ pub fn synthesize(
         .iter()
         .map(|p| p.file_name().expect("file").to_string_lossy().into_owned())
         .collect();
+    // The generic netlist ABC is handed is also written as an AIG with its port names: it
+    // is the gold side of a proof of the mapped netlist ([`crate::gates::equivalence`]),
+    // made once here rather than by a second `synth` of the same RTL. `-noblackbox`: a
+    // block with no port (a bypassed specular power) stays an empty module rather than a
+    // black box, so there is a top module to write.
     // `splitnets` before the netlist is written: ABC merges equal bits of a ROM's data
     // word, and Yosys writes that as a vector assigned from itself
     // (`assign {d[8], d[2:1]} = {d[10], d[12], d[7]}`). Verilator 5.006 takes the
@@ -143,9 +152,13 @@ pub fn synthesize(
     // alias as its own assignment, since OpenSTA's reader refuses a concatenation there.
     let script = format!(
         "read_liberty -lib {lib}\n\
-         read_verilog {files}\n\
+         read_verilog -noblackbox {files}\n\
          synth -flatten -noabc -top {top}\n\
          design -save rtl\n\
+         dffunmap\n\
+         aigmap\n\
+         write_aiger -zinit -symbols generic.aig\n\
+         design -load rtl\n\
          abc -g AND,NAND,OR,NOR,XOR,XNOR,MUX -script generic.abc\n\
          opt_clean\n\
          tee -q -o cmos.txt stat -tech cmos\n\
@@ -182,6 +195,7 @@ pub fn synthesize(
         )?;
     }
     let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
+    let generic_aig = std::fs::read(dir.join("generic.aig")).unwrap_or_default();
     let (area, cmos, ltp, log, netlist) = (
         read("area.txt"),
         read("cmos.txt"),
@@ -265,6 +279,7 @@ pub fn synthesize(
         delay_ps,
         depth,
         netlist,
+        generic_aig,
     })
     .inspect(|_| {
         if let (false, Some(store)) = (cached, &store) {
@@ -278,7 +293,14 @@ pub fn synthesize(
 }
 
 /// The files a synthesis leaves that [`synthesize`] reads; a cache entry holds them.
-const OUTPUTS: [&str; 5] = ["area.txt", "cmos.txt", "ltp.txt", "yosys.log", "mapped.v"];
+const OUTPUTS: [&str; 6] = [
+    "area.txt",
+    "cmos.txt",
+    "ltp.txt",
+    "yosys.log",
+    "mapped.v",
+    "generic.aig",
+];
 /// Syntheses kept in the cache (a few kB to a few MB each); the least recently used go.
 const CACHE_ENTRIES: usize = 2000;
 

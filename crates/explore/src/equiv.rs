@@ -252,6 +252,7 @@ fn prove_synthesized(
         files,
         module,
         &cost.netlist,
+        &cost.generic_aig,
         &setup.liberty,
         &dir.join("miter"),
         gates::stages_to_unroll(rtl, module),
