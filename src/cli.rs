@@ -225,9 +225,9 @@ pub(crate) enum Cmd {
     },
     /// Formally prove a block's mapped netlist equal to its RTL.
     ///
-    /// Synthesizes the block to the cell library, writes the netlist and Yosys's
-    /// `synth -flatten -noabc` of the RTL each as an AIG, and lets ABC's `cec` decide
-    /// them. A block with register stages is a Yosys miter of the two, unrolled past the
+    /// Synthesizes the block to the cell library, which also writes the generic netlist
+    /// it hands ABC (Yosys's `synth -flatten -noabc` of the RTL) as an AIG; writes the
+    /// mapped netlist as another, and lets ABC's `cec` decide the two. A block with register stages is a Yosys miter of the two, unrolled past the
     /// unit's latency, its last frame proved by ABC's `iprove`. Prints Proved, Differs or
     /// Undecided (the time limit ran out). `--all` proves every distinct block of every
     /// unit and prints a table; every block of the shipped default proves in seconds to

@@ -609,7 +609,7 @@ fn every_block_of_minimal_is_proved_by_equiv_all() {
 /// run (about 150 s of wall time on 2 cores from a cold cache). `BUMPMUX_EQUIV_SHARD=i/n`
 /// proves one shard (`equiv --all --shard i/n`) where a run has less time to spare. The
 /// gold side is Yosys's own `synth -flatten -noabc` of the RTL, the netlist ABC was
-/// handed, so the multipliers have the same structure on both sides (a gold side from
+/// handed (written by the same synthesis), so the multipliers have the same structure on both sides (a gold side from
 /// `prep` and `techmap` left the normalizer undecided after 1,500 s).
 #[test]
 fn every_block_of_default_is_proved_by_equiv_all() {

@@ -3,11 +3,11 @@
 //! one distinct module body at a time, so that block areas are exact and the difference
 //! between two units is exactly the blocks that differ.
 //!
-//! Per module: `synth -flatten -noabc`, then (1) generic gates through ABC and
-//! `stat -tech cmos` for a transistor estimate, and (2) `dfflibmap` + ABC mapping to the
-//! library with a script that leaves out `&fraig -x` (it ran for more than ten minutes
-//! on a normalizer), `stat -liberty` for cells and area, ABC's `stime` for the critical
-//! path, and `ltp -noff` for logic depth.
+//! Per module: `synth -flatten -noabc`, written as an AIG (the gold side of a proof), then
+//! (1) generic gates through ABC and `stat -tech cmos` for a transistor estimate, and
+//! (2) `dfflibmap` + ABC mapping to the library with a script that leaves out `&fraig -x`
+//! (it ran for more than ten minutes on a normalizer), `stat -liberty` for cells and area,
+//! ABC's `stime` for the critical path, and `ltp -noff` for logic depth.
 
 use crate::liberty::Liberty;
 use crate::tools::{self, Tool};

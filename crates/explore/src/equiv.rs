@@ -169,9 +169,9 @@ pub fn equiv_all(
         None => "Every block of config".to_string(),
     };
     let mut o = format!(
-        "{which} `{}` (hash {}) against its RTL: the mapped netlist and Yosys's \
-         `synth -flatten -noabc` of the RTL, each written as an AIG and decided by ABC `cec` \
-         (limit {limit} s each). A block with register stages is a Yosys miter of the two, \
+        "{which} `{}` (hash {}) against its RTL: the mapped netlist and the generic \
+         netlist its synthesis handed ABC (Yosys's `synth -flatten -noabc` of the RTL), each \
+         written as an AIG and decided by ABC `cec` (limit {limit} s each). A block with register stages is a Yosys miter of the two, \
          unrolled past the unit's latency, its last frame proved by ABC `iprove`. A proof \
          marked cached was made by an earlier run on the same RTL, netlist, tools and \
          scripts, and its seconds are that run's (`BUMPMUX_NO_CACHE=1` proves every block \
