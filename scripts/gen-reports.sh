@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Regenerate the committed reports: reports/area-default.md with its charts (Yosys synthesis,
-# gate-level re-verification and the width series; 24 minutes on 2 cores with syntheses
-# cached and another report beside it, most of it the Icarus sample of the gate-level
-# netlists, which runs beside the Verilator builds), and for
+# gate-level re-verification and the width series; about 4.5 minutes on 2 cores with every
+# synthesis cached, 13 with the width series' not, about 3 of it the Icarus sample of the
+# gate-level netlists, which runs beside the Verilator builds), and for
 # every shipped scene its contact sheet and metrics under reports/scenes/<scene>/, and
 # reports/reliability.md (the malformed-input corpus, every fuzz target for
 # BUMPMUX_FUZZ_SECS = 120 s, and a soak of BUMPMUX_SOAK_CONFIGS = 100 configs with a fresh
