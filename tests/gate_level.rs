@@ -409,8 +409,7 @@ fn prove(cfg: &str, kind: &str, limit_s: u64) {
     let e = gates::equivalence(
         &files,
         &module,
-        &cost.netlist,
-        &cost.generic_aig,
+        &cost,
         &lib,
         &work.path().join("eq"),
         gates::stages_to_unroll(&u.rtl, &module),
@@ -429,8 +428,10 @@ fn prove(cfg: &str, kind: &str, limit_s: u64) {
     let bad = gates::equivalence(
         &files,
         &module,
-        &synth::MappedNetlist::new(inject_bug(cost.netlist.text()), &module).unwrap(),
-        &cost.generic_aig,
+        &synth::ModuleCost {
+            netlist: synth::MappedNetlist::new(inject_bug(cost.netlist.text()), &module).unwrap(),
+            ..cost.clone()
+        },
         &lib,
         &work.path().join("bug"),
         gates::stages_to_unroll(&u.rtl, &module),
@@ -463,8 +464,10 @@ fn prove(cfg: &str, kind: &str, limit_s: u64) {
         let msg = gates::equivalence(
             &files,
             &module,
-            &renamed,
-            &cost.generic_aig,
+            &synth::ModuleCost {
+                netlist: renamed,
+                ..cost.clone()
+            },
             &lib,
             &work.path().join("renamed"),
             0,
@@ -606,7 +609,7 @@ fn every_block_of_minimal_is_proved_by_equiv_all() {
 }
 
 /// The shipped default, the config a user copies: all 11 of its distinct blocks in every
-/// run (about 150 s of wall time on 2 cores from a cold cache). `BUMPMUX_EQUIV_SHARD=i/n`
+/// run (127 s of wall time on 2 cores from a cold cache). `BUMPMUX_EQUIV_SHARD=i/n`
 /// proves one shard (`equiv --all --shard i/n`) where a run has less time to spare. The
 /// gold side is Yosys's own `synth -flatten -noabc` of the RTL, the netlist ABC was
 /// handed (written by the same synthesis), so the multipliers have the same structure on both sides (a gold side from

@@ -289,9 +289,9 @@ pub struct Equivalence {
 /// that generic netlist.
 ///
 /// A combinational block (`latency` 0) is proved by ABC's `cec` on two AIGs, one per side.
-/// The gold AIG is `generic_aig`, the one the synthesis wrote of that generic netlist
+/// The gold AIG is the one `synthesis` wrote of that generic netlist
 /// ([`crate::synth::ModuleCost::generic_aig`]), so the proof does not lower the RTL a
-/// second time. Yosys writes the mapped netlist (cells read from the Liberty functions) as
+/// second time; the other side is `synthesis`'s mapped netlist. Yosys writes the mapped netlist (cells read from the Liberty functions) as
 /// the other, and `cec` matches inputs and outputs by name and decides them by fraiging. This closes where a Yosys miter decided by `iprove`
 /// does not: the wide config's classic normalizer (144,307 AIG nodes as one miter) stayed
 /// undecided after 600 s that way and proves in about 5 minutes this way, and building
@@ -308,14 +308,14 @@ pub struct Equivalence {
 pub fn equivalence(
     rtl_files: &[RtlFile],
     module: &str,
-    netlist: &crate::synth::MappedNetlist,
-    generic_aig: &[u8],
+    synthesis: &crate::synth::ModuleCost,
     liberty: &crate::liberty::Liberty,
     dir: &Path,
     latency: u32,
     opts: ProofOptions,
 ) -> Result<Equivalence, Error> {
     let limit = opts.limit;
+    let (netlist, generic_aig) = (&synthesis.netlist, &synthesis.generic_aig[..]);
     let yosys = tools::find(Tool::Yosys)?;
     let abc = tools::find(Tool::YosysAbc)?;
     let gate_text = netlist.named("gate");

@@ -251,8 +251,7 @@ fn prove_synthesized(
     let e = gates::equivalence(
         files,
         module,
-        &cost.netlist,
-        &cost.generic_aig,
+        cost,
         &setup.liberty,
         &dir.join("miter"),
         gates::stages_to_unroll(rtl, module),
