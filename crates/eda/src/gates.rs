@@ -291,11 +291,12 @@ pub struct Equivalence {
 /// A combinational block (`latency` 0) is proved by ABC's `cec` on two AIGs, one per side.
 /// The gold AIG is the one `synthesis` wrote of that generic netlist
 /// ([`crate::synth::ModuleCost::generic_aig`]), so the proof does not lower the RTL a
-/// second time; the other side is `synthesis`'s mapped netlist. Yosys writes the mapped netlist (cells read from the Liberty functions) as
-/// the other, and `cec` matches inputs and outputs by name and decides them by fraiging. This closes where a Yosys miter decided by `iprove`
-/// does not: the wide config's classic normalizer (144,307 AIG nodes as one miter) stayed
-/// undecided after 600 s that way and proves in about 5 minutes this way, and building
-/// the two AIGs costs less than building the miter.
+/// second time. Yosys writes `synthesis`'s mapped netlist (cells read from the Liberty
+/// functions) as the other, and `cec` matches inputs and outputs by name and decides them
+/// by fraiging. This closes where a Yosys miter decided by `iprove` does not: the wide
+/// config's classic normalizer (144,307 AIG nodes as one miter) stayed undecided after
+/// 600 s that way and proves in about 5 minutes this way, and building the two AIGs costs
+/// less than building the miter.
 ///
 /// A block with register stages (`latency` > 0) is checked as an unrolled miter. Its data
 /// registers have no reset, and synthesis may store a register inverted or fold one whose
