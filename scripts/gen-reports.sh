@@ -13,7 +13,7 @@
 # reports/clocks.md (phong, proposed and classic at a series of clock targets, with
 # proposed and classic in both texel forms; 25 minutes with the raw forms cached), and
 # docs/delay-model.md (the delay model's calibration against ABC).
-# reports/analytic-normals.md (the normal maps against exact normals, about 15 s).
+# reports/analytic-normals.md (the normal maps against exact normals, about 10 s once built).
 # reports/silicon.md (the default config on sky130 beside the built-in library; needs
 # BUMPMUX_PDK_DIR).
 # reports/proofs.md (every block of every shipped config proved equal to its RTL).

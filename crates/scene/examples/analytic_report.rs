@@ -320,12 +320,13 @@ fn split(p: &render::Prepared, case: &Case, unit: Unit) -> Row {
 fn renders(o: &mut String) {
     let cases = &analytic::cases(IMAGE);
     let base = load("default");
+    let hash = base.hash();
     writeln!(
         o,
         "## Renders: the error split\n\n\
-         Each surface rendered at {IMAGE} × {IMAGE} with a {RENDER_MAP}² map under the default\n\
-         config, every covered pixel inside the window. Per pixel, with the truth at the pixel's\n\
-         (u, v): **map + filter** is the f64 path (exact inputs, reference filter and\n\
+         Each surface rendered at {IMAGE} × {IMAGE} with a {RENDER_MAP}² map under\n\
+         config `default` (hash {hash}), every covered pixel inside the window. Per pixel, with\n\
+         the truth at the pixel's (u, v): **map + filter** is the f64 path (exact inputs, reference filter and\n\
          normalization) against the truth; **datapath** the bit-true unit (inputs quantized to\n\
          their formats) against the f64 path; **total** the bit-true unit against the truth.\n\
          Angles in degrees, mean / max. **diffuse** is |N·L| of the f64 path against the\n\
@@ -384,14 +385,19 @@ fn renders(o: &mut String) {
             }
         }
     }
+    let cfgs = ["minimal", "default", "wide"].map(load);
+    let hashes: Vec<String> = cfgs
+        .iter()
+        .map(|c| format!("config `{}`, hash {}", c.name, c.hash()))
+        .collect();
     writeln!(
         o,
         "\nThe datapath column across the shipped configs (eq. 9, tangent space, bilinear,\n\
-         `proposed`), mean / max degrees:\n\n\
-         | surface | minimal | default | wide |\n|---|---:|---:|---:|"
+         `proposed`; {}), mean / max degrees:\n\n\
+         | surface | minimal | default | wide |\n|---|---:|---:|---:|",
+        hashes.join("; ")
     )
     .unwrap();
-    let cfgs = ["minimal", "default", "wide"].map(load);
     for case in cases {
         let mut line = format!("| {}", case.name);
         for c in &cfgs {
@@ -456,7 +462,7 @@ fn main() {
         o,
         "# Normal maps against exact normals\n\n\
          Regenerate with `cargo run --release -p scene --example analytic_report --\n\
-         reports/analytic-normals.md` (about 15 s on 2 cores). The tests that assert these\n\
+         reports/analytic-normals.md` (about 10 s on 2 cores once built). The tests that assert these\n\
          figures are `crates/scene/tests/analytic.rs`.\n\n\
          The f64 reference and the bit-true units read the same maps, so comparing them says\n\
          nothing about the maps. Here the maps are compared with mathematics instead. Each\n\
