@@ -1,6 +1,6 @@
-//! Committed reports are current: every report under `reports/` that names the config it
-//! was made from (`config `NAME`, hash H` or `config `NAME` (hash H)` in its header) must
-//! carry that config's hash today, so a change to `configs/NAME.toml` without its reports
+//! Committed reports are current: every report under `reports/` and its folders that
+//! names the config it was made from (`config `NAME`, hash H` or `config `NAME` (hash H)`
+//! in its header) must carry that config's hash today, so a change to `configs/NAME.toml` without its reports
 //! fails here, as `rtl_out_is_current` does for the RTL.
 //!
 //! A report listed in [`STALE`] is known to predate the current default and takes long
@@ -45,12 +45,20 @@ fn config_hash(name: &str) -> Option<String> {
         .then(|| hwmodel::config::load(&path).unwrap().hash())
 }
 
+/// Every markdown report under `reports/`, the scenes' metrics in their folders included.
 fn reports() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("reports"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "md"))
-        .collect();
+    fn walk(dir: &Path, v: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, v);
+            } else if p.extension().is_some_and(|e| e == "md") {
+                v.push(p);
+            }
+        }
+    }
+    let mut v = Vec::new();
+    walk(&root().join("reports"), &mut v);
     v.sort();
     v
 }
@@ -77,7 +85,11 @@ fn current(path: &Path) -> Result<bool, String> {
 fn committed_reports_carry_their_configs_current_hash() {
     let mut checked = 0;
     for path in reports() {
-        let file = path.file_name().unwrap().to_string_lossy().into_owned();
+        let file = path
+            .strip_prefix(root().join("reports"))
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
         let stale = STALE.iter().find(|(f, _)| *f == file);
         match (current(&path), stale) {
             (Ok(true), None) => checked += 1,
@@ -92,8 +104,10 @@ fn committed_reports_carry_their_configs_current_hash() {
             (_, Some(_)) => {}
         }
     }
+    // The area, clock, proof, silicon, trade-off and analytic reports and the nine
+    // scenes' metrics each name one.
     assert!(
-        checked >= 2,
+        checked >= 15,
         "only {checked} reports name a shipped config's hash"
     );
 }
