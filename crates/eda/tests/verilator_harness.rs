@@ -22,12 +22,15 @@ fn root() -> PathBuf {
 }
 
 /// Are the simulators here? Under CI their absence is a failure, never a skip. Also
-/// points the build cache at a directory of this test run, so that cache hits and misses
-/// are this run's own and the user's cache is left alone.
+/// points the build cache at a directory of this test process, so that cache hits and
+/// misses are its own and the user's cache is left alone. The directory is under Cargo's
+/// scratch folder for tests (`target/tmp`), not the system's temporary folder, where
+/// every run left one behind.
 fn simulators() -> bool {
     static CACHE: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     CACHE.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("bumpmux-harness-test-{}", std::process::id()));
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+            .join(format!("harness-cache-{}", std::process::id()));
         std::env::set_var("BUMPMUX_CACHE_DIR", &dir);
         dir
     });
