@@ -7,18 +7,12 @@ use std::path::{Path, PathBuf};
 
 /// Every `.rs` file under `dir`, in a stable order.
 fn rust_files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p.extension().is_some_and(|x| x == "rs") {
-                out.push(p);
-            }
-        }
-    }
+    let mut out: Vec<PathBuf> = walkdir::WalkDir::new(dir)
+        .into_iter()
+        .map(|e| e.unwrap())
+        .filter(|e| !e.file_type().is_dir() && e.path().extension().is_some_and(|x| x == "rs"))
+        .map(walkdir::DirEntry::into_path)
+        .collect();
     out.sort();
     out
 }
@@ -290,8 +284,10 @@ fn no_source_file_is_over_800_lines() {
         }
     }
     let mut long = Vec::new();
+    let mut read = 0;
     for d in dirs {
         for f in rust_files(&d) {
+            read += 1;
             let n = std::fs::read_to_string(&f).unwrap().lines().count();
             if n > 800 {
                 long.push(format!(
@@ -301,5 +297,7 @@ fn no_source_file_is_over_800_lines() {
             }
         }
     }
+    // The walk found the tree: the workspace has well over a hundred source files.
+    assert!(read > 100, "only {read} source files found");
     assert!(long.is_empty(), "split by job: {}", long.join(", "));
 }

@@ -47,18 +47,12 @@ fn config_hash(name: &str) -> Option<String> {
 
 /// Every markdown report under `reports/`, the scenes' metrics in their folders included.
 fn reports() -> Vec<PathBuf> {
-    fn walk(dir: &Path, v: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(&p, v);
-            } else if p.extension().is_some_and(|e| e == "md") {
-                v.push(p);
-            }
-        }
-    }
-    let mut v = Vec::new();
-    walk(&root().join("reports"), &mut v);
+    let mut v: Vec<PathBuf> = walkdir::WalkDir::new(root().join("reports"))
+        .into_iter()
+        .map(|e| e.unwrap())
+        .filter(|e| !e.file_type().is_dir() && e.path().extension().is_some_and(|x| x == "md"))
+        .map(walkdir::DirEntry::into_path)
+        .collect();
     v.sort();
     v
 }
