@@ -174,14 +174,16 @@ if [[ "$what" == delay ]]; then
   t0=$SECONDS
   # The delay model fitted to the built-in library and held to OpenSTA: every op alone,
   # chains, every block of the default config (about 6 minutes on 2 cores); with
-  # BUMPMUX_PDK_DIR, the same for sky130 hd (about 10 minutes more). The built-in fit is
-  # the one the binary ships.
+  # BUMPMUX_PDK_DIR, the same for sky130 hd (5 minutes more with the blocks' syntheses
+  # cached, about 20 without). The built-in fit is the one the binary ships.
   bash scripts/ensure-tools.sh
   $B calibrate --configs configs/default.toml --save crates/rtlgen/calibration/bumpmux_ge.json \
     --out docs/delay-model.md --work out/calibrate/built-in
   if [ -n "${BUMPMUX_PDK_DIR:-}" ]; then
     lib="$BUMPMUX_PDK_DIR/sky130hd_tt.lib.gz"; [ -f "$lib" ] || lib="$BUMPMUX_PDK_DIR/sky130hd_tt.lib"
-    $B --liberty "$lib" calibrate --configs configs/default.toml \
+    # Held to the blocks of minimal and texel8 as well as default's: configs the fit never
+    # saw, whose blocks differ in structure (bilinear, squaring specular, Newton normalizer).
+    $B --liberty "$lib" calibrate --configs configs/default.toml,configs/minimal.toml,configs/texel8.toml \
       --save docs/calibration/sky130_fd_sc_hd__tt_025C_1v80.json \
       --out docs/delay-model-sky130.md --work out/calibrate/sky130
   fi
