@@ -112,7 +112,13 @@ if [[ "$what" == silicon ]]; then
     --out reports/silicon.md
   # The equal-clock series on sky130, registers placed by the committed fit to the
   # library (docs/calibration/, made by `delay`), so the series does not hang on the cache.
-  $B --liberty "$lib" clocks --config configs/default.toml --out reports/clocks-sky130.md \
+  # The targets are the default series' first three (unpipelined, then 35.35, 16.8 and
+  # 8 ns): about 70 minutes with nothing cached, of which the 8 ns point took 35. Its
+  # fourth, 4.55 ns (20% above the floor), is left out: it places more stages still, and
+  # with timing closure's further placements would make the section hours long. The
+  # report names the series as given and how far above the floor it stops.
+  $B --liberty "$lib" clocks --config configs/default.toml --clocks 0,35350,16800,8000 \
+    --out reports/clocks-sky130.md \
     --calibration docs/calibration/sky130_fd_sc_hd__tt_025C_1v80.json --work "$S/clocks"
   echo reports/silicon.md reports/clocks-sky130.md
   took silicon "$t0"

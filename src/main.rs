@@ -489,7 +489,8 @@ fn main() {
                 &work.join(&cfg.name),
             )?;
             let yosys = eda::tools::find(eda::tools::Tool::Yosys)?.version;
-            let md = clocks::markdown(&cfg, &yosys, &setup, &pts)?;
+            let given = (!clocks.is_empty()).then_some(series.as_slice());
+            let md = clocks::markdown(&cfg, &yosys, &setup, &pts, given)?;
             match out {
                 Some(p) => hwmodel::outfile::write_atomic(p, md.as_bytes())
                     .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display())),

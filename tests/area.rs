@@ -473,3 +473,70 @@ fn the_shipped_pipelined_config_meets_its_clock_by_opensta() {
         assert!(so["reg_to_reg"].is_object(), "{so}");
     }
 }
+
+/// `clocks` with a given series: every unit is synthesized and timed at each target, every
+/// target is met by OpenSTA on the built-in library, and the header names the series as
+/// given and puts its fastest target against the floor it prints, rather than claiming the
+/// default series' margin.
+#[test]
+fn a_given_clock_series_is_met_and_named_as_given() {
+    if !yosys_here() {
+        return;
+    }
+    let work = tempfile::tempdir().unwrap();
+    let out = work.path().join("clocks.md");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "clocks",
+            "--config",
+            "configs/minimal.toml",
+            "--clocks",
+            "0,3000",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .arg("--work")
+        .arg(work.path().join("w"))
+        .env_remove("BUMPMUX_LIBERTY")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        md.contains("clocks --config configs/minimal.toml --clocks 0,3000 --out"),
+        "the header names the series:\n{md}"
+    );
+    // "split, it is F ps, set by ..." then "its fastest target, 3000 ps, is P% above".
+    let number_after = |key: &str| -> f64 {
+        let rest = &md[md.find(key).unwrap_or_else(|| panic!("{key:?} in\n{md}")) + key.len()..];
+        let end = rest
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap();
+        rest[..end].parse().unwrap()
+    };
+    let floor = number_after("split, it is\n");
+    let above = number_after("its fastest target, 3000 ps, is ");
+    assert!(
+        (above - (3000.0 / floor - 1.0) * 100.0).abs() < 0.51,
+        "{above}% above a {floor} ps floor"
+    );
+    assert!(!md.contains("The series' fastest target is"), "{md}");
+    // Each unit at 3000 ps, raw and filtered where the unit has a texel path: met.
+    let rows: Vec<&str> = md
+        .lines()
+        .filter(|l| {
+            ["phong", "proposed", "classic"]
+                .iter()
+                .any(|u| l.starts_with(&format!("| 3000 ps | {u}")))
+        })
+        .collect();
+    assert_eq!(
+        rows.len(),
+        5,
+        "phong, proposed, classic and two filtered rows:\n{md}"
+    );
+    for r in rows {
+        assert!(r.contains("| yes |"), "not met: {r}");
+    }
+}
