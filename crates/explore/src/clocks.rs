@@ -545,7 +545,8 @@ fn filtered_headline(o: &mut String, pts: &[ClockPoint]) {
                 "It comes closest to the bound at {} ({:.0} GE under it): the rest of the \
                  unit is phong's, cut where phong is cut.",
                 clock_label(wc),
-                -margin
+                // `+ 0.0`: a margin of exactly 0 would print as "-0".
+                -margin + 0.0
             )
         } else {
             format!(
