@@ -278,6 +278,15 @@ fn area_json(args: &[&str], env: Option<(&str, &std::path::Path)>) -> std::proce
     area_printed("json", args, env)
 }
 
+/// The bumpmux binary run from the repository root on the built-in library, whatever
+/// `BUMPMUX_LIBERTY` the caller's environment names.
+fn bumpmux() -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env_remove("BUMPMUX_LIBERTY");
+    c
+}
+
 /// `area minimal --units phong` printed in `format`, in a fresh work directory.
 fn area_printed(
     format: &str,
@@ -285,13 +294,11 @@ fn area_printed(
     env: Option<(&str, &std::path::Path)>,
 ) -> std::process::Output {
     let work = tempfile::tempdir().unwrap();
-    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["area", "minimal", "--units", "phong", "--format", format])
+    let mut c = bumpmux();
+    c.args(["area", "minimal", "--units", "phong", "--format", format])
         .arg("--work")
         .arg(work.path())
-        .args(args)
-        .env_remove("BUMPMUX_LIBERTY");
+        .args(args);
     if let Some((k, v)) = env {
         c.env(k, v);
     }
@@ -433,8 +440,7 @@ fn the_shipped_pipelined_config_meets_its_clock_by_opensta() {
         std::env::var("BUMPMUX_SEED").unwrap_or_default()
     );
     let work = tempfile::tempdir().unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+    let out = bumpmux()
         .args([
             "area",
             "configs/pipelined.toml",
@@ -445,7 +451,6 @@ fn the_shipped_pipelined_config_meets_its_clock_by_opensta() {
             "--work",
         ])
         .arg(work.path())
-        .env_remove("BUMPMUX_LIBERTY")
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stderr);
@@ -485,8 +490,7 @@ fn a_given_clock_series_is_met_and_named_as_given() {
     }
     let work = tempfile::tempdir().unwrap();
     let out = work.path().join("clocks.md");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_bumpmux"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+    let o = bumpmux()
         .args([
             "clocks",
             "--config",
@@ -498,7 +502,6 @@ fn a_given_clock_series_is_met_and_named_as_given() {
         .arg(&out)
         .arg("--work")
         .arg(work.path().join("w"))
-        .env_remove("BUMPMUX_LIBERTY")
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
