@@ -11,6 +11,11 @@
 //!   ([`timing_pairs`]);
 //! - inputs are in stage 0.
 //!
+//! Most clock pairs follow from others through the operand order, so [`prune`] drops them
+//! before the LP sees them, and a value with one user takes that user's stage as its last
+//! use instead of a variable of its own: on the default config's classic unit split for a
+//! 4 ns sky130 clock (12,160 nodes) the solve takes 5 s instead of 75 s.
+//!
 //! The objective is the register bits, `sum of width_v * (t_v - s_v)`. Every constraint
 //! is a difference of two variables, so the matrix is totally unimodular and the simplex
 //! optimum is integral: the LP answers the integer problem exactly. The solver is
@@ -112,22 +117,43 @@ pub fn solve(
 ) -> Result<Vec<u32>, Error> {
     let n = net.nodes.len();
     let top = latency as f64;
+    // A value read by one user alone is held exactly until that user's stage, so its
+    // last-use stage is that user's stage variable, not one of its own: most nodes have
+    // one user, and the LP shrinks by their variables and rows.
+    let mut is_output = vec![false; n];
+    for &(_, id) in &net.outputs {
+        is_output[id] = true;
+    }
+    let mut sole_user: Vec<Option<NodeId>> = vec![None; n];
+    let mut readers = vec![0usize; n];
+    for id in 0..n {
+        if free[id] {
+            continue;
+        }
+        let mut ops = net.nodes[id].op.operands();
+        ops.sort_unstable();
+        ops.dedup();
+        for o in ops {
+            if !free[o] {
+                readers[o] += 1;
+                sole_user[o] = Some(id);
+            }
+        }
+    }
     let mut vars = ProblemVariables::new();
     let mut s: Vec<Option<Variable>> = vec![None; n];
     let mut t: Vec<Option<Variable>> = vec![None; n];
-    let is_output: Vec<bool> = {
-        let mut o = vec![false; n];
-        for &(_, id) in &net.outputs {
-            o[id] = true;
-        }
-        o
-    };
     for id in 0..n {
         if free[id] {
             continue;
         }
         let input = matches!(net.nodes[id].op, Op::Input(_));
         s[id] = Some(vars.add(variable().min(0.0).max(if input { 0.0 } else { top })));
+    }
+    for id in 0..n {
+        if free[id] || (readers[id] == 1 && !is_output[id]) {
+            continue;
+        }
         t[id] = Some(
             vars.add(
                 variable()
@@ -136,23 +162,32 @@ pub fn solve(
             ),
         );
     }
+    let last =
+        |id: NodeId| -> Option<Variable> { t[id].or_else(|| sole_user[id].and_then(|u| s[u])) };
     let mut objective = Expression::from(0.0);
-    for id in 0..n {
-        if let (Some(sv), Some(tv)) = (s[id], t[id]) {
-            let w = net.nodes[id].fmt.width() as f64;
-            objective += w * tv - w * sv;
+    for (id, node) in net.nodes.iter().enumerate() {
+        if let (Some(sv), Some(lv)) = (s[id], last(id)) {
+            let w = node.fmt.width() as f64;
+            objective += w * lv - w * sv;
         }
     }
     let mut model = vars.minimise(objective).using(microlp);
     for id in 0..n {
-        let (Some(sv), Some(tv)) = (s[id], t[id]) else {
+        let Some(sv) = s[id] else {
             continue;
         };
-        model = model.with(constraint!(tv - sv >= 0.0));
-        for o in net.nodes[id].op.operands() {
-            if let (Some(so), Some(to)) = (s[o], t[o]) {
+        if let Some(tv) = t[id] {
+            model = model.with(constraint!(tv - sv >= 0.0));
+        }
+        let mut ops = net.nodes[id].op.operands();
+        ops.sort_unstable();
+        ops.dedup();
+        for o in ops {
+            if let Some(so) = s[o] {
                 model = model.with(constraint!(sv - so >= 0.0));
-                model = model.with(constraint!(to - sv >= 0.0));
+                if let Some(to) = t[o] {
+                    model = model.with(constraint!(to - sv >= 0.0));
+                }
             }
         }
     }
@@ -174,4 +209,180 @@ pub fn solve(
         }
     }
     Ok(stage)
+}
+
+/// `pairs` less those another pair implies through the operand order, which the LP then
+/// need not carry: `s_b - s_a >= 1` follows from `s_b2 - s_a2 >= 1` when `a2` descends from
+/// `a` (so `s_a2 >= s_a`) and `b` from `b2`. [`timing_pairs`] keeps only the first node
+/// past the budget along each path, but many sources share a target: on the default
+/// config's classic unit split for a 4 ns sky130 clock, 75,104 pairs reduce to 1,769.
+pub fn prune(users: &[Vec<NodeId>], pairs: &[(NodeId, NodeId)]) -> Vec<(NodeId, NodeId)> {
+    // Sources of the same target implied by a later one, then targets of the same source
+    // implied by an earlier one.
+    let by_target = group(pairs.iter().map(|&(a, b)| (b, a)));
+    let step = keep_unimplied(users, &by_target, |b, a| (a, b), |a, a2| (a, a2));
+    let by_source = group(step.iter().copied());
+    keep_unimplied(users, &by_source, |a, b| (a, b), |b, b2| (b2, b))
+}
+
+/// Pairs grouped by a key, each group sorted by id, keys in order.
+fn group(pairs: impl Iterator<Item = (NodeId, NodeId)>) -> Vec<(NodeId, Vec<NodeId>)> {
+    let mut map: std::collections::BTreeMap<NodeId, Vec<NodeId>> = Default::default();
+    for (k, v) in pairs {
+        map.entry(k).or_default().push(v);
+    }
+    map.into_iter()
+        .map(|(k, mut v)| {
+            v.sort_unstable();
+            v.dedup();
+            (k, v)
+        })
+        .collect()
+}
+
+/// The members `m` of each group that no other member `o` implies, where `o` implies `m`
+/// when `descends(query(m, o))`; `pair(key, m)` is the pair kept.
+fn keep_unimplied(
+    users: &[Vec<NodeId>],
+    groups: &[(NodeId, Vec<NodeId>)],
+    pair: impl Fn(NodeId, NodeId) -> (NodeId, NodeId),
+    query: impl Fn(NodeId, NodeId) -> (NodeId, NodeId),
+) -> Vec<(NodeId, NodeId)> {
+    let mut queries = Vec::new();
+    for (_, members) in groups {
+        for &m in members {
+            for &o in members {
+                let (from, to) = query(m, o);
+                if from < to {
+                    queries.push((from, to));
+                }
+            }
+        }
+    }
+    let yes = descendants(users, &queries);
+    let mut out = Vec::new();
+    for (key, members) in groups {
+        for &m in members {
+            let implied = members.iter().any(|&o| {
+                let q = query(m, o);
+                q.0 < q.1 && yes.contains(&q)
+            });
+            if !implied {
+                out.push(pair(*key, m));
+            }
+        }
+    }
+    out
+}
+
+/// The queries `(a, x)` for which `x` is a strict descendant of `a` (reached through users).
+/// Ids are in operand order, so every descendant has a larger id. Bitsets of descendants
+/// are built over one window of `x` ids at a time, so memory stays at the node count times
+/// the window, not the node count squared.
+fn descendants(
+    users: &[Vec<NodeId>],
+    queries: &[(NodeId, NodeId)],
+) -> std::collections::HashSet<(NodeId, NodeId)> {
+    const WINDOW: usize = 4096;
+    const WORDS: usize = WINDOW / 64;
+    let mut by_window: std::collections::BTreeMap<usize, Vec<(NodeId, NodeId)>> =
+        Default::default();
+    for &q in queries {
+        by_window.entry(q.1 / WINDOW).or_default().push(q);
+    }
+    let mut yes = std::collections::HashSet::new();
+    for (w, qs) in by_window {
+        let lo = w * WINDOW;
+        let hi = (lo + WINDOW).min(users.len());
+        // A node at or past `hi` has no descendant in the window.
+        let mut bits = vec![0u64; hi * WORDS];
+        for a in (0..hi).rev() {
+            for &u in &users[a] {
+                if u >= hi {
+                    continue;
+                }
+                let (head, tail) = bits.split_at_mut(u * WORDS);
+                let dst = &mut head[a * WORDS..(a + 1) * WORDS];
+                for (d, s) in dst.iter_mut().zip(&tail[..WORDS]) {
+                    *d |= *s;
+                }
+                if u >= lo {
+                    dst[(u - lo) / 64] |= 1 << ((u - lo) % 64);
+                }
+            }
+        }
+        for (a, x) in qs {
+            if bits[a * WORDS + (x - lo) / 64] >> ((x - lo) % 64) & 1 == 1 {
+                yes.insert((a, x));
+            }
+        }
+    }
+    yes
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{descendants, prune, solve, timing_pairs};
+    use crate::delay::Calibration;
+    use crate::pipeline::{schedule, stage_free, users};
+    use hwmodel::{config, Unit};
+
+    /// The LP over the pruned pairs finds a placement with as few register bits as the LP
+    /// over every pair, and that placement keeps every pair apart, the dropped ones too.
+    #[test]
+    fn pruned_pairs_keep_the_optimum_and_every_pair() {
+        let cal = Calibration::built_in();
+        let text = config::built_in("default").unwrap().replace(
+            "[pipeline]\n",
+            "[pipeline]\nclock_ps = 700\nschedule = \"min_registers\"\n",
+        );
+        let cfg = config::parse(&text, "default", "default").unwrap();
+        let net = ir::Netlist::build(&cfg, Unit::Phong).unwrap();
+        let (net, sched) = schedule(&cfg, &net, &cal).unwrap();
+        let (free, users) = (stage_free(&net), users(&net));
+        let all = timing_pairs(&net, &free, &users, cal.budget_ps(700.0), &cal);
+        let kept = prune(&users, &all);
+        assert!(kept.iter().all(|p| all.contains(p)));
+        assert!(
+            kept.len() * 4 < all.len(),
+            "{} of {} pairs kept",
+            kept.len(),
+            all.len()
+        );
+        let bits = |stage: Vec<u32>| {
+            let mut s = sched.clone();
+            s.stage = stage;
+            s.register_bits(&net)
+        };
+        let with_kept = solve(&net, &free, sched.latency, &kept).unwrap();
+        let with_all = solve(&net, &free, sched.latency, &all).unwrap();
+        for &(a, b) in &all {
+            assert!(
+                with_kept[b] > with_kept[a],
+                "pair ({a}, {b}) shares a stage"
+            );
+        }
+        assert_eq!(bits(with_kept), bits(with_all));
+    }
+
+    /// Descent is found across the windows of the bitsets, and only along users.
+    #[test]
+    fn descendants_cross_windows_and_follow_users_only() {
+        // A chain 0 -> 1 -> ... -> 9999, and node 10000 used by nobody, using node 5.
+        let mut users = vec![Vec::new(); 10_001];
+        for (id, u) in users.iter_mut().enumerate().take(9_999) {
+            u.push(id + 1);
+        }
+        users[5].push(10_000);
+        let queries = [
+            (0, 9_999),
+            (4_095, 4_096),
+            (5, 10_000),
+            (6, 10_000),
+            (9_999, 10_000),
+        ];
+        let yes = descendants(&users, &queries);
+        let got: Vec<bool> = queries.iter().map(|q| yes.contains(q)).collect();
+        assert_eq!(got, [true, true, true, false, false]);
+    }
 }

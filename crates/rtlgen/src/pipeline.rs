@@ -216,7 +216,8 @@ fn min_register_placement(
 ) -> Result<(Vec<u32>, Vec<f64>), String> {
     let free = stage_free(net);
     let users = users(net);
-    let mut pairs = min_registers::timing_pairs(net, &free, &users, budget_ps, cal);
+    let all = min_registers::timing_pairs(net, &free, &users, budget_ps, cal);
+    let mut pairs = min_registers::prune(&users, &all);
     for _ in 0..8 {
         let stage = min_registers::solve(net, &free, latency, &pairs).map_err(|e| e.to_string())?;
         match timed(net, &stage, &free, budget_ps, cal) {
@@ -243,7 +244,7 @@ pub fn users(net: &Netlist) -> Vec<Vec<NodeId>> {
     users
 }
 
-fn stage_free(net: &Netlist) -> Vec<bool> {
+pub(crate) fn stage_free(net: &Netlist) -> Vec<bool> {
     let mut free = vec![false; net.nodes.len()];
     for (id, n) in net.nodes.iter().enumerate() {
         free[id] = match n.op {
