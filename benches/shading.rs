@@ -51,5 +51,10 @@ fn group(c: &mut Criterion, name: &str) {
     g.finish();
 }
 
-criterion_group!(benches, shading);
+criterion_group! {
+    name = benches;
+    // Criterion's plots need a system font, which a build machine may lack.
+    config = Criterion::default().without_plots();
+    targets = shading
+}
 criterion_main!(benches);
