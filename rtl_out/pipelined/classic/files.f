@@ -10,7 +10,6 @@ classic_interpolator_1.v
 classic_interpolator_2.v
 classic_normalizer.v
 classic_normalizer_1.v
-classic_normalizer_2.v
 classic_rom_rsqrt_seed.v
 classic_scale_add.v
 classic_specular_power.v

@@ -22,6 +22,7 @@ module phong_normalizer_1 (
     reg  [28:0] v_3;  // s29.24
     reg  [29:0] v_4;  // s30.24
     reg  [27:0] v_5_sumsq;  // u28.24
+    reg  [27:0] v_5_sumsq_d1;
     reg  [4:0] v_6;  // u5.0
     reg  [3:0] v_7_half_shift;  // u4.0
     reg  [3:0] v_7_half_shift_d1;
@@ -29,7 +30,6 @@ module phong_normalizer_1 (
     reg  [3:0] v_8;  // u4.-1
     reg  [4:0] v_9;  // u5.0
     reg  [27:0] v_10;  // u28.24
-    reg  [27:0] v_10_d1;
     reg  [27:0] v_11_reduced_sumsq;  // u28.28
     reg  [6:0] v_12;  // u7.0
     wire [15:0] v_13;  // u16.14
@@ -108,12 +108,12 @@ module phong_normalizer_1 (
         v_5_sumsq = v_5_sumsq_r[27:0];
         v_6 = v_5_sumsq[27] ? 5'h0 : (v_5_sumsq[26] ? 5'h1 : (v_5_sumsq[25] ? 5'h2 : (v_5_sumsq[24] ? 5'h3 : (v_5_sumsq[23] ? 5'h4 : (v_5_sumsq[22] ? 5'h5 : (v_5_sumsq[21] ? 5'h6 : (v_5_sumsq[20] ? 5'h7 : (v_5_sumsq[19] ? 5'h8 : (v_5_sumsq[18] ? 5'h9 : (v_5_sumsq[17] ? 5'ha : (v_5_sumsq[16] ? 5'hb : (v_5_sumsq[15] ? 5'hc : (v_5_sumsq[14] ? 5'hd : (v_5_sumsq[13] ? 5'he : (v_5_sumsq[12] ? 5'hf : (v_5_sumsq[11] ? 5'h10 : (v_5_sumsq[10] ? 5'h11 : (v_5_sumsq[9] ? 5'h12 : (v_5_sumsq[8] ? 5'h13 : (v_5_sumsq[7] ? 5'h14 : (v_5_sumsq[6] ? 5'h15 : (v_5_sumsq[5] ? 5'h16 : (v_5_sumsq[4] ? 5'h17 : (v_5_sumsq[3] ? 5'h18 : (v_5_sumsq[2] ? 5'h19 : (v_5_sumsq[1] ? 5'h1a : (v_5_sumsq[0] ? 5'h1b : (5'h1c))))))))))))))))))))))))))));
         v_7_half_shift = v_6[4:1];
-        v_8 = v_7_half_shift;
+        v_8 = v_7_half_shift_d1;
         v_9_r = {v_8, {1{1'b0}}};
         v_9 = v_9_r[4:0];
-        v_10 = v_5_sumsq << v_9;
-        v_11_reduced_sumsq = v_10_d1;
-        v_12 = v_10_d1[27:21];
+        v_10 = v_5_sumsq_d1 << v_9;
+        v_11_reduced_sumsq = v_10;
+        v_12 = v_10[27:21];
         v_19 = 2'h3;
         v_23 = $signed({{16{v_x_d2_p[13]}}, v_x_d2_p}) * $signed({{14{1'b0}}, v_22_rsqrt_d1});
         v_24 = v_23;
@@ -182,9 +182,9 @@ module phong_normalizer_1 (
     assign n_y = v_30;
     assign n_z = v_34;
     always @(posedge clk) begin
+        v_5_sumsq_d1 <= v_5_sumsq;
         v_7_half_shift_d1 <= v_7_half_shift;
         v_7_half_shift_d2 <= v_7_half_shift_d1;
-        v_10_d1 <= v_10;
         v_22_rsqrt_d1 <= v_22_rsqrt;
     end
     wire unused_ok = &{1'b0, v_5_sumsq_r, v_15_e, v_17_e, v_22_rsqrt_e, v_26_e, v_30_e, v_34_e, v_6};

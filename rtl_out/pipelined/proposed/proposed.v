@@ -167,8 +167,8 @@ module proposed (
     wire [13:0] u_normalizer_2_n_x;  // s14.12
     wire [13:0] u_normalizer_2_n_y;  // s14.12
     wire [13:0] u_normalizer_2_n_z;  // s14.12
+    wire [14:0] u_dot_1_dot;  // u15.14
     wire [14:0] u_dot_1_dot_d1;  // u15.14
-    wire [14:0] u_dot_1_dot_d2;  // u15.14
     wire [14:0] u_specular_power_specular;  // u15.14
     wire [7:0] u_combine_colour_r;  // u8.8
     wire [7:0] u_combine_colour_g;  // u8.8
@@ -183,8 +183,8 @@ module proposed (
     proposed_dot u_dot (.clk(clk), .a_x(u_normalizer_n_x), .a_y(u_normalizer_n_y), .a_z(u_normalizer_n_z), .b_x(u_normalizer_1_n_x), .b_y(u_normalizer_1_n_y), .b_z(u_normalizer_1_n_z), .dot_d2(u_dot_dot_d2));
     proposed_interpolator_1 u_interpolator_2 (.clk(clk), .w1(w1), .w2(w2), .vertex0_x(h0_x), .vertex0_y(h0_y), .vertex0_z(h0_z), .vertex1_x(h1_x), .vertex1_y(h1_y), .vertex1_z(h1_z), .vertex2_x(h2_x), .vertex2_y(h2_y), .vertex2_z(h2_z), .interp_x_d1(u_interpolator_2_interp_x_d1), .interp_x_d3(u_interpolator_2_interp_x_d3), .interp_y_d1(u_interpolator_2_interp_y_d1), .interp_y_d3(u_interpolator_2_interp_y_d3), .interp_z_d1(u_interpolator_2_interp_z_d1), .interp_z_d3(u_interpolator_2_interp_z_d3));
     proposed_normalizer u_normalizer_2 (.clk(clk), .v_x_p(u_interpolator_2_interp_x_d1), .v_x_d2_p(u_interpolator_2_interp_x_d3), .v_y_p(u_interpolator_2_interp_y_d1), .v_y_d2_p(u_interpolator_2_interp_y_d3), .v_z_p(u_interpolator_2_interp_z_d1), .v_z_d2_p(u_interpolator_2_interp_z_d3), .n_x(u_normalizer_2_n_x), .n_y(u_normalizer_2_n_y), .n_z(u_normalizer_2_n_z));
-    proposed_dot_1 u_dot_1 (.clk(clk), .a_x(u_normalizer_n_x), .a_y(u_normalizer_n_y), .a_z(u_normalizer_n_z), .b_x(u_normalizer_2_n_x), .b_y(u_normalizer_2_n_y), .b_z(u_normalizer_2_n_z), .dot_d1(u_dot_1_dot_d1), .dot_d2(u_dot_1_dot_d2));
-    proposed_specular_power u_specular_power (.clk(clk), .exponent(exponent_d5), .n_dot_h(u_dot_1_dot_d1), .n_dot_h_d1(u_dot_1_dot_d2), .specular(u_specular_power_specular));
+    proposed_dot_1 u_dot_1 (.clk(clk), .a_x(u_normalizer_n_x), .a_y(u_normalizer_n_y), .a_z(u_normalizer_n_z), .b_x(u_normalizer_2_n_x), .b_y(u_normalizer_2_n_y), .b_z(u_normalizer_2_n_z), .dot(u_dot_1_dot), .dot_d1(u_dot_1_dot_d1));
+    proposed_specular_power u_specular_power (.clk(clk), .exponent(exponent_d5), .n_dot_h(u_dot_1_dot), .n_dot_h_d1(u_dot_1_dot_d1), .specular(u_specular_power_specular));
     proposed_combine u_combine (.ka_r(ka_r_d5), .ka_g(ka_g_d5), .ka_b(ka_b_d5), .kd_r(kd_r_d5), .kd_g(kd_g_d5), .kd_b(kd_b_d5), .ks_r(ks_r_d5), .ks_g(ks_g_d5), .ks_b(ks_b_d5), .diffuse(u_dot_dot_d2), .specular(u_specular_power_specular), .colour_r(u_combine_colour_r), .colour_g(u_combine_colour_g), .colour_b(u_combine_colour_b));
     assign r = u_combine_colour_r;
     assign g = u_combine_colour_g;

@@ -12,8 +12,8 @@ module proposed_dot_1 (
     input  wire [13:0] b_x,  // s14.12
     input  wire [13:0] b_y,  // s14.12
     input  wire [13:0] b_z,  // s14.12
-    output wire [14:0] dot_d1,  // u15.14
-    output wire [14:0] dot_d2  // u15.14
+    output wire [14:0] dot,  // u15.14
+    output wire [14:0] dot_d1  // u15.14
 );
     reg  [27:0] v_0;  // s28.24
     reg  [27:0] v_1;  // s28.24
@@ -21,11 +21,11 @@ module proposed_dot_1 (
     reg  [28:0] v_3;  // s29.24
     reg  [29:0] v_4;  // s30.24
     reg  [14:0] v_5;  // u15.14
+    reg  [14:0] v_5_d1;
     reg  [14:0] v_6;  // u15.14
     reg  [0:0] v_7;  // u1.0
     reg  [14:0] v_8_dot_clamped;  // u15.14
     reg  [14:0] v_8_dot_clamped_d1;
-    reg  [14:0] v_8_dot_clamped_d2;
     reg  [29:0] v_5_e;
     reg  [0:0] v_5_inc;
     reg  [19:0] v_5_f;
@@ -46,14 +46,14 @@ module proposed_dot_1 (
         v_5_lo = v_5_r[20];
         v_5 = v_5_hi ? 15'h7fff : (v_5_lo ? 15'h0 : v_5_r[14:0]);
         v_6 = 15'h4000;
-        v_7 = v_5 >= v_6;
-        v_8_dot_clamped = v_7 ? v_6 : v_5;
+        v_7 = v_5_d1 >= v_6;
+        v_8_dot_clamped = v_7 ? v_6 : v_5_d1;
     end
+    assign dot = v_8_dot_clamped;
     assign dot_d1 = v_8_dot_clamped_d1;
-    assign dot_d2 = v_8_dot_clamped_d2;
     always @(posedge clk) begin
+        v_5_d1 <= v_5;
         v_8_dot_clamped_d1 <= v_8_dot_clamped;
-        v_8_dot_clamped_d2 <= v_8_dot_clamped_d1;
     end
     wire unused_ok = &{1'b0, v_5_e};
 endmodule
