@@ -170,7 +170,7 @@ if [[ "$what" == clocks ]]; then
   t0=$SECONDS
   # The three units at equal clock: unpipelined down to the fastest clock the library
   # allows, each point synthesized, timed by OpenSTA and closed, proposed and classic in
-  # both texel forms (25 minutes on 2 cores with the raw forms' syntheses cached).
+  # both texel forms (55 minutes on 2 cores with every pipelined point synthesized afresh and another run beside it).
   bash scripts/ensure-tools.sh
   $B clocks --config configs/default.toml --out reports/clocks.md --work out/clocks
   echo reports/clocks.md
