@@ -322,48 +322,7 @@ fn descendants(
 
 #[cfg(test)]
 mod tests {
-    use super::{descendants, prune, solve, timing_pairs};
-    use crate::delay::Calibration;
-    use crate::pipeline::{schedule, stage_free, users};
-    use hwmodel::{config, Unit};
-
-    /// The LP over the pruned pairs finds a placement with as few register bits as the LP
-    /// over every pair, and that placement keeps every pair apart, the dropped ones too.
-    #[test]
-    fn pruned_pairs_keep_the_optimum_and_every_pair() {
-        let cal = Calibration::built_in();
-        let text = config::built_in("default").unwrap().replace(
-            "[pipeline]\n",
-            "[pipeline]\nclock_ps = 700\nschedule = \"min_registers\"\n",
-        );
-        let cfg = config::parse(&text, "default", "default").unwrap();
-        let net = ir::Netlist::build(&cfg, Unit::Phong).unwrap();
-        let (net, sched) = schedule(&cfg, &net, &cal).unwrap();
-        let (free, users) = (stage_free(&net), users(&net));
-        let all = timing_pairs(&net, &free, &users, cal.budget_ps(700.0), &cal);
-        let kept = prune(&users, &all);
-        assert!(kept.iter().all(|p| all.contains(p)));
-        assert!(
-            kept.len() * 4 < all.len(),
-            "{} of {} pairs kept",
-            kept.len(),
-            all.len()
-        );
-        let bits = |stage: Vec<u32>| {
-            let mut s = sched.clone();
-            s.stage = stage;
-            s.register_bits(&net)
-        };
-        let with_kept = solve(&net, &free, sched.latency, &kept).unwrap();
-        let with_all = solve(&net, &free, sched.latency, &all).unwrap();
-        for &(a, b) in &all {
-            assert!(
-                with_kept[b] > with_kept[a],
-                "pair ({a}, {b}) shares a stage"
-            );
-        }
-        assert_eq!(bits(with_kept), bits(with_all));
-    }
+    use super::descendants;
 
     /// Descent is found across the windows of the bitsets, and only along users.
     #[test]

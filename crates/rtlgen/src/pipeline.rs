@@ -244,7 +244,7 @@ pub fn users(net: &Netlist) -> Vec<Vec<NodeId>> {
     users
 }
 
-pub(crate) fn stage_free(net: &Netlist) -> Vec<bool> {
+fn stage_free(net: &Netlist) -> Vec<bool> {
     let mut free = vec![false; net.nodes.len()];
     for (id, n) in net.nodes.iter().enumerate() {
         free[id] = match n.op {
@@ -602,6 +602,7 @@ pub fn block_path_ps(net: &Netlist, sched: &Schedule, b: usize) -> f64 {
 mod tests {
     use super::{schedule, timed, Schedule};
     use crate::delay::Calibration;
+    use crate::min_registers;
     use hwmodel::config::{self, PipelineSchedule};
     use hwmodel::{Resolved, Unit};
     use ir::Netlist;
@@ -691,5 +692,43 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The LP over the pruned pairs finds a placement with as few register bits as the LP
+    /// over every pair, and that placement keeps every pair apart, the dropped ones too.
+    #[test]
+    fn pruned_pairs_keep_the_optimum_and_every_pair() {
+        let cal = Calibration::built_in();
+        let text = config::built_in("default").unwrap().replace(
+            "[pipeline]\n",
+            "[pipeline]\nclock_ps = 700\nschedule = \"min_registers\"\n",
+        );
+        let cfg = config::parse(&text, "default", "default").unwrap();
+        let net = Netlist::build(&cfg, Unit::Phong).unwrap();
+        let (net, sched) = schedule(&cfg, &net, &cal).unwrap();
+        let (free, users) = (super::stage_free(&net), super::users(&net));
+        let all = min_registers::timing_pairs(&net, &free, &users, cal.budget_ps(700.0), &cal);
+        let kept = min_registers::prune(&users, &all);
+        assert!(kept.iter().all(|p| all.contains(p)));
+        assert!(
+            kept.len() * 4 < all.len(),
+            "{} of {} pairs kept",
+            kept.len(),
+            all.len()
+        );
+        let bits = |stage: Vec<u32>| {
+            let mut s = sched.clone();
+            s.stage = stage;
+            s.register_bits(&net)
+        };
+        let with_kept = min_registers::solve(&net, &free, sched.latency, &kept).unwrap();
+        let with_all = min_registers::solve(&net, &free, sched.latency, &all).unwrap();
+        for &(a, b) in &all {
+            assert!(
+                with_kept[b] > with_kept[a],
+                "pair ({a}, {b}) shares a stage"
+            );
+        }
+        assert_eq!(bits(with_kept), bits(with_all));
     }
 }
