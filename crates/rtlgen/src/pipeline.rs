@@ -699,11 +699,7 @@ mod tests {
     #[test]
     fn pruned_pairs_keep_the_optimum_and_every_pair() {
         let cal = Calibration::built_in();
-        let text = config::built_in("default").unwrap().replace(
-            "[pipeline]\n",
-            "[pipeline]\nclock_ps = 700\nschedule = \"min_registers\"\n",
-        );
-        let cfg = config::parse(&text, "default", "default").unwrap();
+        let cfg = at_clock(700, "min_registers");
         let net = Netlist::build(&cfg, Unit::Phong).unwrap();
         let (net, sched) = schedule(&cfg, &net, &cal).unwrap();
         let (free, users) = (super::stage_free(&net), super::users(&net));
